@@ -232,11 +232,12 @@ def run_scenario(
     Notes
     -----
     The hardware applies ``clip(qdd, box of eq. 7)`` (eqs. 4-7 with the robot's limits) and
-    stops a joint at its range limit (position clamped, velocity into the limit zeroed):
-    the box of eq. (7) keeps a joint inside its range only while its velocity stays under
-    the stopping-distance bound of :func:`~sns_vs_qp.bounds.shape_bounds`, which the
-    one-point braking box of a non-viable state cannot ensure. ``max_bound_violation``
-    measures the commands, before the hardware.
+    stops a joint at its range limit (position clamped, velocity into the limit zeroed).
+    Along a run whose commands stay in the box of :func:`~sns_vs_qp.bounds.shape_bounds`
+    every state is viable (the joints can brake to rest inside their ranges, in discrete
+    time), so the box is never empty and neither safeguard acts; they are there for the
+    methods that leave the box (``S1``, ``S3``: ``+-A_max`` only) and the torque-limited
+    robot. ``max_bound_violation`` measures the commands, before the hardware.
     """
     spec = scenario(name)
     method = method or spec.method

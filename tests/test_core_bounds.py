@@ -4,6 +4,9 @@ import numpy as np
 import pytest
 
 from sns_vs_qp import JointLimits, ProblemError, shape_bounds
+from sns_vs_qp.bounds import braking_velocity
+from sns_vs_qp.robots import LWR4
+from sns_vs_qp.tolerances import LIMIT_VIOLATION_TOL
 
 DEG = np.pi / 180
 T = 1e-3
@@ -28,21 +31,90 @@ def test_velocity_bound_eq5():
     assert np.array_equal(lo, LIMITS.a_min)
 
 
-def test_range_bound_eq6():
+def test_range_bound_eq6_is_implied_by_the_viable_velocity():
     q = LIMITS.q_max - 1e-7  # 0.1 urad from the range limit, at rest
     lo, hi = shape_bounds(q, np.zeros(7), LIMITS, T)
-    np.testing.assert_allclose(hi, 2 * (LIMITS.q_max - q) / T**2, rtol=1e-9)
+    # eq. (6) alone would allow 2 d / T^2 = 0.2 rad/s^2: the joint would arrive at the limit
+    # at 2e-4 rad/s, unable to stop; stopping within the next sample allows d / T^2
+    assert np.all(hi < 2 * (LIMITS.q_max - q) / T**2)
+    np.testing.assert_allclose(hi, (LIMITS.q_max - q) / T**2, rtol=1e-9)
 
 
-def test_stopping_distance_velocity_bound():
-    # 0.01 rad from the limit the stopping-distance velocity sqrt(2 A d) ~ 0.32 rad/s is below v_max
+def braking_distance(v1, A):
+    """Brute force: how far a joint moving at v1 > 0 goes in the rest of the current sample
+    (v1 T / 2, the command held for T) and then braking at A, one sample at a time."""
+    distance, v = v1 * T / 2, v1
+    while v > 0:
+        u = -min(A, v / T)
+        distance += v * T + 0.5 * u * T**2
+        v += u * T
+    return distance
+
+
+def test_braking_velocity_is_the_discrete_stopping_limit():
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        A, room = rng.uniform(0.5, 20.0), rng.choice([rng.uniform(0, 1e-5), rng.uniform(0, 0.5)])
+        v1 = braking_velocity(np.array([room]), np.array([A]), T)[0]
+        assert v1 >= 0
+        assert braking_distance(v1, A) == pytest.approx(room, rel=1e-12, abs=1e-18)  # exactly at rest on the limit
+        assert braking_distance(v1 * (1 + 1e-9) + 1e-15, A) > room  # any faster overshoots
+    # room < 0: the joint must move away within the sample, eq. (6)
+    np.testing.assert_allclose(braking_velocity(np.array([-1e-6]), np.array([5.0]), T), -2e-3)
+    # the chord of the continuous v^2 / (2 A): at the nodes v1 = n A T the continuous value
+    A, n = 5.0, 40
+    v = n * A * T
+    assert braking_velocity(np.array([v * T / 2 + v**2 / (2 * A)]), np.array([A]), T)[0] == pytest.approx(v)
+
+
+def test_discrete_velocity_bound_eq5():
+    # 0.01 rad from the limit the joint can move up at about sqrt(2 A d) ~ 0.32 rad/s
     q = LIMITS.q_max - 0.01
     qdot = np.full(7, 0.5)
     lo, hi = shape_bounds(q, qdot, LIMITS, T)
-    v_stop = np.sqrt(2 * -LIMITS.a_min * 0.01)
+    v_stop = braking_velocity(LIMITS.q_max - q - qdot * T / 2, -LIMITS.a_min, T)
     assert np.all(v_stop < LIMITS.v_max)
+    np.testing.assert_allclose(v_stop, np.sqrt(2 * -LIMITS.a_min * 0.01), rtol=0.05)
     expected = np.maximum(np.minimum(LIMITS.a_max, (v_stop - qdot) / T), LIMITS.a_min)
     np.testing.assert_allclose(hi, expected, rtol=1e-9)
+
+
+def braking_command(qdot, limits):
+    """From a viable state: brake towards rest at the limits' acceleration, ending at rest."""
+    return np.where(qdot > 0, -np.minimum(-limits.a_min, qdot / T), np.minimum(limits.a_max, -qdot / T))
+
+
+@pytest.mark.parametrize("limits", [LIMITS, LWR4().limits], ids=["test-limits", "lwr"])
+def test_following_the_box_is_viable(limits):
+    """The invariant of shape_bounds: from any state a command of the box led to, the box is not
+    empty (it holds the braking command), and every command in it keeps the range, velocity and
+    acceleration limits. Seeded trajectories from rest and from random viable states, each driven
+    by extreme commands (bang-bang towards the limits, corners, the bounds) or uniform ones."""
+    rng = np.random.default_rng(3)
+    worst_empty = worst_violation = 0.0
+    for trajectory in range(60):
+        q, qdot = rng.uniform(limits.q_min, limits.q_max), np.zeros(7)
+        if trajectory % 3 == 1:  # a random state, kept when the box of its predecessor allowed it
+            qdot = limits.v_max * rng.uniform(-1, 1, 7)
+            if np.any(np.greater(*shape_bounds(q, qdot, limits, T, apply_empty_rule=False))):
+                qdot[:] = 0.0
+        for h in range(200):
+            lo, hi = shape_bounds(q, qdot, limits, T, apply_empty_rule=False)
+            worst_empty = max(worst_empty, float(np.max(lo - hi)))
+            u_brake = braking_command(qdot, limits)
+            assert np.all(u_brake >= lo - LIMIT_VIOLATION_TOL) and np.all(u_brake <= hi + LIMIT_VIOLATION_TOL)
+            lo, hi = shape_bounds(q, qdot, limits, T)
+            mode = (trajectory + h // 50) % 4
+            u = (hi if trajectory % 2 else lo) if mode == 0 else \
+                np.where(rng.random(7) < 0.5, lo, hi) if mode == 1 else \
+                rng.uniform(lo, hi) if mode == 2 else np.where(qdot >= 0, hi, lo)
+            q_next, qdot_next = q + qdot * T + 0.5 * u * T**2, qdot + u * T
+            worst_violation = max(worst_violation, float(np.max(np.concatenate([
+                q_next - limits.q_max, limits.q_min - q_next, np.abs(qdot_next) - limits.v_max,
+                u - limits.a_max, limits.a_min - u]))))
+            q, qdot = q_next, qdot_next
+    assert worst_empty <= LIMIT_VIOLATION_TOL
+    assert worst_violation <= LIMIT_VIOLATION_TOL
 
 
 def test_empty_intersection_rule_brakes_hardest():

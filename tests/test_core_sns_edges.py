@@ -1,10 +1,13 @@
 """The edge cases SNS must handle (issue 2), each with its numbers."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from helpers import make_problem
 
-from sns_vs_qp import solve
+from sns_vs_qp import load_problem, solve
+from sns_vs_qp.methods import methods
 from sns_vs_qp.methods.task_priority import task_priority
 from sns_vs_qp.metrics import bound_violation
 
@@ -147,3 +150,20 @@ def test_configuration_space_task_skips_joints_saturated_above():
     _check(p, sol)
     np.testing.assert_allclose(sol.qdd[:2], [1.0, 2.0], atol=1e-12)
     np.testing.assert_allclose(sol.qdd[2], 0.5, atol=1e-12)
+
+
+DATA = Path(__file__).parent / "data"
+
+
+@pytest.mark.parametrize("method", ["sns", "sns-fast"])
+def test_an_ill_conditioned_pass_does_not_leave_the_box(method):
+    """S2 at t ~ 0.9 s (one level, box +-A_max, desired acceleration 4,400 m/s^2): after joints
+    4 and 6 saturate, J P_bar is a few ulps above the rank cut-off, the third pass's b and a
+    reach 1e10 and b + s a cancels to a command 8.6e-7 outside the box, for a scale 2e-13 above
+    the second pass's. That gain is a tie: the second pass's command is kept."""
+    if method not in methods():
+        pytest.skip(f"{method} is not registered")
+    problem = load_problem(DATA / "s2_ill_conditioned_pass.json")
+    sol = solve(problem, method)
+    _check(problem, sol)
+    np.testing.assert_allclose(sol.scales, [0.000352742346070198], rtol=0, atol=1e-12)

@@ -207,8 +207,9 @@ def test_table_one_section_has_every_controller_beside_the_paper():
 NOT_REPRODUCED = (
     "Table I is not reproduced with the LWR model and the paper's limits (README, Closed-loop runs): "
     "with k_P = 10 and A_max = 300 deg/s^2 the arm cannot brake in time (every controller, the "
-    "largest-scale LP included, loses the primary task), one hexagon vertex is out of reach, "
-    "and the commands of sns exceed the box by up to ~1e-4 (round-off, and non-viable states)"
+    "largest-scale LP included, loses the primary task); one hexagon vertex is out of reach, so "
+    "epsilon = 3 cm, with which an ideal follower of eq. (15) finishes in ~2.7 s "
+    "(scripts/hexagon_capability.py)"
 )
 
 
@@ -221,10 +222,12 @@ def paper_runs():
     return {name: run_scenario(name, method).summary for name, method in methods_used.items()}
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_REPRODUCED)
 @pytest.mark.parametrize("name", ["S2", "S4"])
 def test_sns_holds_every_joint_limit(paper_runs, name):
+    """With sns itself (not sns-fast: the closed loop amplifies their 1e-12 differences into
+    other trajectories), over the full 8 s runs, no command leaves the joint limits."""
     assert paper_runs[name]["max_bound_violation"] <= LIMIT_VIOLATION_TOL
+    assert paper_runs[name]["clipped_steps"] == 0 and paper_runs[name]["stopped_steps"] == 0
 
 
 @pytest.mark.xfail(strict=True, reason=NOT_REPRODUCED)

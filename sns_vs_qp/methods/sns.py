@@ -25,8 +25,14 @@ Choices where the paper is silent, each kept in this module:
   disabled joint exactly at its saturation value and ``a_i = 0`` there: the command holds
   them so, where an ill-conditioned ``(J_k P_bar_k)^#`` would move them off by more than
   the box tolerance. Algorithm 2 reads the near-ties of round-off as ties
-  (:func:`~.scaling.task_scaling_factor`). This is what lets ``sns-fast``, whose
-  arithmetic differs, take the same decisions.
+  (:func:`~.scaling.task_scaling_factor`). A pass replaces the best command
+  ``b + s_k^* a`` only when its scale is larger by more than ``SCALE_ATOL`` (a gain within
+  round-off is a tie, kept by the earlier pass) and its command lies in the box: as joints
+  saturate, ``J_k P_bar_k`` can come within a few ulps of the rank cut-off, and then ``b``
+  and ``a`` reach ~1e10 and ``b + s a`` cancels to a command that is off the box by 1e-6
+  (S2, scale ~3.5e-4, at no gain of scale). In exact arithmetic neither rule changes the
+  answer (Algorithm 2's command is in the box, and an equal scale keeps the first pass).
+  This is what lets ``sns-fast``, whose arithmetic differs, take the same decisions.
 """
 
 from __future__ import annotations
@@ -36,7 +42,7 @@ import numpy as np
 from ..linalg import null_space_update, pinv_rank
 from ..problem import Problem, Task
 from ..solution import Solution, status_from_scales
-from ..tolerances import box_slack
+from ..tolerances import SCALE_ATOL, box_slack
 from .registry import Stopwatch, register
 from .scaling import task_scaling_factor
 
@@ -117,8 +123,10 @@ def sns_task_level(
             return qdd_bar, 1.0, passes
         b = qdd_bar - a
         scale, j = task_scaling_factor(a, b, lower, upper, candidates=W & exceeded)
-        if scale > s_star:  # eq. (9) at scale s_k^*: b + s_k^* a
-            s_star, best = scale, b + scale * a
+        if scale > s_star + SCALE_ATOL:  # eq. (9) at scale s_k^*: b + s_k^* a
+            candidate = b + scale * a
+            if not outside_box(candidate, lower, upper).any():  # round-off of an ill-conditioned pass
+                s_star, best = scale, candidate
         if j < 0:
             break
         W[j] = False

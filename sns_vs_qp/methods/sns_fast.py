@@ -3,10 +3,11 @@
 The same algorithm, the same choices (listed in :mod:`.sns`: rank test relative to
 ``rank(J_k P_{k-1})``, most critical joint among the enabled exceeding ones, Algorithm 2
 over all joints, the fallback of a level not executed, Algorithm 4 for ``J = I``, no
-decision left to round-off) and the same tolerances (:mod:`sns_vs_qp.tolerances`, passed in
-at run time so that numba's cache never keeps an old value). ``tests/test_sns_fast.py``
-checks that the answers equal those of ``sns`` to 1e-9 on 10,000 seeded problems. What
-differs is how each quantity is computed:
+decision left to round-off, a pass's command kept only when it gains more than
+``SCALE_ATOL`` of scale and lies in the box) and the same tolerances
+(:mod:`sns_vs_qp.tolerances`, passed in at run time so that numba's cache never keeps an
+old value). ``tests/test_sns_fast.py`` checks that the answers equal those of ``sns`` to
+1e-9 on 10,000 seeded problems. What differs is how each quantity is computed:
 
 - *Remark 2.* ``((I - W_k) P_{k-1})^#`` is never formed. The rows of ``P_{k-1}`` of the r
   saturated joints, ``S = W_bar_k P_{k-1}``, are factored as ``S^T = Q_S R_S``, one
@@ -406,11 +407,17 @@ def _task_level(real, J, index, mats, vecs, k, project):
                 vecs[_A, t] = 0.0
             vecs[_B, t] = vecs[_QDD_BAR, t] - vecs[_A, t]
         scale, j = _task_scaling_factor(real, n, vecs, _A, _B, index, candidates, scale_atol)
-        if scale > s_star:
-            s_star = scale
+        if scale > s_star + scale_atol:  # a gain of round-off is a tie; the command must be in the box
+            inside = True
             for t in range(n):
-                vecs[_BEST_A, t] = vecs[_A, t]
-                vecs[_BEST_B, t] = vecs[_B, t]
+                q = vecs[_B, t] + scale * vecs[_A, t]
+                if q < real[lo + t] - real[lo + 2 * n + t] or q > real[up + t] + real[up + 2 * n + t]:
+                    inside = False
+            if inside:
+                s_star = scale
+                for t in range(n):
+                    vecs[_BEST_A, t] = vecs[_A, t]
+                    vecs[_BEST_B, t] = vecs[_B, t]
         if j < 0:
             break
         index[W + j] = 0
