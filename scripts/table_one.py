@@ -1,0 +1,70 @@
+"""The README's Table I, ours beside the paper's, as Markdown: S1-S4 (and S2-damp) in closed
+loop with the paper's method of each scenario and the other controllers the README lists.
+
+    python scripts/table_one.py [--max-time 8] [--a-max-factor 1] [--runs S2:sns,S4:sns-fast]
+
+Runs one after the other in this process (``sns`` takes ~10 s per run, ``sns-fast`` ~3 s,
+``qp-cascade`` on DAQP ~10 s). ``--a-max-factor`` multiplies the LWR's acceleration
+limits (A_max = 300 deg/s^2 times the factor) for the question how strong an arm Table I
+needs (README, "What keeps Table I out of reach").
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from dataclasses import replace
+
+from sns_vs_qp.bounds import JointLimits
+from sns_vs_qp.closed_loop import QP_CONTROLLER
+from sns_vs_qp.robots import LWR4
+from sns_vs_qp.scenarios import SCENARIOS, SETTINGS
+from sns_vs_qp.simulation import run_scenario
+
+#: The README's rows: (scenario, method).
+RUNS = (("S1", "tp-scaled"), ("S1", "qp-cascade"), ("S2", "sns"), ("S2", "sns-fast"), ("S2", "qp-cascade"),
+        ("S2-damp", "sns"), ("S2-damp", "sns-fast"), ("S2-damp", "qp-cascade"), ("S3", "tp-scaled"),
+        ("S3", "qp-cascade"), ("S4", "sns"), ("S4", "sns-fast"), ("S4", "qp-cascade"))
+
+
+def stronger_robot(factor: float) -> LWR4:
+    """The LWR IV with its acceleration limits multiplied by ``factor``."""
+    robot = LWR4()
+    if factor != 1.0:
+        lim = robot.limits
+        robot.limits = JointLimits(lim.q_min, lim.q_max, lim.v_max, factor * lim.a_min, factor * lim.a_max)
+    return robot
+
+
+def _cell(ours: float, paper: float) -> str:
+    text = "-" if math.isnan(ours) else (f"{ours:.3f}" if abs(ours) >= 1e-2 else f"{ours:.1e}")
+    return f"{text} / {paper:g}"
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--max-time", type=float, default=SETTINGS.max_time)
+    parser.add_argument("--a-max-factor", type=float, default=1.0)
+    parser.add_argument("--runs", default="", help="scenario:method,... (default: the README's rows)")
+    args = parser.parse_args(argv)
+    runs = [tuple(item.split(":")) for item in args.runs.split(",")] if args.runs else RUNS
+    settings = replace(SETTINGS, max_time=args.max_time)
+    print("| scenario | method | T_tot [s] ours / paper | mean e_d [rad] ours / paper | "
+          "mean \\|xdot_el\\| [m/s] ours / paper | mean \\|x2\\| [m] ours / paper | max violation | "
+          "clipped / stopped / failed samples |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, method in runs:
+        options = QP_CONTROLLER[1] if method == QP_CONTROLLER[0] else {}
+        start = time.perf_counter()
+        s = run_scenario(name, method, settings=settings, robot=stronger_robot(args.a_max_factor), **options).summary
+        paper = SCENARIOS[name].paper
+        cells = [_cell(s[key], paper[k]) for k, key in
+                 enumerate(("T_tot", "mean_direction_error", "mean_elbow_speed", "mean_abs_x2"))]
+        print(f"| {name} | {method} | " + " | ".join(cells) + f" | {s['max_bound_violation']:.1e} | "
+              f"{s['clipped_steps']} / {s['stopped_steps']} / {s['failed_steps']} |  "
+              f"<!-- {time.perf_counter() - start:.0f} s -->", flush=True)
+
+
+if __name__ == "__main__":
+    main()
