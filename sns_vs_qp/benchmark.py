@@ -5,7 +5,8 @@ Each problem is solved by each method once for the results; the same call and
 (``time.perf_counter_ns`` inside each method) is kept. The exact QP cascade
 (:data:`REFERENCE`, "the best certified answer") is solved once per problem and every
 method is compared with it. For the priority metric each method also solves the stack
-cut after each level (untimed).
+cut after each level (untimed), unless it reports its command after each level
+(``Solution.extras["level_qdd"]``, the QP hierarchies).
 
 Results are tidy: **one row per (set, problem, method, level)**; the columns are listed,
 with their meaning, in :data:`COLUMNS`. Rows are written in chunks of problems
@@ -13,12 +14,25 @@ with their meaning, in :data:`COLUMNS`. Rows are written in chunks of problems
 interrupted run keeps every finished chunk and ``resume=True`` goes on from there;
 :func:`finalize` gathers the chunks into ``results.parquet``. A method that raises or
 times out on a problem is a status in its rows; the run goes on.
+
+Isolation. A chunk runs in a worker process (the QP watchdog's kind,
+``qp_backends.Watchdog``) with its QP backends in that process (``watchdog=False``): one
+transfer per chunk instead of one per level QP, for every backend whose solves are bounded
+(its time limit, or few iterations); proxqp, which has no time limit, keeps the watchdog.
+The reference (clarabel, exact) is solved in the chunk's process; its fallback through
+the other backends may reach proxqp there, which the chunk's time limit covers. When the
+worker dies (a crash in a backend) or overruns
+:data:`~sns_vs_qp.tolerances.CHUNK_TIME_LIMIT` per problem, the chunk is solved
+again here with every QP in the watchdog's worker (``isolation="qp"``, the slow and safe
+way), so one bad solve costs one chunk's time, never the run.
 """
 
 from __future__ import annotations
 
+import atexit
 import statistics
 import traceback
+import warnings
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,8 +41,9 @@ import numpy as np
 import pandas as pd
 
 from .methods import method_options, methods, solve
-from .methods.qp_backends import installed_backends
+from .methods.qp_backends import BACKENDS, Watchdog, WorkerLost, installed_backends
 from .methods.qp_cascade import REFERENCE_BACKEND, comparable_levels
+from .methods.qp_hierarchy import solve_again
 from .metrics import (
     agrees,
     bound_violation,
@@ -41,6 +56,7 @@ from .metrics import (
 from .problem import Problem
 from .problem_sets import ProblemSet
 from .solution import Solution
+from .tolerances import CHUNK_TIME_LIMIT, REPEAT_BUDGET
 
 #: The columns of the results, and what each holds.
 COLUMNS = {
@@ -69,9 +85,11 @@ COLUMNS = {
     "agree": "every compared level's scale and task error equal the reference's (AGREE_TOL)",
     "box_violation": "max(0, lower - qdd, qdd - upper), infinity norm, of the problem",
     "solve_time": "median over the repeats of the method's own solve time [s]",
-    "build_time": "median time to build the method's matrices [s] (NaN when the method has none)",
+    "build_time": "median time to build the method's matrices [s] (NaN when the method has none; a QP "
+    "hierarchy's: the first call's, its repeats solve the same QPs again)",
     "iterations": "method iterations (NaN when the method does not count them)",
-    "repeats": "number of timed calls",
+    "repeats": "number of timed calls (fewer than asked when a call failed or timed out, or the calls took "
+    "REPEAT_BUDGET)",
     "qdd": "the applied command (list of n floats)",
 }
 
@@ -93,6 +111,10 @@ class MethodSpec:
 
     def __call__(self, problem: Problem) -> Solution:
         return solve(problem, self.method, **self.options)
+
+
+#: The reference as a spec.
+REFERENCE = MethodSpec("reference", REFERENCE_METHOD, REFERENCE_OPTIONS)
 
 
 def default_specs(names: Iterable[str] | None = None) -> list[MethodSpec]:
@@ -140,34 +162,46 @@ def comparable_with_reference(solution: Solution, reference: Solution) -> bool:
     return solution.status not in ("failed", "timeout", "clipped") and reference.status not in ("failed", "timeout")
 
 
-def timed_solve(spec: MethodSpec, problem: Problem, repeats: int) -> tuple[Solution, float, float]:
-    """Solve once for the result, ``repeats`` calls in all; median solve and build times."""
+def timed_solve(spec: MethodSpec, problem: Problem, repeats: int) -> tuple[Solution, float, float, int]:
+    """Solve once for the result, ``repeats`` calls in all; median solve and build times and
+    the number of calls. A call that failed or timed out is not repeated (its time is its
+    time limit), nor one once the calls so far took :data:`~sns_vs_qp.tolerances.REPEAT_BUDGET`
+    (a solve that slow is timed well enough by fewer calls). The repeats of a QP hierarchy
+    ask its backend the level QPs of the first call again (``qp_hierarchy.solve_again``:
+    the same QPs, not built again; their build time is the first call's)."""
     solution = _run(spec, problem)
     times = [solution.solve_time]
     builds = [solution.extras.get("build_time", np.nan)]
     for _ in range(repeats - 1):
-        if solution.status == "failed":
+        if solution.status in ("failed", "timeout") or sum(times) >= REPEAT_BUDGET:
             break
-        again = _run(spec, problem)
-        times.append(again.solve_time)
-        builds.append(again.extras.get("build_time", np.nan))
-    return solution, statistics.median(times), statistics.median(builds)
+        seconds = solve_again(solution)  # a QP hierarchy: its level QPs again, not rebuilt
+        if seconds is None:
+            again = _run(spec, problem)
+            seconds = again.solve_time
+            builds.append(again.extras.get("build_time", np.nan))
+        times.append(seconds)
+    return solution, statistics.median(times), statistics.median(builds), len(times)
 
 
 def problem_rows(
-    set_name: str, problem_id: int, problem: Problem, specs: list[MethodSpec], repeats: int
+    set_name: str, problem_id: int, problem: Problem, specs: list[MethodSpec], repeats: int,
+    reference_spec: MethodSpec = REFERENCE,
 ) -> list[dict]:
     """Every method on one problem: the tidy rows of :data:`COLUMNS`."""
-    reference = _run(MethodSpec("reference", REFERENCE_METHOD, REFERENCE_OPTIONS), problem)
+    reference = _run(reference_spec, problem)
     ref_errors = [task_error(t, reference.qdd) for t in problem.tasks]
     compared = np.arange(comparable_levels(problem))
     rows = []
     for spec in specs:
-        sol, solve_time, build_time = timed_solve(spec, problem, repeats)
+        sol, solve_time, build_time, calls = timed_solve(spec, problem, repeats)
         errors = [task_error(t, sol.qdd) for t in problem.tasks]
-        # error of level k when the stack ends at k (the last level: the full stack itself)
-        alone = [task_error(problem.tasks[k], _run(spec, _truncated(problem, k + 1)).qdd)
-                 for k in range(problem.levels - 1)] + errors[-1:]
+        # error of level k when the stack ends at k (the last level: the full stack itself),
+        # from the method's own command after level k where it reports one, else solved again
+        cut = sol.extras.get("level_qdd")
+        if cut is None:
+            cut = [_run(spec, _truncated(problem, k + 1)).qdd for k in range(problem.levels - 1)]
+        alone = [task_error(problem.tasks[k], cut[k]) for k in range(problem.levels - 1)] + errors[-1:]
         sizes = [np.linalg.norm(t.xdd) + np.linalg.norm(t.drift) for t in problem.tasks]
         if comparable_with_reference(sol, reference):
             lex_gap, lex_level = lexicographic_gap(sol.scales[compared], reference.scales[compared])
@@ -191,7 +225,7 @@ def problem_rows(
             "solve_time": solve_time,
             "build_time": build_time,
             "iterations": np.nan if sol.iterations is None else float(sol.iterations),
-            "repeats": repeats,
+            "repeats": calls,
             "qdd": sol.qdd.tolist(),
         }
         for k, task in enumerate(problem.tasks):
@@ -213,12 +247,50 @@ def problem_rows(
     return rows
 
 
-def solve_chunk(set_name: str, items: list[tuple[int, Problem]], specs: list[MethodSpec], repeats: int) -> list[dict]:
-    """The rows of a chunk of problems (the unit of work of every executor)."""
+def solve_chunk(set_name: str, items: list[tuple[int, Problem]], specs: list[MethodSpec], repeats: int,
+                qp_watchdog: bool = True) -> list[dict]:
+    """The rows of a chunk of problems, in this process; every QP (the reference's too) in
+    the watchdog's worker, or here when not ``qp_watchdog``."""
+    reference = REFERENCE
+    if not qp_watchdog:
+        specs, (reference,) = in_process(specs), in_process([REFERENCE])
     rows = []
     for problem_id, problem in items:
-        rows += problem_rows(set_name, problem_id, problem, specs, repeats)
+        rows += problem_rows(set_name, problem_id, problem, specs, repeats, reference)
     return rows
+
+
+#: How a chunk is protected from a backend that crashes or hangs (module docstring).
+ISOLATIONS = ("chunk", "qp")
+
+_CHUNK_WORKER = Watchdog()
+atexit.register(_CHUNK_WORKER.close)
+
+
+def in_process(specs: list[MethodSpec]) -> list[MethodSpec]:
+    """``specs`` with their QP backends solved in the calling process (``watchdog=False``)
+    where the backend is ``bounded`` (``qp_backends.Backend``); proxqp keeps the watchdog."""
+    def local(spec: MethodSpec) -> MethodSpec:
+        options = method_options(spec.method)
+        backend = spec.options.get("backend", options.get("backend"))  # None: daqp-hier, DAQP itself
+        if "watchdog" not in options or "watchdog" in spec.options or (backend and not BACKENDS[backend].bounded):
+            return spec
+        return MethodSpec(spec.label, spec.method, {**spec.options, "watchdog": False})
+
+    return [local(spec) for spec in specs]
+
+
+def isolated_chunk(set_name: str, items: list[tuple[int, Problem]], specs: list[MethodSpec], repeats: int,
+                   isolation: str = "chunk") -> list[dict]:
+    """The rows of a chunk (the unit of work of every executor), isolated as ``isolation`` says."""
+    if isolation == "chunk":
+        try:
+            return _CHUNK_WORKER.run(solve_chunk, (set_name, items, specs, repeats, False),
+                                     CHUNK_TIME_LIMIT * len(items))
+        except WorkerLost as lost:
+            warnings.warn(f"{set_name} problems {items[0][0]}-{items[-1][0]}: chunk worker {lost}; "
+                          "solving the chunk again with every QP in the watchdog", RuntimeWarning, stacklevel=2)
+    return solve_chunk(set_name, items, specs, repeats)
 
 
 def to_frame(rows: list[dict]) -> pd.DataFrame:
@@ -268,22 +340,22 @@ def _chunks(sets: list[ProblemSet], done: set, size: int) -> Iterator[tuple[str,
             yield problem_set.name, todo[start : start + size]
 
 
-Executor = Callable[[list[tuple[str, list[tuple[int, Problem]]]], list[MethodSpec], int], Iterator[list[dict]]]
+Executor = Callable[[list[tuple[str, list[tuple[int, Problem]]]], list[MethodSpec], int, str], Iterator[list[dict]]]
 
 
-def sequential(chunks, specs, repeats):
-    """Chunks one after the other in this process."""
+def sequential(chunks, specs, repeats, isolation="chunk"):
+    """Chunks one after the other from this process."""
     for set_name, items in chunks:
-        yield solve_chunk(set_name, items, specs, repeats)
+        yield isolated_chunk(set_name, items, specs, repeats, isolation)
 
 
 def with_joblib(jobs: int) -> Executor:
     """Chunks on ``jobs`` local processes (joblib), yielded as they finish."""
     from joblib import Parallel, delayed
 
-    def run(chunks, specs, repeats):
+    def run(chunks, specs, repeats, isolation="chunk"):
         parallel = Parallel(n_jobs=jobs, return_as="generator_unordered")
-        yield from parallel(delayed(solve_chunk)(name, items, specs, repeats) for name, items in chunks)
+        yield from parallel(delayed(isolated_chunk)(name, items, specs, repeats, isolation) for name, items in chunks)
 
     return run
 
@@ -292,9 +364,10 @@ def with_dask(address) -> Executor:
     """Chunks on a Dask cluster (``address`` of its scheduler, or a ``distributed.Client``)."""
     from dask.distributed import Client, as_completed
 
-    def run(chunks, specs, repeats):
+    def run(chunks, specs, repeats, isolation="chunk"):
         client = address if isinstance(address, Client) else Client(address)
-        futures = [client.submit(solve_chunk, name, items, specs, repeats, pure=False) for name, items in chunks]
+        futures = [client.submit(isolated_chunk, name, items, specs, repeats, isolation, pure=False)
+                   for name, items in chunks]
         for future in as_completed(futures):
             yield future.result()
 
@@ -310,8 +383,11 @@ def run_benchmark(
     resume: bool = False,
     chunk_size: int = 25,
     progress: bool = True,
+    isolation: str = "chunk",
 ) -> pd.DataFrame:
     """Run ``specs`` on every problem of ``sets``; rows stored in ``folder`` as they come.
+
+    ``isolation`` is one of :data:`ISOLATIONS` (module docstring).
 
     Returns the full results (previous chunks included when ``resume``). On
     KeyboardInterrupt the chunks finished so far are kept and gathered into
@@ -321,6 +397,8 @@ def run_benchmark(
 
     if repeats < 1:
         raise ValueError(f"repeats must be >= 1, got {repeats}")
+    if isolation not in ISOLATIONS:
+        raise ValueError(f"isolation must be one of {', '.join(ISOLATIONS)}, got {isolation!r}")
     store = ChunkStore(folder)
     if not resume:
         for old in store.parts.glob("part-*"):
@@ -330,7 +408,7 @@ def run_benchmark(
     total = sum(len(items) for _, items in chunks)
     with tqdm(total=total, disable=not progress, unit="problem", desc="benchmark", mininterval=1.0) as bar:
         try:
-            for rows in executor(chunks, specs, repeats):
+            for rows in executor(chunks, specs, repeats, isolation):
                 store.write(rows)
                 bar.update(len({(r["set"], r["problem_id"]) for r in rows}))
         finally:

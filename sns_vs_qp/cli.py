@@ -18,7 +18,7 @@ from .metrics import bound_violation, task_errors
 from .problem import load_problem
 from .problem_sets import SET_NAMES, load_set, make_set, save_set
 from .report import build_report
-from .run import DEFAULT_SETS, RunSettings, main_run
+from .run import DEFAULT_JOBS, DEFAULT_SETS, RunSettings, main_run
 from .scenarios import SCENARIOS, SETTINGS, TABLE_I_COLUMNS
 from .simulation import TORQUE_BOXES, run_scenario
 
@@ -196,7 +196,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--methods", action="append", choices=methods(), help="method to run (repeatable); default: all")
     p.add_argument("--count", type=int, help="problems per generated set (default 1000, --quick 60)")
     p.add_argument("--repeats", type=int, help="timed calls per problem and method (default 5, --quick 3)")
-    p.add_argument("--jobs", type=int, default=1, help="local processes (joblib); timings get noisier")
+    p.add_argument("--jobs", type=int, default=DEFAULT_JOBS,
+                   help=f"local processes (joblib; default {DEFAULT_JOBS}, one per core); 1: quieter timings")
     p.add_argument("--dask", metavar="ADDRESS", help="run on the Dask scheduler at ADDRESS")
     p.add_argument("--resume", action="store_true", help="go on with the interrupted run in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

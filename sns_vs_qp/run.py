@@ -20,6 +20,8 @@ QUICK_COUNT = 60
 SEED = 0
 #: Sets of the default run.
 DEFAULT_SETS = ("paper-4r", "random", "lwr")
+#: Local processes of the default run: one per core.
+DEFAULT_JOBS = os.cpu_count() or 1
 
 
 @dataclass
@@ -31,7 +33,7 @@ class RunSettings:
     sets: tuple[str, ...] = DEFAULT_SETS
     methods: tuple[str, ...] | None = None
     repeats: int | None = None
-    jobs: int = 1
+    jobs: int = DEFAULT_JOBS
     dask: str | None = None
     resume: bool = False
     count: int | None = None

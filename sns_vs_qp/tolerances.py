@@ -64,11 +64,25 @@ def box_slack(bound):
 #: and duality gap (qpbenchmark's "high accuracy" mapping), relative tolerances 0.
 QP_EPS_ABS = 1e-9
 
-#: Wall-clock limit of one backend solve [s]. Passed as the backend's own time-limit option
-#: where it has one; the watchdog process kills a solve that overruns it by more than
-#: QP_WATCHDOG_GRACE, and the level becomes status "timeout".
-QP_TIME_LIMIT = 1.0
-QP_WATCHDOG_GRACE = 1.0
+#: Wall-clock limit of one backend solve [s]: 100 times the period of a 1 kHz loop (a
+#: level QP slower than that is of no use there; the solved level QPs of the random and
+#: LWR sets take under 0.25 s with proxqp, the slowest backend, and under 1 ms at the
+#: median). Passed as the backend's own time-limit option where it has one; the watchdog
+#: process kills a solve that overruns it by more than QP_WATCHDOG_GRACE (at the limit for
+#: a backend without one), and the level becomes status "timeout".
+QP_TIME_LIMIT = 0.1
+QP_WATCHDOG_GRACE = 0.5
+
+#: Time a chunk of the benchmark runner may take per problem [s] before its worker is
+#: killed and the chunk solved again with every QP in the watchdog (benchmark.py); a
+#: problem takes ~0.1 s, one whose every QP runs to QP_TIME_LIMIT far more than this.
+CHUNK_TIME_LIMIT = 10.0
+
+#: The benchmark runner's timing repeats of a method on a problem stop once their solve
+#: times add up to this [s]: a 10 ms solve is far from a 1 kHz loop and is timed well
+#: enough by one call, and the slow tails of some backends would otherwise cost the run
+#: minutes (benchmark.timed_solve).
+REPEAT_BUDGET = 0.01
 
 #: Longest wait [s] for the watchdog's worker process to start (a fresh interpreter that
 #: imports numpy, scipy, qpsolvers and the backends).

@@ -18,6 +18,7 @@ from sns_vs_qp import MethodError, solve
 from sns_vs_qp.methods.qp_backends import (
     BACKENDS,
     LevelQP,
+    Watchdog,
     check_backend,
     guarded_call,
     installed_backends,
@@ -98,6 +99,18 @@ def test_a_hung_call_is_killed_and_the_next_one_runs():
     assert result.status == "timeout" and "killed by the watchdog" in result.raw_status
     assert waited < 0.05 + QP_WATCHDOG_GRACE + 5.0
     assert solve_level_qp(_qp(1.0), "quadprog").status == "optimal"
+
+
+def test_after_a_loss_a_spare_worker_takes_the_next_call():
+    watchdog = Watchdog()
+    try:
+        assert watchdog.call(time.sleep, (60.0,), 0.05).status == "timeout"
+        spare = watchdog._spare
+        assert spare is not None  # started at the loss, while the caller goes on
+        assert watchdog.run(os.getpid, (), 30.0) == spare.process.pid
+        assert watchdog._spare is not None and watchdog._spare is not spare  # and replaced
+    finally:
+        watchdog.close()
 
 
 def test_a_crash_in_the_worker_is_a_failed_solve_and_the_next_one_runs():

@@ -20,12 +20,13 @@ that knows the backends:
 The time limit has two layers. A backend with a time-limit option gets
 :data:`~sns_vs_qp.tolerances.QP_TIME_LIMIT` through it. And, unless ``watchdog=False``,
 every solve runs in a worker process that is killed when it overruns the limit by
-:data:`~sns_vs_qp.tolerances.QP_WATCHDOG_GRACE` (a C loop that never returns cannot be
-stopped from inside the process; a killed worker is replaced at the next call): the
-level is then ``timeout`` and the caller goes on; a crash in a backend kills only the
-worker and is a ``failed`` level. The backends' own clocks run inside the worker, so the
-times reported are the same with and without the watchdog; the transfer to the worker
-(about 0.3 ms) is wall-clock time outside ``solve_time``. The worker is a fresh
+:data:`~sns_vs_qp.tolerances.QP_WATCHDOG_GRACE` (the time to stop at its own limit), or
+at the limit itself for a backend without one (proxqp: the watchdog is its time limit);
+a C loop that never returns cannot be stopped from inside the process. The level is then
+``timeout`` and the caller goes on, on a spare worker; a crash in a backend kills only
+the worker and is a ``failed`` level. The backends' own clocks run inside the worker, so
+the times reported are the same with and without the watchdog; the transfer to the
+worker (about 0.5 ms a solve) is wall-clock time outside ``solve_time``. The worker is a fresh
 interpreter talking over two pipes (POSIX), so it also runs under daemonic processes
 (Dask, multiprocessing pools) and never re-imports the caller's script.
 """
@@ -65,6 +66,10 @@ class Backend:
     warm_start : True when qpsolvers passes it a primal initial guess.
     raw_status : reads the backend's own status from a ``qpsolvers.Solution``.
     infeasible : the raw statuses that mean "primal infeasible".
+    bounded : a solve in the caller's process always ends within about the time limit
+        (its own time limit, or an algorithm whose iterations are few and bounded), so the
+        benchmark runner may solve it there (``watchdog=False``); proxqp is not: it has no
+        time limit, and its 10,000 iterations have taken 30 s on a level QP.
     fixed : other options passed on every call (not accuracy).
     """
 
@@ -75,6 +80,7 @@ class Backend:
     warm_start: bool
     raw_status: Callable[[qpsolvers.Solution], str]
     infeasible: frozenset
+    bounded: bool = True
     fixed: dict = field(default_factory=dict)
 
 
@@ -105,6 +111,7 @@ BACKENDS: dict[str, Backend] = {
             accuracy=_RESIDUALS_AND_GAP,
             sparse=False, time_limit_option=None, warm_start=True, raw_status=_info_status,
             infeasible=frozenset({"PROXQP_PRIMAL_INFEASIBLE"}),
+            bounded=False,
         ),
         Backend(
             "osqp",
@@ -183,11 +190,25 @@ class LevelQP:
     infeasible: bool = False
 
     def to_qpsolvers(self, sparse: bool) -> qpsolvers.Problem:
-        """The qpsolvers problem, with CSC matrices when ``sparse``."""
-        P, A, G = self.P, self.A, self.G
-        if sparse:
-            P, A, G = (None if M is None else spa.csc_matrix(M) for M in (P, A, G))
-        return qpsolvers.Problem(P, self.q, G, self.h, A, self.b, self.lb, self.ub)
+        """The qpsolvers problem, with CSC matrices when ``sparse``.
+
+        The sparse backends (OSQP, Clarabel) take no box: the box is stacked under ``G``
+        here, densely, as the rows ``-x <= -lb``, ``x <= ub`` that qpsolvers would add in
+        sparse form at several times the cost; their ``z`` then ends with the multipliers
+        of those rows (:func:`run_backend` keeps G's).
+        """
+        if not sparse:
+            return qpsolvers.Problem(self.P, self.q, self.G, self.h, self.A, self.b, self.lb, self.ub)
+        eye = np.eye(self.q.size)
+        G = np.vstack([M for M in (self.G, -eye, eye) if M is not None])
+        h = np.concatenate([v for v in (self.h, -self.lb, self.ub) if v is not None])
+        P, A = (None if M is None else spa.csc_matrix(M) for M in (self.P, self.A))
+        return qpsolvers.Problem(P, self.q, spa.csc_matrix(G), h, A, self.b)
+
+    @property
+    def inequalities(self) -> int:
+        """Number of rows of ``G``."""
+        return 0 if self.G is None else self.G.shape[0]
 
 
 @dataclass
@@ -254,7 +275,7 @@ def run_backend(name: str, qp: LevelQP, time_limit: float, initvals: np.ndarray 
         status=status,
         x=solution.x if status == "optimal" else None,
         y=solution.y,
-        z=solution.z,
+        z=solution.z if not backend.sparse or solution.z is None else solution.z[: qp.inequalities],
         solve_time=solve_time,
         build_time=build_time,
         raw_status=raw,
@@ -289,72 +310,124 @@ def serve() -> None:
 WORKER_COMMAND = "from sns_vs_qp.methods.qp_backends import serve; serve()"
 
 
-class Watchdog:
-    """One worker process that runs backend solves and is killed when one overruns.
+class WorkerLost(Exception):
+    """The watchdog's worker did not answer: it overran its deadline (``timed_out``) or died."""
 
-    ``call(func, args, deadline)`` returns ``func(*args)`` (``func`` must be importable by
-    name and return a :class:`BackendResult` without raising, as :func:`run_backend`), or
-    a ``timeout`` / ``failed`` result when the worker did not answer within ``deadline``
-    seconds or died (a crash in a backend). The worker is then killed, as it is when the
-    caller is interrupted mid-call (its answer would come late); the next call starts
-    another. It imports this package from the caller's ``sys.path``.
-    """
+    def __init__(self, message: str, timed_out: bool):
+        super().__init__(message)
+        self.timed_out = timed_out
 
-    def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._process = None
-        self._send = self._recv = None
 
-    def _start(self) -> None:
-        if os.name != "posix":
-            raise MethodError("the QP watchdog needs a POSIX system; pass watchdog=False to solve in this process")
+@dataclass
+class _Worker:
+    """One worker process and the two ends of its pipes."""
+
+    process: subprocess.Popen
+    send: Connection
+    recv: Connection
+    ready: bool = False
+
+    @classmethod
+    def spawn(cls) -> _Worker:
+        """Start a worker; it says "ready" once it has imported the backends."""
         request_r, request_w = os.pipe()
         answer_r, answer_w = os.pipe()
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
         process = subprocess.Popen([sys.executable, "-c", WORKER_COMMAND], stdin=request_r, stdout=answer_w, env=env)
         os.close(request_r)
         os.close(answer_w)
-        self._process = process
-        self._send, self._recv = Connection(request_w, readable=False), Connection(answer_r, writable=False)
-        if not (self._recv.poll(QP_WORKER_STARTUP_LIMIT) and _received(self._recv) == "ready"):
-            self._stop()
-            raise MethodError(f"the QP watchdog's worker did not start: {sys.executable} -c {WORKER_COMMAND!r}")
+        return cls(process, Connection(request_w, readable=False), Connection(answer_r, writable=False))
 
-    def _stop(self) -> None:
-        self._process.kill()
-        self._process.wait()
-        self._send.close()
-        self._recv.close()
-        self._process = self._send = self._recv = None
+    def wait_ready(self) -> None:
+        if not self.ready:
+            if not (self.recv.poll(QP_WORKER_STARTUP_LIMIT) and _received(self.recv) == "ready"):
+                self.kill()
+                raise MethodError(f"the QP watchdog's worker did not start: {sys.executable} -c {WORKER_COMMAND!r}")
+            self.ready = True
+
+    def kill(self) -> None:
+        self.process.kill()
+        self.process.wait()
+        self.send.close()
+        self.recv.close()
+
+
+class Watchdog:
+    """One worker process that runs calls and is killed when one overruns.
+
+    ``run(func, args, deadline)`` returns ``func(*args)`` (``func`` importable by name,
+    its arguments and answer picklable) or raises :class:`WorkerLost` when the worker did
+    not answer within ``deadline`` seconds or died (a crash in a backend). The worker is
+    then killed, as it is when the caller is interrupted mid-call (its answer would come
+    late), and the next call goes to a spare: after the first loss one more worker is
+    kept started, so that a loss never waits for a new interpreter to import the backends
+    (about a second). ``call`` is ``run`` for backend solves: a lost worker is a
+    ``timeout`` or ``failed`` :class:`BackendResult`. Workers import this package from the
+    caller's ``sys.path``.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._worker: _Worker | None = None
+        self._spare: _Worker | None = None
+        self._keep_spare = False
+
+    def _active(self) -> _Worker:
+        if self._worker is not None and self._worker.process.poll() is not None:
+            self._lose()
+        if self._worker is None:
+            if os.name != "posix":
+                raise MethodError("the QP watchdog needs a POSIX system; pass watchdog=False to solve in this process")
+            self._worker, self._spare = self._spare or _Worker.spawn(), None
+            if self._keep_spare:
+                self._spare = _Worker.spawn()
+        self._worker.wait_ready()
+        return self._worker
+
+    def _lose(self) -> None:
+        """Kill the active worker; from now on keep a spare started."""
+        self._worker.kill()
+        self._worker = None
+        self._keep_spare = True
+        if self._spare is None:
+            self._spare = _Worker.spawn()
 
     def close(self) -> None:
-        """Stop the worker, if any (at exit: it would outlive the caller's last solve)."""
+        """Stop the workers, if any (at exit: they would outlive the caller's last solve)."""
         with self._lock:
-            if self._process is not None:
-                self._stop()
+            for worker in (self._worker, self._spare):
+                if worker is not None:
+                    worker.kill()
+            self._worker = self._spare = None
 
-    def call(self, func: Callable, args: tuple, deadline: float) -> BackendResult:
+    def run(self, func: Callable, args: tuple, deadline: float):
         with self._lock:
-            if self._process is not None and self._process.poll() is not None:
-                self._stop()
-            if self._process is None:
-                self._start()
+            worker = self._active()
             try:
-                self._send.send((func, args))
-                if not self._recv.poll(deadline):
-                    self._stop()
-                    return BackendResult(status="timeout", solve_time=deadline,
-                                         raw_status=f"killed by the watchdog after {deadline:g} s")
-                answer = _received(self._recv)
+                worker.send.send((func, args))
+                if not worker.recv.poll(deadline):
+                    self._lose()
+                    raise WorkerLost(f"killed by the watchdog after {deadline:g} s", timed_out=True)
+                answer = _received(worker.recv)
             except BrokenPipeError:
                 answer = None
+            except WorkerLost:
+                raise
             except BaseException:
-                self._stop()
+                self._lose()
                 raise
             if answer is None:
-                self._stop()
-                return BackendResult(status="failed", raw_status="the worker process died in the backend")
+                self._lose()
+                raise WorkerLost("the worker process died", timed_out=False)
             return answer
+
+    def call(self, func: Callable, args: tuple, deadline: float) -> BackendResult:
+        try:
+            return self.run(func, args, deadline)
+        except WorkerLost as lost:
+            if lost.timed_out:
+                return BackendResult(status="timeout", solve_time=deadline, raw_status=str(lost))
+            return BackendResult(status="failed", raw_status=f"{lost} in the backend")
 
 
 def _received(conn):
@@ -369,11 +442,13 @@ _WATCHDOG = Watchdog()
 atexit.register(_WATCHDOG.close)
 
 
-def guarded_call(func: Callable[..., BackendResult], args: tuple, time_limit: float, watchdog: bool) -> BackendResult:
+def guarded_call(
+    func: Callable[..., BackendResult], args: tuple, time_limit: float, watchdog: bool, grace: float = QP_WATCHDOG_GRACE
+) -> BackendResult:
     """``func(*args)`` under the time limit: in the watchdog's worker, killed after
-    ``time_limit + QP_WATCHDOG_GRACE`` seconds, or here when ``watchdog`` is False.
-    Re-issues the warnings the call handed back."""
-    result = _WATCHDOG.call(func, args, time_limit + QP_WATCHDOG_GRACE) if watchdog else func(*args)
+    ``time_limit + grace`` seconds (the grace lets a backend stop at its own time limit),
+    or here when ``watchdog`` is False. Re-issues the warnings the call handed back."""
+    result = _WATCHDOG.call(func, args, time_limit + grace) if watchdog else func(*args)
     for category, message in result.warnings:
         warnings.warn(message, category, stacklevel=3)
     return result
@@ -391,4 +466,5 @@ def solve_level_qp(
     that take one."""
     if qp.infeasible:
         return BackendResult(status="infeasible", raw_status="presolve: inconsistent equality rows")
-    return guarded_call(run_backend, (backend, qp, time_limit, initvals), time_limit, watchdog)
+    grace = QP_WATCHDOG_GRACE if BACKENDS[backend].time_limit_option else 0.0  # else the watchdog is its limit
+    return guarded_call(run_backend, (backend, qp, time_limit, initvals), time_limit, watchdog, grace)

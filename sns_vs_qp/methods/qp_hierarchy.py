@@ -180,17 +180,20 @@ def solve_hierarchy(
     command by :func:`fitted_scale` (what is executed, the levels below included); a level
     not solved has scale 0. ``Solution.solve_time`` is the sum of the backends'
     own times, ``extras["build_time"]`` the sum of the time spent building their matrices;
-    the status is :func:`snapped_status`.
+    the status is :func:`snapped_status`. ``extras["level_qdd"][k]`` is the command after
+    level k, the answer to the stack cut after k (the levels below never change it).
     """
     frozen = Frozen(problem.n)
     qdd = np.clip(np.zeros(problem.n), problem.lower, problem.upper)
     solved = np.zeros(problem.levels, dtype=bool)
     levels, solve_time, build_time = [], 0.0, 0.0
+    level_qdd = np.empty((problem.levels, problem.n))
     for k, task in enumerate(problem.tasks):
         outcome = solve_level(k, task, frozen)
         if outcome.status == "optimal":
             qdd, solved[k] = outcome.qdd, True
             frozen.add(task.J, outcome.target, freezing.half_width(outcome.target))
+        level_qdd[k] = qdd
         solve_time += outcome.solve_time
         build_time += outcome.build_time
         levels.append({"status": outcome.status, **outcome.info})
@@ -205,6 +208,7 @@ def solve_hierarchy(
             **extras,
             "build_time": build_time,
             "levels": levels,
+            "level_qdd": level_qdd,
             "freeze": {"mode": freezing.mode, "width": freezing.width, "half_widths": list(frozen.width)},
         },
     )
@@ -253,10 +257,12 @@ def solve_one_qp_per_level(
     watchdog: bool,
     method: str,
 ) -> Solution:
-    """The hierarchy where each level is one QP of ``form``, solved by ``backend``."""
+    """The hierarchy where each level is one QP of ``form``, solved by ``backend``.
+    ``extras["resolve"]`` holds what :func:`solve_again` needs."""
     spec = check_backend(backend)
     check_time_limit(time_limit)
     previous = previous_solution(problem, warm_start)
+    asked = []
 
     def solve_level(k: int, task: Task, frozen: Frozen) -> LevelOutcome:
         with Stopwatch() as sw:
@@ -264,6 +270,7 @@ def solve_one_qp_per_level(
             guess = None
             if previous is not None and spec.warm_start:
                 guess = form.guess(task, previous.qdd, previous.scales[k])
+        asked.append((qp, guess))
         result = solve_level_qp(qp, backend, time_limit, guess, watchdog)
         outcome = LevelOutcome(result.status, solve_time=result.solve_time, build_time=sw.seconds + result.build_time,
                                info=level_info(result, backend))
@@ -271,5 +278,17 @@ def solve_one_qp_per_level(
             outcome.qdd, outcome.target = result.x[: problem.n], form.target(task, result.x)
         return outcome
 
-    extras = {"backend": backend, "warm_start": previous is not None and spec.warm_start}
+    extras = {"backend": backend, "warm_start": previous is not None and spec.warm_start,
+              "resolve": (backend, time_limit, watchdog, asked)}
     return solve_hierarchy(problem, solve_level, freezing, method, extras)
+
+
+def solve_again(solution: Solution) -> float | None:
+    """The solve time of the level QPs of ``solution`` asked again of the same backend
+    (:func:`solve_one_qp_per_level`'s ``extras["resolve"]``): the ``solve_time`` a new call
+    of the method would report, for it builds the same QPs, without building them again
+    (the benchmark's timing repeats). None for a solution of another kind."""
+    if "resolve" not in solution.extras:
+        return None
+    backend, time_limit, watchdog, asked = solution.extras["resolve"]
+    return sum(solve_level_qp(qp, backend, time_limit, guess, watchdog).solve_time for qp, guess in asked)

@@ -45,7 +45,7 @@ LEXLS_FORM = LevelForm(
 @register("qp-lexls")
 def solve_qp_lexls(
     problem: Problem,
-    backend: str = "proxqp",
+    backend: str = "quadprog",
     freeze: str = "equality",
     freeze_width: float = QP_FREEZE_WIDTH,
     time_limit: float = QP_TIME_LIMIT,
@@ -56,7 +56,9 @@ def solve_qp_lexls(
 
     Parameters
     ----------
-    backend : one of :data:`~sns_vs_qp.methods.qp_backends.BACKENDS` (qpsolvers name).
+    backend : one of :data:`~sns_vs_qp.methods.qp_backends.BACKENDS` (qpsolvers name); by
+        default quadprog, an exact active set (bounded, deterministic, and the answers of
+        ``daqp-hier`` level by level, which proxqp's are not always).
     freeze : ``"equality"`` or ``"inequality"`` (two-sided, relative half-width ``freeze_width``).
     time_limit : seconds per backend solve; a solve that runs over is a ``timeout`` level.
     warm_start : a previous :class:`Solution` of a problem of the same shape.

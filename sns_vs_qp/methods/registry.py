@@ -37,15 +37,15 @@ def methods() -> list[str]:
     return list(_REGISTRY)
 
 
-def method_options(name: str) -> list[str]:
-    """The keyword options method ``name`` accepts."""
-    return list(_options(_get(name)))
+def method_options(name: str) -> dict:
+    """The keyword options method ``name`` accepts, with their defaults (in order)."""
+    return dict(_options(_get(name)))
 
 
 @functools.cache
-def _options(func: MethodFunction) -> tuple[str, ...]:
-    """The keyword parameters of ``func`` after the problem (read once per function)."""
-    return tuple(p.name for p in list(inspect.signature(func).parameters.values())[1:])
+def _options(func: MethodFunction) -> tuple[tuple[str, object], ...]:
+    """The keyword parameters of ``func`` after the problem and their defaults (read once per function)."""
+    return tuple((p.name, p.default) for p in list(inspect.signature(func).parameters.values())[1:])
 
 
 def _get(name: str) -> MethodFunction:
