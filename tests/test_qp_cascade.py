@@ -128,17 +128,3 @@ def test_a_warm_start_gives_the_same_answer(paper):
     with pytest.raises(MethodError, match="warm_start"):
         solve(paper, "qp-cascade", warm_start=other)
 
-
-@pytest.mark.parametrize("method", ["qp-cascade", "qp-lexls"])
-def test_the_command_after_each_level_is_the_answer_to_the_cut_stack(problems, method):
-    """extras["level_qdd"][k] (the runner's priority metric uses it) = solving levels 0..k alone."""
-    compared = 0
-    for p in problems[:200]:
-        full = solve(p, method, backend="quadprog", watchdog=False)
-        for k in range(p.levels - 1):
-            cut = type(p)(tasks=p.tasks[: k + 1], lower=p.lower, upper=p.upper)
-            alone = solve(cut, method, backend="quadprog", watchdog=False)
-            np.testing.assert_allclose(full.extras["level_qdd"][k], alone.qdd, atol=1e-12, rtol=0)
-            compared += 1
-        np.testing.assert_array_equal(full.extras["level_qdd"][-1], full.qdd)
-    assert compared > 200

@@ -169,12 +169,15 @@ def sns_configuration_space_level(
     return b + scale * a, scale
 
 
-def sns_solve(problem: Problem) -> tuple[np.ndarray, np.ndarray, int]:
-    """Algorithm 3 over the whole stack: returns ``(qdd_SNS, scales, iterations)``."""
+def sns_solve(problem: Problem) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+    """Algorithm 3 over the whole stack: returns ``(qdd_SNS, scales, iterations, level_qdd)``,
+    ``level_qdd[k]`` the command after task k, the answer to the stack cut after k (the
+    loop over tasks never goes back)."""
     n, lower, upper = problem.n, problem.lower, problem.upper
     P = np.eye(n)
     qdd = np.zeros(n)
     scales = np.zeros(problem.levels)
+    level_qdd = np.empty((problem.levels, n))
     iterations = 0
     for k, task in enumerate(problem.tasks):
         fallback = np.clip(qdd, lower, upper) if k == 0 else qdd
@@ -185,16 +188,17 @@ def sns_solve(problem: Problem) -> tuple[np.ndarray, np.ndarray, int]:
             qdd_k, scales[k], passes = sns_task_level(task, qdd, P, lower, upper)
             iterations += passes
         qdd = qdd_k if scales[k] > 0.0 else fallback
+        level_qdd[k] = qdd
         JP = task.J @ P
         P = null_space_update(P, JP, pinv_rank(JP, np.linalg.norm(task.J, 2))[0])  # eq. (3)
-    return qdd, scales, iterations
+    return qdd, scales, iterations, level_qdd
 
 
 @register("sns")
 def solve_sns(problem: Problem) -> Solution:
     """Multi-task SNS (Algorithm 3 with Algorithms 1, 2 and 4), plain numpy."""
     with Stopwatch() as sw:
-        qdd, scales, iterations = sns_solve(problem)
+        qdd, scales, iterations, level_qdd = sns_solve(problem)
     return Solution(
         qdd=qdd,
         scales=scales,
@@ -202,4 +206,5 @@ def solve_sns(problem: Problem) -> Solution:
         method="sns",
         solve_time=sw.seconds,
         iterations=iterations,
+        extras={"level_qdd": level_qdd},
     )

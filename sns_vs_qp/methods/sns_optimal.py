@@ -133,14 +133,17 @@ def optimal_task_level(
     return best, s_star, passes, releases
 
 
-def sns_optimal_solve(problem: Problem, max_passes: int | None = None) -> tuple[np.ndarray, np.ndarray, int, int]:
+def sns_optimal_solve(
+    problem: Problem, max_passes: int | None = None
+) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
     """Algorithm 3 with the optimality check over the whole stack: returns ``(qdd, scales,
-    iterations, releases)``."""
+    iterations, releases, level_qdd)`` (``level_qdd`` as in :func:`~sns_vs_qp.methods.sns.sns_solve`)."""
     n, lower, upper = problem.n, problem.lower, problem.upper
     cap = 2 * (n + 1) if max_passes is None else max_passes
     P = np.eye(n)
     qdd = np.zeros(n)
     scales = np.zeros(problem.levels)
+    level_qdd = np.empty((problem.levels, n))
     iterations = releases = 0
     for k, task in enumerate(problem.tasks):
         if task.is_configuration_space:
@@ -156,7 +159,8 @@ def sns_optimal_solve(problem: Problem, max_passes: int | None = None) -> tuple[
             P = null_space_update(P, JP, pinv_rank(JP, np.linalg.norm(task.J, 2))[0])  # eq. (3)
         elif k == 0:
             qdd = np.clip(qdd, lower, upper)  # the point of the box nearest to 0
-    return qdd, scales, iterations, releases
+        level_qdd[k] = qdd
+    return qdd, scales, iterations, releases, level_qdd
 
 
 @register("sns-optimal")
@@ -169,7 +173,7 @@ def solve_sns_optimal(problem: Problem, max_passes: int | None = None) -> Soluti
     max_passes : cap on the passes of one task level; default ``2 (n + 1)``.
     """
     with Stopwatch() as sw:
-        qdd, scales, iterations, releases = sns_optimal_solve(problem, max_passes)
+        qdd, scales, iterations, releases, level_qdd = sns_optimal_solve(problem, max_passes)
     return Solution(
         qdd=qdd,
         scales=scales,
@@ -177,5 +181,5 @@ def solve_sns_optimal(problem: Problem, max_passes: int | None = None) -> Soluti
         method="sns-optimal",
         solve_time=sw.seconds,
         iterations=iterations,
-        extras={"releases": releases},
+        extras={"releases": releases, "level_qdd": level_qdd},
     )
