@@ -22,7 +22,7 @@ from . import summary
 from .benchmark import REFERENCE_METHOD, REFERENCE_OPTIONS
 from .problem_sets.paper_4r import PAPER_4R_ANSWERS
 from .shgeom import TIME_SHIFT
-from .tolerances import AGREE_TOL
+from .tolerances import AGREE_TOL, REPEAT_BUDGET
 
 #: Distributions whose versions the report header lists.
 VERSIONED = ("sns_vs_qp", "numpy", "scipy", "qpsolvers", "proxsuite", "osqp", "clarabel", "daqp",
@@ -180,6 +180,24 @@ def worst_cases(results: pd.DataFrame, folder: Path) -> str:
     return html_table(worst, escape=False, formatters=_rate_formats(worst))
 
 
+def optimal_shortfalls(results: pd.DataFrame) -> list[Section]:
+    """Where ``sns-optimal`` still falls short of the reference, and why (none when it did not run)."""
+    problems = results.loc[results["method"] == "sns-optimal", ["set", "problem_id"]].drop_duplicates()
+    if problems.empty:
+        return []
+    short = summary.shortfalls(results, "sns-optimal")
+    text = (
+        f"<p>{len(short)} of {len(problems)} problems end below the reference. <em>Not executed</em>: on "
+        "every pass the loop made, Algorithm 2 found no feasible scale (the lines through the commands of "
+        "the saturated sets it visited miss the box), so the level has no vertex to start the optimality "
+        "check from and scale 0; the reference finds a feasible scale on a saturated set the loop never "
+        "reaches. <em>Below</em>: the level stopped before its largest scale, by the loop's other exits: "
+        "its pass cap 2(n + 1), no critical joint left to saturate, or a vertex whose multipliers passed "
+        "the sign test within its tolerance.</p>"
+    )
+    return [Section("Where sns-optimal falls short of the reference", text + html_table(short))]
+
+
 def build_report(results_path: str | Path, out: str | Path | None = None, sections: list[Section] = ()) -> Path:
     """Write the HTML report of ``results_path`` (``run.json`` beside it is read when there)."""
     results_path = Path(results_path)
@@ -197,7 +215,7 @@ def build_report(results_path: str | Path, out: str | Path | None = None, sectio
     ratios = summary.speed_ratios(table)
     speed = [Section("Speed relative to sns-fast", html_table(ratios, float_format="{:.3g}".format))]
     speed = speed if len(ratios) else []
-    sections = speed + list(sections) + [Section(**s) for s in meta.get("sections", [])]
+    sections = speed + optimal_shortfalls(results) + list(sections) + [Section(**s) for s in meta.get("sections", [])]
     gaps = summary.scale_gap_summary(results)
     per_set = [
         (name, html_table(summary.method_summary(group), formatters=_rate_formats(table)))
@@ -213,6 +231,7 @@ def build_report(results_path: str | Path, out: str | Path | None = None, sectio
         reference=f"{REFERENCE_METHOD} {REFERENCE_OPTIONS}",
         agree_tol=AGREE_TOL,
         shift_us=TIME_SHIFT * 1e6,
+        repeat_budget_ms=f"{REPEAT_BUDGET * 1e3:g}",
         summary_table=Markup(html_table(table, formatters=_rate_formats(table))),
         per_set=[(n, Markup(t)) for n, t in per_set],
         gap_table=Markup(html_table(gaps, formatters=_rate_formats(gaps))),

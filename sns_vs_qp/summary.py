@@ -76,6 +76,26 @@ def disagreements(results: pd.DataFrame, limit: int = 20) -> pd.DataFrame:
     return bad.head(limit)[["set", "problem_id", "problem", "method", "status", "lex_gap", "lex_level"]]
 
 
+def shortfalls(results: pd.DataFrame, method: str = "sns-optimal") -> pd.DataFrame:
+    """The problems where ``method`` ends below the reference (lexicographic gap under
+    -AGREE_TOL): the deciding level, both scales there, the passes the method made, and
+    ``kind``: ``"not executed"`` (scale 0 where the reference executes the level) or
+    ``"below"`` (executed at a smaller scale)."""
+    problems = per_problem(results)
+    short = problems[(problems["method"] == method) & (problems["lex_gap"] < -AGREE_TOL)]
+    levels = results[results["method"] == method].set_index(["set", "problem_id", "level"])
+    at = levels.loc[list(zip(short["set"], short["problem_id"], short["lex_level"]))]
+    return pd.DataFrame({
+        "set": short["set"].to_numpy(),
+        "problem_id": short["problem_id"].to_numpy(),
+        "level": short["lex_level"].to_numpy(),
+        "scale": at["scale"].to_numpy(),
+        "reference_scale": at["reference_scale"].to_numpy(),
+        "passes": at["iterations"].to_numpy(),
+        "kind": np.where(at["scale"].to_numpy() == 0.0, "not executed", "below"),
+    })
+
+
 def speed_ratios(table: pd.DataFrame, baseline: str = "sns-fast") -> pd.DataFrame:
     """Median and p99 solve time of each method over ``baseline``'s, from :func:`method_summary`
     (empty when the baseline did not run). ``python -m sns_vs_qp bench`` measures the same

@@ -57,3 +57,21 @@ def test_shifted_geometric_mean():
     v = [1e-6, 1e-4]
     assert np.isclose(shifted_geometric_mean(v, shift=1e-5), np.sqrt(1.1e-5 * 1.1e-4) - 1e-5)
     assert np.isnan(shifted_geometric_mean([np.nan]))
+
+
+def test_shortfalls_name_the_deciding_level_and_its_kind():
+    import pandas as pd
+
+    from sns_vs_qp.summary import shortfalls
+
+    def rows(pid, scales, refs, lex_gap, lex_level):
+        return [{"set": "random", "problem_id": pid, "method": "sns-optimal", "level": k, "scale": s,
+                 "reference_scale": r, "lex_gap": lex_gap, "lex_level": lex_level, "iterations": 7.0,
+                 "status": "scaled", "priority_kept": True} for k, (s, r) in enumerate(zip(scales, refs))]
+
+    results = pd.DataFrame(rows(0, [1.0, 0.5], [1.0, 0.5], 0.0, -1) + rows(1, [0.0, 1.0], [0.4, 1.0], -0.4, 0)
+                           + rows(2, [1.0, 0.3], [1.0, 0.31], -0.01, 1) + rows(3, [0.9], [0.8], 0.1, 0))
+    short = shortfalls(results)
+    assert short["problem_id"].tolist() == [1, 2] and short["level"].tolist() == [0, 1]
+    assert short["kind"].tolist() == ["not executed", "below"]
+    np.testing.assert_allclose(short["reference_scale"], [0.4, 0.31])

@@ -10,8 +10,9 @@ import pytest
 
 from sns_vs_qp.benchmark import COLUMNS
 from sns_vs_qp.cli import main
+from sns_vs_qp.tolerances import AGREE_TOL
 
-METHODS = ["sns", "tp-clip", "tp-scaled", "qp-cascade"]
+METHODS = ["sns", "sns-optimal", "tp-clip", "tp-scaled", "qp-cascade"]
 
 
 class Tables(HTMLParser):
@@ -66,6 +67,9 @@ def test_report_parses_with_one_summary_row_per_method(quick_run):
     assert header[0] == "method"
     assert sorted(r[0] for r in rows) == sorted(frame["method"].unique())
     assert len(parser.images) >= 4 and all(src.startswith("data:image/svg+xml;base64,") for src in parser.images)
+    optimal = frame[(frame["method"] == "sns-optimal") & (frame["level"] == 0)]
+    short = int((optimal["lex_gap"] < -AGREE_TOL).sum())
+    assert f"{short} of {len(optimal)} problems end below the reference" in (quick_run / "report.html").read_text()
 
 
 def test_report_rebuilds_from_results(quick_run, capsys):
