@@ -632,7 +632,7 @@ def _small_machine_code():
         yield
         return
 
-    def small(tm, opt=2, loop_vectorize=False, slp_vectorize=False):
+    def small(tm, opt=2, *_, **__):  # numba 0.68: (tm, opt, loop_vectorize, slp_vectorize)
         options = llvm.create_pipeline_tuning_options()
         options.speed_level = opt
         options.loop_unrolling = options.loop_interleaving = False
