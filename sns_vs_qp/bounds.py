@@ -4,6 +4,7 @@ a velocity bound that keeps every state the box leads to viable in discrete time
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -22,6 +23,17 @@ def _vector(value, where: str, n: int | None = None) -> np.ndarray:
         raise ProblemError(f"{where}[{i}]: value {arr[i]} is not finite")
     arr.setflags(write=False)
     return arr
+
+
+def _floats(value, where: str, n: int) -> list[float]:
+    """The entries of ``value``, checked as :func:`_vector` checks them (its errors), as a
+    list of floats; cheaply for a float (n,) array, the closed loop's case (its sum is finite
+    exactly when every entry is, bar an overflow, which the full check then clears)."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,):
+        values = value.tolist()
+        if math.isfinite(sum(values)):
+            return values
+    return _vector(value, where, n).tolist()
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,6 +78,11 @@ class JointLimits:
         """Number of joints."""
         return len(self.q_min)
 
+    @cached_property
+    def _lists(self) -> tuple[list[float], ...]:
+        """``(q_min, q_max, v_max, a_min, a_max)`` as lists of floats (:func:`shape_bounds`)."""
+        return tuple(getattr(self, name).tolist() for name in ("q_min", "q_max", "v_max", "a_min", "a_max"))
+
 
 def braking_velocity(room: np.ndarray, A: np.ndarray, T: float) -> np.ndarray:
     """The largest velocity ``v1`` towards a range limit from which the joint, braking at
@@ -92,10 +109,20 @@ def braking_velocity(room: np.ndarray, A: np.ndarray, T: float) -> np.ndarray:
 
     ``room``, ``A`` (positive) are arrays of one shape; returns that shape.
     """
-    room = np.asarray(room, dtype=float)
-    ratio = np.maximum(room, 0.0) / (A * T * T)
-    n = np.floor((np.sqrt(1.0 + 8.0 * ratio) - 1.0) / 2.0)
-    return np.where(room >= 0.0, room / ((n + 1.0) * T) + 0.5 * n * A * T, 2.0 * room / T)
+    room, A = np.broadcast_arrays(np.asarray(room, dtype=float), np.asarray(A, dtype=float))
+    values = [_braking_velocity(r, a, T) for r, a in zip(room.ravel().tolist(), A.ravel().tolist())]
+    return np.array(values, dtype=float).reshape(room.shape)
+
+
+def _braking_velocity(room: float, A: float, T: float) -> float:
+    """:func:`braking_velocity` of one joint, in floats (:func:`shape_bounds` calls it per
+    joint: for n = 7 far cheaper than numpy on small arrays). A NaN ``room`` gives NaN, an
+    infinite one NaN (``n`` infinite) or ``-inf``."""
+    if not room >= 0.0:  # room < 0 (or NaN)
+        return 2.0 * room / T
+    x = (math.sqrt(1.0 + 8.0 * (room / (A * T * T))) - 1.0) / 2.0
+    n = math.floor(x) if x < math.inf else x
+    return room / ((n + 1.0) * T) + 0.5 * n * A * T
 
 
 def shape_bounds(
@@ -145,27 +172,46 @@ def shape_bounds(
     lower, upper : (n,) arrays.
     """
     n = limits.n
-    q = _vector(q, "q", n)
-    qdot = _vector(qdot, "qdot", n)
-    if not (np.isfinite(T) and T > 0):
+    q = _floats(q, "q", n)
+    qdot = _floats(qdot, "qdot", n)
+    if not (T > 0 and T < math.inf):  # NaN fails both
         raise ProblemError(f"T: sampling time must be positive and finite, got {T}")
-    acc_lo = limits.a_min if a_min is None else _vector(a_min, "a_min", n)
-    acc_hi = limits.a_max if a_max is None else _vector(a_max, "a_max", n)
-    if np.any(acc_lo > acc_hi):
-        i = int(np.flatnonzero(acc_lo > acc_hi)[0])
-        raise ProblemError(f"a_min[{i}] = {acc_lo[i]} > a_max[{i}] = {acc_hi[i]}")
+    acc_lo = limits._lists[3] if a_min is None else _floats(a_min, "a_min", n)
+    acc_hi = limits._lists[4] if a_max is None else _floats(a_max, "a_max", n)
+    if a_min is not None or a_max is not None:
+        for i, (lo, hi) in enumerate(zip(acc_lo, acc_hi)):
+            if lo > hi:
+                raise ProblemError(f"a_min[{i}] = {lo} > a_max[{i}] = {hi}")
 
-    # Velocity limit that still allows the joint to stop inside its range (discrete time).
-    room = np.concatenate([limits.q_max - q - 0.5 * qdot * T, q - limits.q_min + 0.5 * qdot * T])
-    v_up, v_down = np.split(np.minimum(np.tile(limits.v_max, 2), braking_velocity(room, limits.braking, T)), 2)
-    upper = np.minimum.reduce([acc_hi, (v_up - qdot) / T, 2.0 * (limits.q_max - q - qdot * T) / T**2])
-    lower = np.maximum.reduce([acc_lo, (-v_down - qdot) / T, 2.0 * (limits.q_min - q - qdot * T) / T**2])
+    # Joint by joint in floats (for n = 7 far cheaper than numpy's calls on small arrays):
+    # each bound the formula above, its operations in the order written there, and each
+    # min / max as numpy's (``np.minimum(a, b)`` is ``a if a < b else b``: on a tie, the
+    # second, so that even the sign of a zero bound is numpy's).
+    T2 = T**2
+    lower, upper = [], []
+    for qi, vi, lo_i, hi_i, q_lo, q_hi, v_max, a_lo, a_hi in zip(
+        q, qdot, acc_lo, acc_hi, *limits._lists
+    ):
+        # Velocity limit that still allows the joint to stop inside its range (discrete time).
+        half = 0.5 * vi * T
+        v_up = _braking_velocity(q_hi - qi - half, -a_lo, T)
+        v_up = v_max if v_max < v_up else v_up
+        v_down = _braking_velocity(qi - q_lo + half, a_hi, T)
+        v_down = v_max if v_max < v_down else v_down
+        bound, velocity, reach = hi_i, (v_up - vi) / T, 2.0 * (q_hi - qi - vi * T) / T2
+        bound = bound if bound < velocity else velocity
+        upper.append(bound if bound < reach else reach)
+        bound, velocity, reach = lo_i, (-v_down - vi) / T, 2.0 * (q_lo - qi - vi * T) / T2
+        bound = bound if bound > velocity else velocity
+        lower.append(bound if bound > reach else reach)
+    lower, upper = np.array(lower), np.array(upper)
     if not apply_empty_rule:
         return lower, upper
 
     empty = lower > upper
-    if empty.any():
-        braking = np.where(qdot >= 0, np.clip(upper, acc_lo, acc_hi), np.clip(lower, acc_lo, acc_hi))
+    if np.count_nonzero(empty):
+        acc_lo, acc_hi = np.array(acc_lo), np.array(acc_hi)
+        braking = np.where(np.array(qdot) >= 0, np.clip(upper, acc_lo, acc_hi), np.clip(lower, acc_lo, acc_hi))
         lower = np.where(empty, braking, lower)
         upper = np.where(empty, braking, upper)
     return lower, upper

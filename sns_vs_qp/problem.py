@@ -3,12 +3,18 @@
 A :class:`Problem` is one control instant: tasks ``J_k qdd + drift_k = xdd_k`` of
 eq. (1), highest priority first, and the box ``lower <= qdd <= upper`` of eq. (7).
 Construction validates everything, so that every method can trust what it gets.
+:meth:`Task._adopt` and :meth:`Problem._adopt` are the internal fast path of the closed
+loop (:func:`~sns_vs_qp.robots.frame_task`, :func:`~sns_vs_qp.simulation.run_scenario`,
+~1000 problems a simulated second): the same objects from arrays the caller has just made,
+taken over instead of copied, with the same checks made cheaply and the public constructor
+run for its error whenever one fails.
 Files: one problem is a JSON object ``{"format": "sns-vs-qp/problem", "version": 1, ...}``.
 """
 
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,8 +27,29 @@ FORMAT = "sns-vs-qp/problem"
 VERSION = 1
 
 
+def all_finite(*arrays: np.ndarray) -> bool:
+    """True when every entry of the float arrays is finite, cheaply for small arrays (one
+    ``sum`` of Python floats an array: it is finite exactly when each entry is, bar an
+    overflow of the sum, entries near 1e308, which then count as not finite here: callers
+    fall back to the full check). No numpy warning either way."""
+    total = 0.0
+    for arr in arrays:
+        total += sum(arr.ravel(order="K").tolist())
+    return math.isfinite(total)
+
+
+def _floats(arr: Any, ndim: int) -> bool:
+    """True for a float64 ndarray (not a subclass) of ``ndim`` dimensions."""
+    return type(arr) is np.ndarray and arr.dtype == np.float64 and arr.ndim == ndim
+
+
 def _array(value: Any, where: str, ndim: int) -> np.ndarray:
-    """Return ``value`` as a read-only float array of ``ndim`` dimensions, or raise."""
+    """Return ``value`` as a read-only float array of ``ndim`` dimensions (a copy), or raise."""
+    if _floats(value, ndim):  # the common case, cheaply
+        arr = np.array(value)
+        if all_finite(arr):
+            arr.setflags(write=False)
+            return arr
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -71,6 +98,24 @@ class Task:
         object.__setattr__(self, "xdd", xdd)
         object.__setattr__(self, "drift", drift)
 
+    @classmethod
+    def _adopt(cls, J: np.ndarray, xdd: np.ndarray, drift: np.ndarray, name: str = "") -> Task:
+        """Internal (the closed loop's fast path): ``Task(J=J, xdd=xdd, drift=drift,
+        name=name)`` for arrays the caller has just made and no one else holds, which
+        become the task's own (made read-only, not copied). Every check of the constructor
+        is made, cheaply, on float64 arrays; for anything else, or when a check fails, the
+        constructor runs on the same arguments (its copies, or its error)."""
+        if _floats(J, 2) and _floats(xdd, 1) and _floats(drift, 1):
+            m = J.shape[0]
+            if m and J.shape[1] and xdd.shape == (m,) and drift.shape == (m,) and all_finite(J, xdd, drift):
+                J.setflags(write=False)
+                xdd.setflags(write=False)
+                drift.setflags(write=False)
+                task = object.__new__(cls)
+                vars(task).update(J=J, xdd=xdd, drift=drift, name=name)  # frozen: not through __setattr__
+                return task
+        return cls(J=J, xdd=xdd, drift=drift, name=name)
+
     @property
     def m(self) -> int:
         """Task dimension m_k."""
@@ -107,9 +152,9 @@ class Problem:
             raise ProblemError("lower: the box has no joints")
         if upper.shape != (n,):
             raise ProblemError(f"upper: shape {upper.shape} does not match lower's ({n},)")
-        wrong = np.flatnonzero(lower > upper)
-        if wrong.size:
-            i = int(wrong[0])
+        wrong = lower > upper
+        if wrong.any():
+            i = int(np.flatnonzero(wrong)[0])
             raise ProblemError(f"lower[{i}] = {lower[i]} > upper[{i}] = {upper[i]}")
         for k, task in enumerate(tasks):
             label = f"tasks[{k}]" + (f" ({task.name})" if task.name else "")
@@ -121,6 +166,25 @@ class Problem:
         object.__setattr__(self, "lower", lower)
         object.__setattr__(self, "upper", upper)
         object.__setattr__(self, "meta", dict(self.meta))
+
+    @classmethod
+    def _adopt(cls, tasks: tuple[Task, ...], lower: np.ndarray, upper: np.ndarray, name: str = "") -> Problem:
+        """Internal (the closed loop's fast path): ``Problem(tasks=tasks, lower=lower,
+        upper=upper, name=name)`` for a tuple of tasks and box arrays the caller has just
+        made (or read-only ones), which become the problem's own (made read-only, not
+        copied). Every check of the constructor is made, cheaply, on float64 arrays; for
+        anything else, or when a check fails, the constructor runs on the same arguments."""
+        if type(tasks) is tuple and tasks and _floats(lower, 1) and _floats(upper, 1):
+            n = lower.shape[0]
+            if n and upper.shape == (n,) and all_finite(lower, upper) and not np.count_nonzero(lower > upper) \
+                    and all(isinstance(task, Task) and task.J.shape[1] == n and task.J.shape[0] <= n
+                            for task in tasks):
+                lower.setflags(write=False)
+                upper.setflags(write=False)
+                problem = object.__new__(cls)
+                vars(problem).update(tasks=tasks, lower=lower, upper=upper, name=name, meta={})
+                return problem
+        return cls(tasks=tasks, lower=lower, upper=upper, name=name)
 
     @property
     def n(self) -> int:

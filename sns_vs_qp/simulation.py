@@ -21,6 +21,7 @@ The choices the paper leaves open are the fields of :class:`~sns_vs_qp.scenarios
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -63,6 +64,7 @@ class RobotAtSample:
         self._ids = {frame: robot.model.getFrameId(frame) for frame in FRAMES}
         self._zero = np.zeros(robot.n)
         self.q = self.qdot = None
+        self._velocity: dict[str, np.ndarray] = {}
 
     def update(self, q: np.ndarray, qdot: np.ndarray) -> None:
         """Evaluate the kinematics of :data:`FRAMES` at ``(q, qdot)`` (zero acceleration)."""
@@ -71,7 +73,7 @@ class RobotAtSample:
         pin.computeJointJacobians(model, data)
         pin.updateFramePlacements(model, data)
         self.q, self.qdot = q, qdot
-        self._position, self._J, self._drift = {}, {}, {}
+        self._position, self._J, self._drift, self._velocity = {}, {}, {}, {}
         for frame, fid in self._ids.items():
             self._position[frame] = data.oMf[fid].translation.copy()
             self._J[frame] = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
@@ -101,8 +103,12 @@ class RobotAtSample:
         return self._drift[frame]
 
     def velocity(self, frame: str) -> np.ndarray:
-        """Linear velocity ``J qdot`` of ``frame``'s origin at the current state, (3,) [m/s]."""
-        return self._J[frame][:3] @ self.qdot
+        """Linear velocity ``J qdot`` of ``frame``'s origin at the current state, (3,) [m/s]
+        (computed once per :meth:`update`)."""
+        velocity = self._velocity.get(frame)
+        if velocity is None:
+            velocity = self._velocity[frame] = self._J[frame][:3] @ self.qdot
+        return velocity
 
     def mass_matrix(self, q) -> np.ndarray:
         """``M(q)`` of the robot (for the torque boxes)."""
@@ -113,6 +119,11 @@ class RobotAtSample:
         return self.robot.nonlinear_effects(q, qdot)
 
 
+def _norm(x: np.ndarray) -> float:
+    """``np.linalg.norm(x)`` of a 1-d float array, the same number (``sqrt(x . x)``), cheaper."""
+    return math.sqrt(x.dot(x))
+
+
 def gradient_task(q, qdot, q_preferred, alpha_beta: float, alpha_plus_beta: float) -> Task:
     """The projected-gradient configuration-space task of eq. (13) for Sect. VIII's
     ``H(q) = -(q - q0)^T (q - q0) / 2``.
@@ -121,7 +132,9 @@ def gradient_task(q, qdot, q_preferred, alpha_beta: float, alpha_plus_beta: floa
     ``qdd_CS = alpha hess H qdot + beta (alpha grad H - qdot)``, is
     ``qdd_CS = -(alpha + beta) qdot - alpha beta (q - q0)``.
     """
-    return Task(J=np.eye(len(q)), xdd=-alpha_plus_beta * qdot - alpha_beta * (q - q_preferred), name="gradient")
+    n = len(q)
+    xdd = -alpha_plus_beta * qdot - alpha_beta * (q - q_preferred)
+    return Task._adopt(np.eye(n), xdd, np.zeros(n), "gradient")  # new arrays: taken over as they are
 
 
 def direction_error(direction: np.ndarray, velocity: np.ndarray) -> np.ndarray:
@@ -267,23 +280,25 @@ def run_scenario(
     qdot = np.zeros(n)
     r, finished, h = 0, False, 0
     solution = None
+    # Per-run constants of the loop (the same numbers the formulas below would give each sample).
+    q_high, q_low = limits.q_max + JOINT_RANGE_ATOL, limits.q_min - JOINT_RANGE_ATOL
     start = time.perf_counter()
     for h in range(steps):
         at.update(q, qdot)
         x = at.position(q, "ee")
         e = targets[r] - x
-        d = np.linalg.norm(e)
+        d = _norm(e)
         while d < settings.epsilon:  # x_r reached within epsilon: head to the next point
             r += 1
             if r == len(targets):
                 finished = True
                 break
             e = targets[r] - x
-            d = np.linalg.norm(e)
+            d = _norm(e)
         if finished:
             break
         v = at.velocity("ee")
-        V_h = settings.V if constant_speed else settings.k_P * d - settings.k_D * np.linalg.norm(v)  # eq. (15)
+        V_h = settings.V if constant_speed else settings.k_P * d - settings.k_D * _norm(v)  # eq. (15)
         xdd1 = (V_h * e / d - v) / T  # eq. (16)
         tasks = (frame_task(at, q, qdot, "ee", POSITION, xdd1, "ee"),
                  *_secondary_tasks(spec.secondary, at, q, qdot, settings))
@@ -297,11 +312,16 @@ def run_scenario(
             lower, upper = state_box(at, q, qdot, torque_box, T)
         if warm:
             options["warm_start"] = solution
-        solution = solve(Problem(tasks=tasks, lower=lower, upper=upper, name=name), method, **options)
+        # The tasks and the box are this sample's own new arrays (or the limits' read-only
+        # ones): the problem takes them over as they are (Problem._adopt, the same checks).
+        solution = solve(Problem._adopt(tasks, lower, upper, name), method, **options)
         command = solution.qdd
 
-        qdd = np.clip(command, hw_lower, hw_upper)
-        clipped[h] = np.any(np.abs(qdd - command) > box_slack(command))
+        # np.clip(command, hw_lower, hw_upper) as numpy computes it (max, then min), cheaper
+        qdd = np.minimum(np.maximum(command, hw_lower), hw_upper)
+        # changed by more than the slack (checked only where it changed at all, cheaper)
+        clipped[h] = np.count_nonzero(qdd != command) > 0 and np.count_nonzero(
+            np.abs(qdd - command) > box_slack(command)) > 0
         if torque_box is not None:
             M, nle = robot.mass_matrix(q), robot.nonlinear_effects(q, qdot)
             tau = M @ qdd + nle
@@ -318,8 +338,8 @@ def run_scenario(
         qdot = qdot + qdd * T
         if h == 0:  # the first sample, where a method may compile or start a worker, is not timed
             start = time.perf_counter()
-        beyond = (q > limits.q_max + JOINT_RANGE_ATOL) | (q < limits.q_min - JOINT_RANGE_ATOL)
-        if beyond.any():  # the joint stops at its range limit
+        beyond = (q > q_high) | (q < q_low)
+        if np.count_nonzero(beyond):  # the joint stops at its range limit
             stopped[h] = True
             q = np.clip(q, limits.q_min, limits.q_max)
             qdot = np.where(beyond, 0.0, qdot)

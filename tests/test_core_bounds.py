@@ -175,3 +175,29 @@ def test_bad_input():
         JointLimits([0.0], [1.0], [-1.0], [-1.0], [1.0])
     with pytest.raises(ProblemError, match=r"JointLimits.v_max: expected shape \(1,\)"):
         JointLimits([0.0], [1.0], [1.0, 2.0], [-1.0], [1.0])
+
+
+def test_shape_bounds_is_the_array_formula_bit_for_bit():
+    """shape_bounds works joint by joint in floats; it gives, to the bit (the sign of a zero
+    bound included), the formulas of its docstring in numpy on whole arrays."""
+    def array_formula(q, qdot, limits, T, acc_lo, acc_hi):
+        room = np.concatenate([limits.q_max - q - 0.5 * qdot * T, q - limits.q_min + 0.5 * qdot * T])
+        A = np.concatenate([-limits.a_min, limits.a_max])
+        n = np.floor((np.sqrt(1.0 + 8.0 * np.maximum(room, 0.0) / (A * T * T)) - 1.0) / 2.0)
+        v = np.where(room >= 0.0, room / ((n + 1.0) * T) + 0.5 * n * A * T, 2.0 * room / T)
+        v_up, v_down = np.split(np.minimum(np.tile(limits.v_max, 2), v), 2)
+        upper = np.minimum.reduce([acc_hi, (v_up - qdot) / T, 2.0 * (limits.q_max - q - qdot * T) / T**2])
+        lower = np.maximum.reduce([acc_lo, (-v_down - qdot) / T, 2.0 * (limits.q_min - q - qdot * T) / T**2])
+        return lower, upper
+
+    rng = np.random.default_rng(5)
+    for k in range(3000):
+        u = rng.random(7)
+        q = LIMITS.q_min + (LIMITS.q_max - LIMITS.q_min) * np.where(rng.random(7) < 0.3, np.round(u), u)
+        qdot = LIMITS.v_max * rng.uniform(-1.1, 1.1, 7) * rng.choice([1.0, 0.0, 1e-6], 7)
+        step = rng.choice([1e-3, 2e-3, 1e-4])
+        acc = rng.uniform(0.1, 8.0, 7)
+        acc_lo, acc_hi = (LIMITS.a_min, LIMITS.a_max) if k % 2 else (-acc, acc)
+        ours = shape_bounds(q, qdot, LIMITS, step, a_min=acc_lo, a_max=acc_hi, apply_empty_rule=False)
+        for a, b in zip(ours, array_formula(q, qdot, LIMITS, step, acc_lo, acc_hi)):
+            assert a.tobytes() == b.tobytes()

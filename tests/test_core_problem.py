@@ -158,3 +158,51 @@ def test_set_errors_name_file_and_line(tmp_path):
     (tmp_path / "e.jsonl").write_text(lines[1] + "\n")  # a problem where the header should be
     with pytest.raises(ProblemError, match="header field 'format'"):
         load_set(tmp_path / "e.jsonl")
+
+
+def test_adopt_is_the_constructor_without_the_copies():
+    J, xdd, drift = np.arange(6.0).reshape(2, 3), np.ones(2), np.full(2, 0.5)
+    task = Task._adopt(J, xdd, drift, "t")
+    ref = Task(J=J, xdd=xdd, drift=drift, name="t")
+    assert task.J is J and task.xdd is xdd and task.drift is drift and task.name == "t"
+    for f in ("J", "xdd", "drift"):
+        assert getattr(task, f).tobytes() == getattr(ref, f).tobytes()
+        with pytest.raises(ValueError):
+            getattr(task, f)[0] = 1.0  # taken over read-only
+    lower, upper = -np.ones(3), np.ones(3)
+    problem = Problem._adopt((task,), lower, upper, "p")
+    assert problem.lower is lower and problem.upper is upper and problem.tasks == (task,)
+    assert problem.name == "p" and problem.meta == {} and not lower.flags.writeable
+
+
+@pytest.mark.parametrize("kwargs", [
+    {"J": np.array([[1.0, np.nan, 0.0]])}, {"xdd": np.array([np.inf])}, {"drift": np.array([np.nan])},
+    {"xdd": np.ones(2)}, {"J": np.ones(3)}, {"J": np.ones((1, 3), dtype=int)}, {"xdd": [1.0]},
+    {"J": np.array([[1.7e308, 1.7e308, 0.0]])},  # the sum overflows: the full check decides (valid)
+])
+def test_adopt_falls_back_to_the_constructor(kwargs):
+    args = {"J": np.ones((1, 3)), "xdd": np.ones(1), "drift": np.zeros(1), **kwargs}
+    try:
+        expected = Task(**args)
+    except ProblemError as exc:
+        with pytest.raises(ProblemError) as err:
+            Task._adopt(args["J"], args["xdd"], args["drift"])
+        assert str(err.value) == str(exc)
+    else:
+        assert Task._adopt(args["J"], args["xdd"], args["drift"]).J.tobytes() == expected.J.tobytes()
+
+
+def test_problem_adopt_keeps_the_constructor_errors():
+    t = _task()
+    for lower, upper, words in [
+        (np.array([-1.0, 2.0, -1.0]), np.ones(3), r"lower\[1\] = 2.0 > upper\[1\] = 1.0"),
+        (-np.ones(3), np.ones(2), r"upper: shape \(2,\)"),
+        (-np.ones(3), np.array([np.inf, 1.0, 1.0]), r"upper\[0\]: value inf is not finite"),
+        (-np.ones(4), np.ones(4), "4 columns, but the box has n = 3|3 columns, but the box has n = 4"),
+    ]:
+        with pytest.raises(ProblemError, match=words):
+            Problem._adopt((t,), lower, upper)
+    with pytest.raises(ProblemError, match="empty"):
+        Problem._adopt((), -np.ones(3), np.ones(3))
+    with pytest.raises(ProblemError, match=r"tasks\[0\]: expected a Task"):
+        Problem._adopt(("x",), -np.ones(3), np.ones(3))

@@ -255,3 +255,35 @@ def test_qp_cascade_drives_the_table_scenarios():
     for name in TABLE_I_SCENARIOS:
         summary = run_scenario(name, method, settings=replace(SETTINGS, max_time=0.3), **options).summary
         assert summary["steps"] == 300 and np.isfinite(summary["mean_elbow_speed"])
+
+
+#: Stored numbers of short runs (0.3 s): the sum of e_d and the last q, as the loop gave them
+#: before its per-sample cost was cut (shape_bounds in floats, Task/Problem._adopt, ...); the
+#: faster loop must give them to 1e-12. A change of a method's answers may move them:
+#: then regenerate them, with the reason in the commit.
+LOOP_NUMBERS = [
+    ('S1', 'tp-scaled', None, 0.1657950973281328,
+     [0.0722915554508694, 0.8095807609856138, 0.7460149048496172, 1.019449434083772,
+      -4.7931629456913614e-05, -0.039608150475594905, 0.0]),
+    ('S2-damp', 'sns-fast', None, 0.21713732050140844,
+     [0.0705751011926971, 0.8106870609404444, 0.739293617804053, 1.0194494338778475,
+      -0.0007617232068341062, -0.23405127064948794, 0.0]),
+    ('S4', 'sns-fast', None, 0.34035568244191566,
+     [3.869251598808107e-18, 0.8555889258269967, 0.6799449941293827, 1.0194494340035356,
+      0.0003175615844205257, -0.2340512706290112, 0.0]),
+    ('E1', 'sns-fast', None, 0.011871720628862452,
+     [5.790996773165657e-16, 1.1742644970613227, 2.3439065321090323e-16, 1.5701378142492957,
+      7.424718355182115e-19, -0.06939695532579924, 0.0]),
+    ('S4', 'sns-fast', 'torque-guaranteed', 597.6488605963921,
+     [0.18579640752717855, 1.0156557194603535, 0.5513468927111228, 1.0194494340837723,
+      -0.04098993258496755, -0.23405127068631695, 0.0]),
+]
+
+
+@pytest.mark.parametrize("name, method, torque_box, e_d_sum, q_last", LOOP_NUMBERS,
+                         ids=[f"{r[0]}-{r[1]}-{r[2]}" for r in LOOP_NUMBERS])
+def test_the_loop_gives_the_stored_numbers(name, method, torque_box, e_d_sum, q_last):
+    trajectory = run_scenario(name, method, settings=replace(SETTINGS, max_time=0.3), torque_box=torque_box).trajectory
+    last = trajectory.iloc[-1]
+    np.testing.assert_allclose([last[f"q{i}"] for i in range(1, 8)], q_last, rtol=1e-12, atol=1e-12)
+    assert trajectory["e_d"].sum() == pytest.approx(e_d_sum, rel=1e-12, abs=1e-12)

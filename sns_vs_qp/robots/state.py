@@ -25,6 +25,9 @@ POSITION = (0, 1, 2)
 #: The y coordinate of the position (1 row): the elbow task of Sect. VII, eq. (18).
 ELBOW_Y = (1,)
 
+#: The row sets above as slices (views: the same numbers as indexing with the rows, cheaper).
+_ROW_SLICES = {POSITION: slice(0, 3), ELBOW_Y: slice(1, 2)}
+
 #: Box kinds of :func:`state_box`.
 BOXES = ("kinematic", "torque-paper", "torque-guaranteed")
 
@@ -41,10 +44,15 @@ def frame_task(robot, q, qdot, frame: str, rows, xdd, name: str = "") -> Task:
     xdd : (len(rows),) desired task acceleration.
     name : label of the level.
     """
-    rows = list(rows)
-    J = robot.jacobian(q, frame)[rows]
-    drift = robot.drift(q, qdot, frame)[rows]
-    return Task(J=J, xdd=xdd, drift=drift, name=name or frame)
+    index = _ROW_SLICES.get(rows) if type(rows) is tuple else None
+    if index is None:
+        index = list(rows)
+    J = robot.jacobian(q, frame)[index]
+    drift = robot.drift(q, qdot, frame)[index]
+    if type(xdd) is not np.ndarray:
+        return Task(J=J, xdd=xdd, drift=drift, name=name or frame)
+    # Copies the task takes over as they are (Task._adopt): what Task(...) would store.
+    return Task._adopt(np.array(J), np.array(xdd), np.array(drift), name or frame)
 
 
 def damping_task(qdot, k_d: float, name: str = "damping") -> Task:
@@ -55,7 +63,8 @@ def damping_task(qdot, k_d: float, name: str = "damping") -> Task:
     if not (np.isfinite(k_d) and k_d > 0):
         raise ProblemError(f"k_d: the damping gain of eq. (14) must be positive, got {k_d}")
     qdot = np.asarray(qdot, dtype=float)
-    return Task(J=np.eye(len(qdot)), xdd=-k_d * qdot, name=name)
+    n = len(qdot)
+    return Task._adopt(np.eye(n), -k_d * qdot, np.zeros(n), name)  # new arrays: taken over as they are
 
 
 def state_box(robot, q, qdot, box: str = "kinematic", T: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
