@@ -172,15 +172,14 @@ def timed_solve(spec: MethodSpec, problem: Problem, repeats: int) -> tuple[Solut
     solution = _run(spec, problem)
     times = [solution.solve_time]
     builds = [solution.extras.get("build_time", np.nan)]
-    for _ in range(repeats - 1):
-        if solution.status in ("failed", "timeout") or sum(times) >= REPEAT_BUDGET:
-            break
-        seconds = solve_again(solution)  # a QP hierarchy: its level QPs again, not rebuilt
-        if seconds is None:
-            again = _run(spec, problem)
-            seconds = again.solve_time
-            builds.append(again.extras.get("build_time", np.nan))
-        times.append(seconds)
+    if solution.status not in ("failed", "timeout") and repeats > 1:
+        again = solve_again(solution, repeats - 1, REPEAT_BUDGET - solution.solve_time)  # a QP hierarchy
+        if again is not None:
+            times += again
+        while again is None and len(times) < repeats and sum(times) < REPEAT_BUDGET:
+            call = _run(spec, problem)
+            times.append(call.solve_time)
+            builds.append(call.extras.get("build_time", np.nan))
     return solution, statistics.median(times), statistics.median(builds), len(times)
 
 

@@ -72,7 +72,7 @@ def svg_data_uri(fig) -> str:
     import matplotlib.pyplot as plt
 
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="svg", bbox_inches="tight")
+    fig.savefig(buffer, format="svg", bbox_inches="tight", dpi=150)  # dpi: of the rasterized scatter points
     plt.close(fig)
     return "data:image/svg+xml;base64," + base64.b64encode(buffer.getvalue()).decode()
 
@@ -112,7 +112,7 @@ def figures(results: pd.DataFrame) -> list[dict]:
         for ax, k in zip(axes[0], levels):
             for m in variants:
                 rows = results[(results["method"] == m) & (results["level"] == k)]
-                ax.scatter(rows["reference_scale"], rows["scale"], s=6, alpha=0.5, label=m)
+                ax.scatter(rows["reference_scale"], rows["scale"], s=6, alpha=0.5, label=m, rasterized=True)
             ax.plot([0, 1], [0, 1], color="k", lw=0.8)
             ax.set_title(f"level {k + 1}")
             ax.set_xlabel("reference scale")

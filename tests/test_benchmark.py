@@ -135,5 +135,9 @@ def test_the_repeats_of_a_qp_hierarchy_ask_the_same_level_qps(sets):
             for name in ("P", "q", "A", "b", "G", "h", "lb", "ub"):
                 a, b = getattr(qp, name), getattr(qp2, name)
                 assert (a is None and b is None) or np.array_equal(a, b)
-        assert benchmark.solve_again(first) > 0.0
-    assert benchmark.solve_again(solve(sets[1][0], "sns")) is None
+        again = benchmark.solve_again(first, 3, 1.0)
+        assert len(again) == 3 and min(again) > 0.0
+        assert benchmark.solve_again(first, 3, 0.0) == []  # no budget left
+    watched = solve(sets[1][0], "qp-cascade", backend="proxqp")
+    assert len(benchmark.solve_again(watched, 2, 1.0)) == 2  # both repeats in the watchdog's worker
+    assert benchmark.solve_again(solve(sets[1][0], "sns"), 3, 1.0) is None

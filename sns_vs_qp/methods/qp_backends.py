@@ -293,13 +293,17 @@ def run_backend(name: str, qp: LevelQP, time_limit: float, initvals: np.ndarray 
 def serve() -> None:
     """The worker process (``python -c`` of :data:`WORKER_COMMAND`): read ``(func, args)``
     requests on standard input, answer ``func(*args)`` on standard output, until the input
-    closes.
+    closes (:func:`_serve`)."""
+    _serve(os.dup(0), os.dup(1))
 
-    The protocol keeps its own copies of the two descriptors; the process's standard input
-    and output then go to the null device, because some backends print from C whatever
-    their verbosity (OSQP's "Polishing not needed" notice)."""
-    requests = Connection(os.dup(0), writable=False)
-    answers = Connection(os.dup(1), readable=False)
+
+def _serve(request_fd: int, answer_fd: int) -> None:
+    """Answer requests on ``request_fd`` to ``answer_fd`` until the requests close.
+
+    The process's standard input and output go to the null device, because some backends
+    print from C whatever their verbosity (OSQP's "Polishing not needed" notice)."""
+    requests = Connection(request_fd, writable=False)
+    answers = Connection(answer_fd, readable=False)
     null = os.open(os.devnull, os.O_RDWR)
     os.dup2(null, 0)
     os.dup2(null, 1)
@@ -326,21 +330,62 @@ class WorkerLost(Exception):
 
 
 @dataclass
+class _Forked:
+    """A worker forked from this process: the part of ``subprocess.Popen`` the watchdog uses."""
+
+    def __init__(self, pid: int):
+        self.pid = pid
+        self.returncode = None
+
+    def poll(self) -> int | None:
+        if self.returncode is None and os.waitpid(self.pid, os.WNOHANG)[0] == self.pid:
+            self.returncode = -1
+        return self.returncode
+
+    def kill(self) -> None:
+        if self.returncode is None:
+            os.kill(self.pid, 9)
+
+    def wait(self) -> None:
+        if self.returncode is None:
+            os.waitpid(self.pid, 0)
+            self.returncode = -1
+
+
+@dataclass
 class _Worker:
     """One worker process and the two ends of its pipes."""
 
-    process: subprocess.Popen
+    process: subprocess.Popen | _Forked
     send: Connection
     recv: Connection
     ready: bool = False
 
     @classmethod
     def spawn(cls) -> _Worker:
-        """Start a worker; it says "ready" once it has imported the backends."""
+        """Start a worker; it says "ready" once it has imported the backends.
+
+        A process with no other thread (a chunk worker of the benchmark runner, which has
+        every backend imported) forks: the worker is ready at once, where a new
+        interpreter spends most of a second importing them; any other starts one."""
         request_r, request_w = os.pipe()
         answer_r, answer_w = os.pipe()
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
-        process = subprocess.Popen([sys.executable, "-c", WORKER_COMMAND], stdin=request_r, stdout=answer_w, env=env)
+        if threading.active_count() == 1 and hasattr(os, "fork"):
+            pid = os.fork()
+            if pid == 0:  # the worker: only its two descriptors and the standard ones stay open
+                try:
+                    low, high = sorted((request_r, answer_w))
+                    os.closerange(3, low)
+                    os.closerange(low + 1, high)
+                    os.closerange(high + 1, os.sysconf("SC_OPEN_MAX"))
+                    _serve(request_r, answer_w)
+                finally:
+                    os._exit(0)  # never the parent's exit handlers
+            process = _Forked(pid)
+        else:
+            env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+            process = subprocess.Popen([sys.executable, "-c", WORKER_COMMAND], stdin=request_r, stdout=answer_w,
+                                       env=env)
         os.close(request_r)
         os.close(answer_w)
         return cls(process, Connection(request_w, readable=False), Connection(answer_r, writable=False))
@@ -449,6 +494,18 @@ _WATCHDOG = Watchdog()
 atexit.register(_WATCHDOG.close)
 
 
+def run_watched(func: Callable, args: tuple, deadline: float):
+    """``func(*args)`` in the watchdog's worker (:class:`Watchdog.run`): its answer, or
+    :class:`WorkerLost` after ``deadline`` seconds or when the worker died."""
+    return _WATCHDOG.run(func, args, deadline)
+
+
+def watchdog_deadline(backend: str, time_limit: float) -> float:
+    """How long the watchdog waits for one solve of ``backend``: the time limit, and the
+    grace to stop at it for a backend that has its own (proxqp has not: the watchdog is its limit)."""
+    return time_limit + (QP_WATCHDOG_GRACE if BACKENDS[backend].time_limit_option else 0.0)
+
+
 def guarded_call(
     func: Callable[..., BackendResult], args: tuple, time_limit: float, watchdog: bool, grace: float = QP_WATCHDOG_GRACE
 ) -> BackendResult:
@@ -473,5 +530,5 @@ def solve_level_qp(
     that take one."""
     if qp.infeasible:
         return BackendResult(status="infeasible", raw_status="presolve: inconsistent equality rows")
-    grace = QP_WATCHDOG_GRACE if BACKENDS[backend].time_limit_option else 0.0  # else the watchdog is its limit
+    grace = watchdog_deadline(backend, time_limit) - time_limit
     return guarded_call(run_backend, (backend, qp, time_limit, initvals), time_limit, watchdog, grace)

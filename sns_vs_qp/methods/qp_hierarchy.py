@@ -33,7 +33,16 @@ from ..errors import MethodError
 from ..problem import Problem, Task
 from ..solution import Solution, status_from_scales
 from ..tolerances import AGREE_TOL, CERTIFIED_FEASIBILITY, QP_EPS_ABS, RANK_RTOL
-from .qp_backends import BackendResult, LevelQP, check_backend, check_time_limit, solve_level_qp
+from .qp_backends import (
+    BackendResult,
+    LevelQP,
+    WorkerLost,
+    check_backend,
+    check_time_limit,
+    run_watched,
+    solve_level_qp,
+    watchdog_deadline,
+)
 from .qp_certificates import farkas_margin
 from .registry import Stopwatch
 
@@ -283,12 +292,32 @@ def solve_one_qp_per_level(
     return solve_hierarchy(problem, solve_level, freezing, method, extras)
 
 
-def solve_again(solution: Solution) -> float | None:
-    """The solve time of the level QPs of ``solution`` asked again of the same backend
-    (:func:`solve_one_qp_per_level`'s ``extras["resolve"]``): the ``solve_time`` a new call
-    of the method would report, for it builds the same QPs, without building them again
-    (the benchmark's timing repeats). None for a solution of another kind."""
+def solve_again(solution: Solution, repeats: int, budget: float) -> list[float] | None:
+    """The solve times of up to ``repeats`` more calls of the method that gave ``solution``:
+    its level QPs (:func:`solve_one_qp_per_level`'s ``extras["resolve"]``) asked again of
+    the same backend, which is what a new call does, for it builds the same QPs, without
+    building them again (the benchmark's timing repeats); the repeats stop once they took
+    ``budget`` seconds. In the watchdog's worker when the solution's solves were, all the
+    repeats in one transfer; a worker lost on the way leaves no repeat. None for a solution
+    of another kind."""
     if "resolve" not in solution.extras:
         return None
     backend, time_limit, watchdog, asked = solution.extras["resolve"]
-    return sum(solve_level_qp(qp, backend, time_limit, guess, watchdog).solve_time for qp, guess in asked)
+    if not watchdog:
+        return level_qp_times(backend, asked, time_limit, repeats, budget)
+    try:
+        deadline = repeats * len(asked) * watchdog_deadline(backend, time_limit)
+        return run_watched(level_qp_times, (backend, asked, time_limit, repeats, budget), deadline)
+    except WorkerLost:
+        return []
+
+
+def level_qp_times(backend: str, asked: list, time_limit: float, repeats: int, budget: float) -> list[float]:
+    """Solve the level QPs ``asked`` (``(qp, guess)`` pairs) again, up to ``repeats`` times
+    while the times so far add up to less than ``budget``: the summed ``solve_time`` of each
+    round, in this process."""
+    times: list[float] = []
+    while len(times) < repeats and sum(times) < budget:
+        times.append(sum(solve_level_qp(qp, backend, time_limit, guess, watchdog=False).solve_time
+                         for qp, guess in asked))
+    return times
