@@ -22,6 +22,7 @@ from sns_vs_qp.methods.qp_backends import (
     check_backend,
     guarded_call,
     installed_backends,
+    run_backend,
     solve_level_qp,
 )
 from sns_vs_qp.tolerances import QP_EPS_ABS, QP_WATCHDOG_GRACE
@@ -111,6 +112,25 @@ def test_after_a_loss_a_spare_worker_takes_the_next_call():
         assert watchdog._spare is not None and watchdog._spare is not spare  # and replaced
     finally:
         watchdog.close()
+
+
+def test_workers_are_forked_when_the_owner_has_one_thread_and_started_afresh_otherwise():
+    import subprocess
+    import threading
+
+    for threads in (0, 1):
+        stop = threading.Event()
+        extra = [threading.Thread(target=stop.wait) for _ in range(threads)]
+        for t in extra:
+            t.start()
+        watchdog = Watchdog()
+        try:
+            assert watchdog.run(os.getppid, (), 30.0) == os.getpid()
+            assert isinstance(watchdog._worker.process, subprocess.Popen) == bool(threads)
+            assert watchdog.call(run_backend, ("quadprog", _qp(1.0), 1.0, None), 30.0).status == "optimal"
+        finally:
+            watchdog.close()
+            stop.set()
 
 
 def test_a_crash_in_the_worker_is_a_failed_solve_and_the_next_one_runs():
