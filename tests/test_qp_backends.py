@@ -114,23 +114,42 @@ def test_after_a_loss_a_spare_worker_takes_the_next_call():
         watchdog.close()
 
 
-def test_workers_are_forked_when_the_owner_has_one_thread_and_started_afresh_otherwise():
+#: A fresh interpreter (one thread, unlike this test process after the Dask and joblib tests).
+FORKED_WORKER = """
+import os
+import numpy as np
+from sns_vs_qp.methods.qp_backends import LevelQP, Watchdog, _Forked, run_backend
+qp = LevelQP(np.eye(2), np.zeros(2), np.ones((1, 2)), np.ones(1), None, None, -np.ones(2), np.ones(2))
+w = Watchdog()
+assert w.run(os.getppid, (), 30.0) == os.getpid() and isinstance(w._worker.process, _Forked)
+assert w.call(run_backend, ("quadprog", qp, 1.0, None), 30.0).status == "optimal"
+w.close()
+"""
+
+
+def test_a_single_threaded_owner_forks_its_workers():
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", FORKED_WORKER], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+
+
+def test_an_owner_with_threads_starts_its_workers_afresh():
     import subprocess
     import threading
 
-    for threads in (0, 1):
-        stop = threading.Event()
-        extra = [threading.Thread(target=stop.wait) for _ in range(threads)]
-        for t in extra:
-            t.start()
-        watchdog = Watchdog()
-        try:
-            assert watchdog.run(os.getppid, (), 30.0) == os.getpid()
-            assert isinstance(watchdog._worker.process, subprocess.Popen) == bool(threads)
-            assert watchdog.call(run_backend, ("quadprog", _qp(1.0), 1.0, None), 30.0).status == "optimal"
-        finally:
-            watchdog.close()
-            stop.set()
+    stop = threading.Event()
+    extra = threading.Thread(target=stop.wait)
+    extra.start()
+    watchdog = Watchdog()
+    try:
+        assert watchdog.run(os.getppid, (), 30.0) == os.getpid()
+        assert isinstance(watchdog._worker.process, subprocess.Popen)
+        assert watchdog.call(run_backend, ("quadprog", _qp(1.0), 1.0, None), 30.0).status == "optimal"
+    finally:
+        watchdog.close()
+        stop.set()
 
 
 def test_a_crash_in_the_worker_is_a_failed_solve_and_the_next_one_runs():
