@@ -1,12 +1,12 @@
 """The benchmark runner: problem sets x methods (x backends) -> one tidy pandas DataFrame.
 
-Each problem is solved by each method once for the results; the same call and
-``repeats - 1`` more are timed, and the median of the method's own ``solve_time``
-(``time.perf_counter_ns`` inside each method) is kept. The exact QP cascade
+Each problem is solved by each method once for the results; the same call and up to
+``repeats - 1`` more are timed (:func:`timed_solve`), and the median of the method's own
+``solve_time`` (``time.perf_counter_ns`` inside each method) is kept. The exact QP cascade
 (:data:`REFERENCE`, "the best certified answer") is solved once per problem and every
 method is compared with it. For the priority metric each method also solves the stack
 cut after each level (untimed), unless it reports its command after each level
-(``Solution.extras["level_qdd"]``, the QP hierarchies).
+(``Solution.extras["level_qdd"]``: the QP hierarchies, ``sns``, ``sns-optimal``).
 
 Results are tidy: **one row per (set, problem, method, level)**; the columns are listed,
 with their meaning, in :data:`COLUMNS`. Rows are written in chunks of problems
