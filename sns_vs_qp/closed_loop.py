@@ -42,17 +42,35 @@ def controllers(name: str) -> list[tuple[str, dict]]:
     return chosen
 
 
+def _load_sns_fast() -> None:
+    """Compile ``sns-fast`` (or load it from numba's cache, about 1 s)."""
+    from .methods.sns_fast import compile_kernel
+
+    compile_kernel()
+
+
 def table_one_runs(settings: Settings = SETTINGS, jobs: int = 2) -> list[SimulationResult]:
     """Every scenario of Table I under each of its :func:`controllers`, on ``jobs`` processes
-    (joblib; 1: in this process)."""
+    (joblib; 1: in this process).
+
+    On processes, the first task compiles ``sns-fast`` and the runs it drives come last: on
+    a machine without numba's cache one process compiles it (about 20 s, once) while the
+    others run the controllers that do not need it, and every later process (the main
+    job's benchmark runs after this) loads it from the cache."""
     runs = [(name, method, options) for name in TABLE_I_SCENARIOS for method, options in controllers(name)]
     if jobs == 1:
         return [run_scenario(name, method, settings=settings, **options) for name, method, options in runs]
     from joblib import Parallel, delayed
 
-    return Parallel(n_jobs=jobs)(
-        delayed(run_scenario)(name, method, settings=settings, **options) for name, method, options in runs
-    )
+    order = sorted(range(len(runs)), key=lambda i: runs[i][1] == "sns-fast")
+    tasks = [delayed(run_scenario)(runs[i][0], runs[i][1], settings=settings, **runs[i][2]) for i in order]
+    if any(method == "sns-fast" for _, method, _ in runs):
+        tasks.insert(0, delayed(_load_sns_fast)())
+    done = Parallel(n_jobs=jobs)(tasks)[len(tasks) - len(runs):]
+    results = [None] * len(runs)
+    for i, result in zip(order, done):
+        results[i] = result
+    return results
 
 
 def table_one(results: list[SimulationResult]) -> pd.DataFrame:

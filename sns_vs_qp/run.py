@@ -73,6 +73,11 @@ def main_run(settings: RunSettings) -> Path:
         save_set(problem_set, folder / "sets" / f"{name}.jsonl")
         sets.append(problem_set)
     specs = default_specs(settings.methods)
+    sections = []
+    if settings.with_closed_loop:  # first: it also compiles sns-fast once for the benchmark's processes
+        from .closed_loop import table_one_section
+
+        sections = [asdict(section) for section in table_one_section(jobs=max(2, settings.jobs))]
     if settings.dask:
         executor, parallel = with_dask(settings.dask), f"Dask cluster at {settings.dask}"
     elif settings.jobs > 1:
@@ -94,10 +99,8 @@ def main_run(settings: RunSettings) -> Path:
             f"{settings.timed_repeats} timed calls per problem and method"
         ),
     }
-    if settings.with_closed_loop:
-        from .closed_loop import table_one_section
-
-        meta["sections"] = [asdict(section) for section in table_one_section(jobs=max(2, settings.jobs))]
+    if sections:
+        meta["sections"] = sections
     meta["duration_s"] = round(time.perf_counter() - start, 1)
     (folder / "run.json").write_text(json.dumps(meta, indent=1))
     return build_report(folder / "results.parquet")

@@ -201,6 +201,9 @@ def test_table_one_section_has_every_controller_beside_the_paper():
     sections = table_one_section(SHORT, jobs=1)
     assert len(sections) == 2 and "mean e_d [rad] (paper)" in sections[0].html
     assert sections[1].html.count("<img src='data:image/svg+xml;base64,") == 4
+    on_processes = table_one(table_one_runs(SHORT, jobs=2))  # sns-fast's runs last, back in their places
+    pd.testing.assert_frame_equal(on_processes.drop(columns=["solve median [us]", "real-time factor"]),
+                                  table.drop(columns=["solve median [us]", "real-time factor"]))
 
 
 # --------------------------------------------------------------------------- the Done-when of issue 6
