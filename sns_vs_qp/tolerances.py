@@ -79,10 +79,10 @@ QP_WATCHDOG_GRACE = 0.5
 CHUNK_TIME_LIMIT = 10.0
 
 #: The benchmark runner's timing repeats of a method on a problem stop once their solve
-#: times add up to this [s]: a 10 ms solve is far from a 1 kHz loop and is timed well
-#: enough by one call, and the slow tails of some backends would otherwise cost the run
-#: minutes (benchmark.timed_solve).
-REPEAT_BUDGET = 0.01
+#: times add up to this [s]: a 5 ms solve is five periods of a 1 kHz loop and is timed well
+#: enough by one call (a 1 ms solve by five), and the slow tails of some backends would
+#: otherwise cost the run minutes (benchmark.timed_solve).
+REPEAT_BUDGET = 0.005
 
 #: Longest wait [s] for the watchdog's worker process to start (a fresh interpreter that
 #: imports numpy, scipy, qpsolvers and the backends).

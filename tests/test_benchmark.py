@@ -118,11 +118,11 @@ def _fake(status, solve_time):
 
 
 @pytest.mark.parametrize(("status", "solve_time", "calls"), [
-    ("scaled", 1e-5, 5), ("timeout", 1e-5, 1), ("failed", 1e-5, 1), ("scaled", 0.004, 3), ("scaled", 0.02, 1)])
+    ("scaled", 1e-5, 5), ("timeout", 1e-5, 1), ("failed", 1e-5, 1), ("scaled", 0.002, 3), ("scaled", 0.01, 1)])
 def test_timing_repeats_stop_on_failure_and_past_the_budget(sets, monkeypatch, status, solve_time, calls):
     monkeypatch.setitem(registry._REGISTRY, "fake", _fake(status, solve_time))
     _, median, _, made = benchmark.timed_solve(MethodSpec("fake", "fake"), sets[1][0], repeats=5)
-    assert made == calls and median == solve_time  # REPEAT_BUDGET = 10 ms: 4 ms, 4 ms, 4 ms, stop
+    assert made == calls and median == solve_time  # REPEAT_BUDGET = 5 ms: 2 ms, 2 ms, 2 ms, stop
 
 
 def test_the_repeats_of_a_qp_hierarchy_ask_the_same_level_qps(sets):
