@@ -176,10 +176,11 @@ def timed_solve(spec: MethodSpec, problem: Problem, repeats: int) -> tuple[Solut
         again = solve_again(solution, repeats - 1, REPEAT_BUDGET - solution.solve_time)  # a QP hierarchy
         if again is not None:
             times += again
-        while again is None and len(times) < repeats and sum(times) < REPEAT_BUDGET:
-            call = _run(spec, problem)
-            times.append(call.solve_time)
-            builds.append(call.extras.get("build_time", np.nan))
+        else:
+            while len(times) < repeats and sum(times) < REPEAT_BUDGET:
+                call = _run(spec, problem)
+                times.append(call.solve_time)
+                builds.append(call.extras.get("build_time", np.nan))
     return solution, statistics.median(times), statistics.median(builds), len(times)
 
 

@@ -67,12 +67,6 @@ class JointLimits:
                 f"JointLimits: a_min must be negative and a_max positive, got {self.a_min}, {self.a_max}"
             )
 
-    @cached_property
-    def braking(self) -> np.ndarray:
-        """``(-a_min, a_max)``, (2n,): the decelerations of a joint braking towards ``q_max``,
-        then ``q_min`` (:func:`shape_bounds`)."""
-        return np.concatenate([-self.a_min, self.a_max])
-
     @property
     def n(self) -> int:
         """Number of joints."""

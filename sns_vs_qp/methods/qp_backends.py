@@ -500,10 +500,10 @@ def run_watched(func: Callable, args: tuple, deadline: float):
     return _WATCHDOG.run(func, args, deadline)
 
 
-def watchdog_deadline(backend: str, time_limit: float) -> float:
-    """How long the watchdog waits for one solve of ``backend``: the time limit, and the
-    grace to stop at it for a backend that has its own (proxqp has not: the watchdog is its limit)."""
-    return time_limit + (QP_WATCHDOG_GRACE if BACKENDS[backend].time_limit_option else 0.0)
+def watchdog_grace(backend: str) -> float:
+    """How long past the time limit the watchdog waits for a solve of ``backend``: the time
+    to stop at its own limit, 0 for a backend without one (proxqp: the watchdog is its limit)."""
+    return QP_WATCHDOG_GRACE if BACKENDS[backend].time_limit_option else 0.0
 
 
 def guarded_call(
@@ -530,5 +530,4 @@ def solve_level_qp(
     that take one."""
     if qp.infeasible:
         return BackendResult(status="infeasible", raw_status="presolve: inconsistent equality rows")
-    grace = watchdog_deadline(backend, time_limit) - time_limit
-    return guarded_call(run_backend, (backend, qp, time_limit, initvals), time_limit, watchdog, grace)
+    return guarded_call(run_backend, (backend, qp, time_limit, initvals), time_limit, watchdog, watchdog_grace(backend))

@@ -41,7 +41,7 @@ from .qp_backends import (
     check_time_limit,
     run_watched,
     solve_level_qp,
-    watchdog_deadline,
+    watchdog_grace,
 )
 from .qp_certificates import farkas_margin
 from .registry import Stopwatch
@@ -306,7 +306,7 @@ def solve_again(solution: Solution, repeats: int, budget: float) -> list[float] 
     if not watchdog:
         return level_qp_times(backend, asked, time_limit, repeats, budget)
     try:
-        deadline = repeats * len(asked) * watchdog_deadline(backend, time_limit)
+        deadline = repeats * len(asked) * (time_limit + watchdog_grace(backend))
         return run_watched(level_qp_times, (backend, asked, time_limit, repeats, budget), deadline)
     except WorkerLost:
         return []
