@@ -5,14 +5,14 @@ backend the agreement with the exact reference on seeded random problems.
 
 Every registered method runs once per problem, the methods that take a ``backend`` once
 per installed QP backend; each answer is compared with
-:func:`sns_vs_qp.methods.qp_cascade.reference_solution` (the exact, certified cascade).
+:func:`sns_vs_qp.methods.qp.cascade.reference_solution` (the exact, certified cascade).
 Columns:
 
 - *agree*: every scale within 1e-4 of the reference's (the test's criterion);
 - *agree (1e-6)*: every scale and task error within AGREE_TOL (DESIGN.md's "agree");
 - *suboptimal* / *above*: the lexicographic scale gap (the first level that differs beyond
   AGREE_TOL decides) below / above 0, on the levels that compare
-  (:func:`~sns_vs_qp.methods.qp_cascade.comparable_levels`); *above* is 0 for a correct
+  (:func:`~sns_vs_qp.methods.qp.cascade.comparable_levels`); *above* is 0 for a correct
   reference;
 - *failed*: status ``failed`` or ``timeout`` on a level the reference solved (DAQP through
   qpsolvers reports an infeasible level as failed; a level the reference proves infeasible
@@ -31,8 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from sns_vs_qp.methods import method_options, methods, solve
-from sns_vs_qp.methods.qp_backends import BACKENDS, installed_backends
-from sns_vs_qp.methods.qp_cascade import REFERENCE_BACKEND, comparable_levels, reference_solution
+from sns_vs_qp.methods.qp.backends import BACKENDS, installed_backends
+from sns_vs_qp.methods.qp.cascade import REFERENCE_BACKEND, comparable_levels, reference_solution
 from sns_vs_qp.metrics import agrees, lexicographic_gap, task_errors
 from sns_vs_qp.problem_sets.random import random_set
 from sns_vs_qp.tolerances import AGREE_TOL, QP_TIME_LIMIT

@@ -39,7 +39,7 @@ from scipy.optimize import linprog
 
 from sns_vs_qp.robots import LWR4
 from sns_vs_qp.robots.lwr4 import Q0
-from sns_vs_qp.scenarios import SCENARIOS, SETTINGS, waypoints
+from sns_vs_qp.closed_loop.scenarios import SCENARIOS, SETTINGS, waypoints
 
 ROBOT = LWR4()
 LIM = ROBOT.limits

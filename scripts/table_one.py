@@ -17,10 +17,10 @@ import time
 from dataclasses import replace
 
 from sns_vs_qp.bounds import JointLimits
-from sns_vs_qp.closed_loop import QP_CONTROLLER
+from sns_vs_qp.closed_loop.table_one import QP_CONTROLLER
 from sns_vs_qp.robots import LWR4
-from sns_vs_qp.scenarios import SCENARIOS, SETTINGS
-from sns_vs_qp.simulation import run_scenario
+from sns_vs_qp.closed_loop.scenarios import SCENARIOS, SETTINGS
+from sns_vs_qp.closed_loop.simulation import run_scenario
 
 #: The README's rows: (scenario, method).
 RUNS = (("S1", "tp-scaled"), ("S1", "qp-cascade"), ("S2", "sns"), ("S2", "sns-fast"), ("S2", "qp-cascade"),

@@ -16,7 +16,7 @@ import argparse
 import numpy as np
 
 from sns_vs_qp import solve
-from sns_vs_qp.methods.sns_fast import compile_kernel
+from sns_vs_qp.methods.sns.fast import compile_kernel
 from sns_vs_qp.problem_sets.random import random_set
 
 METHODS = ("sns", "sns-fast")

@@ -12,15 +12,15 @@ from pathlib import Path
 
 import numpy as np
 
+from .benchmark.main_job import DEFAULT_JOBS, DEFAULT_SETS, RunSettings, main_run
+from .closed_loop.scenarios import SCENARIOS, SETTINGS, TABLE_I_COLUMNS
+from .closed_loop.simulation import TORQUE_BOXES, run_scenario
 from .errors import MethodError, ProblemError
 from .methods import methods, solve
 from .metrics import bound_violation, task_errors
 from .problem import load_problem
 from .problem_sets import SET_NAMES, load_set, make_set, save_set
-from .report import build_report
-from .run import DEFAULT_JOBS, DEFAULT_SETS, RunSettings, main_run
-from .scenarios import SCENARIOS, SETTINGS, TABLE_I_COLUMNS
-from .simulation import TORQUE_BOXES, run_scenario
+from .report.build import build_report
 
 
 def _fmt(values: np.ndarray) -> str:
@@ -86,7 +86,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import run_bench
+    from .benchmark.bench import run_bench
 
     start = time.perf_counter()
     for label, table in run_bench(args.count, args.rounds, args.seed).items():

@@ -6,10 +6,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sns_vs_qp import benchmark, solve
-from sns_vs_qp.benchmark import COLUMNS, MethodSpec, run_benchmark, sequential, with_dask, with_joblib
+from sns_vs_qp import solve
+from sns_vs_qp.benchmark import runner as benchmark
+from sns_vs_qp.benchmark.runner import COLUMNS, MethodSpec, run_benchmark, sequential, with_dask, with_joblib
 from sns_vs_qp.methods import registry
-from sns_vs_qp.methods.qp_backends import WorkerLost
+from sns_vs_qp.methods.qp.backends import WorkerLost
 from sns_vs_qp.problem_sets import make_set
 
 SPECS = [MethodSpec("sns", "sns"), MethodSpec("tp-clip", "tp-clip"), MethodSpec("qp-cascade[proxqp]", "qp-cascade")]

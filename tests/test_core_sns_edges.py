@@ -8,7 +8,7 @@ from helpers import make_problem
 
 from sns_vs_qp import load_problem, solve
 from sns_vs_qp.methods import methods
-from sns_vs_qp.methods.task_priority import task_priority
+from sns_vs_qp.methods.baselines import task_priority
 from sns_vs_qp.metrics import bound_violation
 
 SNS_LIKE = ["sns", "tp-scaled"]

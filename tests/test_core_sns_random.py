@@ -7,7 +7,7 @@ import pytest
 
 from sns_vs_qp import Problem, solve
 from sns_vs_qp.linalg import pinv_rank
-from sns_vs_qp.methods.task_priority import task_priority
+from sns_vs_qp.methods.baselines import task_priority
 from sns_vs_qp.metrics import bound_violation
 from sns_vs_qp.problem_sets.random import random_set
 

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from sns_vs_qp.benchmark import default_specs, run_benchmark
+from sns_vs_qp.benchmark.runner import default_specs, run_benchmark
 from sns_vs_qp.problem_sets import make_set
-from sns_vs_qp.summary import method_summary
+from sns_vs_qp.report.summary import method_summary
 
 GOLDEN = Path(__file__).parent / "golden" / "agreement.json"
 RATES = ("success_rate", "agree_rate", "suboptimal_rate", "above_reference_rate", "priority_kept_rate")

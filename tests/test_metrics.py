@@ -13,7 +13,7 @@ from sns_vs_qp.metrics import (
     scaled_residual,
     task_error,
 )
-from sns_vs_qp.shgeom import shifted_geometric_mean
+from sns_vs_qp.report.shgeom import shifted_geometric_mean
 
 TASK = Task(J=np.array([[1.0, 0.0], [0.0, 2.0]]), xdd=np.array([2.0, 2.0]), drift=np.array([0.0, 1.0]))
 
@@ -62,7 +62,7 @@ def test_shifted_geometric_mean():
 def test_shortfalls_name_the_deciding_level_and_its_kind():
     import pandas as pd
 
-    from sns_vs_qp.summary import shortfalls
+    from sns_vs_qp.report.summary import shortfalls
 
     def rows(pid, scales, refs, lex_gap, lex_level):
         return [{"set": "random", "problem_id": pid, "method": "sns-optimal", "level": k, "scale": s,

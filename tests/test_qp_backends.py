@@ -15,7 +15,7 @@ import qpsolvers
 from helpers import make_problem
 
 from sns_vs_qp import MethodError, solve
-from sns_vs_qp.methods.qp_backends import (
+from sns_vs_qp.methods.qp.backends import (
     BACKENDS,
     LevelQP,
     Watchdog,
@@ -118,7 +118,7 @@ def test_after_a_loss_a_spare_worker_takes_the_next_call():
 FORKED_WORKER = """
 import os
 import numpy as np
-from sns_vs_qp.methods.qp_backends import LevelQP, Watchdog, _Forked, run_backend
+from sns_vs_qp.methods.qp.backends import LevelQP, Watchdog, _Forked, run_backend
 qp = LevelQP(np.eye(2), np.zeros(2), np.ones((1, 2)), np.ones(1), None, None, -np.ones(2), np.ones(2))
 w = Watchdog()
 assert w.run(os.getppid, (), 30.0) == os.getpid() and isinstance(w._worker.process, _Forked)

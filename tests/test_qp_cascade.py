@@ -6,8 +6,8 @@ import pytest
 from helpers import make_problem
 
 from sns_vs_qp import MethodError, solve
-from sns_vs_qp.methods.qp_backends import BACKENDS
-from sns_vs_qp.methods.qp_cascade import comparable_levels, reference_solution
+from sns_vs_qp.methods.qp.backends import BACKENDS
+from sns_vs_qp.methods.qp.cascade import comparable_levels, reference_solution
 from sns_vs_qp.metrics import bound_violation, lexicographic_gap, task_errors
 from sns_vs_qp.problem_sets.paper_4r import paper_4r_set
 from sns_vs_qp.problem_sets.random import random_set

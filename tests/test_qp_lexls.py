@@ -6,7 +6,7 @@ import pytest
 from helpers import make_problem
 
 from sns_vs_qp import Problem, Task, solve
-from sns_vs_qp.methods.daqp_hier import equal_row_norms
+from sns_vs_qp.methods.qp.daqp_hier import equal_row_norms
 from sns_vs_qp.metrics import bound_violation, task_errors
 from sns_vs_qp.problem_sets.paper_4r import paper_4r_set
 from sns_vs_qp.problem_sets.random import random_set

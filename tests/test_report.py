@@ -8,7 +8,7 @@ from html.parser import HTMLParser
 import pandas as pd
 import pytest
 
-from sns_vs_qp.benchmark import COLUMNS
+from sns_vs_qp.benchmark.runner import COLUMNS
 from sns_vs_qp.cli import main
 from sns_vs_qp.tolerances import AGREE_TOL
 

@@ -8,7 +8,15 @@ import pytest
 
 from sns_vs_qp import MethodError, ProblemError, shape_bounds
 from sns_vs_qp.cli import main
-from sns_vs_qp.closed_loop import (
+from sns_vs_qp.closed_loop.scenarios import SCENARIOS, SETTINGS, scenario, waypoints
+from sns_vs_qp.closed_loop.simulation import (
+    RobotAtSample,
+    direction_error,
+    gradient_task,
+    limit_violation,
+    run_scenario,
+)
+from sns_vs_qp.closed_loop.table_one import (
     QP_CONTROLLER,
     TABLE_I_SCENARIOS,
     controllers,
@@ -18,8 +26,6 @@ from sns_vs_qp.closed_loop import (
 )
 from sns_vs_qp.methods import method_options, methods
 from sns_vs_qp.robots import LWR4
-from sns_vs_qp.scenarios import SCENARIOS, SETTINGS, scenario, waypoints
-from sns_vs_qp.simulation import RobotAtSample, direction_error, gradient_task, limit_violation, run_scenario
 from sns_vs_qp.tolerances import (
     ELBOW_PLANE_TOL,
     EXACT_RTOL,

@@ -7,7 +7,7 @@ from helpers import make_problem
 
 from sns_vs_qp import solve
 from sns_vs_qp.linalg import pinv_rank
-from sns_vs_qp.methods import sns_fast
+from sns_vs_qp.methods.sns import fast as sns_fast
 from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_ANSWERS, paper_4r_set
 from sns_vs_qp.problem_sets.random import random_set
 from sns_vs_qp.tolerances import RANK_RTOL

@@ -1,10 +1,10 @@
 """sns-optimal reaches the largest scales (issue 7): on seeded random problems against the
 exact QP cascade, in the box, never below sns.
 
-The reference is :func:`~sns_vs_qp.methods.qp_cascade.reference_solution` (``qp-cascade``
+The reference is :func:`~sns_vs_qp.methods.qp.cascade.reference_solution` (``qp-cascade``
 with ``exact=True``: per level the largest certified scale, the levels above frozen; a level
 without a feasible point gets 0 and freezes nothing, as in sns-optimal), compared on
-:func:`~sns_vs_qp.methods.qp_cascade.comparable_levels` (up to the first configuration-space
+:func:`~sns_vs_qp.methods.qp.cascade.comparable_levels` (up to the first configuration-space
 level under a task level, where Algorithm 4 executes the projection of ``xdd_CS``, not
 eq. (1) with ``J = I``).
 """
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from sns_vs_qp import solve
-from sns_vs_qp.methods.qp_cascade import comparable_levels, reference_solution
+from sns_vs_qp.methods.qp.cascade import comparable_levels, reference_solution
 from sns_vs_qp.metrics import bound_violation
 from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_ANSWERS, paper_4r_set
 from sns_vs_qp.problem_sets.random import RandomSetParameters, random_problem, random_set

@@ -1,6 +1,9 @@
-"""Every method behind one ``solve``. Importing this package registers them all."""
+"""Every method behind one ``solve``. Importing this package registers the built-in ones."""
 
-from . import daqp_hier, qp_cascade, qp_lexls, sns, sns_fast, sns_optimal, tp_clip, tp_scaled  # noqa: F401  (registration)
+# ruff: noqa: I001  (the built-in methods register in this order)
 from .registry import method_options, methods, register, solve
+from .sns import reference, fast, optimal  # noqa: F401  (registration)
+from . import baselines  # noqa: F401
+from .qp import cascade, lexls, daqp_hier  # noqa: F401
 
 __all__ = ["method_options", "methods", "register", "solve"]

@@ -9,8 +9,8 @@ import numpy as np
 from ..problem import load_problem
 from .io import ProblemSet
 
-#: ``problems/paper_4r.json`` at the root of the repository.
-PAPER_4R_FILE = Path(__file__).resolve().parents[2] / "problems" / "paper_4r.json"
+#: The problem file of Sect. III, shipped inside the package.
+PAPER_4R_FILE = Path(__file__).resolve().parent / "data" / "paper_4r.json"
 
 #: The paper's answers (Sect. III): command and scales of each method.
 PAPER_4R_ANSWERS = {
@@ -21,5 +21,5 @@ PAPER_4R_ANSWERS = {
 
 
 def paper_4r_set() -> ProblemSet:
-    """The one-problem set holding ``problems/paper_4r.json``."""
+    """The one-problem set holding :data:`PAPER_4R_FILE`."""
     return ProblemSet(name="paper-4r", problems=[load_problem(PAPER_4R_FILE)], generator={"generator": "paper-4r"})

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..tolerances import AGREE_TOL
 from .shgeom import shifted_geometric_mean
-from .tolerances import AGREE_TOL
 
 FAILED = ("failed", "timeout")
 

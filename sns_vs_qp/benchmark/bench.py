@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .benchmark import MethodSpec
-from .methods import methods
-from .methods.qp_backends import installed_backends
-from .problem_sets import ProblemSet, make_set
+from ..methods import methods
+from ..methods.qp.backends import installed_backends
+from ..problem_sets import ProblemSet, make_set
+from .runner import MethodSpec
 
 #: The method every ratio is taken against.
 BASELINE = "sns-fast"

@@ -42,13 +42,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..linalg import null_space_update, pinv_rank
-from ..problem import Problem, Task
-from ..solution import Solution, status_from_scales
-from ..tolerances import MULTIPLIER_RTOL, RANK_RTOL
-from .registry import Stopwatch, register
+from ...linalg import null_space_update, pinv_rank
+from ...problem import Problem, Task
+from ...solution import Solution, status_from_scales
+from ...tolerances import MULTIPLIER_RTOL, RANK_RTOL
+from ..registry import Stopwatch, register
+from .reference import outside_box, saturation_null_space, sns_configuration_space_level, sns_projection
 from .scaling import task_scaling_factor
-from .sns import outside_box, saturation_null_space, sns_configuration_space_level, sns_projection
 
 
 def wrong_sign_joint(

@@ -9,9 +9,9 @@ from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from .benchmark import default_specs, run_benchmark, sequential, with_dask, with_joblib
-from .problem_sets import make_set, save_set
-from .report import build_report, cpu_name
+from ..problem_sets import make_set, save_set
+from ..report.build import build_report, cpu_name
+from .runner import default_specs, run_benchmark, sequential, with_dask, with_joblib
 
 #: Sizes of the default run and of ``--quick``: problems per generated set.
 FULL_COUNT = 1000
@@ -75,7 +75,7 @@ def main_run(settings: RunSettings) -> Path:
     specs = default_specs(settings.methods)
     sections = []
     if settings.with_closed_loop:  # first: it also compiles sns-fast once for the benchmark's processes
-        from .closed_loop import table_one_section
+        from ..closed_loop.table_one import table_one_section
 
         sections = [asdict(section) for section in table_one_section(jobs=max(2, settings.jobs))]
     if settings.dask:

@@ -66,10 +66,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import MethodError
-from ..problem import Problem, Task
-from ..solution import Solution
-from ..tolerances import (
+from ...errors import MethodError
+from ...problem import Problem, Task
+from ...solution import Solution
+from ...tolerances import (
     CASCADE_SCALE_BIAS,
     CERTIFIED_FEASIBILITY,
     CERTIFIED_SCALE_GAP,
@@ -79,9 +79,10 @@ from ..tolerances import (
     QP_FREEZE_WIDTH,
     QP_TIME_LIMIT,
 )
-from .qp_backends import check_backend, check_time_limit, installed_backends, solve_level_qp
-from .qp_certificates import dual_bound, farkas_margin, violation
-from .qp_hierarchy import (
+from ..registry import Stopwatch, register
+from .backends import check_backend, check_time_limit, installed_backends, solve_level_qp
+from .certificates import dual_bound, farkas_margin, violation
+from .hierarchy import (
     Freezing,
     Frozen,
     LevelForm,
@@ -92,7 +93,6 @@ from .qp_hierarchy import (
     solve_hierarchy,
     solve_one_qp_per_level,
 )
-from .registry import Stopwatch, register
 
 #: The backend of :func:`reference_solution`, and the order in which the exact cascade
 #: falls back to the others when a level is not certified.

@@ -48,8 +48,8 @@ import numpy as np
 import qpsolvers
 import scipy.sparse as spa
 
-from ..errors import MethodError
-from ..tolerances import QP_EPS_ABS, QP_TIME_LIMIT, QP_WATCHDOG_GRACE, QP_WORKER_STARTUP_LIMIT
+from ...errors import MethodError
+from ...tolerances import QP_EPS_ABS, QP_TIME_LIMIT, QP_WATCHDOG_GRACE, QP_WORKER_STARTUP_LIMIT
 
 
 @dataclass(frozen=True)
@@ -318,7 +318,7 @@ def _serve(request_fd: int, answer_fd: int) -> None:
 
 #: The worker: a fresh interpreter (not a multiprocessing child, which a daemonic process
 #: such as a Dask worker may not start, and which would re-import the caller's script).
-WORKER_COMMAND = "from sns_vs_qp.methods.qp_backends import serve; serve()"
+WORKER_COMMAND = "from sns_vs_qp.methods.qp.backends import serve; serve()"
 
 
 class WorkerLost(Exception):

@@ -52,10 +52,10 @@ import numpy as np
 from numba import njit
 from numba.core import codegen as _codegen
 
-from ..problem import Problem, Task
-from ..solution import Solution, status_from_scales
-from ..tolerances import RANK_RTOL, SCALE_ATOL, box_slack
-from .registry import Stopwatch, register
+from ...problem import Problem, Task
+from ...solution import Solution, status_from_scales
+from ...tolerances import RANK_RTOL, SCALE_ATOL, box_slack
+from ..registry import Stopwatch, register
 
 #: One-sided Jacobi rotates two rows until their cosine is at machine precision ...
 _EPS = float(np.finfo(np.float64).eps)

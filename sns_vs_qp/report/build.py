@@ -18,11 +18,11 @@ import numpy as np
 import pandas as pd
 from markupsafe import Markup
 
+from ..benchmark.runner import REFERENCE_METHOD, REFERENCE_OPTIONS
+from ..problem_sets.paper_4r import PAPER_4R_ANSWERS
+from ..tolerances import AGREE_TOL, REPEAT_BUDGET
 from . import summary
-from .benchmark import REFERENCE_METHOD, REFERENCE_OPTIONS
-from .problem_sets.paper_4r import PAPER_4R_ANSWERS
 from .shgeom import TIME_SHIFT
-from .tolerances import AGREE_TOL, REPEAT_BUDGET
 
 #: Distributions whose versions the report header lists.
 VERSIONED = ("sns_vs_qp", "numpy", "scipy", "qpsolvers", "proxsuite", "osqp", "clarabel", "daqp",
@@ -222,7 +222,7 @@ def build_report(results_path: str | Path, out: str | Path | None = None, sectio
         for name, group in results.groupby("set", sort=False)
     ]
     env = jinja2.Environment(
-        loader=jinja2.PackageLoader("sns_vs_qp", "templates"), autoescape=jinja2.select_autoescape(["html"])
+        loader=jinja2.PackageLoader("sns_vs_qp.report", "templates"), autoescape=jinja2.select_autoescape(["html"])
     )
     html = env.get_template("report.html.j2").render(
         run_id=folder.name,

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .qp_backends import LevelQP
+from .backends import LevelQP
 
 
 def violation(qp: LevelQP, x: np.ndarray) -> float:

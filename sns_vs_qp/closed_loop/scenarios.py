@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ProblemError
+from ..errors import ProblemError
 
 DEG = np.pi / 180.0
 

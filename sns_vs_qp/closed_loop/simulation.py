@@ -29,13 +29,13 @@ import numpy as np
 import pandas as pd
 import pinocchio as pin
 
-from .errors import MethodError, ProblemError
-from .methods import method_options, methods, solve
-from .problem import Problem, Task
-from .robots import ELBOW_Y, LWR4, POSITION, damping_task, frame_task, state_box
-from .robots.lwr4 import Q0
+from ..errors import MethodError, ProblemError
+from ..methods import method_options, methods, solve
+from ..problem import Problem, Task
+from ..robots import ELBOW_Y, LWR4, POSITION, damping_task, frame_task, state_box
+from ..robots.lwr4 import Q0
+from ..tolerances import JOINT_RANGE_ATOL, box_slack
 from .scenarios import SETTINGS, Scenario, Settings, scenario, waypoints
-from .tolerances import JOINT_RANGE_ATOL, box_slack
 
 #: The frames the scenarios use: the end effector (primary task) and the elbow.
 FRAMES = ("ee", "elbow")

@@ -39,11 +39,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..linalg import null_space_update, pinv_rank
-from ..problem import Problem, Task
-from ..solution import Solution, status_from_scales
-from ..tolerances import SCALE_ATOL, box_slack
-from .registry import Stopwatch, register
+from ...linalg import null_space_update, pinv_rank
+from ...problem import Problem, Task
+from ...solution import Solution, status_from_scales
+from ...tolerances import SCALE_ATOL, box_slack
+from ..registry import Stopwatch, register
 from .scaling import task_scaling_factor
 
 

@@ -21,11 +21,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..problem import Problem, Task
-from ..solution import Solution
-from ..tolerances import LEXLS_REGULARIZATION, QP_FREEZE_WIDTH, QP_TIME_LIMIT
-from .qp_hierarchy import Freezing, LevelForm, solve_one_qp_per_level
-from .registry import register
+from ...problem import Problem, Task
+from ...solution import Solution
+from ...tolerances import LEXLS_REGULARIZATION, QP_FREEZE_WIDTH, QP_TIME_LIMIT
+from ..registry import register
+from .hierarchy import Freezing, LevelForm, solve_one_qp_per_level
 
 
 def _build(problem: Problem, task: Task):

@@ -8,8 +8,8 @@ import html
 import numpy as np
 import pandas as pd
 
-from .methods import methods
-from .report import Section, html_table, svg_data_uri
+from ..methods import methods
+from ..report.build import Section, html_table, svg_data_uri
 from .scenarios import SCENARIOS, SETTINGS, TABLE_I_COLUMNS, Settings
 from .simulation import SimulationResult, run_scenario
 
@@ -44,7 +44,7 @@ def controllers(name: str) -> list[tuple[str, dict]]:
 
 def _load_sns_fast() -> None:
     """Compile ``sns-fast`` (or load it from numba's cache, about 1 s)."""
-    from .methods.sns_fast import compile_kernel
+    from ..methods.sns.fast import compile_kernel
 
     compile_kernel()
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..tolerances import SCALE_ATOL, box_slack
+from ...tolerances import SCALE_ATOL, box_slack
 
 
 def task_scaling_factor(

@@ -38,12 +38,12 @@ from ctypes import c_int
 import daqp
 import numpy as np
 
-from ..problem import Problem
-from ..solution import Solution
-from ..tolerances import QP_TIME_LIMIT
-from .qp_backends import BACKENDS, BackendResult, check_backend, check_time_limit, guarded_call
-from .qp_hierarchy import fitted_scale, previous_solution, snapped_status
-from .registry import Stopwatch, register
+from ...problem import Problem
+from ...solution import Solution
+from ...tolerances import QP_TIME_LIMIT
+from ..registry import Stopwatch, register
+from .backends import BACKENDS, BackendResult, check_backend, check_time_limit, guarded_call
+from .hierarchy import fitted_scale, previous_solution, snapped_status
 
 #: DAQP's exit flags (https://darnstrom.github.io/daqp/parameters): 1 optimal, 2 soft
 #: optimal (the hierarchy's usual answer), -1 infeasible, -7 time limit, other negatives

@@ -40,11 +40,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .methods import method_options, methods, solve
-from .methods.qp_backends import BACKENDS, Watchdog, WorkerLost, installed_backends
-from .methods.qp_cascade import REFERENCE_BACKEND, comparable_levels
-from .methods.qp_hierarchy import solve_again
-from .metrics import (
+from ..methods import method_options, methods, solve
+from ..methods.qp.backends import BACKENDS, Watchdog, WorkerLost, installed_backends
+from ..methods.qp.cascade import REFERENCE_BACKEND, comparable_levels
+from ..methods.qp.hierarchy import solve_again
+from ..metrics import (
     agrees,
     bound_violation,
     direction_error,
@@ -53,10 +53,10 @@ from .metrics import (
     scaled_residual,
     task_error,
 )
-from .problem import Problem
-from .problem_sets import ProblemSet
-from .solution import Solution
-from .tolerances import CHUNK_TIME_LIMIT, REPEAT_BUDGET
+from ..problem import Problem
+from ..problem_sets import ProblemSet
+from ..solution import Solution
+from ..tolerances import CHUNK_TIME_LIMIT, REPEAT_BUDGET
 
 #: The columns of the results, and what each holds.
 COLUMNS = {

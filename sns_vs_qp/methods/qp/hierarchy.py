@@ -29,11 +29,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..errors import MethodError
-from ..problem import Problem, Task
-from ..solution import Solution, status_from_scales
-from ..tolerances import AGREE_TOL, CERTIFIED_FEASIBILITY, QP_EPS_ABS, RANK_RTOL
-from .qp_backends import (
+from ...errors import MethodError
+from ...problem import Problem, Task
+from ...solution import Solution, status_from_scales
+from ...tolerances import AGREE_TOL, CERTIFIED_FEASIBILITY, QP_EPS_ABS, RANK_RTOL
+from ..registry import Stopwatch
+from .backends import (
     BackendResult,
     LevelQP,
     WorkerLost,
@@ -43,8 +44,7 @@ from .qp_backends import (
     solve_level_qp,
     watchdog_grace,
 )
-from .qp_certificates import farkas_margin
-from .registry import Stopwatch
+from .certificates import farkas_margin
 
 FREEZE_MODES = ("inequality", "equality")
 

@@ -1,0 +1,2 @@
+"""Experiments layer: the benchmark runner, the speed bench and the main job. They own
+isolation, timing and the run folder."""

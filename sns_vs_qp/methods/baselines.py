@@ -1,0 +1,82 @@
+"""The baselines of Sect. III: classic task priority, eqs. (2)-(3), clipped by the hardware
+(``tp-clip``) or with the "standard task scaling" (``tp-scaled``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..linalg import null_space_update, pinv_rank
+from ..problem import Problem
+from ..solution import Solution, status_from_scales
+from .registry import Stopwatch, register
+from .sns.scaling import task_scaling_factor
+
+
+def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The recursive task-priority solution (eqs. 2-3).
+
+    ``qdd_k = qdd_{k-1} + (J_k P_{k-1})^# (s_k xdd_k - Jdot_k qdot - J_k qdd_{k-1})`` and
+    ``P_k = P_{k-1} - (J_k P_{k-1})^# J_k P_{k-1}``, with ``qdd_0 = 0``, ``P_0 = I``.
+
+    With ``scale_to_box=False`` every ``s_k = 1`` (eqs. 2-3 as written). With
+    ``scale_to_box=True`` each ``s_k`` is the largest in [0, 1] that keeps the command in
+    the box left by the levels above (Algorithm 2 on ``a = (J_k P_{k-1})^# xdd_k``); a
+    level with ``s_k = 0`` is not executed (the command of the levels above stays; for the
+    first level, the point of the box nearest to 0).
+
+    Returns ``(qdd, scales)``.
+    """
+    n = problem.n
+    P = np.eye(n)
+    qdd = np.zeros(n)
+    scales = np.ones(problem.levels)
+    for k, task in enumerate(problem.tasks):
+        JP = task.J @ P
+        JP_pinv, _ = pinv_rank(JP, np.linalg.norm(task.J, 2))
+        a = JP_pinv @ task.xdd
+        b = qdd + JP_pinv @ (-task.drift - task.J @ qdd)
+        if scale_to_box:
+            scales[k], _ = task_scaling_factor(a, b, problem.lower, problem.upper)
+        if scales[k] > 0.0:
+            qdd = b + scales[k] * a
+        elif k == 0:
+            qdd = np.clip(qdd, problem.lower, problem.upper)
+        P = null_space_update(P, JP, JP_pinv)
+    return qdd, scales
+
+
+@register("tp-clip")
+def solve_tp_clip(problem: Problem) -> Solution:
+    """Eqs. (2)-(3) ignoring the box, then ``clip(qdd, lower, upper)`` as the actuators do.
+
+    ``Solution.qdd`` is the applied (clipped) command; the computed one is in
+    ``extras["unclipped"]``. Every scale is 1 (nothing is scaled); the status is
+    ``clipped`` when clipping changed the command.
+    """
+    with Stopwatch() as sw:
+        computed, scales = task_priority(problem)
+        applied = np.clip(computed, problem.lower, problem.upper)
+    clipped = bool(np.any(applied != computed))
+    return Solution(
+        qdd=applied,
+        scales=scales,
+        status="clipped" if clipped else "optimal",
+        method="tp-clip",
+        solve_time=sw.seconds,
+        extras={"unclipped": computed},
+    )
+
+
+@register("tp-scaled")
+def solve_tp_scaled(problem: Problem) -> Solution:
+    """Task priority (eq. 2) where each level is scaled by Algorithm 2 to fit the box left
+    by the levels above it (Sect. III: s_2 = 0.5 on the 4R example)."""
+    with Stopwatch() as sw:
+        qdd, scales = task_priority(problem, scale_to_box=True)
+    return Solution(
+        qdd=qdd,
+        scales=scales,
+        status=status_from_scales(scales),
+        method="tp-scaled",
+        solve_time=sw.seconds,
+    )

@@ -1,0 +1,1 @@
+"""Report layer: the HTML report, built from a run folder only."""
