@@ -29,6 +29,9 @@ class Solution:
     method : registered name of the method (with backend, e.g. ``qp-cascade[proxqp]``).
     solve_time : seconds of the method's own work, problem conversion excluded.
     iterations : inner iterations (SNS: saturation steps over all levels).
+    level_qdd : (l, n) the command after each level, ``level_qdd[k]`` the answer to the
+        stack cut after level k (the last row is ``qdd``), for a method whose levels below
+        never change the ones above; None when the method does not give it.
     extras : anything method-specific (per-level statuses, build time, ...).
     """
 
@@ -38,6 +41,7 @@ class Solution:
     method: str
     solve_time: float
     iterations: int | None = None
+    level_qdd: np.ndarray | None = None
     extras: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:

@@ -136,3 +136,15 @@ T_TOT_RTOL = 0.2
 
 #: S4 keeps the elbow in the (X, Z) plane when its mean |x2| is below this [m].
 ELBOW_PLANE_TOL = 1e-3
+
+
+# --------------------------------------------------------------------------- promises
+# The accuracy each method states when it registers (methods/registry.py, MethodInfo), the
+# tol of its promises (docs/honesty.md).
+
+#: The SNS family and the task-priority baselines: exact arithmetic up to round-off.
+SNS_ACCURACY = 1e-9
+
+#: The QP methods: the accuracy their backends are asked for is QP_EPS_ABS; what a
+#: level's equality keeps after presolve and freezing is stated at this.
+QP_ACCURACY = 1e-6

@@ -67,9 +67,9 @@ def test_failing_method_is_a_status(sets, tmp_path, monkeypatch):
     def explode(problem):
         if problem.n > 5:
             raise RuntimeError(f"cannot do n = {problem.n}")
-        return registry._REGISTRY["sns"](problem)
+        return registry._REGISTRY["sns"].func(problem)
 
-    monkeypatch.setitem(registry._REGISTRY, "explodes", explode)  # registered here: not in a chunk worker
+    monkeypatch.setitem(registry._REGISTRY, "explodes", _info("explodes", explode))  # registered here: not in a chunk worker
     frame = run_benchmark(sets, [MethodSpec("explodes", "explodes")], tmp_path, repeats=1, progress=False,
                           isolation="qp")
     failed = frame[frame["status"] == "failed"]
@@ -110,9 +110,13 @@ def test_dask_local_cluster_gives_the_same_numbers(sets, baseline, tmp_path):
     pd.testing.assert_frame_equal(_numbers(frame), _numbers(baseline))
 
 
+def _info(name, func):
+    return registry.MethodInfo(name, func, "direction", True, 1e-9)
+
+
 def _fake(status, solve_time):
     def method(problem):
-        sol = registry._REGISTRY["sns"](problem)
+        sol = registry._REGISTRY["sns"].func(problem)
         sol.status, sol.solve_time = status, solve_time
         return sol
     return method
@@ -121,7 +125,7 @@ def _fake(status, solve_time):
 @pytest.mark.parametrize(("status", "solve_time", "calls"), [
     ("scaled", 1e-5, 5), ("timeout", 1e-5, 1), ("failed", 1e-5, 1), ("scaled", 0.002, 3), ("scaled", 0.01, 1)])
 def test_timing_repeats_stop_on_failure_and_past_the_budget(sets, monkeypatch, status, solve_time, calls):
-    monkeypatch.setitem(registry._REGISTRY, "fake", _fake(status, solve_time))
+    monkeypatch.setitem(registry._REGISTRY, "fake", _info("fake", _fake(status, solve_time)))
     _, median, _, made = benchmark.timed_solve(MethodSpec("fake", "fake"), sets[1][0], repeats=5)
     assert made == calls and median == solve_time  # REPEAT_BUDGET = 5 ms: 2 ms, 2 ms, 2 ms, stop
 

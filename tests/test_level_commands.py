@@ -1,4 +1,4 @@
-"""The command after each level (``Solution.extras["level_qdd"]``), which the runner's priority
+"""The command after each level (``Solution.level_qdd``), which the runner's priority
 metric uses instead of solving the cut stacks again: it must be the answer to the stack cut
 after that level, for every method that reports it."""
 
@@ -24,7 +24,7 @@ def test_the_command_after_each_level_is_the_answer_to_the_cut_stack(problems, m
         full = solve(p, method, **options)
         for k in range(p.levels - 1):
             cut = solve(Problem(tasks=p.tasks[: k + 1], lower=p.lower, upper=p.upper), method, **options)
-            np.testing.assert_allclose(full.extras["level_qdd"][k], cut.qdd, atol=1e-12, rtol=0)
+            np.testing.assert_allclose(full.level_qdd[k], cut.qdd, atol=1e-12, rtol=0)
             compared += 1
-        np.testing.assert_array_equal(full.extras["level_qdd"][-1], full.qdd)
+        np.testing.assert_array_equal(full.level_qdd[-1], full.qdd)
     assert compared > 300

@@ -6,7 +6,7 @@ Each problem is solved by each method once for the results; the same call and up
 (:data:`REFERENCE`, "the best certified answer") is solved once per problem and every
 method is compared with it. For the priority metric each method also solves the stack
 cut after each level (untimed), unless it reports its command after each level
-(``Solution.extras["level_qdd"]``: the QP hierarchies, ``sns``, ``sns-optimal``).
+(``Solution.level_qdd``: the QP hierarchies, ``sns``, ``sns-optimal``).
 
 Results are tidy: **one row per (set, problem, method, level)**; the columns are listed,
 with their meaning, in :data:`COLUMNS`. Rows are written in chunks of problems
@@ -198,7 +198,7 @@ def problem_rows(
         errors = [task_error(t, sol.qdd) for t in problem.tasks]
         # error of level k when the stack ends at k (the last level: the full stack itself),
         # from the method's own command after level k where it reports one, else solved again
-        cut = sol.extras.get("level_qdd")
+        cut = sol.level_qdd
         if cut is None:
             cut = [_run(spec, _truncated(problem, k + 1)).qdd for k in range(problem.levels - 1)]
         alone = [task_error(problem.tasks[k], cut[k]) for k in range(problem.levels - 1)] + errors[-1:]

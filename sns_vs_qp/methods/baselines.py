@@ -8,6 +8,7 @@ import numpy as np
 from ..linalg import null_space_update, pinv_rank
 from ..problem import Problem
 from ..solution import Solution, status_from_scales
+from ..tolerances import SNS_ACCURACY
 from .registry import Stopwatch, register
 from .sns.scaling import task_scaling_factor
 
@@ -45,7 +46,7 @@ def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndar
     return qdd, scales
 
 
-@register("tp-clip")
+@register("tp-clip", aim="none", keeps_box=True, accuracy=SNS_ACCURACY)
 def solve_tp_clip(problem: Problem) -> Solution:
     """Eqs. (2)-(3) ignoring the box, then ``clip(qdd, lower, upper)`` as the actuators do.
 
@@ -67,7 +68,7 @@ def solve_tp_clip(problem: Problem) -> Solution:
     )
 
 
-@register("tp-scaled")
+@register("tp-scaled", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY)
 def solve_tp_scaled(problem: Problem) -> Solution:
     """Task priority (eq. 2) where each level is scaled by Algorithm 2 to fit the box left
     by the levels above it (Sect. III: s_2 = 0.5 on the 4R example)."""

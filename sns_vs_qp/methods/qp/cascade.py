@@ -75,6 +75,7 @@ from ...tolerances import (
     CERTIFIED_SCALE_GAP,
     EXACT_FREEZE_BACKOFFS,
     EXACT_REGULARIZATION,
+    QP_ACCURACY,
     QP_FREEZE_BACKOFF,
     QP_FREEZE_WIDTH,
     QP_TIME_LIMIT,
@@ -228,7 +229,7 @@ def _exact_hierarchy(problem, order, backoff, freezing, time_limit, previous, wa
     return solve_hierarchy(problem, solve_level, freezing, f"qp-cascade[{order[0]},exact]", extras)
 
 
-@register("qp-cascade")
+@register("qp-cascade", aim="direction", keeps_box=True, accuracy=QP_ACCURACY)
 def solve_qp_cascade(
     problem: Problem,
     backend: str = "proxqp",

@@ -40,7 +40,7 @@ import numpy as np
 
 from ...problem import Problem
 from ...solution import Solution
-from ...tolerances import QP_TIME_LIMIT
+from ...tolerances import QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import Stopwatch, register
 from .backends import BACKENDS, BackendResult, check_backend, check_time_limit, guarded_call
 from .hierarchy import fitted_scale, previous_solution, snapped_status
@@ -105,7 +105,7 @@ def run_daqp_hierarchy(H, A, bupper, blower, break_points, time_limit, primal_st
     )
 
 
-@register("daqp-hier")
+@register("daqp-hier", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY)
 def solve_daqp_hier(
     problem: Problem,
     time_limit: float = QP_TIME_LIMIT,

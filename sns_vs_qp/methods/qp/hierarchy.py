@@ -189,7 +189,7 @@ def solve_hierarchy(
     command by :func:`fitted_scale` (what is executed, the levels below included); a level
     not solved has scale 0. ``Solution.solve_time`` is the sum of the backends'
     own times, ``extras["build_time"]`` the sum of the time spent building their matrices;
-    the status is :func:`snapped_status`. ``extras["level_qdd"][k]`` is the command after
+    the status is :func:`snapped_status`. ``level_qdd[k]`` is the command after
     level k, the answer to the stack cut after k (the levels below never change it).
     """
     frozen = Frozen(problem.n)
@@ -213,11 +213,11 @@ def solve_hierarchy(
         status=snapped_status(scales, [level["status"] for level in levels]),
         method=method,
         solve_time=solve_time,
+        level_qdd=level_qdd,
         extras={
             **extras,
             "build_time": build_time,
             "levels": levels,
-            "level_qdd": level_qdd,
             "freeze": {"mode": freezing.mode, "width": freezing.width, "half_widths": list(frozen.width)},
         },
     )

@@ -23,7 +23,7 @@ import numpy as np
 
 from ...problem import Problem, Task
 from ...solution import Solution
-from ...tolerances import LEXLS_REGULARIZATION, QP_FREEZE_WIDTH, QP_TIME_LIMIT
+from ...tolerances import LEXLS_REGULARIZATION, QP_ACCURACY, QP_FREEZE_WIDTH, QP_TIME_LIMIT
 from ..registry import register
 from .hierarchy import Freezing, LevelForm, solve_one_qp_per_level
 
@@ -42,7 +42,7 @@ LEXLS_FORM = LevelForm(
 )
 
 
-@register("qp-lexls")
+@register("qp-lexls", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY)
 def solve_qp_lexls(
     problem: Problem,
     backend: str = "quadprog",

@@ -54,7 +54,7 @@ from numba.core import codegen as _codegen
 
 from ...problem import Problem, Task
 from ...solution import Solution, status_from_scales
-from ...tolerances import RANK_RTOL, SCALE_ATOL, box_slack
+from ...tolerances import RANK_RTOL, SCALE_ATOL, SNS_ACCURACY, box_slack
 from ..registry import Stopwatch, register
 
 #: One-sided Jacobi rotates two rows until their cosine is at machine precision ...
@@ -672,7 +672,7 @@ def compile_kernel():
 _ENTRY = None
 
 
-@register("sns-fast")
+@register("sns-fast", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY)
 def solve_sns_fast(problem: Problem) -> Solution:
     """Multi-task SNS (Algorithm 3 with Algorithms 1, 2 and 4), compiled; the answers of ``sns``."""
     with Stopwatch() as build:

@@ -45,7 +45,7 @@ import numpy as np
 from ...linalg import null_space_update, pinv_rank
 from ...problem import Problem, Task
 from ...solution import Solution, status_from_scales
-from ...tolerances import MULTIPLIER_RTOL, RANK_RTOL
+from ...tolerances import MULTIPLIER_RTOL, RANK_RTOL, SNS_ACCURACY
 from ..registry import Stopwatch, register
 from .reference import outside_box, saturation_null_space, sns_configuration_space_level, sns_projection
 from .scaling import task_scaling_factor
@@ -163,7 +163,7 @@ def sns_optimal_solve(
     return qdd, scales, iterations, releases, level_qdd
 
 
-@register("sns-optimal")
+@register("sns-optimal", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY)
 def solve_sns_optimal(problem: Problem, max_passes: int | None = None) -> Solution:
     """SNS with the optimality check of the journal version: the largest scale per level.
 
@@ -181,5 +181,6 @@ def solve_sns_optimal(problem: Problem, max_passes: int | None = None) -> Soluti
         method="sns-optimal",
         solve_time=sw.seconds,
         iterations=iterations,
-        extras={"releases": releases, "level_qdd": level_qdd},
+        level_qdd=level_qdd,
+        extras={"releases": releases},
     )

@@ -42,7 +42,7 @@ import numpy as np
 from ...linalg import null_space_update, pinv_rank
 from ...problem import Problem, Task
 from ...solution import Solution, status_from_scales
-from ...tolerances import SCALE_ATOL, box_slack
+from ...tolerances import SCALE_ATOL, SNS_ACCURACY, box_slack
 from ..registry import Stopwatch, register
 from .scaling import task_scaling_factor
 
@@ -194,7 +194,7 @@ def sns_solve(problem: Problem) -> tuple[np.ndarray, np.ndarray, int, np.ndarray
     return qdd, scales, iterations, level_qdd
 
 
-@register("sns")
+@register("sns", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY)
 def solve_sns(problem: Problem) -> Solution:
     """Multi-task SNS (Algorithm 3 with Algorithms 1, 2 and 4), plain numpy."""
     with Stopwatch() as sw:
@@ -206,5 +206,5 @@ def solve_sns(problem: Problem) -> Solution:
         method="sns",
         solve_time=sw.seconds,
         iterations=iterations,
-        extras={"level_qdd": level_qdd},
+        level_qdd=level_qdd,
     )
