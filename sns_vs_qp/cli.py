@@ -70,18 +70,20 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     if settings.resume and settings.out is None:
         raise ProblemError("run --resume: give the folder of the run to resume with --out")
-    report = main_run(settings)
-    print(f"results: {report.parent / 'results.parquet'}")
+    folder = main_run(settings)
+    report = build_report(folder)
+    print(f"results: {folder / 'results.parquet'}")
     print(f"report:  {report}")
     print(f"took {time.perf_counter() - start:.1f} s")
     return 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    results = Path(args.results)
+    folder = Path(args.folder)
+    results = folder if folder.suffix == ".parquet" else folder / "results.parquet"
     if not results.exists():
         raise ProblemError(f"{results}: no such file")
-    print(f"report: {build_report(results, args.out)}")
+    print(f"report: {build_report(folder, args.out)}")
     return 0
 
 
@@ -208,8 +210,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rounds", type=int, default=3, help="interleaved rounds per problem (default 3)")
     p.add_argument("--seed", type=int, default=0, help="seed of the sets (default 0)")
     p.set_defaults(func=cmd_bench)
-    p = sub.add_parser("report", help="rebuild the HTML report from a results.parquet")
-    p.add_argument("results", help="results.parquet of a run (run.json beside it is read)")
+    p = sub.add_parser("report", help="rebuild the HTML report of a run folder")
+    p.add_argument("folder", help="the run folder (or its results.parquet); the report reads only that folder")
     p.add_argument("--out", help="HTML file to write (default: report.html beside the results)")
     p.set_defaults(func=cmd_report)
     p = sub.add_parser("methods", help="list the registered methods")

@@ -69,7 +69,7 @@ def test_failing_method_is_a_status(sets, tmp_path, monkeypatch):
             raise RuntimeError(f"cannot do n = {problem.n}")
         return registry._REGISTRY["sns"].func(problem)
 
-    monkeypatch.setitem(registry._REGISTRY, "explodes", _info("explodes", explode))  # registered here: not in a chunk worker
+    monkeypatch.setitem(registry._REGISTRY, "explodes", _info("explodes", explode))  # here: not in a chunk worker
     frame = run_benchmark(sets, [MethodSpec("explodes", "explodes")], tmp_path, repeats=1, progress=False,
                           isolation="qp")
     failed = frame[frame["status"] == "failed"]

@@ -79,6 +79,14 @@ def test_report_rebuilds_from_results(quick_run, capsys):
     assert "report.html" in capsys.readouterr().out
 
 
+def test_a_copy_of_the_run_folder_gives_the_same_report(quick_run, tmp_path):
+    copy = tmp_path / "elsewhere" / quick_run.name
+    shutil.copytree(quick_run, copy)
+    (copy / "report.html").unlink()
+    assert main(["report", str(copy)]) == 0
+    assert (copy / "report.html").read_bytes() == (quick_run / "report.html").read_bytes()
+
+
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="chromium is not installed")
 def test_every_figure_loads_in_chromium(quick_run, tmp_path):
     dom = subprocess.run(

@@ -16,14 +16,7 @@ from sns_vs_qp.closed_loop.simulation import (
     limit_violation,
     run_scenario,
 )
-from sns_vs_qp.closed_loop.table_one import (
-    QP_CONTROLLER,
-    TABLE_I_SCENARIOS,
-    controllers,
-    table_one,
-    table_one_runs,
-    table_one_section,
-)
+from sns_vs_qp.closed_loop.table_one import QP_CONTROLLER, TABLE_I_SCENARIOS
 from sns_vs_qp.methods import method_options, methods
 from sns_vs_qp.robots import LWR4
 from sns_vs_qp.tolerances import (
@@ -195,21 +188,6 @@ def test_cli_simulate_prints_the_summary_and_the_paper_row(capsys, tmp_path):
     assert len(pd.read_parquet(path)) == 20
     assert main(["simulate", "S4", "--method", "sns", "--option", "backend=daqp", "--max-time", "0.02"]) == 2
     assert "has no option 'backend'" in capsys.readouterr().err
-
-
-def test_table_one_section_has_every_controller_beside_the_paper():
-    results = table_one_runs(SHORT, jobs=1)
-    table = table_one(results)
-    expected = [(name, method) for name in TABLE_I_SCENARIOS for method, _ in controllers(name)]
-    assert list(zip(table["scenario"], table["method"])) == expected
-    assert table.loc[table["scenario"] == "S4", "T_tot [s] (paper)"].iloc[0] == 5.018
-    assert (QP_CONTROLLER[0] in set(table["method"])) == (QP_CONTROLLER[0] in methods())
-    sections = table_one_section(SHORT, jobs=1)
-    assert len(sections) == 2 and "mean e_d [rad] (paper)" in sections[0].html
-    assert sections[1].html.count("<img src='data:image/svg+xml;base64,") == 4
-    on_processes = table_one(table_one_runs(SHORT, jobs=2))  # sns-fast's runs last, back in their places
-    pd.testing.assert_frame_equal(on_processes.drop(columns=["solve median [us]", "real-time factor"]),
-                                  table.drop(columns=["solve median [us]", "real-time factor"]))
 
 
 # --------------------------------------------------------------------------- the Done-when of issue 6

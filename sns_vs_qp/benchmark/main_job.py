@@ -1,17 +1,18 @@
-"""The main job, ``python -m sns_vs_qp run``: the default benchmark and its report."""
+"""The main job, ``python -m sns_vs_qp run``: the default benchmark and Table I, into one
+run folder (the report is built from that folder by the report layer)."""
 
 from __future__ import annotations
 
 import json
 import os
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
 from ..problem_sets import make_set, save_set
-from ..report.build import build_report, cpu_name
-from .runner import default_specs, run_benchmark, sequential, with_dask, with_joblib
+from .environment import cpu_name, versions
+from .runner import REFERENCE, default_specs, run_benchmark, sequential, with_dask, with_joblib
 
 #: Sizes of the default run and of ``--quick``: problems per generated set.
 FULL_COUNT = 1000
@@ -60,10 +61,8 @@ def default_folder() -> Path:
 
 
 def main_run(settings: RunSettings) -> Path:
-    """Make the sets, run every method on them, write results, run.json and the report.
-
-    Returns the report's path.
-    """
+    """Make the sets, run every method on them and Table I, write results, the closed-loop
+    files and run.json into the run folder. Returns the folder."""
     start = time.perf_counter()
     folder = settings.out or default_folder()
     (folder / "sets").mkdir(parents=True, exist_ok=True)
@@ -73,11 +72,11 @@ def main_run(settings: RunSettings) -> Path:
         save_set(problem_set, folder / "sets" / f"{name}.jsonl")
         sets.append(problem_set)
     specs = default_specs(settings.methods)
-    sections = []
+    closed_loop = None
     if settings.with_closed_loop:  # first: it also compiles sns-fast once for the benchmark's processes
-        from ..closed_loop.table_one import table_one_section
+        from ..closed_loop.table_one import write_table_one
 
-        sections = [asdict(section) for section in table_one_section(jobs=max(2, settings.jobs))]
+        closed_loop = write_table_one(folder, jobs=max(2, settings.jobs))
     if settings.dask:
         executor, parallel = with_dask(settings.dask), f"Dask cluster at {settings.dask}"
     elif settings.jobs > 1:
@@ -89,18 +88,20 @@ def main_run(settings: RunSettings) -> Path:
     meta = {
         "date": datetime.now(UTC).isoformat(timespec="seconds"),
         "cpu": cpu_name(),
+        "versions": versions(),
         "cores": os.cpu_count(),
         "repeats": settings.timed_repeats,
         "parallel": parallel,
         "sets": {s.name: {"count": len(s), "generator": s.generator} for s in sets},
         "methods": [s.label for s in specs],
+        "reference": {"method": REFERENCE.method, "options": REFERENCE.options},
         "settings_text": (
             f"sets {', '.join(f'{s.name} ({len(s)})' for s in sets)}; {len(specs)} methods; "
             f"{settings.timed_repeats} timed calls per problem and method"
         ),
     }
-    if sections:
-        meta["sections"] = sections
+    if closed_loop is not None:
+        meta["closed_loop"] = closed_loop
     meta["duration_s"] = round(time.perf_counter() - start, 1)
     (folder / "run.json").write_text(json.dumps(meta, indent=1))
-    return build_report(folder / "results.parquet")
+    return folder

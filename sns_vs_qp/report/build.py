@@ -1,16 +1,13 @@
 """The HTML report: one self-contained file (jinja2 template, pandas tables, matplotlib
-figures embedded as SVG data URIs) built from ``results.parquet`` and ``run.json``."""
+figures embedded as SVG data URIs), built from a run folder alone: ``results.parquet``,
+``run.json`` (what ran where: settings, versions, CPU) and, when the run had them, the
+closed-loop files under ``closed_loop/``. The same folder copied to another machine gives
+the same tables and figures."""
 
 from __future__ import annotations
 
-import base64
-import io
 import json
-import os
-import platform
 import shlex
-from dataclasses import dataclass
-from importlib import metadata
 from pathlib import Path
 
 import jinja2
@@ -18,116 +15,22 @@ import numpy as np
 import pandas as pd
 from markupsafe import Markup
 
-from ..benchmark.runner import REFERENCE_METHOD, REFERENCE_OPTIONS
 from ..problem_sets.paper_4r import PAPER_4R_ANSWERS
 from ..tolerances import AGREE_TOL, REPEAT_BUDGET
 from . import summary
+from .closed_loop import closed_loop_sections
+from .figures import figures
 from .shgeom import TIME_SHIFT
+from .tables import Section, html_table
 
-#: Distributions whose versions the report header lists.
-VERSIONED = ("sns_vs_qp", "numpy", "scipy", "qpsolvers", "proxsuite", "osqp", "clarabel", "daqp",
-             "quadprog", "piqp", "pin", "numba", "pandas", "matplotlib")
-
-#: The SNS variants whose scale gaps get a histogram.
-SNS_VARIANTS = ("sns", "sns-fast", "sns-optimal", "tp-scaled")
+#: What the report says of a results file whose run.json is missing or lacks a field.
+UNKNOWN = "unknown"
 
 
-@dataclass
-class Section:
-    """An extra section of the report (closed-loop table, speed ratios ...)."""
-
-    title: str
-    html: str
-
-
-def versions() -> dict[str, str]:
-    """Installed versions of the package and of every solver it compares."""
-    found = {}
-    for name in VERSIONED:
-        try:
-            found[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            found[name] = "not installed"
-    return found
-
-
-def cpu_name() -> str:
-    """The CPU model from /proc/cpuinfo (or the platform's word for it)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return f"{line.split(':', 1)[1].strip()} ({os.cpu_count()} cores)"
-    except OSError:
-        pass
-    return f"{platform.processor() or platform.machine()} ({os.cpu_count()} cores)"
-
-
-def html_table(frame: pd.DataFrame, **kw) -> str:
-    """``frame`` as an HTML table without index (the report's table style)."""
-    return frame.to_html(index=False, border=0, na_rep="-", **kw)
-
-
-def svg_data_uri(fig) -> str:
-    """A matplotlib figure as an SVG data URI for an ``<img>``; the figure is closed."""
-    import matplotlib.pyplot as plt
-
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="svg", bbox_inches="tight", dpi=150)  # dpi: of the rasterized scatter points
-    plt.close(fig)
-    return "data:image/svg+xml;base64," + base64.b64encode(buffer.getvalue()).decode()
-
-
-def figures(results: pd.DataFrame) -> list[dict]:
-    """The report's figures, as ``{"title", "src"}`` with an SVG data URI."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    problems = summary.per_problem(results)
-    ok = problems[~problems["status"].isin(summary.FAILED)]
-    methods = list(dict.fromkeys(problems["method"]))
-    out = []
-
-    fig, ax = plt.subplots(figsize=(7, 0.35 * len(methods) + 1.2))
-    data = [ok.loc[ok["method"] == m, "solve_time"].dropna().to_numpy() * 1e6 for m in methods]
-    ax.boxplot([d if d.size else [np.nan] for d in data], orientation="horizontal", whis=(1, 99), showfliers=False)
-    ax.set_yticks(range(1, len(methods) + 1), methods)
-    ax.set_xscale("log")
-    ax.set_xlabel("solve time [us] (box: quartiles, whiskers: p1-p99)")
-    out.append({"title": "Solve-time distribution per method", "src": svg_data_uri(fig)})
-
-    variants = [m for m in methods if m in SNS_VARIANTS]
-    if variants:
-        fig, axes = plt.subplots(1, len(variants), figsize=(3.2 * len(variants), 2.8), squeeze=False)
-        for ax, m in zip(axes[0], variants):
-            gaps = results.loc[results["method"] == m, "scale_gap"].to_numpy()
-            ax.hist(gaps, bins=40, range=(-1, 1), log=True)
-            ax.set_title(m)
-            ax.set_xlabel("scale - reference scale")
-        out.append({"title": "Scale gap of each SNS variant (all levels)", "src": svg_data_uri(fig)})
-
-        levels = sorted(results["level"].unique())
-        fig, axes = plt.subplots(1, len(levels), figsize=(3.2 * len(levels), 3.0), squeeze=False)
-        for ax, k in zip(axes[0], levels):
-            for m in variants:
-                rows = results[(results["method"] == m) & (results["level"] == k)]
-                ax.scatter(rows["reference_scale"], rows["scale"], s=6, alpha=0.5, label=m, rasterized=True)
-            ax.plot([0, 1], [0, 1], color="k", lw=0.8)
-            ax.set_title(f"level {k + 1}")
-            ax.set_xlabel("reference scale")
-            ax.set_ylabel("method scale")
-        axes[0][0].legend(fontsize=7)
-        out.append({"title": "SNS scale against the reference scale, per level", "src": svg_data_uri(fig)})
-
-    rates = results.groupby(["method", "level"], sort=False)["priority_kept"].mean().unstack("level")
-    fig, ax = plt.subplots(figsize=(7, 0.35 * len(methods) + 1.2))
-    rates.loc[methods].plot.barh(ax=ax, width=0.8)
-    ax.set_xlim(0, 1.0)
-    ax.set_xlabel("share of problems where the lower levels did not worsen the level")
-    ax.legend([f"level {k + 1}" for k in rates.columns], fontsize=7, loc="lower left")
-    out.append({"title": "Priority preservation per method", "src": svg_data_uri(fig)})
-    return out
+def read_meta(folder: Path) -> dict:
+    """``run.json`` of the run folder, or an empty dict when there is none."""
+    path = folder / "run.json"
+    return json.loads(path.read_text()) if path.exists() else {}
 
 
 def paper_table(results: pd.DataFrame) -> str:
@@ -163,21 +66,18 @@ def _rate_formats(frame: pd.DataFrame) -> dict:
     return fmt
 
 
-def worst_cases(results: pd.DataFrame, folder: Path) -> str:
-    """The disagreements, each with the command that opens it."""
+def worst_cases(results: pd.DataFrame, reference: str) -> str:
+    """The disagreements, each with the command that opens it from the run folder (quoted for the shell)."""
     worst = summary.disagreements(results)
     if worst.empty:
         return ""
     commands = []
     for _, row in worst.iterrows():
-        set_file = folder / "sets" / f"{row['set']}.jsonl"
-        method = row["method"].split("[")[0]
-        commands.append(
-            f"python -m sns_vs_qp solve {shlex.quote(str(set_file))} --index {row['problem_id']} "
-            f"--method {method} --method {REFERENCE_METHOD}"
-        )
-    worst = worst.assign(command=[f"<code>{c}</code>" for c in commands])
-    return html_table(worst, escape=False, formatters=_rate_formats(worst))
+        method = str(row["method"]).split("[")[0]
+        words = ["python", "-m", "sns_vs_qp", "solve", f"sets/{row['set']}.jsonl", "--index", str(row["problem_id"]),
+                 "--method", method, "--method", reference]
+        commands.append(" ".join(shlex.quote(w) for w in words))
+    return html_table(worst.assign(command=commands), formatters=_rate_formats(worst))
 
 
 def optimal_shortfalls(results: pd.DataFrame) -> list[Section]:
@@ -198,37 +98,41 @@ def optimal_shortfalls(results: pd.DataFrame) -> list[Section]:
     return [Section("Where sns-optimal falls short of the reference", text + html_table(short))]
 
 
-def build_report(results_path: str | Path, out: str | Path | None = None, sections: list[Section] = ()) -> Path:
-    """Write the HTML report of ``results_path`` (``run.json`` beside it is read when there)."""
-    results_path = Path(results_path)
-    folder = results_path.parent
+def build_report(folder: str | Path, out: str | Path | None = None) -> Path:
+    """Write the HTML report of the run folder ``folder`` (or of the folder of a
+    ``results.parquet`` given instead) to ``out``, by default ``report.html`` in the folder."""
+    folder = Path(folder)
+    if folder.suffix == ".parquet":
+        results_path, folder = folder, folder.parent
+    else:
+        results_path = folder / "results.parquet"
     results = pd.read_parquet(results_path)
-    meta_path = folder / "run.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
-    meta.setdefault("date", "unknown")
-    meta.setdefault("duration_s", "?")
-    meta.setdefault("cpu", cpu_name())
-    meta.setdefault("repeats", int(results["repeats"].max()) if len(results) else 0)
-    meta.setdefault("parallel", "")
-    meta.setdefault("settings_text", "")
+    meta = read_meta(folder)
+    reference = meta.get("reference", {}).get("method", "qp-cascade")
     table = summary.method_summary(results)
     ratios = summary.speed_ratios(table)
-    speed = [Section("Speed relative to sns-fast", html_table(ratios, float_format="{:.3g}".format))]
-    speed = speed if len(ratios) else []
-    sections = speed + optimal_shortfalls(results) + list(sections) + [Section(**s) for s in meta.get("sections", [])]
+    sections = [Section("Speed relative to sns-fast", html_table(ratios, float_format="{:.3g}".format))]
+    sections = (sections if len(ratios) else []) + optimal_shortfalls(results)
+    sections += closed_loop_sections(folder, meta.get("closed_loop", {}))
     gaps = summary.scale_gap_summary(results)
     per_set = [
         (name, html_table(summary.method_summary(group), formatters=_rate_formats(table)))
         for name, group in results.groupby("set", sort=False)
     ]
+    versions = meta.get("versions", {})
     env = jinja2.Environment(
         loader=jinja2.PackageLoader("sns_vs_qp.report", "templates"), autoescape=jinja2.select_autoescape(["html"])
     )
     html = env.get_template("report.html.j2").render(
-        run_id=folder.name,
-        meta=meta,
-        versions_table=Markup(html_table(pd.Series(versions(), name="version").rename_axis("package").reset_index())),
-        reference=f"{REFERENCE_METHOD} {REFERENCE_OPTIONS}",
+        run_id=folder.resolve().name,
+        date=meta.get("date", UNKNOWN),
+        duration_s=meta.get("duration_s", UNKNOWN),
+        cpu=meta.get("cpu", UNKNOWN),
+        repeats=meta.get("repeats", int(results["repeats"].max()) if len(results) else 0),
+        parallel=meta.get("parallel", ""),
+        settings_text=meta.get("settings_text", ""),
+        versions_table=Markup(html_table(pd.DataFrame({"package": list(versions), "version": versions.values()}))),
+        reference=f"{reference} {meta.get('reference', {}).get('options', '')}".strip(),
         agree_tol=AGREE_TOL,
         shift_us=TIME_SHIFT * 1e6,
         repeat_budget_ms=f"{REPEAT_BUDGET * 1e3:g}",
@@ -238,7 +142,7 @@ def build_report(results_path: str | Path, out: str | Path | None = None, sectio
         figures=figures(results),
         paper_table=Markup(paper_table(results)),
         sections=[Section(s.title, Markup(s.html)) for s in sections],
-        worst=Markup(worst_cases(results, folder)),
+        worst=Markup(worst_cases(results, reference)),
     )
     out = Path(out) if out else folder / "report.html"
     out.write_text(html)
