@@ -6,7 +6,7 @@ from .methods import methods, solve
 from .problem import Problem, Task, load_problem, save_problem
 from .solution import Solution
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "JointLimits",
