@@ -5,13 +5,18 @@ from __future__ import annotations
 from dataclasses import fields
 
 from ..errors import ProblemError
+from .hard import HardSetParameters, hard_set
 from .io import ProblemSet, load_set, save_set
 from .lwr import LWRSetParameters, lwr_set
 from .paper_4r import paper_4r_set
 from .random import RandomSetParameters, random_set
 
 #: The seeded generators by set name, with their parameter classes.
-GENERATORS = {"random": (random_set, RandomSetParameters), "lwr": (lwr_set, LWRSetParameters)}
+GENERATORS = {
+    "random": (random_set, RandomSetParameters),
+    "lwr": (lwr_set, LWRSetParameters),
+    "hard": (hard_set, HardSetParameters),
+}
 #: Every set :func:`make_set` can build.
 SET_NAMES = (*GENERATORS, "paper-4r")
 
@@ -59,12 +64,14 @@ def _same_kind(value, default) -> bool:
 
 __all__ = [
     "GENERATORS",
+    "HardSetParameters",
     "LWRSetParameters",
     "ProblemSet",
     "RandomSetParameters",
     "SET_NAMES",
     "load_set",
     "lwr_set",
+    "hard_set",
     "make_set",
     "paper_4r_set",
     "random_set",
