@@ -136,7 +136,7 @@ def test_remark_1_every_level_feasible_equals_task_priority():
     p = make_problem([(J1, [0.1, -0.2], [0.05, 0.0]), (J2, [0.3]), (np.eye(6), 0.1 * np.ones(6))],
                      -np.ones(6), np.ones(6))
     sol = solve(p, "sns")
-    qdd, _ = task_priority(p)
+    qdd, _, _ = task_priority(p)
     np.testing.assert_allclose(sol.qdd, qdd, atol=1e-12)
     np.testing.assert_array_equal(sol.scales, [1.0, 1.0, 1.0])
     assert sol.status == "optimal"
@@ -155,12 +155,13 @@ def test_configuration_space_task_skips_joints_saturated_above():
 DATA = Path(__file__).parent / "data"
 
 
-@pytest.mark.parametrize("method", ["sns", "sns-fast"])
+@pytest.mark.parametrize("method", ["sns", "sns-fast", "sns-optimal"])
 def test_an_ill_conditioned_pass_does_not_leave_the_box(method):
     """S2 at t ~ 0.9 s (one level, box +-A_max, desired acceleration 4,400 m/s^2): after joints
     4 and 6 saturate, J P_bar is a few ulps above the rank cut-off, the third pass's b and a
     reach 1e10 and b + s a cancels to a command 8.6e-7 outside the box, for a scale 2e-13 above
-    the second pass's. That gain is a tie: the second pass's command is kept."""
+    the second pass's. That gain is a tie: the second pass's command is kept (sns-optimal runs
+    the same loop, and the rank is not lost there: no vertex step)."""
     if method not in methods():
         pytest.skip(f"{method} is not registered")
     problem = load_problem(DATA / "s2_ill_conditioned_pass.json")

@@ -13,7 +13,7 @@ from .registry import Stopwatch, register
 from .sns.scaling import task_scaling_factor
 
 
-def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The recursive task-priority solution (eqs. 2-3).
 
     ``qdd_k = qdd_{k-1} + (J_k P_{k-1})^# (s_k xdd_k - Jdot_k qdot - J_k qdd_{k-1})`` and
@@ -25,12 +25,14 @@ def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndar
     level with ``s_k = 0`` is not executed (the command of the levels above stays; for the
     first level, the point of the box nearest to 0).
 
-    Returns ``(qdd, scales)``.
+    Returns ``(qdd, scales, level_qdd)``, ``level_qdd[k]`` the command ``qdd_k`` after level
+    k: the recursion never goes back, so it is the answer to the stack cut after k.
     """
     n = problem.n
     P = np.eye(n)
     qdd = np.zeros(n)
     scales = np.ones(problem.levels)
+    level_qdd = np.empty((problem.levels, n))
     for k, task in enumerate(problem.tasks):
         JP = task.J @ P
         JP_pinv, _ = pinv_rank(JP, np.linalg.norm(task.J, 2))
@@ -42,8 +44,9 @@ def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndar
             qdd = b + scales[k] * a
         elif k == 0:
             qdd = np.clip(qdd, problem.lower, problem.upper)
+        level_qdd[k] = qdd
         P = null_space_update(P, JP, JP_pinv)
-    return qdd, scales
+    return qdd, scales, level_qdd
 
 
 @register("tp-clip", aim="none", keeps_box=True, accuracy=SNS_ACCURACY)
@@ -52,11 +55,13 @@ def solve_tp_clip(problem: Problem) -> Solution:
 
     ``Solution.qdd`` is the applied (clipped) command; the computed one is in
     ``extras["unclipped"]``. Every scale is 1 (nothing is scaled); the status is
-    ``clipped`` when clipping changed the command.
+    ``clipped`` when clipping changed the command. ``level_qdd[k]`` is the command after
+    level k clipped, the answer to the stack cut after k.
     """
     with Stopwatch() as sw:
-        computed, scales = task_priority(problem)
+        computed, scales, level_computed = task_priority(problem)
         applied = np.clip(computed, problem.lower, problem.upper)
+        level_qdd = np.clip(level_computed, problem.lower, problem.upper)
     clipped = bool(np.any(applied != computed))
     return Solution(
         qdd=applied,
@@ -64,6 +69,7 @@ def solve_tp_clip(problem: Problem) -> Solution:
         status="clipped" if clipped else "optimal",
         method="tp-clip",
         solve_time=sw.seconds,
+        level_qdd=level_qdd,
         extras={"unclipped": computed},
     )
 
@@ -73,11 +79,12 @@ def solve_tp_scaled(problem: Problem) -> Solution:
     """Task priority (eq. 2) where each level is scaled by Algorithm 2 to fit the box left
     by the levels above it (Sect. III: s_2 = 0.5 on the 4R example)."""
     with Stopwatch() as sw:
-        qdd, scales = task_priority(problem, scale_to_box=True)
+        qdd, scales, level_qdd = task_priority(problem, scale_to_box=True)
     return Solution(
         qdd=qdd,
         scales=scales,
         status=status_from_scales(scales),
         method="tp-scaled",
         solve_time=sw.seconds,
+        level_qdd=level_qdd,
     )

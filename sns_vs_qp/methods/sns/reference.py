@@ -1,14 +1,24 @@
-"""``sns``: the multi-task SNS algorithm at the acceleration level (Algorithms 1-4).
+"""``sns``: the multi-task SNS algorithm at the acceleration level (Algorithms 1-4), and the
+level loop ``sns-optimal`` shares with it.
 
 Written to be read beside the paper: the names are the paper's (``W``, ``qdd_N``,
 ``P_bar``, ``s_star`` ...), each step cites its equation. Plain numpy; ``sns-fast`` is
-the compiled twin.
+the compiled twin. One level loop (:func:`sns_task_level`) and one stack loop
+(:func:`sns_solve`) serve ``sns`` and ``sns-optimal``: ``sns-optimal``
+(:mod:`~sns_vs_qp.methods.sns.optimal`) adds a *vertex step* to the loop and makes the
+other choice for a level that is not executed, both below.
 
 Choices where the paper is silent, each kept in this module:
 
 - *Rank test.* A level stops saturating joints when ``rank(J_k P_bar_k)`` drops below
   ``rank(J_k P_{k-1})`` (the paper writes ``< m_k``, the same thing for a level of full
   rank; the generalisation lets a rank-deficient ``J_k`` saturate joints too).
+- *Vertex step.* Where the rank test would stop the loop after a pass whose scale is the
+  best one so far, that pass's command is a vertex of the level's feasible set. ``sns``
+  stops there (Algorithm 1). ``sns-optimal`` asks its optimality check whether a saturated
+  joint should be enabled again (the KKT multipliers of the largest scale, in its module);
+  if so it enables that joint, recomputes ``P_bar_k`` (eq. 10) and the rank test, and the
+  loop goes on.
 - *Most critical joint.* Algorithm 2's ``argmin S_max`` taken over the joints that are
   still enabled and exceed their bounds (for a feasible scale this is the paper's choice;
   it keeps the choice defined when the scale is 0). No such joint: the level stops.
@@ -17,10 +27,16 @@ Choices where the paper is silent, each kept in this module:
   yields scale 0 and is never kept.
 - *A level not executed* (best scale 0) leaves the command of the levels above; for the
   first level that command is the point of the box nearest to 0 (0 itself whenever the
-  box holds it). The projector is still updated by eq. (3), so lower levels never change
-  ``J_k qdd`` of a level above.
-- *Iterations.* Each pass of a level's loop either stops or disables one more joint, so
-  a level takes at most ``n + 1`` passes: ``iterations <= l (n + 1)``.
+  box holds it). Whether it still restricts the levels below is the one choice the two
+  methods make differently (``project_not_executed`` of :func:`sns_solve`). ``sns``
+  updates the projector by eq. (3), so lower levels never change ``J_k qdd`` of a level
+  above, executed or not. ``sns-optimal`` keeps ``P_k = P_{k-1}``, as the QP cascade does
+  (it freezes nothing for a level without a feasible point), so that the levels below
+  reach the largest scales of that cascade.
+- *Iterations.* A pass is one evaluation of eq. (9) and Algorithm 2. In ``sns`` each pass
+  either stops or disables one more joint, so a level takes at most ``n + 1`` passes:
+  ``iterations <= l (n + 1)``. A vertex step enables a joint again, so ``sns-optimal``
+  caps a level at ``max_passes`` passes (default ``2 (n + 1)``).
 - *Round-off takes no decision.* While ``(I - W) P_{k-1}`` has full rank, eq. (9) puts every
   disabled joint exactly at its saturation value and ``a_i = 0`` there: the command holds
   them so, where an ill-conditioned ``(J_k P_bar_k)^#`` would move them off by more than
@@ -32,10 +48,14 @@ Choices where the paper is silent, each kept in this module:
   and ``a`` reach ~1e10 and ``b + s a`` cancels to a command that is off the box by 1e-6
   (S2, scale ~3.5e-4, at no gain of scale). In exact arithmetic neither rule changes the
   answer (Algorithm 2's command is in the box, and an equal scale keeps the first pass).
-  This is what lets ``sns-fast``, whose arithmetic differs, take the same decisions.
+  This is what lets ``sns-fast``, whose arithmetic differs, take the same decisions, and
+  what keeps ``sns-optimal`` in the box in closed loop.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
@@ -91,36 +111,68 @@ def sns_projection(
     return qdd_bar, a
 
 
+class LevelResult(NamedTuple):
+    """What one level of Algorithm 3 gives."""
+
+    qdd: np.ndarray  #: the command after the level (``qdd_{k-1}`` when it is not executed)
+    scale: float  #: the task scaling factor ``s_k``; 0 when the level is not executed
+    passes: int  #: evaluations of eq. (9) and Algorithm 2
+    releases: int = 0  #: saturated joints enabled again by the vertex step
+
+
+#: The vertex step (module docstring): ``(task, P_{k-1}, W, at_upper, J_k P_bar_k,
+#: (J_k P_bar_k)^#) -> i``, a saturated joint to enable again, or -1 to stop at the vertex.
+#: ``at_upper[i]`` says which bound a disabled joint i is saturated at.
+VertexStep = Callable[[Task, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], int]
+
+
 def sns_task_level(
     task: Task,
     qdd_prev: np.ndarray,
     P_prev: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
-) -> tuple[np.ndarray, float, int]:
+    vertex_step: VertexStep | None = None,
+    max_passes: int | None = None,
+) -> LevelResult:
     """The k-th loop of Algorithm 3 (Algorithm 1 when k = 1) for a task level.
 
-    Returns the command ``qdd_bar_k``, the scale ``s_k`` (0 when the level is not
-    executed: the command is then ``qdd_prev``) and the number of passes.
+    Each pass evaluates eq. (9) and scales it by Algorithm 2; the loop ends when the command
+    is in the box (scale 1), when no enabled joint exceeds its bounds, or when saturating
+    the most critical joint loses the rank of ``J_k P_{k-1}`` (module docstring: *Rank test*,
+    where a vertex step may go on instead). It returns the best command kept (*Round-off
+    takes no decision*), or ``qdd_{k-1}`` at scale 0 when there is none.
+
+    Parameters
+    ----------
+    task, qdd_prev, P_prev : the level, and the command ``qdd_{k-1}`` and projector
+        ``P_{k-1}`` of the levels above.
+    lower, upper : the box of eq. (7).
+    vertex_step : None for ``sns`` (stop where the rank is lost); the optimality check of
+        ``sns-optimal`` otherwise (module docstring, *Vertex step*).
+    max_passes : cap on the passes; default ``n + 1``, which the loop without a vertex step
+        never reaches.
     """
     n = len(lower)
     J = task.J
     J_norm = np.linalg.norm(J, 2)
-    JP_pinv, rank0 = pinv_rank(J @ P_prev, J_norm)
+    JP_bar = J @ P_prev
+    JP_bar_pinv, rank0 = pinv_rank(JP_bar, J_norm)
+    cap = n + 1 if max_passes is None else max_passes
 
     W = np.ones(n, dtype=bool)
+    at_upper = np.zeros(n, dtype=bool)
     qdd_N = np.zeros(n)
     qdd_N_bar = np.zeros(n)
-    JP_bar_pinv = JP_pinv
     held = False
     s_star, best = 0.0, None
-    passes = 0
-    while True:
+    passes = releases = 0
+    while passes < cap:
         passes += 1
         qdd_bar, a = sns_projection(task, qdd_prev, W, qdd_N, qdd_N_bar, JP_bar_pinv, held)
         exceeded = outside_box(qdd_bar, lower, upper)
         if not exceeded.any():
-            return qdd_bar, 1.0, passes
+            return LevelResult(qdd_bar, 1.0, passes, releases)
         b = qdd_bar - a
         scale, j = task_scaling_factor(a, b, lower, upper, candidates=W & exceeded)
         if scale > s_star + SCALE_ATOL:  # eq. (9) at scale s_k^*: b + s_k^* a
@@ -129,16 +181,27 @@ def sns_task_level(
                 s_star, best = scale, candidate
         if j < 0:
             break
-        W[j] = False
-        qdd_N[j] = (upper[j] if qdd_bar[j] > upper[j] else lower[j]) - qdd_prev[j]
-        qdd_N_bar, P_bar, rank_S = saturation_null_space(P_prev, W, qdd_N)
-        held = rank_S == n - np.count_nonzero(W)
-        JP_bar_pinv, rank = pinv_rank(J @ P_bar, J_norm)
-        if rank < rank0:
+        W[j] = False  # saturate the most critical joint
+        at_upper[j] = qdd_bar[j] > upper[j]
+        qdd_N[j] = (upper[j] if at_upper[j] else lower[j]) - qdd_prev[j]
+        while True:  # eqs. (9)-(10) for the new W, and the rank test
+            qdd_N_bar, P_bar, rank_S = saturation_null_space(P_prev, W, qdd_N)
+            JP_bar = J @ P_bar
+            JP_bar_pinv, rank = pinv_rank(JP_bar, J_norm)
+            at_vertex = rank < rank0 and 0.0 < scale >= s_star  # the rank lost after the best pass
+            if vertex_step is None or not at_vertex:
+                break
+            i = vertex_step(task, P_prev, W, at_upper, JP_bar, JP_bar_pinv)
+            if i < 0:
+                break
+            W[i], qdd_N[i] = True, 0.0  # enable joint i again: the loop goes on from the vertex
+            releases += 1
+        if rank < rank0:  # Algorithm 1 stops: the best command so far
             break
+        held = rank_S == n - np.count_nonzero(W)
     if best is None:
-        return qdd_prev, 0.0, passes
-    return best, s_star, passes
+        return LevelResult(qdd_prev, 0.0, passes, releases)
+    return LevelResult(best, s_star, passes, releases)
 
 
 def sns_configuration_space_level(
@@ -147,7 +210,7 @@ def sns_configuration_space_level(
     P_prev: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
-) -> tuple[np.ndarray, float]:
+) -> LevelResult:
     """Algorithm 4: simplified SNS for a configuration-space task ``J = I`` (eq. 11).
 
     Every joint saturated by the levels above is disabled at once, the task
@@ -165,46 +228,76 @@ def sns_configuration_space_level(
     b = qdd_prev - P_CS @ task.drift
     scale, _ = task_scaling_factor(a, b, lower, upper)
     if scale <= 0.0:
-        return qdd_prev, 0.0
-    return b + scale * a, scale
+        return LevelResult(qdd_prev, 0.0, 1)
+    return LevelResult(b + scale * a, scale, 1)
 
 
-def sns_solve(problem: Problem) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
-    """Algorithm 3 over the whole stack: returns ``(qdd_SNS, scales, iterations, level_qdd)``,
-    ``level_qdd[k]`` the command after task k, the answer to the stack cut after k (the
-    loop over tasks never goes back)."""
+class StackResult(NamedTuple):
+    """What Algorithm 3 gives over the whole stack."""
+
+    qdd: np.ndarray  #: ``qdd_SNS``
+    scales: np.ndarray  #: ``s_k`` per level
+    iterations: int  #: passes over all levels
+    releases: int  #: joints enabled again by the vertex step over all levels
+    level_qdd: np.ndarray  #: ``level_qdd[k]``, the command after level k
+
+
+def sns_solve(
+    problem: Problem,
+    vertex_step: VertexStep | None = None,
+    max_passes: int | None = None,
+    project_not_executed: bool = True,
+) -> StackResult:
+    """Algorithm 3 over the whole stack.
+
+    ``level_qdd[k]`` is the command after task k, the answer to the stack cut after k (the
+    loop over tasks never goes back). ``vertex_step`` and ``max_passes`` go to
+    :func:`sns_task_level`; ``project_not_executed`` says whether a level that is not
+    executed still restricts the levels below by eq. (3) (True for ``sns``, False for
+    ``sns-optimal``: module docstring, *A level not executed*).
+    """
     n, lower, upper = problem.n, problem.lower, problem.upper
     P = np.eye(n)
     qdd = np.zeros(n)
     scales = np.zeros(problem.levels)
     level_qdd = np.empty((problem.levels, n))
-    iterations = 0
+    iterations = releases = 0
     for k, task in enumerate(problem.tasks):
-        fallback = np.clip(qdd, lower, upper) if k == 0 else qdd
         if task.is_configuration_space:
-            qdd_k, scales[k] = sns_configuration_space_level(task, qdd, P, lower, upper)
-            iterations += 1
+            level = sns_configuration_space_level(task, qdd, P, lower, upper)
         else:
-            qdd_k, scales[k], passes = sns_task_level(task, qdd, P, lower, upper)
-            iterations += passes
-        qdd = qdd_k if scales[k] > 0.0 else fallback
+            level = sns_task_level(task, qdd, P, lower, upper, vertex_step, max_passes)
+        scales[k] = level.scale
+        iterations += level.passes
+        releases += level.releases
+        if level.scale > 0.0:
+            qdd = level.qdd
+        elif k == 0:
+            qdd = np.clip(qdd, lower, upper)  # the point of the box nearest to 0
         level_qdd[k] = qdd
-        JP = task.J @ P
-        P = null_space_update(P, JP, pinv_rank(JP, np.linalg.norm(task.J, 2))[0])  # eq. (3)
-    return qdd, scales, iterations, level_qdd
+        if level.scale > 0.0 or project_not_executed:
+            JP = task.J @ P
+            P = null_space_update(P, JP, pinv_rank(JP, np.linalg.norm(task.J, 2))[0])  # eq. (3)
+    return StackResult(qdd, scales, iterations, releases, level_qdd)
+
+
+def stack_solution(result: StackResult, method: str, solve_time: float, **extras) -> Solution:
+    """The :class:`~sns_vs_qp.solution.Solution` of a stack loop's result."""
+    return Solution(
+        qdd=result.qdd,
+        scales=result.scales,
+        status=status_from_scales(result.scales),
+        method=method,
+        solve_time=solve_time,
+        iterations=result.iterations,
+        level_qdd=result.level_qdd,
+        extras=extras,
+    )
 
 
 @register("sns", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY)
 def solve_sns(problem: Problem) -> Solution:
     """Multi-task SNS (Algorithm 3 with Algorithms 1, 2 and 4), plain numpy."""
     with Stopwatch() as sw:
-        qdd, scales, iterations, level_qdd = sns_solve(problem)
-    return Solution(
-        qdd=qdd,
-        scales=scales,
-        status=status_from_scales(scales),
-        method="sns",
-        solve_time=sw.seconds,
-        iterations=iterations,
-        level_qdd=level_qdd,
-    )
+        result = sns_solve(problem)
+    return stack_solution(result, "sns", sw.seconds)
