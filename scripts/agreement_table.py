@@ -1,4 +1,4 @@
-"""The README's QP tables, as Markdown: the backends' accuracy options, and per method and
+"""The QP tables of the docs, as Markdown: the backends' accuracy options, and per method and
 backend the agreement with the exact reference on seeded random problems.
 
     python scripts/agreement_table.py [--count 1000] [--seed 2027] [--output FILE]
@@ -9,7 +9,7 @@ per installed QP backend; each answer is compared with
 Columns:
 
 - *agree*: every scale within 1e-4 of the reference's (the test's criterion);
-- *agree (1e-6)*: every scale and task error within AGREE_TOL (DESIGN.md's "agree");
+- *agree (1e-6)*: every scale and task error within AGREE_TOL (the results' ``agree`` column);
 - *suboptimal* / *above*: the lexicographic scale gap (the first level that differs beyond
   AGREE_TOL decides) below / above 0, on the levels that compare
   (:func:`~sns_vs_qp.methods.qp.cascade.comparable_levels`); *above* is 0 for a correct
@@ -41,7 +41,7 @@ SCALE_TOL = 1e-4
 
 
 def accuracy_table() -> str:
-    """The backend table of qp_backends.BACKENDS as Markdown."""
+    """The backend table of methods.qp.backends.BACKENDS as Markdown."""
     lines = [
         "| backend | accuracy options (own names) | other options | matrices | time limit | warm start |",
         "|---|---|---|---|---|---|",
@@ -49,7 +49,7 @@ def accuracy_table() -> str:
     for b in BACKENDS.values():
         accuracy = ", ".join(f"`{k}={v:g}`" if not isinstance(v, bool) else f"`{k}={v}`" for k, v in b.accuracy.items())
         fixed = ", ".join(f"`{k}={v}`" for k, v in b.fixed.items()) or "-"
-        limit = f"`{b.time_limit_option}={QP_TIME_LIMIT:g}` + watchdog" if b.time_limit_option else "watchdog only"
+        limit = f"`{b.time_limit_option}={QP_TIME_LIMIT:g}`" if b.time_limit_option else "none"
         lines.append(
             f"| {b.name} | {accuracy or 'none (exact active set, no tolerance)'} | {fixed} "
             f"| {'CSC' if b.sparse else 'dense'} | {limit} | {'yes' if b.warm_start else 'no'} |"

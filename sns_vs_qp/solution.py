@@ -52,10 +52,11 @@ class Solution:
 
 
 def status_from_scales(scales: np.ndarray) -> str:
-    """``optimal`` when every scale is 1, ``infeasible`` when none is positive, else ``scaled``."""
-    scales = np.asarray(scales)
-    if np.all(scales == 1.0):
+    """``optimal`` when every scale is 1, ``infeasible`` when none is positive, else ``scaled``
+    (in Python floats: a few scales are quicker so than through numpy's reductions)."""
+    values = np.asarray(scales, dtype=float).ravel().tolist()
+    if all(s == 1.0 for s in values):
         return "optimal"
-    if not np.any(scales > 0.0):
+    if not any(s > 0.0 for s in values):
         return "infeasible"
     return "scaled"

@@ -12,6 +12,14 @@ import numpy as np
 #: matrix the product comes from (``J_k`` for ``J_k P``, the identity for projectors).
 RANK_RTOL = 1e-10
 
+#: The QP presolve's shortcut (methods/qp/hierarchy.independent_equalities): the m rows of
+#: ``A`` are independent by RANK_RTOL, without an SVD, when ``det(S) / tr(S)^(m-1) >
+#: FULL_RANK_MARGIN * max(1, tr(S))``, ``S = A A^T``. The left side is a lower bound on
+#: ``sigma_min(A)^2`` and ``sigma_max(A)^2 <= tr(S)``, so this says ``sigma_min >= 1e-6
+#: max(1, sigma_max)``, 1e4 above RANK_RTOL's cut: far more than the round-off of ``S`` and
+#: of its determinant there.
+FULL_RANK_MARGIN = 1e-12
+
 #: A joint is "at" or "inside" its bound when it is within
 #: ``BOX_ATOL + BOX_RTOL * |bound|`` of it. Used by the "limit exceeded" test of
 #: Algorithms 1 and 3 and the "saturated" test of Algorithm 4.
@@ -57,7 +65,7 @@ def box_slack(bound):
 
 
 # --------------------------------------------------------------------------- QP hierarchies
-# qp-cascade, qp-lexls and daqp-hier (methods/qp_backends.py holds the table that passes
+# qp-cascade, qp-lexls and daqp-hier (methods/qp/backends.py holds the table that passes
 # these to each backend in its own option names).
 
 #: The one accuracy every QP backend is asked for: absolute primal residual, dual residual
@@ -67,26 +75,37 @@ QP_EPS_ABS = 1e-9
 #: Wall-clock limit of one backend solve [s]: 100 times the period of a 1 kHz loop (a
 #: level QP slower than that is of no use there; the solved level QPs of the random and
 #: LWR sets take under 0.25 s with proxqp, the slowest backend, and under 1 ms at the
-#: median). Passed as the backend's own time-limit option where it has one; the watchdog
-#: process kills a solve that overruns it by more than QP_WATCHDOG_GRACE (at the limit for
-#: a backend without one), and the level becomes status "timeout".
+#: median). Passed as the backend's own time-limit option where it has one (osqp,
+#: clarabel, daqp); a solve stopped there is a level of status "timeout".
 QP_TIME_LIMIT = 0.1
-QP_WATCHDOG_GRACE = 0.5
 
-#: Time a chunk of the benchmark runner may take per problem [s] before its worker is
-#: killed and the chunk solved again with every QP in the watchdog (benchmark.py); a
-#: problem takes ~0.1 s, one whose every QP runs to QP_TIME_LIMIT far more than this.
-CHUNK_TIME_LIMIT = 10.0
+#: proxqp has no time limit: its outer and inner iteration caps bound it instead. With its
+#: defaults (10,000 and 1,500) a level QP of the LWR set ran 6 million inner iterations,
+#: 110 s; with these the slowest of 1,935 level QPs of the random and LWR sets took 0.15 s,
+#: about QP_TIME_LIMIT. The solved ones need at most a few hundred outer iterations (one
+#: in about 2,000 more); what the caps cut are proofs of infeasibility after 5,000 to
+#: 10,000 outer iterations (0.2 to 0.7 s each), which become failed levels (scale 0 either way).
+PROXQP_MAX_ITER = 1_000
+PROXQP_MAX_ITER_IN = 100
+
+#: The benchmark runner's hard time limit of one call [s]: one method on one problem, its
+#: timing repeats and its cut stacks included, run in the runner's worker process, which is
+#: killed past it (the call's rows then say "timeout"; benchmark/isolation.py). A call takes
+#: under 1 s on the default sets (the slowest: the reference's fallback through every
+#: backend, about 0.5 s); the first call of a method in a new worker also loads its
+#: compiled code (sns-fast: about 1 s, 5 s on a loaded machine). 30 s leaves room for both
+#: and a hang still costs only half a minute.
+CALL_TIME_LIMIT = 30.0
+
+#: Longest wait [s] for a worker process of the benchmark's isolation to start and warm
+#: up (a fresh interpreter that imports numpy, the package, its plug-ins and the QP backends).
+WORKER_STARTUP_LIMIT = 120.0
 
 #: The benchmark runner's timing repeats of a method on a problem stop once their solve
 #: times add up to this [s]: a 5 ms solve is five periods of a 1 kHz loop and is timed well
 #: enough by one call (a 1 ms solve by five), and the slow tails of some backends would
-#: otherwise cost the run minutes (benchmark.timed_solve).
+#: otherwise cost the run minutes (benchmark/runner.py, timed_solve).
 REPEAT_BUDGET = 0.005
-
-#: Longest wait [s] for the watchdog's worker process to start (a fresh interpreter that
-#: imports numpy, scipy, qpsolvers and the backends).
-QP_WORKER_STARTUP_LIMIT = 120.0
 
 #: qp-cascade freezing: a level whose scale ``s`` is within the back-off of 1 is frozen at
 #: 1, a level limited by the box at ``s - back-off`` (so that the levels below keep a

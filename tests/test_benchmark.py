@@ -1,17 +1,18 @@
 """The runner: tidy Parquet with the documented columns, chunks kept on interrupt, resume,
-failing methods as statuses, a lost chunk worker, joblib and Dask executors and both isolations
-giving the same numbers."""
+failing methods as statuses, a lost call recorded alone and the chunk going on, the timing
+repeats and the whole call's time, joblib and Dask executors and the chunk worker giving
+the numbers of the calling process."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from sns_vs_qp import solve
 from sns_vs_qp.benchmark import runner as benchmark
+from sns_vs_qp.benchmark.isolation import WorkerLost
 from sns_vs_qp.benchmark.runner import COLUMNS, MethodSpec, run_benchmark, sequential, with_dask, with_joblib
 from sns_vs_qp.methods import registry
-from sns_vs_qp.methods.qp.backends import WorkerLost
 from sns_vs_qp.problem_sets import make_set
+from sns_vs_qp.tolerances import REPEAT_BUDGET
 
 SPECS = [MethodSpec("sns", "sns"), MethodSpec("tp-clip", "tp-clip"), MethodSpec("qp-cascade[proxqp]", "qp-cascade")]
 NUMBERS = ["set", "problem_id", "method", "level", "status", "scale", "reference_scale", "task_error", "agree"]
@@ -39,7 +40,15 @@ def test_columns_and_rows(baseline, tmp_path):
     paper = baseline[(baseline["set"] == "paper-4r") & (baseline["method"] == "sns")]
     np.testing.assert_allclose(paper["scale"], [1.0, 1.0])
     assert paper["agree"].all()
-    assert (baseline["repeats"] == 2).all()
+    # two calls asked: the second is made unless the first one's solve took REPEAT_BUDGET
+    # (its median is then the first call's time)
+    assert 2 in set(baseline["repeats"]) and set(baseline["repeats"]) <= {1, 2}
+    assert (baseline.loc[baseline["repeats"] == 1, "solve_time"] >= REPEAT_BUDGET).all()
+
+
+def test_the_whole_call_takes_at_least_the_methods_own_time(baseline):
+    assert (baseline["solve_time"] > 0.0).all()
+    assert (baseline["call_time"] >= baseline["solve_time"]).all()
 
 
 def test_results_file_is_parquet_with_the_columns(sets, tmp_path):
@@ -49,8 +58,8 @@ def test_results_file_is_parquet_with_the_columns(sets, tmp_path):
 
 
 def test_interrupt_keeps_finished_chunks_and_resume_completes(sets, baseline, tmp_path):
-    def interrupted(chunks, specs, repeats, isolation):
-        for number, rows in enumerate(sequential(chunks, specs, repeats, isolation)):
+    def interrupted(chunks, job):
+        for number, rows in enumerate(sequential(chunks, job)):
             if number == 2:
                 raise KeyboardInterrupt
             yield rows
@@ -69,32 +78,58 @@ def test_failing_method_is_a_status(sets, tmp_path, monkeypatch):
             raise RuntimeError(f"cannot do n = {problem.n}")
         return registry._REGISTRY["sns"].func(problem)
 
-    monkeypatch.setitem(registry._REGISTRY, "explodes", _info("explodes", explode))  # registered here: not in a chunk worker
+    monkeypatch.setitem(registry._REGISTRY, "explodes", _info("explodes", explode))  # in this process only
     frame = run_benchmark(sets, [MethodSpec("explodes", "explodes")], tmp_path, repeats=1, progress=False,
-                          isolation="qp")
+                          isolated=False)
     failed = frame[frame["status"] == "failed"]
     assert len(failed) and failed["error"].str.contains("RuntimeError: cannot do n =").all()
     assert (frame.loc[frame["status"] != "failed", "error"] == "").all()
     assert frame["problem_id"].nunique() == 12  # the run went on
 
 
-def test_every_qp_in_the_watchdog_gives_the_same_numbers(sets, baseline, tmp_path):
-    frame = run_benchmark(sets, SPECS, tmp_path, repeats=2, chunk_size=4, isolation="qp", progress=False)
+def test_solving_in_this_process_gives_the_chunk_workers_numbers(sets, baseline, tmp_path):
+    frame = run_benchmark(sets, SPECS, tmp_path, repeats=2, chunk_size=4, isolated=False, progress=False)
     pd.testing.assert_frame_equal(_numbers(frame), _numbers(baseline))
 
 
-def test_a_lost_chunk_worker_is_solved_again_with_the_qp_watchdog(sets, baseline, tmp_path, monkeypatch):
-    lost = []
+class _Losing:
+    """A stand-in chunk worker: the chunk's messages in this process, the worker lost (as
+    ``loss`` says) when it reaches one of the calls in ``culprits``, once each."""
 
-    def crash(func, args, deadline):
-        lost.append(deadline)
-        raise WorkerLost("the worker process died", timed_out=False)
+    def __init__(self, culprits: dict):
+        self.culprits = dict(culprits)
+        self.sent = []
 
-    monkeypatch.setattr(benchmark._CHUNK_WORKER, "run", crash)
-    with pytest.warns(RuntimeWarning, match="chunk worker the worker process died; solving the chunk again"):
-        frame = run_benchmark(sets, SPECS, tmp_path, repeats=2, chunk_size=4, progress=False)
-    assert len(lost) == 4  # paper-4r, then 12 random problems in chunks of 4
-    pd.testing.assert_frame_equal(_numbers(frame), _numbers(baseline))
+    def stream(self, func, args, time_limit):
+        self.sent.append([i for i, _ in args[1]])
+        for message in func(*args):
+            yield message
+            if message[0] == "call" and message[1:] in self.culprits:
+                raise self.culprits.pop(message[1:])
+
+
+def test_a_lost_call_is_recorded_alone_and_the_chunk_goes_on(sets, baseline, tmp_path, monkeypatch):
+    crash, hang = (5, "sns"), (6, "reference")
+    worker = _Losing({crash: WorkerLost("the worker process died (SIGSEGV)", timed_out=False),
+                      hang: WorkerLost("killed after 30 s", timed_out=True)})
+    monkeypatch.setattr(benchmark, "_isolation", lambda: worker)
+    with pytest.warns(RuntimeWarning) as warned:
+        frame = run_benchmark(sets[1:], SPECS, tmp_path, repeats=2, chunk_size=4, progress=False)
+    assert [str(w.message).split(";")[0] for w in warned] == [
+        "random problem 5, sns: the worker process died (SIGSEGV)", "random problem 6, reference: killed after 30 s"]
+    assert worker.sent == [[0, 1, 2, 3], [4, 5, 6, 7], [5, 6, 7], [6, 7], [8, 9, 10, 11]]  # again from the loss
+    calls = frame.drop_duplicates(["problem_id", "method"]).set_index(["problem_id", "method"])
+    assert calls.loc[crash, "status"] == "failed" and "SIGSEGV" in calls.loc[crash, "error"]
+    assert set(frame.loc[frame["problem_id"] == hang[0], "reference_scale"]) == {0.0}
+    assert calls.loc[crash, "repeats"] == 0 and np.isnan(calls.loc[crash, "solve_time"])
+    # without its reference a problem has no comparison, but each method's own answer
+    lost_reference = calls.loc[6]
+    assert not lost_reference["agree"].any() and lost_reference["lex_gap"].isna().all()
+    assert set(lost_reference["status"]) <= {"optimal", "scaled", "clipped", "infeasible"}
+    expected = _numbers(baseline[baseline["set"] == "random"])
+    got = _numbers(frame)
+    others = ~(((got["problem_id"] == crash[0]) & (got["method"] == crash[1])) | (got["problem_id"] == hang[0]))
+    pd.testing.assert_frame_equal(got[others].reset_index(drop=True), expected[others].reset_index(drop=True))
 
 
 def test_joblib_gives_the_same_numbers(sets, baseline, tmp_path):
@@ -126,23 +161,17 @@ def _fake(status, solve_time):
     ("scaled", 1e-5, 5), ("timeout", 1e-5, 1), ("failed", 1e-5, 1), ("scaled", 0.002, 3), ("scaled", 0.01, 1)])
 def test_timing_repeats_stop_on_failure_and_past_the_budget(sets, monkeypatch, status, solve_time, calls):
     monkeypatch.setitem(registry._REGISTRY, "fake", _info("fake", _fake(status, solve_time)))
-    _, median, _, made = benchmark.timed_solve(MethodSpec("fake", "fake"), sets[1][0], repeats=5)
-    assert made == calls and median == solve_time  # REPEAT_BUDGET = 5 ms: 2 ms, 2 ms, 2 ms, stop
+    measured = benchmark.timed_solve(MethodSpec("fake", "fake"), sets[1][0], repeats=5)
+    assert measured.repeats == calls and measured.solve_time == solve_time  # REPEAT_BUDGET = 5 ms: 2 ms x 3
+    assert measured.call_time > 0.0 and measured.solution.status == status
 
 
-def test_the_repeats_of_a_qp_hierarchy_ask_the_same_level_qps(sets):
-    for problem in sets[1]:
-        first = solve(problem, "qp-cascade", backend="quadprog", watchdog=False)
-        fresh = solve(problem, "qp-cascade", backend="quadprog", watchdog=False)
-        asked, again = first.extras["resolve"][3], fresh.extras["resolve"][3]
-        assert len(asked) == problem.levels
-        for (qp, _), (qp2, _) in zip(asked, again):
-            for name in ("P", "q", "A", "b", "G", "h", "lb", "ub"):
-                a, b = getattr(qp, name), getattr(qp2, name)
-                assert (a is None and b is None) or np.array_equal(a, b)
-        again = benchmark.solve_again(first, 3, 1.0)
-        assert len(again) == 3 and min(again) > 0.0
-        assert benchmark.solve_again(first, 3, 0.0) == []  # no budget left
-    watched = solve(sets[1][0], "qp-cascade", backend="proxqp")
-    assert len(benchmark.solve_again(watched, 2, 1.0)) == 2  # both repeats in the watchdog's worker
-    assert benchmark.solve_again(solve(sets[1][0], "sns"), 3, 1.0) is None
+def test_the_cut_stacks_come_from_the_method_or_are_solved_again(sets):
+    problem = next(p for p in sets[1] if p.levels > 2)
+    own = benchmark.measure(MethodSpec("sns", "sns"), problem, 1)
+    again = benchmark.measure(MethodSpec("tp-clip", "tp-clip"), problem, 1)
+    assert own.cut.shape == again.cut.shape == (problem.levels - 1, problem.n)
+    np.testing.assert_array_equal(own.cut, own.solution.level_qdd[:-1])
+    for k in range(problem.levels - 1):
+        cut = benchmark._truncated(problem, k + 1)
+        np.testing.assert_array_equal(again.cut[k], MethodSpec("tp-clip", "tp-clip")(cut).qdd)

@@ -8,7 +8,7 @@ import pytest
 from sns_vs_qp import Problem, solve
 from sns_vs_qp.problem_sets import make_set
 
-METHODS = [("qp-cascade", {"backend": "quadprog", "watchdog": False}), ("qp-lexls", {"watchdog": False}),
+METHODS = [("qp-cascade", {"backend": "quadprog"}), ("qp-lexls", {}),
            ("sns", {}), ("sns-optimal", {})]
 
 

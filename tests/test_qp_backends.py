@@ -1,11 +1,11 @@
-"""The QP backend table and call (issue 3): options, formats, statuses, time limits, errors.
+"""The QP backend table and call: options, formats, statuses, time limits, iteration caps,
+the backends called through their own API against qpsolvers' conversion, errors.
 
 Warnings are errors here: a dense-to-sparse conversion, a deprecated option name or a
 status report that escapes the backend call fails the test.
 """
 
-import os
-import time
+from dataclasses import replace
 
 import clarabel
 import numpy as np
@@ -13,19 +13,13 @@ import piqp
 import pytest
 import qpsolvers
 from helpers import make_problem
+from proxsuite import proxqp
 
 from sns_vs_qp import MethodError, solve
-from sns_vs_qp.methods.qp.backends import (
-    BACKENDS,
-    LevelQP,
-    Watchdog,
-    check_backend,
-    guarded_call,
-    installed_backends,
-    run_backend,
-    solve_level_qp,
-)
-from sns_vs_qp.tolerances import QP_EPS_ABS, QP_WATCHDOG_GRACE
+from sns_vs_qp.methods.qp import hierarchy
+from sns_vs_qp.methods.qp.backends import BACKENDS, LevelQP, check_backend, installed_backends, solve_level_qp
+from sns_vs_qp.problem_sets import make_set
+from sns_vs_qp.tolerances import QP_EPS_ABS, QP_TIME_LIMIT
 
 pytestmark = pytest.mark.filterwarnings("error")
 
@@ -45,27 +39,28 @@ def test_every_backend_of_the_table_is_installed():
 
 @pytest.mark.parametrize("backend", BACKEND_NAMES)
 def test_each_backend_solves_at_its_stated_accuracy_without_warnings(backend):
-    for watchdog in (False, True):
-        result = solve_level_qp(_qp(1.0), backend, watchdog=watchdog)
-        assert result.status == "optimal", result.raw_status
-        assert np.allclose(result.x, [0.5, 0.5], atol=1e-7)
-        assert result.solve_time > 0.0 and result.build_time > 0.0
+    result = solve_level_qp(_qp(1.0), backend, QP_TIME_LIMIT)
+    assert result.status == "optimal", result.raw_status
+    assert np.allclose(result.x, [0.5, 0.5], atol=1e-7)
+    assert result.solve_time > 0.0 and result.build_time > 0.0
 
 
 @pytest.mark.parametrize("backend", BACKEND_NAMES)
 def test_an_infeasible_qp_is_a_status_not_an_exception(backend):
-    result = solve_level_qp(_qp(5.0), backend)
+    result = solve_level_qp(_qp(5.0), backend, QP_TIME_LIMIT)
     # DAQP through qpsolvers says only "not found": an infeasible QP reads as failed
     assert result.status == ("failed" if backend == "daqp" else "infeasible"), result.raw_status
     assert result.x is None
 
 
 def test_the_accuracy_options_are_real_option_names():
-    """piqp and clarabel take settings by setattr: a misspelt name would pass silently."""
-    for name, settings in (("piqp", piqp.DenseSolver().settings), ("clarabel", clarabel.DefaultSettings())):
+    """piqp, clarabel and proxqp take settings by setattr: a misspelt name would pass silently."""
+    for name, settings in (("piqp", piqp.DenseSolver().settings), ("clarabel", clarabel.DefaultSettings()),
+                           ("proxqp", proxqp.dense.QP(2, 1, 2).settings)):
         for option, value in BACKENDS[name].accuracy.items():
             assert hasattr(settings, option), (name, option)
             assert value in (0.0, QP_EPS_ABS, True)
+    assert all(hasattr(proxqp.dense.QP(2, 1, 2).settings, option) for option in BACKENDS["proxqp"].fixed)
     for backend in BACKENDS.values():
         assert set(backend.accuracy.values()) <= {0.0, QP_EPS_ABS, True}, backend.name
 
@@ -93,69 +88,78 @@ def test_a_backend_that_is_not_installed_lists_the_installed_ones(monkeypatch):
         solve(p, "daqp-hier")
 
 
-def test_a_hung_call_is_killed_and_the_next_one_runs():
-    start = time.perf_counter()
-    result = guarded_call(time.sleep, (60.0,), time_limit=0.05, watchdog=True)
-    waited = time.perf_counter() - start
-    assert result.status == "timeout" and "killed by the watchdog" in result.raw_status
-    assert waited < 0.05 + QP_WATCHDOG_GRACE + 5.0
-    assert solve_level_qp(_qp(1.0), "quadprog").status == "optimal"
+def _level_qps(count: int) -> list[LevelQP]:
+    """The level QPs of the cascade and the least squares on seeded random and LWR problems."""
+    asked = []
 
+    def record(qp, backend, time_limit, initvals=None):
+        asked.append(qp)
+        return solve_level_qp(qp, backend, time_limit, initvals)
 
-def test_after_a_loss_a_spare_worker_takes_the_next_call():
-    watchdog = Watchdog()
+    original, hierarchy.solve_level_qp = hierarchy.solve_level_qp, record
     try:
-        assert watchdog.call(time.sleep, (60.0,), 0.05).status == "timeout"
-        spare = watchdog._spare
-        assert spare is not None  # started at the loss, while the caller goes on
-        assert watchdog.run(os.getpid, (), 30.0) == spare.process.pid
-        assert watchdog._spare is not None and watchdog._spare is not spare  # and replaced
+        for problem in [*make_set("random", count, 7), *make_set("lwr", count, 7)]:
+            for method in ("qp-cascade", "qp-lexls"):
+                solve(problem, method, backend="clarabel")
     finally:
-        watchdog.close()
+        hierarchy.solve_level_qp = original
+    return asked
 
 
-#: A fresh interpreter (one thread, unlike this test process after the Dask and joblib tests).
-FORKED_WORKER = """
-import os
-import numpy as np
-from sns_vs_qp.methods.qp.backends import LevelQP, Watchdog, _Forked, run_backend
-qp = LevelQP(np.eye(2), np.zeros(2), np.ones((1, 2)), np.ones(1), None, None, -np.ones(2), np.ones(2))
-w = Watchdog()
-assert w.run(os.getppid, (), 30.0) == os.getpid() and isinstance(w._worker.process, _Forked)
-assert w.call(run_backend, ("quadprog", qp, 1.0, None), 30.0).status == "optimal"
-w.close()
-"""
+@pytest.fixture(scope="module")
+def level_qps():
+    """Those a backend is asked (not the ones the presolve proved infeasible)."""
+    return [qp for qp in _level_qps(40) if not qp.infeasible]
 
 
-def test_a_single_threaded_owner_forks_its_workers():
+def test_quadprog_called_directly_gives_what_qpsolvers_gives(level_qps):
+    """The same matrices as qpsolvers' conversion: the same answer, to the last bit."""
+    compared = 0
+    for qp in level_qps:
+        mine = solve_level_qp(qp, "quadprog", QP_TIME_LIMIT)
+        theirs = qpsolvers.solve_problem(qp.to_qpsolvers(False), solver="quadprog")
+        assert (mine.status == "optimal") == theirs.found
+        if theirs.found:
+            for name in ("x", "y", "z"):
+                np.testing.assert_array_equal(getattr(mine, name), getattr(theirs, name))
+            compared += 1
+    assert compared > 100
+
+
+def test_proxqp_called_directly_gives_what_qpsolvers_gives(level_qps):
+    """The same QP and settings as qpsolvers' ``dense.solve``: the same status and command
+    (proxqp is not deterministic to the last bit from one call to the next)."""
+    options = {**BACKENDS["proxqp"].accuracy, "max_iter": BACKENDS["proxqp"].fixed["max_iter"]}
+    compared = 0
+    for qp in level_qps:
+        mine = solve_level_qp(qp, "proxqp", QP_TIME_LIMIT)
+        theirs = qpsolvers.solve_problem(qp.to_qpsolvers(False), solver="proxqp", **options)
+        if theirs.found and mine.status == "optimal":
+            np.testing.assert_allclose(mine.x, theirs.x, atol=1e-6)
+            compared += 1
+    assert compared > 100
+
+
+def test_proxqp_stops_at_its_iteration_caps(monkeypatch):
+    p = make_set("lwr", 1, 3)[0]
+    qp = hierarchy.level_qp(p.tasks[0], hierarchy.Frozen(p.n), p.tasks[0].xdd[:, None],
+                            hierarchy.extended_bounds(p, np.zeros(1), np.ones(1)), np.eye(p.n + 1), np.zeros(p.n + 1))
+    assert solve_level_qp(qp, "proxqp", QP_TIME_LIMIT).status == "optimal"
+    monkeypatch.setitem(BACKENDS, "proxqp", replace(BACKENDS["proxqp"], fixed={"max_iter": 1, "max_iter_in": 1}))
+    capped = solve_level_qp(qp, "proxqp", QP_TIME_LIMIT)
+    assert (capped.status, capped.raw_status) == ("failed", "PROXQP_MAX_ITER_REACHED")
+
+
+def test_the_backends_are_imported_at_first_use():
     import subprocess
     import sys
 
-    done = subprocess.run([sys.executable, "-c", FORKED_WORKER], capture_output=True, text=True, timeout=120)
+    code = ("import sys, sns_vs_qp; from sns_vs_qp.methods.qp import cascade, lexls, daqp_hier; "
+            "print(sorted(m for m in ('qpsolvers', 'quadprog', 'daqp', 'osqp', 'proxsuite', 'clarabel', 'piqp', "
+            "'scipy.sparse') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-
-
-def test_an_owner_with_threads_starts_its_workers_afresh():
-    import subprocess
-    import threading
-
-    stop = threading.Event()
-    extra = threading.Thread(target=stop.wait)
-    extra.start()
-    watchdog = Watchdog()
-    try:
-        assert watchdog.run(os.getppid, (), 30.0) == os.getpid()
-        assert isinstance(watchdog._worker.process, subprocess.Popen)
-        assert watchdog.call(run_backend, ("quadprog", _qp(1.0), 1.0, None), 30.0).status == "optimal"
-    finally:
-        watchdog.close()
-        stop.set()
-
-
-def test_a_crash_in_the_worker_is_a_failed_solve_and_the_next_one_runs():
-    result = guarded_call(os._exit, (3,), time_limit=1.0, watchdog=True)
-    assert result.status == "failed" and "died" in result.raw_status
-    assert solve_level_qp(_qp(1.0), "quadprog").status == "optimal"
+    assert done.stdout.strip() == "[]"
 
 
 @pytest.mark.parametrize("backend", ["osqp", "clarabel"])

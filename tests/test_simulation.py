@@ -24,7 +24,7 @@ from sns_vs_qp.closed_loop.table_one import (
     table_one_runs,
     table_one_section,
 )
-from sns_vs_qp.methods import method_options, methods
+from sns_vs_qp.methods import methods
 from sns_vs_qp.robots import LWR4
 from sns_vs_qp.tolerances import (
     ELBOW_PLANE_TOL,
@@ -143,15 +143,10 @@ def test_a_run_integrates_the_command_held_for_T_and_records_every_sample():
     assert {"e_d", "scale_1", "scale_2", "ee_x", "elbow_y", "elbow_speed", "status", "violation"} <= set(tr.columns)
 
 
-def _fast_options(method):
-    """qp methods solve in this process here (no watchdog worker to start)."""
-    return {"watchdog": False} if "watchdog" in method_options(method) else {}
-
-
 @pytest.mark.parametrize("method", methods())
 def test_every_registered_method_drives_every_scenario(method):
     for name in SCENARIOS:
-        result = run_scenario(name, method, settings=SHORT, **_fast_options(method))
+        result = run_scenario(name, method, settings=SHORT)
         assert result.summary["steps"] == 20 and result.method == method
         assert np.all(np.isfinite(result.trajectory[["qdd1", "qdd7", "ee_x"]].to_numpy()))
 

@@ -27,7 +27,7 @@ def reference_scales(problem) -> np.ndarray:
     """The exact cascade's scales on the comparable levels (NaN below them)."""
     scales = np.full(problem.levels, np.nan)
     k = comparable_levels(problem)
-    scales[:k] = reference_solution(problem, watchdog=False).scales[:k]
+    scales[:k] = reference_solution(problem).scales[:k]
     return scales
 
 

@@ -1,36 +1,38 @@
 """The benchmark runner: problem sets x methods (x backends) -> one tidy pandas DataFrame.
 
 Each problem is solved by each method once for the results; the same call and up to
-``repeats - 1`` more are timed (:func:`timed_solve`), and the median of the method's own
-``solve_time`` (``time.perf_counter_ns`` inside each method) is kept. The exact QP cascade
-(:data:`REFERENCE`, "the best certified answer") is solved once per problem and every
-method is compared with it. For the priority metric each method also solves the stack
-cut after each level (untimed), unless it reports its command after each level
-(``Solution.level_qdd``: the QP hierarchies, ``sns``, ``sns-optimal``).
+``repeats - 1`` more are timed (:func:`timed_solve`): the median of the method's own
+``solve_time`` (``time.perf_counter_ns`` inside the method) and the median wall time of
+the whole ``solve()`` call, ``call_time``. The exact QP cascade (:data:`REFERENCE`, "the
+best certified answer") is solved once per problem and every method is compared with it.
+For the priority metric each method also solves the stack cut after each level (untimed),
+unless it reports its command after each level (``Solution.level_qdd``: the QP
+hierarchies, ``sns``, ``sns-optimal``).
 
 Results are tidy: **one row per (set, problem, method, level)**; the columns are listed,
 with their meaning, in :data:`COLUMNS`. Rows are written in chunks of problems
 (``parts/part-*.parquet`` under the output folder) as soon as a chunk is done, so an
 interrupted run keeps every finished chunk and ``resume=True`` goes on from there;
-:func:`finalize` gathers the chunks into ``results.parquet``. A method that raises or
-times out on a problem is a status in its rows; the run goes on.
+:meth:`ChunkStore.finalize` gathers the chunks into ``results.parquet``. A method that
+raises on a problem is a ``failed`` status in its rows; the run goes on.
 
-Isolation. A chunk runs in a worker process (the QP watchdog's kind,
-``qp_backends.Watchdog``) with its QP backends in that process (``watchdog=False``): one
-transfer per chunk instead of one per level QP, for every backend whose solves are bounded
-(its time limit, or few iterations); proxqp, which has no time limit, keeps the watchdog.
-The reference (clarabel, exact) is solved in the chunk's process; its fallback through
-the other backends may reach proxqp there, which the chunk's time limit covers. When the
-worker dies (a crash in a backend) or overruns
-:data:`~sns_vs_qp.tolerances.CHUNK_TIME_LIMIT` per problem, the chunk is solved
-again here with every QP in the watchdog's worker (``isolation="qp"``, the slow and safe
-way), so one bad solve costs one chunk's time, never the run.
+Isolation (docs/isolation.md). A chunk runs in a worker process
+(:class:`~sns_vs_qp.benchmark.isolation.Isolation`), every method in that worker's process
+as a controller would call it. Before each call (the reference or one method on one
+problem, its timing repeats and cut stacks included) the worker says which call it starts,
+and after each problem it sends the problem's rows; each message must come within
+:data:`~sns_vs_qp.tolerances.CALL_TIME_LIMIT` of the previous one. When the worker dies
+(a crash in a method) or overruns, that call is recorded as ``failed`` or ``timeout`` with
+the reason in ``error``, and the problems of the chunk not yet done go to a fresh worker
+(the spare) with that call marked, so that it is not run again: a crash or a hang in any
+method costs only that (problem, method) call, never the run.
 """
 
 from __future__ import annotations
 
-import atexit
 import statistics
+import threading
+import time
 import traceback
 import warnings
 from collections.abc import Callable, Iterable, Iterator
@@ -41,9 +43,8 @@ import numpy as np
 import pandas as pd
 
 from ..methods import method_options, methods, solve
-from ..methods.qp.backends import BACKENDS, Watchdog, WorkerLost, installed_backends
+from ..methods.qp.backends import installed_backends
 from ..methods.qp.cascade import REFERENCE_BACKEND, comparable_levels
-from ..methods.qp.hierarchy import solve_again
 from ..metrics import (
     agrees,
     bound_violation,
@@ -56,7 +57,8 @@ from ..metrics import (
 from ..problem import Problem
 from ..problem_sets import ProblemSet
 from ..solution import Solution
-from ..tolerances import CHUNK_TIME_LIMIT, REPEAT_BUDGET
+from ..tolerances import CALL_TIME_LIMIT, REPEAT_BUDGET
+from .isolation import Isolation, WorkerLost
 
 #: The columns of the results, and what each holds.
 COLUMNS = {
@@ -66,8 +68,9 @@ COLUMNS = {
     "n": "number of joints",
     "levels": "number of priority levels l",
     "method": "method label: registered name, with the backend in brackets when it has one",
-    "status": "Solution.status, or 'failed' when the method raised (see 'error')",
-    "error": "the exception's message when the method raised, else ''",
+    "status": "Solution.status; 'failed' when the method raised or its worker process died during the call, "
+    "'timeout' when the call overran the runner's CALL_TIME_LIMIT (see 'error')",
+    "error": "why the call failed: the exception's message, or how the worker process was lost; else ''",
     "level": "priority level k (0 = highest)",
     "m": "task dimension m_k",
     "scale": "task scaling factor s_k of the method",
@@ -78,23 +81,26 @@ COLUMNS = {
     "when not comparable: failed, timed out or clipped)",
     "lex_level": "level that decides lex_gap (-1 if none)",
     "task_error": "|J_k qdd + drift_k - xdd_k| on the applied command",
-    "reference_task_error": "task_error of the reference",
+    "reference_task_error": "task_error of the reference (NaN, and reference_scale 0, when the reference's "
+    "call was lost with its worker process)",
     "scaled_residual": "|J_k qdd + drift_k - s_k xdd_k|",
     "direction_error": "angle [rad] between achieved and desired task acceleration",
     "priority_kept": "the levels below k did not worsen level k's task error (same method, stack cut after k)",
     "agree": "every compared level's scale and task error equal the reference's (AGREE_TOL)",
     "box_violation": "max(0, lower - qdd, qdd - upper), infinity norm, of the problem",
-    "solve_time": "median over the repeats of the method's own solve time [s]",
-    "build_time": "median time to build the method's matrices [s] (NaN when the method has none; a QP "
-    "hierarchy's: the first call's, its repeats solve the same QPs again)",
+    "solve_time": "median over the timed calls of the method's own solve time, Solution.solve_time [s]",
+    "call_time": "median over the timed calls of the wall time of the whole solve() call [s] (the method's "
+    "own time plus the problem's conversion, checks and answer)",
+    "build_time": "median over the timed calls of the time to build the method's matrices [s] (NaN when the "
+    "method has none)",
     "iterations": "method iterations (NaN when the method does not count them)",
-    "repeats": "number of timed calls (fewer than asked when a call failed or timed out, or the calls took "
-    "REPEAT_BUDGET)",
+    "repeats": "number of timed calls (fewer than asked when a call failed or timed out, or the calls' solve "
+    "times reached REPEAT_BUDGET; 0 for a call lost with its worker)",
     "qdd": "the applied command (list of n floats)",
 }
 
 #: The reference every method is compared with: the exact lexicographic QP cascade on its
-#: certifying backend (``qp_cascade.reference_solution``).
+#: certifying backend (``cascade.reference_solution``).
 REFERENCE_METHOD, REFERENCE_OPTIONS = "qp-cascade", {"backend": REFERENCE_BACKEND, "exact": True}
 
 #: Methods run once per installed QP backend; the others run with their defaults.
@@ -132,22 +138,72 @@ def _truncated(problem: Problem, levels: int) -> Problem:
     return Problem(tasks=problem.tasks[:levels], lower=problem.lower, upper=problem.upper, name=problem.name)
 
 
-def _failed(problem: Problem, label: str, exc: BaseException) -> Solution:
-    return Solution(
-        qdd=np.full(problem.n, np.nan),
-        scales=np.zeros(problem.levels),
-        status="failed",
-        method=label,
-        solve_time=np.nan,
-        extras={"error": "".join(traceback.format_exception_only(exc)).strip()},
-    )
+def _failed(problem: Problem, label: str, error: str, status: str = "failed") -> Solution:
+    """The answer recorded for a call that gave none."""
+    return Solution(qdd=np.full(problem.n, np.nan), scales=np.zeros(problem.levels), status=status, method=label,
+                    solve_time=np.nan, extras={"error": error})
 
 
 def _run(spec: MethodSpec, problem: Problem) -> Solution:
     try:
         return spec(problem)
     except Exception as exc:  # a failing method is a status in its row, never the end of the run
-        return _failed(problem, spec.label, exc)
+        return _failed(problem, spec.label, "".join(traceback.format_exception_only(exc)).strip())
+
+
+def _timed_run(spec: MethodSpec, problem: Problem) -> tuple[Solution, float]:
+    """One call and its wall time [s]."""
+    start = time.perf_counter_ns()
+    solution = _run(spec, problem)
+    return solution, (time.perf_counter_ns() - start) * 1e-9
+
+
+@dataclass
+class Measured:
+    """One call of the runner: a method's answer on a problem, its medians over the timed
+    calls (:func:`timed_solve`) and the commands of the cut stacks (the priority metric)."""
+
+    solution: Solution
+    solve_time: float
+    call_time: float
+    build_time: float
+    repeats: int
+    cut: np.ndarray
+
+
+def timed_solve(spec: MethodSpec, problem: Problem, repeats: int) -> Measured:
+    """Solve once for the result, ``repeats`` calls in all, each a whole ``solve()`` call
+    in this process. A call that failed or timed out is not repeated, nor one once the
+    solve times so far reached :data:`~sns_vs_qp.tolerances.REPEAT_BUDGET` (a solve that
+    slow is timed well enough by fewer calls). ``cut`` is left empty here (:func:`measure`)."""
+    solution, call_time = _timed_run(spec, problem)
+    times, call_times = [solution.solve_time], [call_time]
+    builds = [solution.extras.get("build_time", np.nan)]
+    if solution.status not in ("failed", "timeout"):
+        while len(times) < repeats and sum(times) < REPEAT_BUDGET:
+            again, call_time = _timed_run(spec, problem)
+            times.append(again.solve_time)
+            call_times.append(call_time)
+            builds.append(again.extras.get("build_time", np.nan))
+    return Measured(solution, statistics.median(times), statistics.median(call_times), statistics.median(builds),
+                    len(times), np.empty((0, problem.n)))
+
+
+def measure(spec: MethodSpec, problem: Problem, repeats: int) -> Measured:
+    """:func:`timed_solve`, and the command of the stack cut after each level but the last:
+    the method's own ``Solution.level_qdd`` where it reports it, else solved again (untimed)."""
+    measured = timed_solve(spec, problem, repeats)
+    cut = measured.solution.level_qdd
+    if cut is None:
+        cut = [_run(spec, _truncated(problem, k + 1)).qdd for k in range(problem.levels - 1)]
+    measured.cut = np.asarray(cut, dtype=float).reshape(-1, problem.n)[: problem.levels - 1]
+    return measured
+
+
+def lost_call(problem: Problem, label: str, status: str, error: str) -> Measured:
+    """What is recorded for a call lost with its worker: ``status`` and ``error``, no answer."""
+    return Measured(_failed(problem, label, error, status), np.nan, np.nan, np.nan, 0,
+                    np.full((problem.levels - 1, problem.n), np.nan))
 
 
 def comparable_with_reference(solution: Solution, reference: Solution) -> bool:
@@ -156,53 +212,25 @@ def comparable_with_reference(solution: Solution, reference: Solution) -> bool:
     Not when either failed or timed out, nor for a clipped command (``tp-clip``: its
     scales are the nominal 1 of eqs. 2-3, not what the clipped command achieves). Levels
     are compared from the top down to the first configuration-space level under a task
-    level (``qp_cascade.comparable_levels``): SNS executes only the projection of such a
+    level (``cascade.comparable_levels``): SNS executes only the projection of such a
     level (Algorithm 4), the cascade asks ``qdd = s xdd`` of all n rows.
     """
     return solution.status not in ("failed", "timeout", "clipped") and reference.status not in ("failed", "timeout")
 
 
-def timed_solve(spec: MethodSpec, problem: Problem, repeats: int) -> tuple[Solution, float, float, int]:
-    """Solve once for the result, ``repeats`` calls in all; median solve and build times and
-    the number of calls. A call that failed or timed out is not repeated (its time is its
-    time limit), nor one once the calls so far took :data:`~sns_vs_qp.tolerances.REPEAT_BUDGET`
-    (a solve that slow is timed well enough by fewer calls). The repeats of a QP hierarchy
-    ask its backend the level QPs of the first call again (``qp_hierarchy.solve_again``:
-    the same QPs, not built again; their build time is the first call's)."""
-    solution = _run(spec, problem)
-    times = [solution.solve_time]
-    builds = [solution.extras.get("build_time", np.nan)]
-    if solution.status not in ("failed", "timeout") and repeats > 1:
-        again = solve_again(solution, repeats - 1, REPEAT_BUDGET - solution.solve_time)  # a QP hierarchy
-        if again is not None:
-            times += again
-        else:
-            while len(times) < repeats and sum(times) < REPEAT_BUDGET:
-                call = _run(spec, problem)
-                times.append(call.solve_time)
-                builds.append(call.extras.get("build_time", np.nan))
-    return solution, statistics.median(times), statistics.median(builds), len(times)
-
-
-def problem_rows(
-    set_name: str, problem_id: int, problem: Problem, specs: list[MethodSpec], repeats: int,
-    reference_spec: MethodSpec = REFERENCE,
-) -> list[dict]:
-    """Every method on one problem: the tidy rows of :data:`COLUMNS`."""
-    reference = _run(reference_spec, problem)
+def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: Solution,
+                 measured: dict[str, Measured]) -> list[dict]:
+    """The tidy rows of :data:`COLUMNS` of one problem: each method's call (by label)
+    held against the reference's answer."""
     ref_errors = [task_error(t, reference.qdd) for t in problem.tasks]
     compared = np.arange(comparable_levels(problem))
+    sizes = [np.linalg.norm(t.xdd) + np.linalg.norm(t.drift) for t in problem.tasks]
     rows = []
-    for spec in specs:
-        sol, solve_time, build_time, calls = timed_solve(spec, problem, repeats)
+    for label, call in measured.items():
+        sol = call.solution
         errors = [task_error(t, sol.qdd) for t in problem.tasks]
-        # error of level k when the stack ends at k (the last level: the full stack itself),
-        # from the method's own command after level k where it reports one, else solved again
-        cut = sol.level_qdd
-        if cut is None:
-            cut = [_run(spec, _truncated(problem, k + 1)).qdd for k in range(problem.levels - 1)]
-        alone = [task_error(problem.tasks[k], cut[k]) for k in range(problem.levels - 1)] + errors[-1:]
-        sizes = [np.linalg.norm(t.xdd) + np.linalg.norm(t.drift) for t in problem.tasks]
+        # error of level k when the stack ends at k (the last level: the full stack itself)
+        alone = [task_error(problem.tasks[k], call.cut[k]) for k in range(problem.levels - 1)] + errors[-1:]
         if comparable_with_reference(sol, reference):
             lex_gap, lex_level = lexicographic_gap(sol.scales[compared], reference.scales[compared])
             lex_level = int(compared[lex_level]) if lex_level >= 0 else -1
@@ -215,17 +243,18 @@ def problem_rows(
             "problem": problem.name,
             "n": problem.n,
             "levels": problem.levels,
-            "method": spec.label,
+            "method": label,
             "status": sol.status,
             "error": sol.extras.get("error", ""),
             "lex_gap": lex_gap,
             "lex_level": lex_level,
             "agree": agree,
             "box_violation": bound_violation(problem, sol.qdd) if sol.status != "failed" else np.nan,
-            "solve_time": solve_time,
-            "build_time": build_time,
+            "solve_time": call.solve_time,
+            "call_time": call.call_time,
+            "build_time": call.build_time,
             "iterations": np.nan if sol.iterations is None else float(sol.iterations),
-            "repeats": calls,
+            "repeats": call.repeats,
             "qdd": sol.qdd.tolist(),
         }
         for k, task in enumerate(problem.tasks):
@@ -247,50 +276,95 @@ def problem_rows(
     return rows
 
 
-def solve_chunk(set_name: str, items: list[tuple[int, Problem]], specs: list[MethodSpec], repeats: int,
-                qp_watchdog: bool = True) -> list[dict]:
-    """The rows of a chunk of problems, in this process; every QP (the reference's too) in
-    the watchdog's worker, or here when not ``qp_watchdog``."""
-    reference = REFERENCE
-    if not qp_watchdog:
-        specs, (reference,) = in_process(specs), in_process([REFERENCE])
-    rows = []
+Items = list[tuple[int, Problem]]
+
+
+def chunk_messages(set_name: str, items: Items, specs: list[MethodSpec], repeats: int,
+                   lost: dict[tuple[int, str], tuple[str, str]]) -> Iterator[tuple]:
+    """The work of a chunk as messages: ``("call", problem_id, label)`` before each call
+    (the reference's first), ``("rows", problem_id, rows)`` after each problem. A call in
+    ``lost`` (``(problem_id, label) -> (status, error)``) is not run: it is recorded as
+    :func:`lost_call` says (the reference's answer then has NaN command and scales 0)."""
     for problem_id, problem in items:
-        rows += problem_rows(set_name, problem_id, problem, specs, repeats, reference)
-    return rows
+        calls = {}
+        for spec in (REFERENCE, *specs):
+            yield ("call", problem_id, spec.label)
+            if (problem_id, spec.label) in lost:
+                calls[spec.label] = lost_call(problem, spec.label, *lost[problem_id, spec.label])
+            elif spec is REFERENCE:
+                calls[spec.label] = Measured(_run(spec, problem), np.nan, np.nan, np.nan, 1, np.empty(0))
+            else:
+                calls[spec.label] = measure(spec, problem, repeats)
+        reference = calls.pop(REFERENCE.label).solution
+        yield ("rows", problem_id, problem_rows(set_name, problem_id, problem, reference, calls))
 
 
-#: How a chunk is protected from a backend that crashes or hangs (module docstring).
-ISOLATIONS = ("chunk", "qp")
-
-_CHUNK_WORKER = Watchdog()
-atexit.register(_CHUNK_WORKER.close)
-
-
-def in_process(specs: list[MethodSpec]) -> list[MethodSpec]:
-    """``specs`` with their QP backends solved in the calling process (``watchdog=False``)
-    where the backend is ``bounded`` (``qp_backends.Backend``); proxqp keeps the watchdog."""
-    def local(spec: MethodSpec) -> MethodSpec:
-        options = method_options(spec.method)
-        backend = spec.options.get("backend", options.get("backend"))  # None: daqp-hier, DAQP itself
-        if "watchdog" not in options or "watchdog" in spec.options or (backend and not BACKENDS[backend].bounded):
-            return spec
-        return MethodSpec(spec.label, spec.method, {**spec.options, "watchdog": False})
-
-    return [local(spec) for spec in specs]
+def chunk_rows(set_name: str, items: Items, specs: list[MethodSpec], repeats: int) -> list[dict]:
+    """The rows of a chunk, solved in this process (no isolation)."""
+    return [row for message in chunk_messages(set_name, items, specs, repeats, {}) if message[0] == "rows"
+            for row in message[2]]
 
 
-def isolated_chunk(set_name: str, items: list[tuple[int, Problem]], specs: list[MethodSpec], repeats: int,
-                   isolation: str = "chunk") -> list[dict]:
-    """The rows of a chunk (the unit of work of every executor), isolated as ``isolation`` says."""
-    if isolation == "chunk":
+def prepare_worker() -> list[str]:
+    """The warm-up of a chunk worker: the registry with its plug-ins, and the QP backends."""
+    installed_backends()
+    return methods()
+
+
+_PER_THREAD = threading.local()
+
+
+def _isolation() -> Isolation:
+    """The chunk worker of the calling thread (each thread of a Dask worker has its own)."""
+    if not hasattr(_PER_THREAD, "isolation"):
+        _PER_THREAD.isolation = Isolation(warm_up=(prepare_worker, ()))
+    return _PER_THREAD.isolation
+
+
+def isolated_chunk(set_name: str, items: Items, specs: list[MethodSpec], repeats: int,
+                   call_time_limit: float) -> list[dict]:
+    """The rows of a chunk, solved in the calling thread's worker process, each call
+    within ``call_time_limit`` seconds (module docstring). A lost call is warned about
+    (RuntimeWarning) and recorded in its rows."""
+    rows: dict[int, list[dict]] = {}
+    lost: dict[tuple[int, str], tuple[str, str]] = {}
+    while len(rows) < len(items):
+        todo = [(i, p) for i, p in items if i not in rows]
+        current = None
         try:
-            return _CHUNK_WORKER.run(solve_chunk, (set_name, items, specs, repeats, False),
-                                     CHUNK_TIME_LIMIT * len(items))
-        except WorkerLost as lost:
-            warnings.warn(f"{set_name} problems {items[0][0]}-{items[-1][0]}: chunk worker {lost}; "
-                          "solving the chunk again with every QP in the watchdog", RuntimeWarning, stacklevel=2)
-    return solve_chunk(set_name, items, specs, repeats)
+            for message in _isolation().stream(chunk_messages, (set_name, todo, specs, repeats, lost),
+                                               call_time_limit):
+                if message[0] == "call":
+                    current = message[1:]
+                else:
+                    rows[message[1]], current = message[2], None
+        except WorkerLost as loss:
+            if current is None:
+                raise RuntimeError(f"{set_name} problems {todo[0][0]}-{todo[-1][0]}: the chunk worker was lost "
+                                   f"outside any method's call: {loss}") from loss
+            status = "timeout" if loss.timed_out else "failed"
+            lost[current] = (status, f"{loss} during the call (the runner's worker process; time limit "
+                                     f"{call_time_limit:g} s)")
+            warnings.warn(f"{set_name} problem {current[0]}, {current[1]}: {loss}; recorded as {status}, the "
+                          "chunk goes on in a fresh worker", RuntimeWarning, stacklevel=2)
+    return [row for i, _ in items for row in rows[i]]
+
+
+@dataclass(frozen=True)
+class ChunkJob:
+    """The unit of work of every executor: ``job(set_name, items)`` gives the rows of a
+    chunk, isolated (:func:`isolated_chunk`) or, when ``isolated`` is False, in the
+    calling process (:func:`chunk_rows`: a crash or a hang there is the run's)."""
+
+    specs: list[MethodSpec]
+    repeats: int
+    isolated: bool = True
+    call_time_limit: float = CALL_TIME_LIMIT
+
+    def __call__(self, set_name: str, items: Items) -> list[dict]:
+        if self.isolated:
+            return isolated_chunk(set_name, items, self.specs, self.repeats, self.call_time_limit)
+        return chunk_rows(set_name, items, self.specs, self.repeats)
 
 
 def to_frame(rows: list[dict]) -> pd.DataFrame:
@@ -340,22 +414,30 @@ def _chunks(sets: list[ProblemSet], done: set, size: int) -> Iterator[tuple[str,
             yield problem_set.name, todo[start : start + size]
 
 
-Executor = Callable[[list[tuple[str, list[tuple[int, Problem]]]], list[MethodSpec], int, str], Iterator[list[dict]]]
+def _chunks(sets: list[ProblemSet], done: set, size: int) -> Iterator[tuple[str, list[tuple[int, Problem]]]]:
+    for problem_set in sets:
+        todo = [(i, p) for i, p in enumerate(problem_set) if (problem_set.name, i) not in done]
+        for start in range(0, len(todo), size):
+            yield problem_set.name, todo[start : start + size]
 
 
-def sequential(chunks, specs, repeats, isolation="chunk"):
+Chunks = list[tuple[str, Items]]
+Executor = Callable[[Chunks, ChunkJob], Iterator[list[dict]]]
+
+
+def sequential(chunks: Chunks, job: ChunkJob) -> Iterator[list[dict]]:
     """Chunks one after the other from this process."""
     for set_name, items in chunks:
-        yield isolated_chunk(set_name, items, specs, repeats, isolation)
+        yield job(set_name, items)
 
 
 def with_joblib(jobs: int) -> Executor:
     """Chunks on ``jobs`` local processes (joblib), yielded as they finish."""
     from joblib import Parallel, delayed
 
-    def run(chunks, specs, repeats, isolation="chunk"):
+    def run(chunks: Chunks, job: ChunkJob) -> Iterator[list[dict]]:
         parallel = Parallel(n_jobs=jobs, return_as="generator_unordered")
-        yield from parallel(delayed(isolated_chunk)(name, items, specs, repeats, isolation) for name, items in chunks)
+        yield from parallel(delayed(job)(name, items) for name, items in chunks)
 
     return run
 
@@ -364,10 +446,9 @@ def with_dask(address) -> Executor:
     """Chunks on a Dask cluster (``address`` of its scheduler, or a ``distributed.Client``)."""
     from dask.distributed import Client, as_completed
 
-    def run(chunks, specs, repeats, isolation="chunk"):
+    def run(chunks: Chunks, job: ChunkJob) -> Iterator[list[dict]]:
         client = address if isinstance(address, Client) else Client(address)
-        futures = [client.submit(isolated_chunk, name, items, specs, repeats, isolation, pure=False)
-                   for name, items in chunks]
+        futures = [client.submit(job, name, items, pure=False) for name, items in chunks]
         for future in as_completed(futures):
             yield future.result()
 
@@ -383,22 +464,25 @@ def run_benchmark(
     resume: bool = False,
     chunk_size: int = 25,
     progress: bool = True,
-    isolation: str = "chunk",
+    isolated: bool = True,
+    call_time_limit: float | None = None,
 ) -> pd.DataFrame:
     """Run ``specs`` on every problem of ``sets``; rows stored in ``folder`` as they come.
 
-    ``isolation`` is one of :data:`ISOLATIONS` (module docstring).
-
-    Returns the full results (previous chunks included when ``resume``). On
-    KeyboardInterrupt the chunks finished so far are kept and gathered into
+    Each chunk of ``chunk_size`` problems is a :class:`ChunkJob`: in a worker process with
+    a hard limit of ``call_time_limit`` seconds a call (default
+    :data:`~sns_vs_qp.tolerances.CALL_TIME_LIMIT`), or in the executor's own process when
+    ``isolated`` is False. Returns the full results (previous chunks included when
+    ``resume``). On KeyboardInterrupt the chunks finished so far are kept and gathered into
     ``results.parquet`` before the interrupt goes on.
     """
     from tqdm import tqdm
 
     if repeats < 1:
         raise ValueError(f"repeats must be >= 1, got {repeats}")
-    if isolation not in ISOLATIONS:
-        raise ValueError(f"isolation must be one of {', '.join(ISOLATIONS)}, got {isolation!r}")
+    limit = CALL_TIME_LIMIT if call_time_limit is None else call_time_limit
+    if not limit > 0.0:
+        raise ValueError(f"call_time_limit must be > 0 seconds, got {limit}")
     store = ChunkStore(folder)
     if not resume:
         for old in store.parts.glob("part-*"):
@@ -406,9 +490,10 @@ def run_benchmark(
     done = store.done() if resume else set()
     chunks = list(_chunks(sets, done, chunk_size))
     total = sum(len(items) for _, items in chunks)
+    job = ChunkJob(specs, repeats, isolated, limit)
     with tqdm(total=total, disable=not progress, unit="problem", desc="benchmark", mininterval=1.0) as bar:
         try:
-            for rows in executor(chunks, specs, repeats, isolation):
+            for rows in executor(chunks, job):
                 store.write(rows)
                 bar.update(len({(r["set"], r["problem_id"]) for r in rows}))
         finally:

@@ -16,9 +16,8 @@ from .simulation import SimulationResult, run_scenario
 #: The scenarios of Table I, in its order.
 TABLE_I_SCENARIOS = ("S1", "S2", "S2-damp", "S3", "S4")
 #: The QP controller of the table: the cascade on DAQP (the fastest backend on these
-#: problems), solved in this process (a watchdog process per solve would cost more than the
-#: solve).
-QP_CONTROLLER = ("qp-cascade", {"backend": "daqp", "watchdog": False})
+#: problems).
+QP_CONTROLLER = ("qp-cascade", {"backend": "daqp"})
 #: Table I's columns as printed: the paper's name and unit.
 TABLE_I_LABELS = {"T_tot": "T_tot [s]", "mean_direction_error": "mean e_d [rad]",
                   "mean_elbow_speed": "mean |xdot_el| [m/s]", "mean_abs_x2": "mean |x2| [m]"}

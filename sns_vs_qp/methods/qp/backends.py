@@ -5,51 +5,53 @@ Every level of a QP hierarchy is one QP in the form of qpsolvers,
     minimize    1/2 x^T P x + q^T x
     subject to  A x = b,   G x <= h,   lb <= x <= ub,
 
-solved by one backend through ``qpsolvers.solve_problem``. This module is the only place
-that knows the backends:
+solved by one backend in the caller's process. This module is the only place that knows
+the backends:
 
 - :data:`BACKENDS`, one row per backend: its accuracy options in its own names (all set
   to :data:`~sns_vs_qp.tolerances.QP_EPS_ABS`, qpbenchmark's mapping), the matrix format
   it takes (dense numpy or CSC, so that qpsolvers never converts and never warns), its
-  time-limit option if it has one, whether it takes a warm start, and how it reports an
-  infeasible QP.
+  time-limit option if it has one, its iteration caps, whether it takes a warm start, and
+  how it reports an infeasible QP.
 - :func:`solve_level_qp` turns any outcome into a :class:`BackendResult` with a status,
   ``optimal``, ``infeasible``, ``failed`` or ``timeout``: a backend that raises, returns
-  NaN, stops early or hangs never raises here.
+  NaN or stops early never raises here.
 
-The time limit has two layers. A backend with a time-limit option gets
-:data:`~sns_vs_qp.tolerances.QP_TIME_LIMIT` through it. And, unless ``watchdog=False``,
-every solve runs in a worker process that is killed when it overruns the limit by
-:data:`~sns_vs_qp.tolerances.QP_WATCHDOG_GRACE` (the time to stop at its own limit), or
-at the limit itself for a backend without one (proxqp: the watchdog is its time limit);
-a C loop that never returns cannot be stopped from inside the process. The level is then
-``timeout`` and the caller goes on, on a spare worker; a crash in a backend kills only
-the worker and is a ``failed`` level. The backends' own clocks run inside the worker, so
-the times reported are the same with and without the watchdog; the transfer to the
-worker (about 0.5 ms a solve) is wall-clock time outside ``solve_time``. The worker is a fresh
-interpreter talking over two pipes (POSIX), so it also runs under daemonic processes
-(Dask, multiprocessing pools) and never re-imports the caller's script.
+A backend goes through ``qpsolvers.solve_problem``, except two called through their own
+API with the matrices stacked as qpsolvers stacks them (the same QP, the same answer):
+quadprog's ``solve_qp``, because on the small level QPs of a hierarchy qpsolvers' checks
+and conversions cost more than quadprog's solve (docs/speed.md), and proxqp's dense
+``QP``, because qpsolvers' call of it cannot cap its inner iterations.
+
+Time limits are the backends' own: a backend with a time-limit option gets the method's
+``time_limit`` through it, and a solve that stops there is a ``timeout`` level. The
+library sets no hard limit of its own (a C loop that never returns cannot be stopped
+from inside the process); a caller who needs one runs the call in
+:func:`sns_vs_qp.benchmark.isolation.isolated_call`. proxqp, which has no time-limit
+option, is bounded by its iteration caps.
+
+qpsolvers and the backends are imported at the first solve, not with ``sns_vs_qp``.
 """
 
 from __future__ import annotations
 
-import atexit
-import os
-import subprocess
-import sys
-import threading
+import functools
 import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from multiprocessing.connection import Connection
+from typing import TYPE_CHECKING
 
 import numpy as np
-import qpsolvers
-import scipy.sparse as spa
 
 from ...errors import MethodError
-from ...tolerances import QP_EPS_ABS, QP_TIME_LIMIT, QP_WATCHDOG_GRACE, QP_WORKER_STARTUP_LIMIT
+from ...tolerances import PROXQP_MAX_ITER, PROXQP_MAX_ITER_IN, QP_EPS_ABS
+
+if TYPE_CHECKING:
+    import qpsolvers
+
+#: The message with which quadprog refuses a QP whose constraints it finds inconsistent.
+QUADPROG_INFEASIBLE = "constraints are inconsistent, no solution"
 
 
 @dataclass(frozen=True)
@@ -61,16 +63,14 @@ class Backend:
     name : the qpsolvers name.
     accuracy : the options that set its accuracy, in its own names.
     sparse : True when it takes ``scipy.sparse`` CSC matrices, False for dense numpy.
-    time_limit_option : the name of its wall-clock limit [s], or None when it has none
-        (then only the watchdog stops it).
-    warm_start : True when qpsolvers passes it a primal initial guess.
-    raw_status : reads the backend's own status from a ``qpsolvers.Solution``.
+    time_limit_option : the name of its wall-clock limit [s], or None when it has none.
+    warm_start : True when it is passed a primal initial guess.
+    raw_status : reads the backend's own status from a ``qpsolvers.Solution``; None for a
+        backend called directly.
     infeasible : the raw statuses that mean "primal infeasible".
-    bounded : a solve in the caller's process always ends within about the time limit
-        (its own time limit, or an algorithm whose iterations are few and bounded), so the
-        benchmark runner may solve it there (``watchdog=False``); proxqp is not: it has no
-        time limit, and its 10,000 iterations have taken 30 s on a level QP.
-    fixed : other options passed on every call (not accuracy).
+    fixed : other options passed on every call (not accuracy): iteration caps, errors.
+    direct : ``direct(backend, qp, time_limit, initvals) -> BackendResult``, the backend's
+        own API called instead of qpsolvers (quadprog, proxqp: module docstring), or None.
     """
 
     name: str
@@ -78,21 +78,92 @@ class Backend:
     sparse: bool
     time_limit_option: str | None
     warm_start: bool
-    raw_status: Callable[[qpsolvers.Solution], str]
+    raw_status: Callable[[qpsolvers.Solution], str] | None
     infeasible: frozenset
-    bounded: bool = True
     fixed: dict = field(default_factory=dict)
+    direct: Callable[..., BackendResult] | None = None
 
 
 def _info_status(solution: qpsolvers.Solution) -> str:
-    """The status of proxqp, osqp and piqp: ``extras["info"].status`` (an enum or a string)."""
+    """The status of osqp and piqp: ``extras["info"].status`` (an enum or a string)."""
     status = solution.extras["info"].status
     return getattr(status, "name", str(status))
 
 
 def _found(solution: qpsolvers.Solution) -> str:
-    """DAQP and quadprog keep no status in the qpsolvers solution: found or not."""
+    """DAQP keeps no status in the qpsolvers solution: found or not."""
     return "found" if solution.found else "not found"
+
+
+@functools.cache
+def _box_rows(n: int) -> np.ndarray:
+    """The rows of quadprog's ``C^T`` for the box of ``n`` variables, ``-[-I; I]``, with the
+    very entries (signed zeros included) of qpsolvers' conversion."""
+    rows = -np.vstack([-1.0 * np.eye(n), 1.0 * np.eye(n)])
+    rows.setflags(write=False)
+    return rows
+
+
+def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
+    """``quadprog.solve_qp`` of ``qp``: ``min 1/2 x^T P x - a^T x`` s.t. ``C^T x >= c``, the
+    first ``meq`` rows equalities, with ``C = -[A; G; -I; I]^T``, ``c = -[b; h; -lb; ub]``
+    as qpsolvers builds them, and its multipliers split back into ``y`` and ``z``. quadprog
+    says "infeasible" (and "not positive definite") only by raising a ValueError."""
+    from quadprog import solve_qp
+
+    start = time.perf_counter()
+    n, meq, m_in = len(qp.q), 0 if qp.A is None else len(qp.A), qp.inequalities
+    rows = np.empty((meq + m_in + 2 * n, n))  # C^T
+    if meq:
+        np.negative(qp.A, out=rows[:meq])
+    if m_in:
+        np.negative(qp.G, out=rows[meq : meq + m_in])
+    rows[meq + m_in :] = _box_rows(n)
+    c = -np.concatenate([v for v in (qp.b, qp.h) if v is not None] + [-qp.lb, qp.ub])
+    solve_start = time.perf_counter()
+    try:
+        x, _, _, _, multipliers, _ = solve_qp(qp.P, -qp.q, rows.T, c, meq)
+    except ValueError as exc:
+        end, raw = time.perf_counter(), str(exc)
+        status = "infeasible" if raw in backend.infeasible else "failed"
+        return BackendResult(status=status, solve_time=end - solve_start, build_time=solve_start - start,
+                             raw_status=raw)
+    end = time.perf_counter()
+    found = bool(np.isfinite(x).all())
+    return BackendResult(status="optimal" if found else "failed", x=x if found else None, y=multipliers[:meq],
+                         z=multipliers[meq : meq + m_in], solve_time=end - solve_start,
+                         build_time=solve_start - start, raw_status="found" if found else "found, not finite")
+
+
+def _proxqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
+    """proxqp's dense ``QP`` object on ``qp``, ``l <= C x <= u`` with ``C = [G; I]``,
+    ``l = [-inf; lb]``, ``u = [h; ub]`` as qpsolvers builds them, its settings from the
+    table (accuracy, and both iteration caps: qpsolvers' one-call ``dense.solve`` takes
+    no inner cap, PROXQP_MAX_ITER_IN), warm-started at ``initvals``."""
+    from proxsuite import proxqp
+
+    start = time.perf_counter()
+    n, m_in = len(qp.q), qp.inequalities
+    C, lower, upper = np.eye(n), qp.lb, qp.ub
+    if m_in:
+        C = np.vstack([qp.G, C])
+        lower, upper = np.concatenate([np.full(m_in, -np.inf), qp.lb]), np.concatenate([qp.h, qp.ub])
+    solve_start = time.perf_counter()
+    solver = proxqp.dense.QP(n, 0 if qp.A is None else len(qp.A), len(C))
+    for option, value in {**backend.accuracy, **backend.fixed}.items():
+        setattr(solver.settings, option, value)
+    solver.init(qp.P, qp.q, qp.A, qp.b, C, lower, upper)
+    if initvals is None:
+        solver.solve()
+    else:
+        solver.solve(initvals, None, None)
+    end = time.perf_counter()
+    results = solver.results
+    raw = results.info.status.name
+    found = raw == "PROXQP_SOLVED" and bool(np.isfinite(results.x).all())
+    status = "optimal" if found else "infeasible" if raw in backend.infeasible else "failed"
+    return BackendResult(status=status, x=results.x if found else None, y=results.y, z=results.z[:m_in],
+                         solve_time=end - solve_start, build_time=solve_start - start, raw_status=raw)
 
 
 #: proxqp and piqp name their residual and duality-gap tolerances alike.
@@ -102,16 +173,17 @@ _RESIDUALS_AND_GAP = {"eps_abs": QP_EPS_ABS, "eps_rel": 0.0, "check_duality_gap"
 #: One row per backend; the README's accuracy table is this table
 #: (scripts/agreement_table.py prints it). quadprog (Goldfarb-Idnani, exact active set) has
 #: no tolerance to set; OSQP's iteration cap is raised from its default 4000, too few for
-#: 1e-9 with first-order steps, so that its time limit stops it instead.
+#: 1e-9 with first-order steps, so that its time limit stops it instead; proxqp's caps
+#: (tolerances.PROXQP_MAX_ITER) stand in for the time limit it does not have.
 BACKENDS: dict[str, Backend] = {
     b.name: b
     for b in (
         Backend(
             "proxqp",
             accuracy=_RESIDUALS_AND_GAP,
-            sparse=False, time_limit_option=None, warm_start=True, raw_status=_info_status,
+            sparse=False, time_limit_option=None, warm_start=True, raw_status=None,
             infeasible=frozenset({"PROXQP_PRIMAL_INFEASIBLE"}),
-            bounded=False,
+            fixed={"max_iter": PROXQP_MAX_ITER, "max_iter_in": PROXQP_MAX_ITER_IN}, direct=_proxqp,
         ),
         Backend(
             "osqp",
@@ -136,8 +208,8 @@ BACKENDS: dict[str, Backend] = {
         Backend(
             "quadprog",
             accuracy={},
-            sparse=False, time_limit_option=None, warm_start=False, raw_status=_found,
-            infeasible=frozenset({"not found"}),
+            sparse=False, time_limit_option=None, warm_start=False, raw_status=None,
+            infeasible=frozenset({QUADPROG_INFEASIBLE}), direct=_quadprog,
         ),
         Backend(
             "piqp",
@@ -154,17 +226,22 @@ LEVEL_STATUSES = ("optimal", "infeasible", "failed", "timeout")
 
 def installed_backends() -> list[str]:
     """The backends of :data:`BACKENDS` that qpsolvers finds installed, in table order."""
+    import qpsolvers
+
     return [name for name in BACKENDS if name in qpsolvers.available_solvers]
 
 
 def check_backend(name: str) -> Backend:
     """The table row of backend ``name``; MethodError if it is unknown or not installed."""
+    import qpsolvers
+
+    backend = BACKENDS.get(name) if isinstance(name, str) else None
+    if backend is not None and name in qpsolvers.available_solvers:
+        return backend
     installed = ", ".join(installed_backends()) or "none"
-    if name not in BACKENDS:
+    if backend is None:
         raise MethodError(f"unknown QP backend {name!r}; installed backends: {installed}")
-    if name not in qpsolvers.available_solvers:
-        raise MethodError(f"QP backend {name!r} is not installed; installed backends: {installed}")
-    return BACKENDS[name]
+    raise MethodError(f"QP backend {name!r} is not installed; installed backends: {installed}")
 
 
 def check_time_limit(time_limit: float) -> None:
@@ -177,7 +254,7 @@ def check_time_limit(time_limit: float) -> None:
 class LevelQP:
     """One QP in qpsolvers' form, dense numpy; absent constraints are None. ``infeasible``
     is set when the equality rows were proved inconsistent before any backend is called
-    (qp_hierarchy.independent_equalities); :func:`solve_level_qp` then calls none."""
+    (hierarchy.independent_equalities); :func:`solve_level_qp` then calls none."""
 
     P: np.ndarray
     q: np.ndarray
@@ -188,29 +265,32 @@ class LevelQP:
     lb: np.ndarray
     ub: np.ndarray
     infeasible: bool = False
-    _converted: dict = field(default_factory=dict, repr=False, compare=False)
 
     def to_qpsolvers(self, sparse: bool) -> qpsolvers.Problem:
-        """The qpsolvers problem, with CSC matrices when ``sparse``; made once per form (a
-        QP asked again, as the benchmark's timing repeats do, is not converted again).
+        """The qpsolvers problem, with CSC matrices when ``sparse``.
 
         The sparse backends (OSQP, Clarabel) take no box: the box is stacked under ``G``
         here, densely, as the rows ``-x <= -lb``, ``x <= ub`` that qpsolvers would add in
         sparse form at several times the cost; their ``z`` then ends with the multipliers
-        of those rows (:func:`run_backend` keeps G's).
+        of those rows (:func:`solve_level_qp` keeps G's).
         """
-        if sparse not in self._converted:
-            self._converted[sparse] = self._convert(sparse)
-        return self._converted[sparse]
+        import qpsolvers
 
-    def _convert(self, sparse: bool) -> qpsolvers.Problem:
         if not sparse:
             return qpsolvers.Problem(self.P, self.q, self.G, self.h, self.A, self.b, self.lb, self.ub)
+        import scipy.sparse as spa
+
+        G, h = self.stacked_inequalities()
+        P, A = (None if M is None else spa.csc_matrix(M) for M in (self.P, self.A))
+        return qpsolvers.Problem(P, self.q, spa.csc_matrix(G), h, A, self.b)
+
+    def stacked_inequalities(self) -> tuple[np.ndarray, np.ndarray]:
+        """``G`` with the box under it as ``-x <= -lb``, ``x <= ub``, and its ``h``, in
+        qpsolvers' order (qpsolvers.conversions.linear_from_box_inequalities)."""
         eye = np.eye(self.q.size)
         G = np.vstack([M for M in (self.G, -eye, eye) if M is not None])
         h = np.concatenate([v for v in (self.h, -self.lb, self.ub) if v is not None])
-        P, A = (None if M is None else spa.csc_matrix(M) for M in (self.P, self.A))
-        return qpsolvers.Problem(P, self.q, spa.csc_matrix(G), h, A, self.b)
+        return G, h
 
     @property
     def inequalities(self) -> int:
@@ -226,9 +306,7 @@ class BackendResult:
     ``A x = b`` and ``G x <= h`` in qpsolvers' sign convention (stationarity
     ``P x + q + A^T y + G^T z + z_box = 0``), and for an infeasible QP whatever the backend
     returned (a Farkas certificate for some). ``solve_time`` is the backend call itself,
-    ``build_time`` the conversion to its format; ``raw_status`` is the backend's own word;
-    ``warnings`` are the warnings of the call that are not status reports, for the caller
-    to re-issue.
+    ``build_time`` the conversion to its format; ``raw_status`` is the backend's own word.
     """
 
     status: str
@@ -238,17 +316,17 @@ class BackendResult:
     solve_time: float = 0.0
     build_time: float = 0.0
     raw_status: str = ""
-    warnings: list = field(default_factory=list)
 
 
-def run_backend(name: str, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
-    """Solve ``qp`` with backend ``name`` in this process; never raises for a backend's failure.
+def _through_qpsolvers(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
+    """``qpsolvers.solve_problem`` of ``qp`` on ``backend``; never raises for a backend's failure.
 
     The warnings of the call are caught: a plain ``UserWarning`` is qpsolvers reporting the
     backend's status (kept in ``raw_status``), anything else (a format conversion, a
-    deprecated option) is handed back in ``warnings`` to be re-issued by the caller.
+    deprecated option) is issued again to the caller.
     """
-    backend = BACKENDS[name]
+    import qpsolvers
+
     start = time.perf_counter()
     problem = qp.to_qpsolvers(backend.sparse)
     options = {**backend.fixed, **backend.accuracy}
@@ -259,22 +337,25 @@ def run_backend(name: str, qp: LevelQP, time_limit: float, initvals: np.ndarray 
         warnings.simplefilter("always")
         try:
             solution = qpsolvers.solve_problem(
-                problem, solver=name, initvals=initvals if backend.warm_start else None, **options
+                problem, solver=backend.name, initvals=initvals if backend.warm_start else None, **options
             )
         except Exception as exc:  # a backend that raises is a failed level, with its message
-            return BackendResult(
-                status="failed", build_time=build_time, raw_status=f"{type(exc).__name__}: {exc}",
-                solve_time=time.perf_counter() - start - build_time,
-            )
-    passed_on = [(w.category, str(w.message)) for w in caught if w.category is not UserWarning]
+            solution = exc
+    for warning in caught:
+        if warning.category is not UserWarning:
+            warnings.warn(warning.message, warning.category, stacklevel=4)
+    if isinstance(solution, Exception):
+        return BackendResult(status="failed", build_time=build_time,
+                             raw_status=f"{type(solution).__name__}: {solution}",
+                             solve_time=time.perf_counter() - start - build_time)
     raw = backend.raw_status(solution)
     solve_time = solution.solve_time or 0.0
     build_time += solution.build_time or 0.0
-    if solution.found and solution.x is not None and np.all(np.isfinite(solution.x)):
+    if solution.found and solution.x is not None and np.isfinite(solution.x).all():
         status = "optimal"
     elif raw in backend.infeasible:
         status = "infeasible"
-    elif solve_time >= time_limit:
+    elif backend.time_limit_option is not None and solve_time >= time_limit:
         status = "timeout"
     else:
         status = "failed"
@@ -286,248 +367,14 @@ def run_backend(name: str, qp: LevelQP, time_limit: float, initvals: np.ndarray 
         solve_time=solve_time,
         build_time=build_time,
         raw_status=raw,
-        warnings=passed_on,
     )
 
 
-def serve() -> None:
-    """The worker process (``python -c`` of :data:`WORKER_COMMAND`): read ``(func, args)``
-    requests on standard input, answer ``func(*args)`` on standard output, until the input
-    closes (:func:`_serve`)."""
-    _serve(os.dup(0), os.dup(1))
-
-
-def _serve(request_fd: int, answer_fd: int) -> None:
-    """Answer requests on ``request_fd`` to ``answer_fd`` until the requests close.
-
-    The process's standard input and output go to the null device, because some backends
-    print from C whatever their verbosity (OSQP's "Polishing not needed" notice)."""
-    requests = Connection(request_fd, writable=False)
-    answers = Connection(answer_fd, readable=False)
-    null = os.open(os.devnull, os.O_RDWR)
-    os.dup2(null, 0)
-    os.dup2(null, 1)
-    answers.send("ready")
-    while True:
-        try:
-            func, args = requests.recv()
-        except EOFError:
-            return
-        answers.send(func(*args))
-
-
-#: The worker: a fresh interpreter (not a multiprocessing child, which a daemonic process
-#: such as a Dask worker may not start, and which would re-import the caller's script).
-WORKER_COMMAND = "from sns_vs_qp.methods.qp.backends import serve; serve()"
-
-
-class WorkerLost(Exception):
-    """The watchdog's worker did not answer: it overran its deadline (``timed_out``) or died."""
-
-    def __init__(self, message: str, timed_out: bool):
-        super().__init__(message)
-        self.timed_out = timed_out
-
-
-@dataclass
-class _Forked:
-    """A worker forked from this process: the part of ``subprocess.Popen`` the watchdog uses."""
-
-    def __init__(self, pid: int):
-        self.pid = pid
-        self.returncode = None
-
-    def poll(self) -> int | None:
-        if self.returncode is None and os.waitpid(self.pid, os.WNOHANG)[0] == self.pid:
-            self.returncode = -1
-        return self.returncode
-
-    def kill(self) -> None:
-        if self.returncode is None:
-            os.kill(self.pid, 9)
-
-    def wait(self) -> None:
-        if self.returncode is None:
-            os.waitpid(self.pid, 0)
-            self.returncode = -1
-
-
-@dataclass
-class _Worker:
-    """One worker process and the two ends of its pipes."""
-
-    process: subprocess.Popen | _Forked
-    send: Connection
-    recv: Connection
-    ready: bool = False
-
-    @classmethod
-    def spawn(cls) -> _Worker:
-        """Start a worker; it says "ready" once it has imported the backends.
-
-        A process with no other thread (a chunk worker of the benchmark runner, which has
-        every backend imported) forks: the worker is ready at once, where a new
-        interpreter spends most of a second importing them; any other starts one."""
-        request_r, request_w = os.pipe()
-        answer_r, answer_w = os.pipe()
-        if threading.active_count() == 1 and hasattr(os, "fork"):
-            pid = os.fork()
-            if pid == 0:  # the worker: only its two descriptors and the standard ones stay open
-                try:
-                    low, high = sorted((request_r, answer_w))
-                    os.closerange(3, low)
-                    os.closerange(low + 1, high)
-                    os.closerange(high + 1, os.sysconf("SC_OPEN_MAX"))
-                    _serve(request_r, answer_w)
-                finally:
-                    os._exit(0)  # never the parent's exit handlers
-            process = _Forked(pid)
-        else:
-            env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
-            process = subprocess.Popen([sys.executable, "-c", WORKER_COMMAND], stdin=request_r, stdout=answer_w,
-                                       env=env)
-        os.close(request_r)
-        os.close(answer_w)
-        return cls(process, Connection(request_w, readable=False), Connection(answer_r, writable=False))
-
-    def wait_ready(self) -> None:
-        if not self.ready:
-            if not (self.recv.poll(QP_WORKER_STARTUP_LIMIT) and _received(self.recv) == "ready"):
-                self.kill()
-                raise MethodError(f"the QP watchdog's worker did not start: {sys.executable} -c {WORKER_COMMAND!r}")
-            self.ready = True
-
-    def kill(self) -> None:
-        self.process.kill()
-        self.process.wait()
-        self.send.close()
-        self.recv.close()
-
-
-class Watchdog:
-    """One worker process that runs calls and is killed when one overruns.
-
-    ``run(func, args, deadline)`` returns ``func(*args)`` (``func`` importable by name,
-    its arguments and answer picklable) or raises :class:`WorkerLost` when the worker did
-    not answer within ``deadline`` seconds or died (a crash in a backend). The worker is
-    then killed, as it is when the caller is interrupted mid-call (its answer would come
-    late), and the next call goes to a spare: after the first loss one more worker is
-    kept started, so that a loss never waits for a new interpreter to import the backends
-    (about a second). ``call`` is ``run`` for backend solves: a lost worker is a
-    ``timeout`` or ``failed`` :class:`BackendResult`. Workers import this package from the
-    caller's ``sys.path``.
-    """
-
-    def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._worker: _Worker | None = None
-        self._spare: _Worker | None = None
-        self._keep_spare = False
-
-    def _active(self) -> _Worker:
-        if self._worker is not None and self._worker.process.poll() is not None:
-            self._lose()
-        if self._worker is None:
-            if os.name != "posix":
-                raise MethodError("the QP watchdog needs a POSIX system; pass watchdog=False to solve in this process")
-            self._worker, self._spare = self._spare or _Worker.spawn(), None
-            if self._keep_spare:
-                self._spare = _Worker.spawn()
-        self._worker.wait_ready()
-        return self._worker
-
-    def _lose(self) -> None:
-        """Kill the active worker; from now on keep a spare started."""
-        self._worker.kill()
-        self._worker = None
-        self._keep_spare = True
-        if self._spare is None:
-            self._spare = _Worker.spawn()
-
-    def close(self) -> None:
-        """Stop the workers, if any (at exit: they would outlive the caller's last solve)."""
-        with self._lock:
-            for worker in (self._worker, self._spare):
-                if worker is not None:
-                    worker.kill()
-            self._worker = self._spare = None
-
-    def run(self, func: Callable, args: tuple, deadline: float):
-        with self._lock:
-            worker = self._active()
-            try:
-                worker.send.send((func, args))
-                if not worker.recv.poll(deadline):
-                    self._lose()
-                    raise WorkerLost(f"killed by the watchdog after {deadline:g} s", timed_out=True)
-                answer = _received(worker.recv)
-            except BrokenPipeError:
-                answer = None
-            except WorkerLost:
-                raise
-            except BaseException:
-                self._lose()
-                raise
-            if answer is None:
-                self._lose()
-                raise WorkerLost("the worker process died", timed_out=False)
-            return answer
-
-    def call(self, func: Callable, args: tuple, deadline: float) -> BackendResult:
-        try:
-            return self.run(func, args, deadline)
-        except WorkerLost as lost:
-            if lost.timed_out:
-                return BackendResult(status="timeout", solve_time=deadline, raw_status=str(lost))
-            return BackendResult(status="failed", raw_status=f"{lost} in the backend")
-
-
-def _received(conn):
-    """The next message on ``conn``, or None when the other end died."""
-    try:
-        return conn.recv()
-    except (EOFError, OSError):
-        return None
-
-
-_WATCHDOG = Watchdog()
-atexit.register(_WATCHDOG.close)
-
-
-def run_watched(func: Callable, args: tuple, deadline: float):
-    """``func(*args)`` in the watchdog's worker (:class:`Watchdog.run`): its answer, or
-    :class:`WorkerLost` after ``deadline`` seconds or when the worker died."""
-    return _WATCHDOG.run(func, args, deadline)
-
-
-def watchdog_grace(backend: str) -> float:
-    """How long past the time limit the watchdog waits for a solve of ``backend``: the time
-    to stop at its own limit, 0 for a backend without one (proxqp: the watchdog is its limit)."""
-    return QP_WATCHDOG_GRACE if BACKENDS[backend].time_limit_option else 0.0
-
-
-def guarded_call(
-    func: Callable[..., BackendResult], args: tuple, time_limit: float, watchdog: bool, grace: float = QP_WATCHDOG_GRACE
-) -> BackendResult:
-    """``func(*args)`` under the time limit: in the watchdog's worker, killed after
-    ``time_limit + grace`` seconds (the grace lets a backend stop at its own time limit),
-    or here when ``watchdog`` is False. Re-issues the warnings the call handed back."""
-    result = _WATCHDOG.call(func, args, time_limit + grace) if watchdog else func(*args)
-    for category, message in result.warnings:
-        warnings.warn(message, category, stacklevel=3)
-    return result
-
-
-def solve_level_qp(
-    qp: LevelQP,
-    backend: str,
-    time_limit: float = QP_TIME_LIMIT,
-    initvals: np.ndarray | None = None,
-    watchdog: bool = True,
-) -> BackendResult:
+def solve_level_qp(qp: LevelQP, backend: str, time_limit: float, initvals: np.ndarray | None = None) -> BackendResult:
     """Solve one level QP with ``backend`` (checked with :func:`check_backend` by the
-    caller) under ``time_limit`` seconds; a warm start ``initvals`` goes to the backends
-    that take one."""
+    caller) within its own ``time_limit`` [s] where it has one; a warm start ``initvals``
+    goes to the backends that take one."""
     if qp.infeasible:
         return BackendResult(status="infeasible", raw_status="presolve: inconsistent equality rows")
-    return guarded_call(run_backend, (backend, qp, time_limit, initvals), time_limit, watchdog, watchdog_grace(backend))
+    spec = BACKENDS[backend]
+    return (spec.direct or _through_qpsolvers)(spec, qp, time_limit, initvals)

@@ -23,21 +23,21 @@ levels infeasible (measured on the random set: README, "QP backends").
 
 *Freezing.* Level i is frozen at ``s_i' = 1`` when ``s_i >= 1 - QP_FREEZE_BACKOFF``, else
 at ``s_i' = s_i - QP_FREEZE_BACKOFF``, as an exact equality by default
-(``freeze="inequality"``: the two-sided inequality of qp_hierarchy.py). At its largest
+(``freeze="inequality"``: the two-sided inequality of hierarchy.py). At its largest
 scale a level limited by the box is an LP vertex: the command is unique, and whether a
 level below is then feasible would be decided by each backend's round-off. Backing off by
 ``QP_FREEZE_BACKOFF`` (5e-7, above the scale bias and the backends' accuracy) leaves the
 levels below a feasible set of that size, so that every backend decides as the exact
 answer does; a level executable at scale 1 (one whose scale is within the back-off of 1)
 is held at 1, where its feasible set has an interior. ``Solution.scales`` are read from the
-final command (qp_hierarchy.fitted_scale): a frozen level reports the scale it is executed
+final command (hierarchy.fitted_scale): a frozen level reports the scale it is executed
 at.
 
 *Exact form* (``exact=True``), per level: first the largest scale,
 ``min t + eps/2 |(qdd, t)|^2`` (``eps = EXACT_REGULARIZATION``: an LP made strictly convex so
 that every backend takes it), then the smallest command at that scale,
 ``min 1/2 (|qdd|^2 / B^2 + eps t^2)`` with ``t`` held in the certified interval. The scale is
-*certified*, not trusted (qp_certificates.py):
+*certified*, not trusted (certificates.py):
 
 - from above, by LP weak duality: for any multipliers ``y`` of the equalities and
   ``z >= 0`` of the inequalities, ``t >= -b^T y - h^T z + sum_j min(r_j lb_j, r_j ub_j)``,
@@ -64,6 +64,8 @@ cascade on :data:`REFERENCE_BACKEND`, the "best certified answer" of DESIGN.md's
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ...errors import MethodError
@@ -88,6 +90,7 @@ from .hierarchy import (
     Frozen,
     LevelForm,
     LevelOutcome,
+    extended_bounds,
     level_info,
     level_qp,
     previous_solution,
@@ -103,12 +106,13 @@ CERTIFYING_BACKENDS = ("clarabel", "piqp", "proxqp", "daqp", "quadprog", "osqp")
 
 def box_size(problem: Problem) -> float:
     """``B = max(1, |box|)``, ``|box|`` the norm of the largest command the box holds."""
-    return float(max(1.0, np.linalg.norm(np.maximum(np.abs(problem.lower), np.abs(problem.upper)))))
+    largest = np.maximum(-problem.lower, problem.upper)  # max(|lower|, |upper|), as lower <= upper
+    return max(1.0, math.sqrt(float(largest @ largest)))
 
 
 def cascade_alpha(problem: Problem) -> float:
     """The default weight, ``sqrt(CASCADE_SCALE_BIAS) / B`` (module docstring)."""
-    return float(np.sqrt(CASCADE_SCALE_BIAS) / box_size(problem))
+    return math.sqrt(CASCADE_SCALE_BIAS) / box_size(problem)
 
 
 def frozen_target(task: Task, t: float, backoff: float) -> np.ndarray:
@@ -125,29 +129,31 @@ def _guess(task: Task, qdd: np.ndarray, scale: float) -> np.ndarray:
     return np.append(qdd, 1.0 - scale)
 
 
-def _t_bounds(lo: float = 0.0, hi: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    return np.array([lo]), np.array([hi])
+def _t_bounds(problem: Problem, lo: float = 0.0, hi: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The bounds of ``(qdd, t)``: the box, ``lo <= t <= hi``."""
+    return extended_bounds(problem, np.array([lo]), np.array([hi]))
 
 
-def cascade_form(alpha: float) -> LevelForm:
-    """The level QP of the (non-exact) cascade with weight ``alpha``."""
+def cascade_form(problem: Problem, alpha: float) -> LevelForm:
+    """The level QP of the (non-exact) cascade with weight ``alpha`` (its cost and bounds are
+    the same at every level of ``problem``)."""
+    bounds, P, q = _t_bounds(problem), np.diag([alpha] * problem.n + [1.0 / alpha]), np.zeros(problem.n + 1)
 
     def build(problem: Problem, task: Task):
-        n = problem.n
-        return task.xdd[:, None], _t_bounds(), np.diag(np.append(np.full(n, alpha), 1.0 / alpha)), np.zeros(n + 1)
+        return task.xdd[:, None], bounds, P, q
 
     return LevelForm(build=build, target=lambda task, x: frozen_target(task, x[-1], QP_FREEZE_BACKOFF), guess=_guess)
 
 
-def _exact_attempt(problem: Problem, task: Task, frozen: Frozen, backend: str, guess, backoff, time_limit, watchdog):
+def _exact_attempt(problem: Problem, task: Task, frozen: Frozen, backend: str, guess, backoff, time_limit):
     """Both stages of one exact level with one backend; returns ``(outcome, reason)`` where
     ``reason`` is None when the outcome is certified."""
     n = problem.n
     e_t = np.append(np.zeros(n), 1.0)
     E = task.xdd[:, None]
     with Stopwatch() as sw:
-        first = level_qp(problem, task, frozen, E, _t_bounds(), EXACT_REGULARIZATION * np.eye(n + 1), e_t)
-    r1 = solve_level_qp(first, backend, time_limit, guess, watchdog)
+        first = level_qp(task, frozen, E, _t_bounds(problem), EXACT_REGULARIZATION * np.eye(n + 1), e_t)
+    r1 = solve_level_qp(first, backend, time_limit, guess)
     outcome = LevelOutcome(r1.status, solve_time=r1.solve_time, build_time=sw.seconds + r1.build_time,
                            info=level_info(r1, backend))
     if r1.status != "optimal":
@@ -165,8 +171,8 @@ def _exact_attempt(problem: Problem, task: Task, frozen: Frozen, backend: str, g
         return outcome, f"largest scale: duality gap {t_hi - t_lo:.3g} on the scale"
     with Stopwatch() as sw:
         P = np.diag(np.append(np.full(n, 1.0 / box_size(problem) ** 2), EXACT_REGULARIZATION))
-        second = level_qp(problem, task, frozen, E, _t_bounds(t_lo, t_hi), P, np.zeros(n + 1))
-    r2 = solve_level_qp(second, backend, time_limit, r1.x, watchdog)
+        second = level_qp(task, frozen, E, _t_bounds(problem, t_lo, t_hi), P, np.zeros(n + 1))
+    r2 = solve_level_qp(second, backend, time_limit, r1.x)
     outcome.solve_time += r2.solve_time
     outcome.build_time += sw.seconds + r2.build_time
     outcome.status = r2.status
@@ -186,7 +192,6 @@ def solve_exact(
     freezing: Freezing,
     time_limit: float,
     warm_start: Solution | None,
-    watchdog: bool,
 ) -> Solution:
     """The exact cascade with certificates, fallback and back-off (module docstring)."""
     check_backend(backend)
@@ -195,7 +200,7 @@ def solve_exact(
     order = [backend] + [b for b in CERTIFYING_BACKENDS if b != backend and b in installed_backends()]
     tried, solve_time, build_time = [], 0.0, 0.0
     for backoff in EXACT_FREEZE_BACKOFFS:
-        solution = _exact_hierarchy(problem, order, backoff, freezing, time_limit, previous, watchdog)
+        solution = _exact_hierarchy(problem, order, backoff, freezing, time_limit, previous)
         tried.append(backoff)
         solve_time += solution.solve_time
         build_time += solution.extras["build_time"]
@@ -206,7 +211,7 @@ def solve_exact(
     return solution
 
 
-def _exact_hierarchy(problem, order, backoff, freezing, time_limit, previous, watchdog) -> Solution:
+def _exact_hierarchy(problem, order, backoff, freezing, time_limit, previous) -> Solution:
     """The exact cascade with one back-off: each level certified by the first backend of
     ``order`` that can, or ``failed``."""
 
@@ -214,7 +219,7 @@ def _exact_hierarchy(problem, order, backoff, freezing, time_limit, previous, wa
         guess = None if previous is None else _guess(task, previous.qdd, previous.scales[k])
         attempts, solve_time, build_time = [], 0.0, 0.0
         for name in order:
-            outcome, reason = _exact_attempt(problem, task, frozen, name, guess, backoff, time_limit, watchdog)
+            outcome, reason = _exact_attempt(problem, task, frozen, name, guess, backoff, time_limit)
             solve_time += outcome.solve_time
             build_time += outcome.build_time
             attempts.append({"backend": name, "status": outcome.status, "reason": reason})
@@ -239,38 +244,38 @@ def solve_qp_cascade(
     freeze_width: float = QP_FREEZE_WIDTH,
     time_limit: float = QP_TIME_LIMIT,
     warm_start: Solution | None = None,
-    watchdog: bool = True,
 ) -> Solution:
     """Lexicographic cascade of QPs with slack-based scaling (module docstring).
 
     Parameters
     ----------
-    backend : one of :data:`~sns_vs_qp.methods.qp_backends.BACKENDS` (qpsolvers name).
+    backend : one of :data:`~sns_vs_qp.methods.qp.backends.BACKENDS` (qpsolvers name).
     exact : the certified two-stage form (largest scale, then smallest command).
     alpha : the weight of the cost; default :func:`cascade_alpha`; not with ``exact``.
     freeze : ``"inequality"`` (two-sided, relative half-width ``freeze_width``) or
         ``"equality"``: how the levels above are held.
-    time_limit : seconds per backend solve; a solve that runs over is a ``timeout`` level.
+    time_limit : seconds per backend solve, passed to the backends that have a time limit
+        (osqp, clarabel, daqp); a solve stopped there is a ``timeout`` level. No hard limit:
+        see ``sns_vs_qp.benchmark.isolation.isolated_call``.
     warm_start : a previous :class:`Solution` of a problem of the same shape; its command
         and scales start the backends that take a warm start (proxqp, osqp, daqp).
-    watchdog : run the backends in the watchdog's worker process (qp_backends.py).
     """
     freezing = Freezing(freeze, freeze_width)
     if exact:
         if alpha is not None:
             raise MethodError("alpha: the exact cascade has no weight (it maximises the scale first)")
-        return solve_exact(problem, backend, freezing, time_limit, warm_start, watchdog)
+        return solve_exact(problem, backend, freezing, time_limit, warm_start)
     alpha = cascade_alpha(problem) if alpha is None else alpha
     if not alpha > 0.0:
         raise MethodError(f"alpha: must be > 0, got {alpha}")
     solution = solve_one_qp_per_level(
-        problem, cascade_form(alpha), backend, freezing, time_limit, warm_start, watchdog, f"qp-cascade[{backend}]"
+        problem, cascade_form(problem, alpha), backend, freezing, time_limit, warm_start, f"qp-cascade[{backend}]"
     )
     solution.extras["alpha"] = alpha
     return solution
 
 
-def reference_solution(problem: Problem, watchdog: bool = True) -> Solution:
+def reference_solution(problem: Problem) -> Solution:
     """The best certified answer: the exact cascade on :data:`REFERENCE_BACKEND`, falling
     back through :data:`CERTIFYING_BACKENDS` level by level (module docstring).
 
@@ -279,7 +284,7 @@ def reference_solution(problem: Problem, watchdog: bool = True) -> Solution:
     back-off; ``extras["levels"][k]["certified"]`` and ``["scale_interval"]`` say how sure
     each level is, :func:`comparable_levels` on which levels other methods compare with it.
     """
-    return solve_qp_cascade(problem, backend=REFERENCE_BACKEND, exact=True, watchdog=watchdog)
+    return solve_qp_cascade(problem, backend=REFERENCE_BACKEND, exact=True)
 
 
 def comparable_levels(problem: Problem) -> int:

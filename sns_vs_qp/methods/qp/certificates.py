@@ -1,9 +1,9 @@
 """Certificates for one level QP: feasibility of a point, LP weak duality, Farkas.
 
-Pure numpy on a :class:`~sns_vs_qp.methods.qp_backends.LevelQP`
+Pure numpy on a :class:`~sns_vs_qp.methods.qp.backends.LevelQP`
 (``A x = b``, ``G x <= h``, ``lb <= x <= ub``), whatever backend produced the numbers: a
-backend's answer is checked, never trusted. Used by the exact cascade (qp_cascade.py) and
-by the presolve of the equality rows (qp_hierarchy.py).
+backend's answer is checked, never trusted. Used by the exact cascade (cascade.py) and
+by the presolve of the equality rows (hierarchy.py).
 """
 
 from __future__ import annotations

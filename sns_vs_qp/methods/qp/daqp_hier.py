@@ -24,26 +24,25 @@ What makes the comparison with ``qp-lexls`` fair:
   ``H = I`` picks the smallest command among the least-squares ones, which is what
   qp-lexls' ``LEXLS_REGULARIZATION |qdd|^2`` does.
 - *Accuracy and limits.* DAQP's row of the backend table (``primal_tol``, ``dual_tol``,
-  ``time_limit``), the same per-solve time limit and watchdog as every backend.
+  ``time_limit``), the same per-solve time limit as every backend.
 
-``Solution.scales`` are the executed scales (qp_hierarchy.fitted_scale), ``solve_time`` the
+``Solution.scales`` are the executed scales (hierarchy.fitted_scale), ``solve_time`` the
 wall time of the ``daqp.solve`` call, ``extras["build_time"]`` the time to stack the rows.
 """
 
 from __future__ import annotations
 
+import math
 import time
-from ctypes import c_int
 
-import daqp
 import numpy as np
 
 from ...problem import Problem
 from ...solution import Solution
 from ...tolerances import QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import Stopwatch, register
-from .backends import BACKENDS, BackendResult, check_backend, check_time_limit, guarded_call
-from .hierarchy import fitted_scale, previous_solution, snapped_status
+from .backends import BACKENDS, BackendResult, check_backend, check_time_limit
+from .hierarchy import fitted_scale, nearest_to_zero, previous_solution, snapped_status
 
 #: DAQP's exit flags (https://darnstrom.github.io/daqp/parameters): 1 optimal, 2 soft
 #: optimal (the hierarchy's usual answer), -1 infeasible, -7 time limit, other negatives
@@ -58,32 +57,46 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
     Givens rotations on the rows: each rotation of a pair (i, j) with
     ``|J_i|^2 >= mean >= |J_j|^2`` sets ``|J_i|^2`` to the mean of the squared row norms
-    (``trace(J J^T) / m``) and leaves the other rows alone; ``m - 1`` rotations suffice.
+    (``trace(J J^T) / m``), leaves ``|J_i|^2 + |J_j|^2`` and the other rows alone, and row
+    i is done; ``m - 1`` rotations suffice. The angles come from the Gram matrix ``J J^T``
+    (in Python floats, only the entries of the rows not yet done are kept up to date); the
+    rotations are gathered in ``Q^T`` and applied to ``J`` and ``b`` once. One row is
+    returned as it is.
     """
-    J, b = J.astype(float).copy(), b.astype(float).copy()
     m = len(J)
-    target = float(np.sum(J * J)) / m
+    if m == 1:
+        return J, b
+    gram = (J @ J.T).tolist()
+    norms = [gram[k][k] for k in range(m)]
+    target = sum(norms) / m
+    rotation = [[float(i == k) for k in range(m)] for i in range(m)]  # Q^T, row by row
     todo = list(range(m))
     for _ in range(m - 1):
-        norms = np.array([J[k] @ J[k] for k in todo])
-        i, j = todo[int(np.argmax(norms))], todo[int(np.argmin(norms))]
-        if i == j:  # the rows left have equal norms already
+        i, j = max(todo, key=norms.__getitem__), min(todo, key=norms.__getitem__)
+        a, c, g = norms[i], norms[j], gram[i][j]
+        if a == c:  # the rows left have equal norms already
             break
-        a, c, g = J[i] @ J[i], J[j] @ J[j], J[i] @ J[j]
         # |cos(th) J_i + sin(th) J_j|^2 = (a + c)/2 + (a - c)/2 cos(2 th) + g sin(2 th) = target
-        radius = np.hypot((a - c) / 2.0, g)
-        phase = np.arctan2(g, (a - c) / 2.0)
-        theta = (phase + np.arccos(np.clip((target - (a + c) / 2.0) / radius, -1.0, 1.0))) / 2.0
-        cs, sn = np.cos(theta), np.sin(theta)
-        J[[i, j]] = [cs * J[i] + sn * J[j], -sn * J[i] + cs * J[j]]
-        b[[i, j]] = [cs * b[i] + sn * b[j], -sn * b[i] + cs * b[j]]
+        half = (a - c) / 2.0
+        theta = math.atan2(g, half) + math.acos(min(max((target - (a + c) / 2.0) / math.hypot(half, g), -1.0), 1.0))
+        cs, sn = math.cos(theta / 2.0), math.sin(theta / 2.0)
         todo.remove(i)
-    return J, b
+        for k in todo:  # row j of the Gram matrix, among the rows not done
+            gram[j][k] = gram[k][j] = cs * gram[j][k] - sn * gram[i][k]
+        norms[j] = a + c - target
+        gram[j][j] = norms[j]
+        rot_i, rot_j = rotation[i], rotation[j]
+        rotation[i] = [cs * x + sn * y for x, y in zip(rot_i, rot_j)]
+        rotation[j] = [cs * y - sn * x for x, y in zip(rot_i, rot_j)]
+    rotation = np.array(rotation)
+    return rotation @ J, rotation @ b
 
 
 def run_daqp_hierarchy(H, A, bupper, blower, break_points, time_limit, primal_start) -> BackendResult:
-    """One ``daqp.solve`` of the hierarchy; never raises (run in the watchdog's worker)."""
-    sense = np.zeros(len(bupper), dtype=c_int)
+    """One ``daqp.solve`` of the hierarchy; never raises."""
+    import daqp
+
+    sense = np.zeros(len(bupper), dtype=np.intc)
     options = {**BACKENDS["daqp"].accuracy, "time_limit": time_limit}
     start = time.perf_counter()
     try:
@@ -95,7 +108,7 @@ def run_daqp_hierarchy(H, A, bupper, blower, break_points, time_limit, primal_st
         return BackendResult(status="failed", raw_status=f"{type(exc).__name__}: {exc}",
                              solve_time=time.perf_counter() - start)
     solve_time = time.perf_counter() - start
-    if exitflag in DAQP_SOLVED and np.all(np.isfinite(x)):
+    if exitflag in DAQP_SOLVED and np.isfinite(x).all():
         status = "optimal"
     else:
         status = {DAQP_INFEASIBLE: "infeasible", DAQP_TIME_LIMIT: "timeout"}.get(exitflag, "failed")
@@ -110,32 +123,35 @@ def solve_daqp_hier(
     problem: Problem,
     time_limit: float = QP_TIME_LIMIT,
     warm_start: Solution | None = None,
-    watchdog: bool = True,
 ) -> Solution:
     """DAQP's hierarchical least squares (module docstring).
 
     Parameters
     ----------
-    time_limit : seconds for the one DAQP call; over it, the status is ``timeout``.
+    time_limit : seconds for the one DAQP call, DAQP's own ``time_limit``; over it, the
+        status is ``timeout``.
     warm_start : a previous :class:`Solution` of a problem of the same shape; its command is
         DAQP's ``primal_start``.
-    watchdog : run DAQP in the watchdog's worker process (qp_backends.py).
     """
     check_backend("daqp")
     check_time_limit(time_limit)
     previous = previous_solution(problem, warm_start)
+    n, sizes = problem.n, problem.sizes
     with Stopwatch() as sw:
-        rows = [equal_row_norms(task.J, task.xdd - task.drift) for task in problem.tasks]
-        A = np.vstack([J for J, _ in rows])
-        rhs = np.concatenate([b for _, b in rows])
-        bupper = np.concatenate([problem.upper, rhs])
-        blower = np.concatenate([problem.lower, rhs])
-        break_points = np.cumsum([problem.n, *problem.sizes]).astype(c_int)
-    args = (np.eye(problem.n), A, bupper, blower, break_points, time_limit,
-            None if previous is None else previous.qdd)
-    result = guarded_call(run_daqp_hierarchy, args, time_limit, watchdog)
+        A = np.empty((sum(sizes), n))
+        bupper = np.empty(n + len(A))
+        bupper[:n] = problem.upper
+        row = 0
+        for task in problem.tasks:
+            A[row : row + task.m], bupper[n + row : n + row + task.m] = equal_row_norms(task.J, task.xdd - task.drift)
+            row += task.m
+        blower = bupper.copy()
+        blower[:n] = problem.lower
+        break_points = np.array([n + sum(sizes[:k]) for k in range(len(sizes) + 1)], dtype=np.intc)
+    result = run_daqp_hierarchy(np.eye(n), A, bupper, blower, break_points, time_limit,
+                                None if previous is None else previous.qdd)
     solved = result.status == "optimal"
-    qdd = result.x if solved else np.clip(np.zeros(problem.n), problem.lower, problem.upper)
+    qdd = result.x if solved else nearest_to_zero(problem)
     scales = np.array([fitted_scale(task, qdd) if solved else 0.0 for task in problem.tasks])
     level = {"status": result.status, "backend": "daqp", "raw_status": result.raw_status,
              "solve_time": result.solve_time}

@@ -25,25 +25,16 @@ too, but its thin slab of parallel rows costs the iterative backends more than i
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ...errors import MethodError
 from ...problem import Problem, Task
 from ...solution import Solution, status_from_scales
-from ...tolerances import AGREE_TOL, CERTIFIED_FEASIBILITY, QP_EPS_ABS, RANK_RTOL
+from ...tolerances import AGREE_TOL, CERTIFIED_FEASIBILITY, FULL_RANK_MARGIN, QP_EPS_ABS, RANK_RTOL
 from ..registry import Stopwatch
-from .backends import (
-    BackendResult,
-    LevelQP,
-    WorkerLost,
-    check_backend,
-    check_time_limit,
-    run_watched,
-    solve_level_qp,
-    watchdog_grace,
-)
+from .backends import BackendResult, LevelQP, check_backend, check_time_limit, solve_level_qp
 from .certificates import farkas_margin
 
 FREEZE_MODES = ("inequality", "equality")
@@ -68,78 +59,94 @@ class Freezing:
         return 0.0 if self.mode == "equality" else self.width * max(1.0, float(np.max(np.abs(target))))
 
 
-@dataclass
 class Frozen:
-    """The levels solved so far: their Jacobians, targets and half-widths, stacked."""
+    """The levels solved so far: their Jacobians, targets and half-widths, in order."""
 
-    n: int
-    J: np.ndarray = field(init=False)
-    target: np.ndarray = field(init=False)
-    width: np.ndarray = field(init=False)
-
-    def __post_init__(self) -> None:
-        self.J, self.target, self.width = np.zeros((0, self.n)), np.zeros(0), np.zeros(0)
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.J: list[np.ndarray] = []
+        self.target: list[np.ndarray] = []
+        self.width: list[float] = []
 
     def add(self, J: np.ndarray, target: np.ndarray, half_width: float) -> None:
-        self.J = np.vstack([self.J, J])
-        self.target = np.concatenate([self.target, target])
-        self.width = np.concatenate([self.width, np.full(len(target), half_width)])
+        self.J.append(J)
+        self.target.append(target)
+        self.width.append(half_width)
+
+    @property
+    def half_widths(self) -> list[float]:
+        """The half-width of every frozen row, in order."""
+        return [w for J, w in zip(self.J, self.width) for _ in range(len(J))]
+
+
+def extended_bounds(problem: Problem, v_lower: np.ndarray, v_upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The bounds of ``x = (qdd, v)``: the box (eq. 7), then those of the level's own variables."""
+    return np.concatenate([problem.lower, v_lower]), np.concatenate([problem.upper, v_upper])
 
 
 def level_qp(
-    problem: Problem,
     task: Task,
     frozen: Frozen,
     E: np.ndarray,
-    v_bounds: tuple[np.ndarray, np.ndarray],
+    bounds: tuple[np.ndarray, np.ndarray],
     P: np.ndarray,
     q: np.ndarray,
 ) -> LevelQP:
-    """The QP of one level over ``x = (qdd, v)`` (module docstring), cost ``1/2 x^T P x + q^T x``.
+    """The QP of one level over ``x = (qdd, v)`` (module docstring), cost ``1/2 x^T P x + q^T x``,
+    ``bounds`` of :func:`extended_bounds`.
 
-    Frozen rows of width 0 are equalities, the others the two-sided inequality
-    ``target - width <= J_i qdd <= target + width``.
+    The rows of ``A x = b`` are the level's task, then the frozen levels of width 0 in
+    order; the frozen levels of positive width are the two-sided inequality
+    ``target - width <= J_i qdd <= target + width``, rows ``G = [J_i; -J_i]`` of each in turn.
     """
-    p = E.shape[1]
-    pad = np.zeros((len(frozen.target), p))
-    A = np.hstack([task.J, E])
-    b = task.xdd - task.drift
-    exact = frozen.width == 0.0
-    Jf = np.hstack([frozen.J, pad])
-    A = np.vstack([A, Jf[exact]])
-    b = np.concatenate([b, frozen.target[exact]])
-    G = np.vstack([Jf[~exact], -Jf[~exact]])
-    h = np.concatenate([frozen.target[~exact] + frozen.width[~exact], frozen.width[~exact] - frozen.target[~exact]])
-    lb = np.concatenate([problem.lower, v_bounds[0]])
-    ub = np.concatenate([problem.upper, v_bounds[1]])
-    return independent_equalities(
-        LevelQP(P=P, q=q, A=A, b=b, G=G if len(G) else None, h=h if len(h) else None, lb=lb, ub=ub)
-    )
+    n, m = frozen.n, len(task.J)
+    exact = [k for k, w in enumerate(frozen.width) if w == 0.0]
+    A = np.zeros((m + sum(len(frozen.J[k]) for k in exact), n + E.shape[1]))
+    A[:m, :n] = task.J
+    A[:m, n:] = E
+    row = m
+    for k in exact:
+        A[row : row + len(frozen.J[k]), :n] = frozen.J[k]
+        row += len(frozen.J[k])
+    b = np.concatenate([task.xdd - task.drift, *(frozen.target[k] for k in exact)])
+    G = h = None
+    if len(exact) < len(frozen.width):
+        slabs = [k for k, w in enumerate(frozen.width) if w != 0.0]
+        Jf = np.vstack([frozen.J[k] for k in slabs])
+        target = np.concatenate([frozen.target[k] for k in slabs])
+        width = np.concatenate([np.full(len(frozen.J[k]), frozen.width[k]) for k in slabs])
+        G = np.zeros((2 * len(Jf), len(A[0])))
+        G[: len(Jf), :n] = Jf
+        G[len(Jf) :, :n] = -Jf
+        h = np.concatenate([target + width, width - target])
+    return independent_equalities(LevelQP(P=P, q=q, A=A, b=b, G=G, h=h, lb=bounds[0], ub=bounds[1]))
 
 
 def independent_equalities(qp: LevelQP) -> LevelQP:
     """The presolve: ``A x = b`` reduced to independent rows, ``S_r V_r^T x = U_r^T b`` from
-    the SVD ``A = U S V^T`` (rank with RANK_RTOL).
+    the SVD ``A = U S V^T`` (rank with RANK_RTOL). Rows proved independent by the
+    determinant of ``A A^T`` (FULL_RANK_MARGIN, the usual case) are kept without the SVD.
 
     Dependent rows come from a level whose task repeats the levels above (a
     configuration-space level under a task level: ``I`` and ``J_i`` stacked), which some
     backends refuse even when they are consistent. When the dropped part of ``b``,
     ``u = U_0 U_0^T b``, exceeds QP_EPS_ABS * max(1, |b|) and ``-u`` is a Farkas
-    certificate (qp_certificates.farkas_margin), the rows are inconsistent: the QP is
+    certificate (certificates.farkas_margin), the rows are inconsistent: the QP is
     marked ``infeasible`` and no backend is called.
     """
+    gram = qp.A @ qp.A.T
+    trace = float(gram.trace())
+    if np.linalg.det(gram) > FULL_RANK_MARGIN * max(1.0, trace) * trace ** (len(gram) - 1):
+        return qp
     U, sigma, Vt = np.linalg.svd(qp.A)
     rank = int(np.count_nonzero(sigma > RANK_RTOL * max(1.0, sigma[0])))
     if rank == len(qp.A):
         return qp
     u = U[:, rank:] @ (U[:, rank:].T @ qp.b)
     inconsistent = np.max(np.abs(u)) > QP_EPS_ABS * max(1.0, np.max(np.abs(qp.b)))
-    return replace(
-        qp,
-        A=sigma[:rank, None] * Vt[:rank],
-        b=U[:, :rank].T @ qp.b,
-        infeasible=bool(inconsistent and farkas_margin(qp, u, None) > CERTIFIED_FEASIBILITY),
-    )
+    infeasible = bool(inconsistent and farkas_margin(qp, u, None) > CERTIFIED_FEASIBILITY)
+    return LevelQP(P=qp.P, q=qp.q, A=sigma[:rank, None] * Vt[:rank], b=U[:, :rank].T @ qp.b, G=qp.G, h=qp.h,
+                   lb=qp.lb, ub=qp.ub, infeasible=infeasible)
 
 
 @dataclass
@@ -162,7 +169,12 @@ def fitted_scale(task: Task, qdd: np.ndarray) -> float:
     norm2 = float(task.xdd @ task.xdd)
     if norm2 == 0.0:
         return 1.0
-    return float(np.clip((task.J @ qdd + task.drift) @ task.xdd / norm2, 0.0, 1.0))
+    return min(max(float((task.J @ qdd + task.drift) @ task.xdd) / norm2, 0.0), 1.0)
+
+
+def nearest_to_zero(problem: Problem) -> np.ndarray:
+    """The point of the box nearest to 0, the command when no level is solved."""
+    return np.minimum(np.maximum(problem.lower, 0.0), problem.upper)
 
 
 def snapped_status(scales: np.ndarray, level_statuses: list[str]) -> str:
@@ -172,7 +184,7 @@ def snapped_status(scales: np.ndarray, level_statuses: list[str]) -> str:
     for status in ("timeout", "failed"):
         if status in level_statuses:
             return status
-    return status_from_scales(np.where(scales >= 1.0 - AGREE_TOL, 1.0, scales))
+    return status_from_scales([1.0 if s >= 1.0 - AGREE_TOL else s for s in np.asarray(scales).tolist()])
 
 
 def solve_hierarchy(
@@ -193,14 +205,14 @@ def solve_hierarchy(
     level k, the answer to the stack cut after k (the levels below never change it).
     """
     frozen = Frozen(problem.n)
-    qdd = np.clip(np.zeros(problem.n), problem.lower, problem.upper)
-    solved = np.zeros(problem.levels, dtype=bool)
-    levels, solve_time, build_time = [], 0.0, 0.0
+    qdd = nearest_to_zero(problem)
+    solved, levels, solve_time, build_time = [], [], 0.0, 0.0
     level_qdd = np.empty((problem.levels, problem.n))
     for k, task in enumerate(problem.tasks):
         outcome = solve_level(k, task, frozen)
-        if outcome.status == "optimal":
-            qdd, solved[k] = outcome.qdd, True
+        solved.append(outcome.status == "optimal")
+        if solved[-1]:
+            qdd = outcome.qdd
             frozen.add(task.J, outcome.target, freezing.half_width(outcome.target))
         level_qdd[k] = qdd
         solve_time += outcome.solve_time
@@ -218,7 +230,7 @@ def solve_hierarchy(
             **extras,
             "build_time": build_time,
             "levels": levels,
-            "freeze": {"mode": freezing.mode, "width": freezing.width, "half_widths": list(frozen.width)},
+            "freeze": {"mode": freezing.mode, "width": freezing.width, "half_widths": frozen.half_widths},
         },
     )
 
@@ -227,7 +239,7 @@ def solve_hierarchy(
 class LevelForm:
     """A one-QP-per-level formulation: what the cascade and the least squares differ in.
 
-    ``build(problem, task)`` gives ``(E, v_bounds, P, q)`` for :func:`level_qp`;
+    ``build(problem, task)`` gives ``(E, bounds, P, q)`` for :func:`level_qp`;
     ``target(task, x)`` the value ``J_k qdd`` is frozen at, from a solution ``x = (qdd, v)``;
     ``guess(task, qdd, scale)`` the warm start ``x`` from a previous command and scale.
     """
@@ -263,61 +275,25 @@ def solve_one_qp_per_level(
     freezing: Freezing,
     time_limit: float,
     warm_start: Solution | None,
-    watchdog: bool,
     method: str,
 ) -> Solution:
-    """The hierarchy where each level is one QP of ``form``, solved by ``backend``.
-    ``extras["resolve"]`` holds what :func:`solve_again` needs."""
+    """The hierarchy where each level is one QP of ``form``, solved by ``backend``."""
     spec = check_backend(backend)
     check_time_limit(time_limit)
     previous = previous_solution(problem, warm_start)
-    asked = []
 
     def solve_level(k: int, task: Task, frozen: Frozen) -> LevelOutcome:
         with Stopwatch() as sw:
-            qp = level_qp(problem, task, frozen, *form.build(problem, task))
+            qp = level_qp(task, frozen, *form.build(problem, task))
             guess = None
             if previous is not None and spec.warm_start:
                 guess = form.guess(task, previous.qdd, previous.scales[k])
-        asked.append((qp, guess))
-        result = solve_level_qp(qp, backend, time_limit, guess, watchdog)
+        result = solve_level_qp(qp, backend, time_limit, guess)
         outcome = LevelOutcome(result.status, solve_time=result.solve_time, build_time=sw.seconds + result.build_time,
                                info=level_info(result, backend))
         if result.status == "optimal":
             outcome.qdd, outcome.target = result.x[: problem.n], form.target(task, result.x)
         return outcome
 
-    extras = {"backend": backend, "warm_start": previous is not None and spec.warm_start,
-              "resolve": (backend, time_limit, watchdog, asked)}
+    extras = {"backend": backend, "warm_start": previous is not None and spec.warm_start}
     return solve_hierarchy(problem, solve_level, freezing, method, extras)
-
-
-def solve_again(solution: Solution, repeats: int, budget: float) -> list[float] | None:
-    """The solve times of up to ``repeats`` more calls of the method that gave ``solution``:
-    its level QPs (:func:`solve_one_qp_per_level`'s ``extras["resolve"]``) asked again of
-    the same backend, which is what a new call does, for it builds the same QPs, without
-    building them again (the benchmark's timing repeats); the repeats stop once they took
-    ``budget`` seconds. In the watchdog's worker when the solution's solves were, all the
-    repeats in one transfer; a worker lost on the way leaves no repeat. None for a solution
-    of another kind."""
-    if "resolve" not in solution.extras:
-        return None
-    backend, time_limit, watchdog, asked = solution.extras["resolve"]
-    if not watchdog:
-        return level_qp_times(backend, asked, time_limit, repeats, budget)
-    try:
-        deadline = repeats * len(asked) * (time_limit + watchdog_grace(backend))
-        return run_watched(level_qp_times, (backend, asked, time_limit, repeats, budget), deadline)
-    except WorkerLost:
-        return []
-
-
-def level_qp_times(backend: str, asked: list, time_limit: float, repeats: int, budget: float) -> list[float]:
-    """Solve the level QPs ``asked`` (``(qp, guess)`` pairs) again, up to ``repeats`` times
-    while the times so far add up to less than ``budget``: the summed ``solve_time`` of each
-    round, in this process."""
-    times: list[float] = []
-    while len(times) < repeats and sum(times) < budget:
-        times.append(sum(solve_level_qp(qp, backend, time_limit, guess, watchdog=False).solve_time
-                         for qp, guess in asked))
-    return times
