@@ -343,8 +343,8 @@ def isolated_chunk(set_name: str, items: Items, specs: list[MethodSpec], repeats
                 raise RuntimeError(f"{set_name} problems {todo[0][0]}-{todo[-1][0]}: the chunk worker was lost "
                                    f"outside any method's call: {loss}") from loss
             status = "timeout" if loss.timed_out else "failed"
-            lost[current] = (status, f"{loss} during the call (the runner's worker process; time limit "
-                                     f"{call_time_limit:g} s)")
+            lost[current] = (status, f"{loss}, the runner's time limit of one call" if loss.timed_out
+                             else f"{loss} during the call")
             warnings.warn(f"{set_name} problem {current[0]}, {current[1]}: {loss}; recorded as {status}, the "
                           "chunk goes on in a fresh worker", RuntimeWarning, stacklevel=2)
     return [row for i, _ in items for row in rows[i]]

@@ -170,7 +170,7 @@ def _proxqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarr
 _RESIDUALS_AND_GAP = {"eps_abs": QP_EPS_ABS, "eps_rel": 0.0, "check_duality_gap": True,
                       "eps_duality_gap_abs": QP_EPS_ABS, "eps_duality_gap_rel": 0.0}
 
-#: One row per backend; the README's accuracy table is this table
+#: One row per backend; the docs' accuracy table is this table
 #: (scripts/agreement_table.py prints it). quadprog (Goldfarb-Idnani, exact active set) has
 #: no tolerance to set; OSQP's iteration cap is raised from its default 4000, too few for
 #: 1e-9 with first-order steps, so that its time limit stops it instead; proxqp's caps
@@ -219,10 +219,6 @@ BACKENDS: dict[str, Backend] = {
         ),
     )
 }
-
-#: Status of a level QP (the per-level statuses in ``Solution.extras["levels"]``).
-LEVEL_STATUSES = ("optimal", "infeasible", "failed", "timeout")
-
 
 def installed_backends() -> list[str]:
     """The backends of :data:`BACKENDS` that qpsolvers finds installed, in table order."""
@@ -280,17 +276,11 @@ class LevelQP:
             return qpsolvers.Problem(self.P, self.q, self.G, self.h, self.A, self.b, self.lb, self.ub)
         import scipy.sparse as spa
 
-        G, h = self.stacked_inequalities()
-        P, A = (None if M is None else spa.csc_matrix(M) for M in (self.P, self.A))
-        return qpsolvers.Problem(P, self.q, spa.csc_matrix(G), h, A, self.b)
-
-    def stacked_inequalities(self) -> tuple[np.ndarray, np.ndarray]:
-        """``G`` with the box under it as ``-x <= -lb``, ``x <= ub``, and its ``h``, in
-        qpsolvers' order (qpsolvers.conversions.linear_from_box_inequalities)."""
         eye = np.eye(self.q.size)
         G = np.vstack([M for M in (self.G, -eye, eye) if M is not None])
         h = np.concatenate([v for v in (self.h, -self.lb, self.ub) if v is not None])
-        return G, h
+        P, A = (None if M is None else spa.csc_matrix(M) for M in (self.P, self.A))
+        return qpsolvers.Problem(P, self.q, spa.csc_matrix(G), h, A, self.b)
 
     @property
     def inequalities(self) -> int:

@@ -1,5 +1,5 @@
-"""``qp-cascade``: the lexicographic cascade of QPs with slack-based scaling (DESIGN.md,
-"The QP cascade"), and its exact form, the reference answer of the metrics.
+"""``qp-cascade``: the lexicographic cascade of QPs with slack-based scaling, and its exact
+form, the reference answer of the metrics.
 
 Level k, variables ``(qdd, t)``, scale ``s_k = 1 - t``:
 
@@ -19,7 +19,7 @@ largest command the box holds, gives away at most ``CASCADE_SCALE_BIAS`` (3e-7) 
 a command inside the box, whatever the units of the problem. It is not smaller because the
 Hessian ``diag(alpha I, 1/alpha)`` has the condition number ``1/alpha^2`` (about 1e8 here),
 beyond which the first-order and interior-point backends stop early or call feasible
-levels infeasible (measured on the random set: README, "QP backends").
+levels infeasible (measured on the random set by scripts/agreement_table.py).
 
 *Freezing.* Level i is frozen at ``s_i' = 1`` when ``s_i >= 1 - QP_FREEZE_BACKOFF``, else
 at ``s_i' = s_i - QP_FREEZE_BACKOFF``, as an exact equality by default
@@ -59,7 +59,8 @@ levels, the sensitivity of a lower level's scale to a higher level's being large
 vertices). A level no backend certifies with any back-off is ``failed``.
 ``extras["levels"][k]`` says which backend certified the level, its scale interval and every
 attempt; ``extras["backoff"]`` the back-off used. :func:`reference_solution` is this exact
-cascade on :data:`REFERENCE_BACKEND`, the "best certified answer" of DESIGN.md's metrics.
+cascade on :data:`REFERENCE_BACKEND`, the "best certified answer" every method of the
+benchmark is compared with.
 """
 
 from __future__ import annotations

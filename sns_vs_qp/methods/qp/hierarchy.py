@@ -1,5 +1,4 @@
-"""The lexicographic level loop shared by ``qp-cascade`` and ``qp-lexls`` (DESIGN.md,
-"The QP cascade").
+"""The lexicographic level loop shared by ``qp-cascade`` and ``qp-lexls``.
 
 Level k is one QP (or, for the exact cascade, two) over ``x = (qdd, v)``: ``qdd`` the
 command, ``v`` the level's own variables (the cascade's ``t``, the least-squares slack
@@ -19,7 +18,7 @@ system on degenerate levels (a configuration-space level under a task level: ``I
 therefore presolved (:func:`independent_equalities`) to independent equality rows, or to
 a proof that they are inconsistent. The two-sided inequality avoids the dependent rows
 too, but its thin slab of parallel rows costs the iterative backends more than it gives
-(measured on the random set: README, "QP backends").
+(measured on the random set by scripts/agreement_table.py).
 """
 
 from __future__ import annotations
