@@ -1,13 +1,10 @@
-"""The one problem format: a stack of tasks plus an acceleration box (DESIGN.md).
+"""The one problem format: a stack of tasks plus an acceleration box (``docs/library.md``).
 
 A :class:`Problem` is one control instant: tasks ``J_k qdd + drift_k = xdd_k`` of
 eq. (1), highest priority first, and the box ``lower <= qdd <= upper`` of eq. (7).
-Construction validates everything, so that every method can trust what it gets.
-:meth:`Task._adopt` and :meth:`Problem._adopt` are the internal fast path of the closed
-loop (:func:`~sns_vs_qp.robots.frame_task`, :func:`~sns_vs_qp.simulation.run_scenario`,
-~1000 problems a simulated second): the same objects from arrays the caller has just made,
-taken over instead of copied, with the same checks made cheaply and the public constructor
-run for its error whenever one fails.
+Construction validates everything, so that every method can trust what it gets, and is
+cheap enough for a controller that builds one problem every sample: each array is copied
+once (the object owns read-only copies) and checked with a handful of numpy calls.
 Files: one problem is a JSON object ``{"format": "sns-vs-qp/problem", "version": 1, ...}``.
 """
 
@@ -26,45 +23,54 @@ from .errors import ProblemError
 FORMAT = "sns-vs-qp/problem"
 VERSION = 1
 
-
-def all_finite(*arrays: np.ndarray) -> bool:
-    """True when every entry of the float arrays is finite, cheaply for small arrays (one
-    ``sum`` of Python floats an array: it is finite exactly when each entry is, bar an
-    overflow of the sum, entries near 1e308, which then count as not finite here: callers
-    fall back to the full check). No numpy warning either way."""
-    total = 0.0
-    for arr in arrays:
-        total += sum(arr.ravel(order="K").tolist())
-    return math.isfinite(total)
+#: The dtype of every array of a problem.
+_FLOAT = np.dtype(np.float64)
 
 
-def _floats(arr: Any, ndim: int) -> bool:
-    """True for a float64 ndarray (not a subclass) of ``ndim`` dimensions."""
-    return type(arr) is np.ndarray and arr.dtype == np.float64 and arr.ndim == ndim
+def _where(field: str, task: str | None) -> str:
+    """The name of a field in an error: ``lower``, ``task.J``, ``task 'ee'.J``."""
+    return field if task is None else f"task {task!r}.{field}" if task else f"task.{field}"
 
 
-def _array(value: Any, where: str, ndim: int) -> np.ndarray:
-    """Return ``value`` as a read-only float array of ``ndim`` dimensions (a copy), or raise."""
-    if _floats(value, ndim):  # the common case, cheaply
-        arr = np.array(value)
-        if all_finite(arr):
-            arr.setflags(write=False)
-            return arr
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ProblemError(f"{where}: not an array of numbers: {value!r} ({exc})") from None
+def _array(value: Any, ndim: int, field: str, task: str | None = None) -> np.ndarray:
+    """``value`` as a read-only float array of ``ndim`` dimensions, a copy; ProblemError naming
+    the field (of the task named ``task``) when it is not one, or has an entry that is not
+    finite.
+
+    The entries are finite when their sum is (one ``sum`` of Python floats, cheap on small
+    arrays); only a sum that is not (an entry that is not finite, or an overflow of the sum
+    near 1e308) looks at each entry."""
+    if type(value) is np.ndarray and value.dtype is _FLOAT:
+        arr = value.copy()
+    else:
+        try:
+            arr = np.array(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ProblemError(f"{_where(field, task)}: not an array of numbers: {value!r} ({exc})") from None
     if arr.ndim != ndim:
-        raise ProblemError(f"{where}: expected {ndim}-d array, got shape {arr.shape}")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        idx = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise ProblemError(f"{where}{list(idx)}: value {arr[idx]} is not finite")
+        raise ProblemError(f"{_where(field, task)}: expected {ndim}-d array, got shape {arr.shape}")
+    if not math.isfinite(sum(arr.tolist() if ndim == 1 else arr.ravel().tolist())):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            idx = tuple(int(i) for i in np.argwhere(bad)[0])
+            raise ProblemError(f"{_where(field, task)}{list(idx)}: value {arr[idx]} is not finite")
     arr.setflags(write=False)
     return arr
 
 
-@dataclass(frozen=True, eq=False)
+#: ``I_n`` as a list of floats, by n.
+_IDENTITY: dict[int, list[float]] = {}
+
+
+def _identity(n: int) -> list[float]:
+    """The entries of ``I_n`` as a list of floats (to compare with a task's ``J``)."""
+    identity = _IDENTITY.get(n)
+    if identity is None:
+        identity = _IDENTITY[n] = np.eye(n).ravel().tolist()
+    return identity
+
+
+@dataclass(frozen=True, eq=False, init=False)
 class Task:
     """One level of the stack: ``J qdd + drift = xdd`` (eq. 1).
 
@@ -74,117 +80,88 @@ class Task:
     xdd : (m,) desired task acceleration.
     drift : (m,) the term ``Jdot qdot`` of eq. (1); zeros when absent.
     name : label used in tables.
+
+    The task keeps read-only float copies of the arrays it is given, and
+    ``is_configuration_space``: True for a configuration-space task, ``J = I`` (eq. 11).
     """
 
     J: np.ndarray
     xdd: np.ndarray
-    drift: np.ndarray | None = None
-    name: str = ""
+    drift: np.ndarray | None
+    name: str
 
-    def __post_init__(self) -> None:
-        where = f"task {self.name!r}" if self.name else "task"
-        J = _array(self.J, f"{where}.J", 2)
-        xdd = _array(self.xdd, f"{where}.xdd", 1)
-        drift = np.zeros(len(xdd)) if self.drift is None else self.drift
-        drift = _array(drift, f"{where}.drift", 1)
+    def __init__(self, J: Any, xdd: Any, drift: Any = None, name: str = "") -> None:
+        J = _array(J, 2, "J", name)
+        xdd = _array(xdd, 1, "xdd", name)
         m = J.shape[0]
+        if drift is None:
+            drift = np.zeros(m)
+            drift.setflags(write=False)
+        else:
+            drift = _array(drift, 1, "drift", name)
         if m == 0 or J.shape[1] == 0:
-            raise ProblemError(f"{where}.J: empty matrix of shape {J.shape}")
+            raise ProblemError(f"{_where('J', name)}: empty matrix of shape {J.shape}")
         if xdd.shape != (m,):
-            raise ProblemError(f"{where}.xdd: shape {xdd.shape} does not match J's {m} rows")
+            raise ProblemError(f"{_where('xdd', name)}: shape {xdd.shape} does not match J's {m} rows")
         if drift.shape != (m,):
-            raise ProblemError(f"{where}.drift: shape {drift.shape} does not match J's {m} rows")
-        object.__setattr__(self, "J", J)
-        object.__setattr__(self, "xdd", xdd)
-        object.__setattr__(self, "drift", drift)
-
-    @classmethod
-    def _adopt(cls, J: np.ndarray, xdd: np.ndarray, drift: np.ndarray, name: str = "") -> Task:
-        """Internal (the closed loop's fast path): ``Task(J=J, xdd=xdd, drift=drift,
-        name=name)`` for arrays the caller has just made and no one else holds, which
-        become the task's own (made read-only, not copied). Every check of the constructor
-        is made, cheaply, on float64 arrays; for anything else, or when a check fails, the
-        constructor runs on the same arguments (its copies, or its error)."""
-        if _floats(J, 2) and _floats(xdd, 1) and _floats(drift, 1):
-            m = J.shape[0]
-            if m and J.shape[1] and xdd.shape == (m,) and drift.shape == (m,) and all_finite(J, xdd, drift):
-                J.setflags(write=False)
-                xdd.setflags(write=False)
-                drift.setflags(write=False)
-                task = object.__new__(cls)
-                vars(task).update(J=J, xdd=xdd, drift=drift, name=name)  # frozen: not through __setattr__
-                return task
-        return cls(J=J, xdd=xdd, drift=drift, name=name)
+            raise ProblemError(f"{_where('drift', name)}: shape {drift.shape} does not match J's {m} rows")
+        configuration_space = m == J.shape[1] and J.ravel().tolist() == _identity(m)
+        # frozen: not through __setattr__
+        vars(self).update(J=J, xdd=xdd, drift=drift, name=name, is_configuration_space=configuration_space)
 
     @property
     def m(self) -> int:
         """Task dimension m_k."""
         return self.J.shape[0]
 
-    @property
-    def is_configuration_space(self) -> bool:
-        """True for a configuration-space task, ``J = I`` (eq. 11)."""
-        m, n = self.J.shape
-        return m == n and np.array_equal(self.J, np.eye(n))
 
-
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class Problem:
-    """One control instant: the task stack (highest priority first) and the box (eq. 7)."""
+    """One control instant: the task stack (highest priority first) and the box (eq. 7).
+
+    Parameters
+    ----------
+    tasks : the :class:`Task` s, highest priority first; each ``m_k <= n``.
+    lower, upper : (n,) the box, ``lower <= upper``; the problem keeps read-only copies.
+    name : label used in tables.
+    meta : anything that says where the problem comes from (a copy is kept).
+
+    ``sizes`` holds the task dimensions ``(m_1, ..., m_l)``.
+    """
 
     tasks: tuple[Task, ...]
     lower: np.ndarray
     upper: np.ndarray
-    name: str = ""
+    name: str
     meta: dict = field(default_factory=dict)
 
-    def __post_init__(self) -> None:
-        tasks = tuple(self.tasks)
+    def __init__(self, tasks: Any, lower: Any, upper: Any, name: str = "", meta: dict | None = None) -> None:
+        tasks = tuple(tasks)
         if not tasks:
-            raise ProblemError(f"problem {self.name!r}: tasks: the stack is empty")
-        for k, task in enumerate(tasks):
-            if not isinstance(task, Task):
-                raise ProblemError(f"tasks[{k}]: expected a Task, got {type(task).__name__}")
-        lower = _array(self.lower, "lower", 1)
-        upper = _array(self.upper, "upper", 1)
-        n = len(lower)
+            raise ProblemError(f"problem {name!r}: tasks: the stack is empty")
+        lower = _array(lower, 1, "lower")
+        upper = _array(upper, 1, "upper")
+        n = lower.shape[0]
         if n == 0:
             raise ProblemError("lower: the box has no joints")
         if upper.shape != (n,):
             raise ProblemError(f"upper: shape {upper.shape} does not match lower's ({n},)")
-        wrong = lower > upper
-        if wrong.any():
-            i = int(np.flatnonzero(wrong)[0])
+        if np.count_nonzero(lower > upper):
+            i = int(np.flatnonzero(lower > upper)[0])
             raise ProblemError(f"lower[{i}] = {lower[i]} > upper[{i}] = {upper[i]}")
+        sizes = []
         for k, task in enumerate(tasks):
-            label = f"tasks[{k}]" + (f" ({task.name})" if task.name else "")
-            if task.J.shape[1] != n:
-                raise ProblemError(f"{label}.J: {task.J.shape[1]} columns, but the box has n = {n}")
-            if task.m > n:
-                raise ProblemError(f"{label}.J: m = {task.m} rows exceed n = {n} joints")
-        object.__setattr__(self, "tasks", tasks)
-        object.__setattr__(self, "lower", lower)
-        object.__setattr__(self, "upper", upper)
-        object.__setattr__(self, "meta", dict(self.meta))
-
-    @classmethod
-    def _adopt(cls, tasks: tuple[Task, ...], lower: np.ndarray, upper: np.ndarray, name: str = "") -> Problem:
-        """Internal (the closed loop's fast path): ``Problem(tasks=tasks, lower=lower,
-        upper=upper, name=name)`` for a tuple of tasks and box arrays the caller has just
-        made (or read-only ones), which become the problem's own (made read-only, not
-        copied). Every check of the constructor is made, cheaply, on float64 arrays; for
-        anything else, or when a check fails, the constructor runs on the same arguments."""
-        if type(tasks) is tuple and tasks and _floats(lower, 1) and _floats(upper, 1):
-            n = lower.shape[0]
-            if n and upper.shape == (n,) and all_finite(lower, upper) and not np.count_nonzero(lower > upper) \
-                    and all(isinstance(task, Task) and task.J.shape[1] == n and task.J.shape[0] <= n
-                            for task in tasks):
-                lower.setflags(write=False)
-                upper.setflags(write=False)
-                problem = object.__new__(cls)
-                vars(problem).update(tasks=tasks, lower=lower, upper=upper, name=name, meta={})
-                return problem
-        return cls(tasks=tasks, lower=lower, upper=upper, name=name)
+            if not isinstance(task, Task):
+                raise ProblemError(f"tasks[{k}]: expected a Task, got {type(task).__name__}")
+            m, columns = task.J.shape
+            if columns != n or m > n:
+                label = f"tasks[{k}]" + (f" ({task.name})" if task.name else "")
+                if columns != n:
+                    raise ProblemError(f"{label}.J: {columns} columns, but the box has n = {n}")
+                raise ProblemError(f"{label}.J: m = {m} rows exceed n = {n} joints")
+            sizes.append(m)
+        meta = dict(meta) if meta else {}
+        vars(self).update(tasks=tasks, lower=lower, upper=upper, name=name, meta=meta, sizes=tuple(sizes))
 
     @property
     def n(self) -> int:
@@ -195,11 +172,6 @@ class Problem:
     def levels(self) -> int:
         """Number of priority levels l."""
         return len(self.tasks)
-
-    @property
-    def sizes(self) -> tuple[int, ...]:
-        """Task dimensions (m_1, ..., m_l)."""
-        return tuple(t.m for t in self.tasks)
 
     # ------------------------------------------------------------------ serialisation
     def to_dict(self) -> dict:

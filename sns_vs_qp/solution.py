@@ -51,11 +51,13 @@ class Solution:
         self.scales = np.asarray(self.scales, dtype=float)
 
 
-def status_from_scales(scales: np.ndarray) -> str:
-    """``optimal`` when every scale is 1, ``infeasible`` when none is positive, else ``scaled``."""
-    scales = np.asarray(scales)
-    if np.all(scales == 1.0):
+def status_from_scales(scales) -> str:
+    """The status of the scales ``(s_1, ..., s_l)``: ``optimal`` when every scale is 1,
+    ``infeasible`` when none is positive, else ``scaled`` (NaN is neither 1 nor positive).
+    Compared as Python floats: a few scales cost less so than through numpy's reductions."""
+    values = np.asarray(scales, dtype=float).tolist()
+    if values.count(1.0) == len(values):
         return "optimal"
-    if not np.any(scales > 0.0):
+    if not any(map((0.0).__lt__, values)):
         return "infeasible"
     return "scaled"

@@ -160,49 +160,47 @@ def test_set_errors_name_file_and_line(tmp_path):
         load_set(tmp_path / "e.jsonl")
 
 
-def test_adopt_is_the_constructor_without_the_copies():
+def test_the_objects_own_read_only_copies():
     J, xdd, drift = np.arange(6.0).reshape(2, 3), np.ones(2), np.full(2, 0.5)
-    task = Task._adopt(J, xdd, drift, "t")
-    ref = Task(J=J, xdd=xdd, drift=drift, name="t")
-    assert task.J is J and task.xdd is xdd and task.drift is drift and task.name == "t"
-    for f in ("J", "xdd", "drift"):
-        assert getattr(task, f).tobytes() == getattr(ref, f).tobytes()
-        with pytest.raises(ValueError):
-            getattr(task, f)[0] = 1.0  # taken over read-only
     lower, upper = -np.ones(3), np.ones(3)
-    problem = Problem._adopt((task,), lower, upper, "p")
-    assert problem.lower is lower and problem.upper is upper and problem.tasks == (task,)
-    assert problem.name == "p" and problem.meta == {} and not lower.flags.writeable
+    task = Task(J=J, xdd=xdd, drift=drift, name="t")
+    problem = Problem(tasks=[task], lower=lower, upper=upper, name="p", meta={"a": 1})
+    owned = {"J": (task.J, J), "xdd": (task.xdd, xdd), "drift": (task.drift, drift),
+             "lower": (problem.lower, lower), "upper": (problem.upper, upper)}
+    for name, (kept, given) in owned.items():
+        assert kept is not given and not np.shares_memory(kept, given), name
+        assert kept.dtype == np.float64 and kept.tobytes() == given.tobytes(), name
+        with pytest.raises(ValueError):
+            kept[0] = 1.0  # read-only
+        given[0] = 7.0  # the caller's arrays stay the caller's
+        assert np.all(kept[0] != 7.0), name
+    assert problem.tasks == (task,) and problem.name == "p" and problem.meta == {"a": 1}
+    assert Task(J=np.ones((1, 2)), xdd=[1.0]).drift.flags.writeable is False
 
 
-@pytest.mark.parametrize("kwargs", [
-    {"J": np.array([[1.0, np.nan, 0.0]])}, {"xdd": np.array([np.inf])}, {"drift": np.array([np.nan])},
-    {"xdd": np.ones(2)}, {"J": np.ones(3)}, {"J": np.ones((1, 3), dtype=int)}, {"xdd": [1.0]},
-    {"J": np.array([[1.7e308, 1.7e308, 0.0]])},  # the sum overflows: the full check decides (valid)
+@pytest.mark.parametrize("J, valid", [
+    (np.array([[1.7e308, 1.7e308, 0.0]]), True),  # the cheap test's sum overflows: each entry is looked at
+    (np.array([[1e308, -np.inf, np.inf]]), False),  # inf - inf: the sum is NaN
+    (np.array([[1.0, 2.0, 3.0]], dtype=np.float32), True),
+    (np.array([[1, 2, 3]]), True),  # integers become floats
+    (np.asfortranarray(np.arange(6.0).reshape(2, 3))[:1], True),  # any memory layout
 ])
-def test_adopt_falls_back_to_the_constructor(kwargs):
-    args = {"J": np.ones((1, 3)), "xdd": np.ones(1), "drift": np.zeros(1), **kwargs}
-    try:
-        expected = Task(**args)
-    except ProblemError as exc:
-        with pytest.raises(ProblemError) as err:
-            Task._adopt(args["J"], args["xdd"], args["drift"])
-        assert str(err.value) == str(exc)
+def test_finiteness_is_checked_entry_by_entry_when_the_sum_is_not_finite(J, valid):
+    if valid:
+        task = Task(J=J, xdd=[1.0])
+        assert task.J.dtype == np.float64 and np.array_equal(task.J, J)
     else:
-        assert Task._adopt(args["J"], args["xdd"], args["drift"]).J.tobytes() == expected.J.tobytes()
+        with pytest.raises(ProblemError, match=r"task.J\[0, 1\]: value -inf is not finite"):
+            Task(J=J, xdd=[1.0])
 
 
-def test_problem_adopt_keeps_the_constructor_errors():
-    t = _task()
-    for lower, upper, words in [
-        (np.array([-1.0, 2.0, -1.0]), np.ones(3), r"lower\[1\] = 2.0 > upper\[1\] = 1.0"),
-        (-np.ones(3), np.ones(2), r"upper: shape \(2,\)"),
-        (-np.ones(3), np.array([np.inf, 1.0, 1.0]), r"upper\[0\]: value inf is not finite"),
-        (-np.ones(4), np.ones(4), "4 columns, but the box has n = 3|3 columns, but the box has n = 4"),
-    ]:
-        with pytest.raises(ProblemError, match=words):
-            Problem._adopt((t,), lower, upper)
-    with pytest.raises(ProblemError, match="empty"):
-        Problem._adopt((), -np.ones(3), np.ones(3))
-    with pytest.raises(ProblemError, match=r"tasks\[0\]: expected a Task"):
-        Problem._adopt(("x",), -np.ones(3), np.ones(3))
+def test_errors_name_the_task():
+    with pytest.raises(ProblemError, match=r"task 'ee'.xdd: shape \(2,\) does not match J's 1 rows"):
+        Task(J=np.ones((1, 3)), xdd=np.ones(2), name="ee")
+    with pytest.raises(ProblemError, match=r"task 'ee'.drift\[0\]: value nan is not finite"):
+        Task(J=np.ones((1, 3)), xdd=np.ones(1), drift=[np.nan], name="ee")
+    with pytest.raises(ProblemError, match=r"task.J: empty matrix of shape \(0, 3\)"):
+        Task(J=np.ones((0, 3)), xdd=np.ones(0))
+    with pytest.raises(ProblemError, match=r"tasks\[0\] \(ee\).J: 3 columns, but the box has n = 2"):
+        Problem(tasks=(Task(J=np.ones((1, 3)), xdd=[1.0], name="ee"),), lower=-np.ones(2), upper=np.ones(2))
+

@@ -9,7 +9,7 @@ from sns_vs_qp import Problem, solve
 from sns_vs_qp.problem_sets import make_set
 
 METHODS = [("qp-cascade", {"backend": "quadprog", "watchdog": False}), ("qp-lexls", {"watchdog": False}),
-           ("sns", {}), ("sns-optimal", {})]
+           ("sns", {}), ("sns-optimal", {}), ("sns-fast", {})]
 
 
 @pytest.fixture(scope="module")

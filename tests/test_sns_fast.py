@@ -7,7 +7,8 @@ from helpers import make_problem
 
 from sns_vs_qp import solve
 from sns_vs_qp.linalg import pinv_rank
-from sns_vs_qp.methods.sns import fast as sns_fast
+from sns_vs_qp.methods.sns import fast, kernel
+from sns_vs_qp.problem_sets import make_set
 from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_ANSWERS, paper_4r_set
 from sns_vs_qp.problem_sets.random import random_set
 from sns_vs_qp.tolerances import RANK_RTOL
@@ -109,8 +110,35 @@ def test_paper_4r():
 
 def test_compiled_once_and_timed_apart():
     """One compiled kernel serves every problem (no compilation inside a solve), and the
-    flattening of the problem is timed apart from the solve."""
+    copy of the problem into the work space is timed apart from the solve."""
     for problem in random_set(count=20, seed=3):
         sol = solve(problem, "sns-fast")
         assert sol.method == "sns-fast" and sol.solve_time > 0.0 and sol.extras["build_time"] > 0.0
-    assert len(sns_fast._sns_kernel.signatures) == 1
+    assert len(kernel._sns_kernel.signatures) == 1
+
+
+def test_one_work_space_serves_every_problem_of_a_shape():
+    """Answers do not depend on what the work space held before: the same problem solved
+    after others of its shape, and in a work space filled with NaN, gives the same bits."""
+    problems = list(make_set("lwr", 30, 2, share_damping=0.0))  # n = 7, levels [3, 1]: one shape
+    first = solve(problems[0], "sns-fast")
+    for problem in problems[1:]:
+        solve(problem, "sns-fast")
+    again = solve(problems[0], "sns-fast")
+    space = fast._workspace(problems[0])
+    assert all(fast._workspace(p) is space for p in problems)
+    space.mats[...] = np.nan
+    space.index[3 + 2 * space.levels :] = 10**9
+    poisoned = solve(problems[0], "sns-fast")
+    for sol in (again, poisoned):
+        assert sol.qdd.tobytes() == first.qdd.tobytes() and sol.scales.tobytes() == first.scales.tobytes()
+        assert sol.level_qdd.tobytes() == first.level_qdd.tobytes() and sol.iterations == first.iterations
+
+
+def test_answers_are_the_callers_own():
+    """Each solve returns new arrays (the work space is reused, the answer is not)."""
+    p, q = random_set(count=2, seed=9)
+    a = solve(p, "sns-fast")
+    kept = a.qdd.copy()
+    solve(q, "sns-fast")
+    assert np.array_equal(a.qdd, kept) and np.array_equal(a.level_qdd[-1], a.qdd)

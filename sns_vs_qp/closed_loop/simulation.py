@@ -132,9 +132,8 @@ def gradient_task(q, qdot, q_preferred, alpha_beta: float, alpha_plus_beta: floa
     ``qdd_CS = alpha hess H qdot + beta (alpha grad H - qdot)``, is
     ``qdd_CS = -(alpha + beta) qdot - alpha beta (q - q0)``.
     """
-    n = len(q)
     xdd = -alpha_plus_beta * qdot - alpha_beta * (q - q_preferred)
-    return Task._adopt(np.eye(n), xdd, np.zeros(n), "gradient")  # new arrays: taken over as they are
+    return Task(J=np.eye(len(q)), xdd=xdd, name="gradient")
 
 
 def direction_error(direction: np.ndarray, velocity: np.ndarray) -> np.ndarray:
@@ -312,9 +311,7 @@ def run_scenario(
             lower, upper = state_box(at, q, qdot, torque_box, T)
         if warm:
             options["warm_start"] = solution
-        # The tasks and the box are this sample's own new arrays (or the limits' read-only
-        # ones): the problem takes them over as they are (Problem._adopt, the same checks).
-        solution = solve(Problem._adopt(tasks, lower, upper, name), method, **options)
+        solution = solve(Problem(tasks, lower, upper, name), method, **options)
         command = solution.qdd
 
         # np.clip(command, hw_lower, hw_upper) as numpy computes it (max, then min), cheaper

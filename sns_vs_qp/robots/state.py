@@ -47,12 +47,8 @@ def frame_task(robot, q, qdot, frame: str, rows, xdd, name: str = "") -> Task:
     index = _ROW_SLICES.get(rows) if type(rows) is tuple else None
     if index is None:
         index = list(rows)
-    J = robot.jacobian(q, frame)[index]
-    drift = robot.drift(q, qdot, frame)[index]
-    if type(xdd) is not np.ndarray:
-        return Task(J=J, xdd=xdd, drift=drift, name=name or frame)
-    # Copies the task takes over as they are (Task._adopt): what Task(...) would store.
-    return Task._adopt(np.array(J), np.array(xdd), np.array(drift), name or frame)
+    J, drift = robot.jacobian(q, frame)[index], robot.drift(q, qdot, frame)[index]
+    return Task(J=J, xdd=xdd, drift=drift, name=name or frame)
 
 
 def damping_task(qdot, k_d: float, name: str = "damping") -> Task:
@@ -63,8 +59,7 @@ def damping_task(qdot, k_d: float, name: str = "damping") -> Task:
     if not (np.isfinite(k_d) and k_d > 0):
         raise ProblemError(f"k_d: the damping gain of eq. (14) must be positive, got {k_d}")
     qdot = np.asarray(qdot, dtype=float)
-    n = len(qdot)
-    return Task._adopt(np.eye(n), -k_d * qdot, np.zeros(n), name)  # new arrays: taken over as they are
+    return Task(J=np.eye(len(qdot)), xdd=-k_d * qdot, name=name)
 
 
 def state_box(robot, q, qdot, box: str = "kinematic", T: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,644 @@
+"""The compiled kernel of ``sns-fast`` (:mod:`.fast`): the multi-task SNS of :mod:`.reference`
+(Algorithms 1-4) in numba, and the work space it runs on.
+
+This module imports numba; :mod:`.fast` imports it the first time ``sns-fast`` is solved or
+warmed up (:func:`~sns_vs_qp.methods.sns.fast.warm_up`), so that ``import sns_vs_qp`` does
+not. The algorithm and its choices are those of :mod:`.reference` (rank test relative to
+``rank(J_k P_{k-1})``, most critical joint among the enabled exceeding ones, Algorithm 2
+over all joints, the fallback of a level not executed, Algorithm 4 for ``J = I``, no
+decision left to round-off, a pass's command kept only when it gains more than
+``SCALE_ATOL`` of scale and lies in the box), with the same tolerances
+(:mod:`sns_vs_qp.tolerances`, passed in at run time so that numba's cache never keeps an
+old value). What differs is how each quantity is computed:
+
+- *Remark 2.* ``((I - W_k) P_{k-1})^#`` is never formed. The rows of ``P_{k-1}`` of the r
+  saturated joints, ``S = W_bar_k P_{k-1}``, are factored as ``S^T = Q_S R_S``, one
+  Gram-Schmidt column per joint as it saturates, so that ``R_S^T R_S = W_bar_k P_{k-1}
+  W_bar_k^T``: ``R_S`` is the Cholesky factor of the r x r saturated submatrix of
+  ``P_{k-1}``, obtained without forming that submatrix (whose rounding would square the
+  condition number). Then ``S^# = Q_S R_S^{-T}``: eq. (9)'s ``qdd_N_bar = Q_S R_S^{-T}
+  qdd_N`` is one more step of a triangular solve, eq. (10)'s ``P_bar_k = P_{k-1} - Q_S
+  Q_S^T`` and ``J_k P_bar_k`` loses one rank-one term.
+- *Rank test without an SVD.* ``(J_k P_bar_k)^T = Q R`` by Gram-Schmidt; the singular values
+  of ``J_k P_bar_k`` are those of R, and ``1 / |R^{-1}|_F <= sigma_min <= min_i |r_ii|``.
+  With ``|J_k|_F / sqrt(m_k) <= |J_k| <= |J_k|_F`` these bounds decide the test of
+  :func:`~sns_vs_qp.linalg.pinv_rank` (``sigma > RANK_RTOL max(1, |J_k|)``) in all but a
+  band of width sqrt(m_k) around the cut-off; then ``(J_k P_bar_k)^# = Q R^{-T}``. Inside the
+  band, or when ``J_k P_{k-1}`` itself is rank deficient, a one-sided Jacobi SVD takes the
+  decision exactly as ``pinv_rank`` does. The same holds for S (cut-off ``RANK_RTOL``): a
+  saturated joint whose row of ``P_{k-1}`` depends on those already saturated switches the
+  level to the SVD of S. A pass costs O(n (r + m^2)) instead of two SVDs.
+- *The best pass* is kept as ``(a, b)`` of its command ``b + s_k^* a`` (the ``a, b`` of
+  Algorithm 2), which is eq. (9) at scale ``s_k^*``.
+- *No allocation, no views, no exceptions* inside the kernel: it runs on the four arrays of
+  a :class:`Workspace` (the problem's numbers and the work space of the call) and writes
+  its answers to two more; the work space is addressed by plane and row, and every division
+  is guarded (``error_model="numpy"``).
+- *Called through its compiled entry point* (:func:`entry_point`), the C function that
+  unboxes the arrays and runs the kernel, without the dispatcher's per-call work (a type
+  code per argument and a look-up of the signature), which the work space makes
+  redundant: it fixes the types (float64 and int64, C-contiguous).
+- *Compiled with numba's defaults* (``NUMBA_OPT``, ``NUMBA_LOOP_VECTORIZE``, ...: numba's
+  documented environment variables apply, and numba's cache keeps whatever code was
+  compiled first). ``docs/library.md`` gives what they cost on LWR problems.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ...tolerances import BOX_ATOL, BOX_RTOL, RANK_RTOL, SCALE_ATOL
+
+#: One-sided Jacobi rotates two rows until their cosine is at machine precision ...
+_EPS = float(np.finfo(np.float64).eps)
+#: ... which takes a handful of sweeps on these sizes; the bound only guards the loop.
+_JACOBI_SWEEPS = 60
+
+
+# The work space of one call (:class:`Workspace`), addressed by name, never by views
+# (each view costs a reference count in and out): the planes of ``mats`` (n x n used) ...
+_JP_PREV, _JP_BAR, _Q, _R, _R_INV, _C = range(6)  # J_k P_{k-1}; J_k P_bar_k = (Q R)^T; ^# = Q C, C = R^{-T}
+_Q_S, _R_S, _R_S_INV, _C_S, _S_ROWS = range(6, 11)  # S^T = Q_S R_S; S^# = Q_S C_S and the rows of S (SVD)
+_X, _G, _P, _P_NEXT = range(11, 15)  # Jacobi rows and rotations; P_{k-1}, P_k
+_MATS = 15
+# ... and the rows of ``vecs = mats[_MATS]`` (n used).
+_QDD_N, _QDD_N_BAR, _QDD_TILDE, _QDD_BAR, _A, _B, _BEST_A, _BEST_B = range(8)
+_Z_S, _V, _XDD, _X_TASK, _SCRATCH, _QDD, _QDD_K = range(8, 15)  # R_S^{-T} qdd_N; Gram-Schmidt; ...
+_VECS = 15
+_BOX = 4  # real[_BOX:]: lower, upper, box_slack(lower), box_slack(upper), n each
+
+
+# --------------------------------------------------------------------------- linear algebra
+@njit(cache=True, error_model="numpy", inline="always")
+def _append_orthonormal(mats, Q, R, k, vecs, v, n):
+    """Gram-Schmidt, reorthogonalised once: column k of ``V = Q R`` from the vector ``v``
+    (overwritten). Stores the coefficients of ``v`` on ``Q[:, :k]`` in ``R[:k, k]``, the norm
+    of what is left in ``R[k, k]`` and that part, normalised, in ``Q[:, k]``. Returns
+    ``R[k, k]``."""
+    for i in range(k):
+        mats[R, i, k] = 0.0
+    for _ in range(2):
+        for i in range(k):
+            c = 0.0
+            for t in range(n):
+                c += mats[Q, t, i] * vecs[v, t]
+            mats[R, i, k] += c
+            for t in range(n):
+                vecs[v, t] -= c * mats[Q, t, i]
+    norm = 0.0
+    for t in range(n):
+        norm += vecs[v, t] * vecs[v, t]
+    norm = np.sqrt(norm)
+    mats[R, k, k] = norm
+    inv = 1.0 / norm if norm > 0.0 else 0.0
+    for t in range(n):
+        mats[Q, t, k] = vecs[v, t] * inv
+    return norm
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _append_inverse_column(mats, R, R_inv, k):
+    """Column k of ``R^{-1}`` (upper triangular) from its first k columns. Returns the
+    squared norm of that column, a term of ``|R^{-1}|_F^2``; infinite when ``R[k, k] = 0``."""
+    if mats[R, k, k] == 0.0:
+        return np.inf
+    inv = 1.0 / mats[R, k, k]
+    mats[R_inv, k, k] = inv
+    total = inv * inv
+    for i in range(k):
+        c = 0.0
+        for t in range(i, k):
+            c += mats[R_inv, i, t] * mats[R, t, k]
+        mats[R_inv, i, k] = -c * inv
+        total += mats[R_inv, i, k] * mats[R_inv, i, k]
+    return total
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _qr_rows(mats, A, m, n, Q, R, R_inv, C, vecs, v):
+    """``A[:m]^T = Q R``; ``C = R^{-T}``, so that ``A^# = Q C`` when A has full row rank.
+
+    Returns ``(sigma_low, r_min)``: ``sigma_low = 1 / |R^{-1}|_F <= sigma_min(A) <= r_min =
+    min_i |r_ii|`` (0, 0 when a row depends exactly on those above it).
+    """
+    inv_fro2 = 0.0
+    r_min = np.inf
+    for i in range(m):
+        for t in range(n):
+            vecs[v, t] = mats[A, i, t]
+        r_ii = _append_orthonormal(mats, Q, R, i, vecs, v, n)
+        if r_ii == 0.0:
+            return 0.0, 0.0
+        r_min = min(r_min, r_ii)
+        inv_fro2 += _append_inverse_column(mats, R, R_inv, i)
+    for c in range(m):
+        for i in range(m):
+            mats[C, c, i] = mats[R_inv, i, c] if i <= c else 0.0
+    return 1.0 / np.sqrt(inv_fro2), r_min
+
+
+@njit(cache=True, error_model="numpy")
+def _jacobi_rows(mats, X, G, m, n):
+    """One-sided Jacobi on the rows of ``X[:m]``: rotations ``G`` (m x m, orthogonal) with
+    ``G X_in = X_out`` and the rows of ``X_out`` orthogonal. ``X_in = G^T X_out`` is then an
+    SVD: singular values the row norms of ``X_out``, left vectors the rows of G."""
+    for i in range(m):
+        for j in range(m):
+            mats[G, i, j] = 0.0
+        mats[G, i, i] = 1.0
+    for _ in range(_JACOBI_SWEEPS):
+        rotated = False
+        for i in range(m - 1):
+            for j in range(i + 1, m):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for t in range(n):
+                    alpha += mats[X, i, t] * mats[X, i, t]
+                    beta += mats[X, j, t] * mats[X, j, t]
+                    gamma += mats[X, i, t] * mats[X, j, t]
+                if abs(gamma) <= _EPS * np.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                if zeta >= 0.0:
+                    tan = 1.0 / (zeta + np.hypot(1.0, zeta))
+                else:
+                    tan = -1.0 / (-zeta + np.hypot(1.0, zeta))
+                cos = 1.0 / np.hypot(1.0, tan)
+                sin = cos * tan
+                for t in range(n):
+                    x_i, x_j = mats[X, i, t], mats[X, j, t]
+                    mats[X, i, t] = cos * x_i - sin * x_j
+                    mats[X, j, t] = sin * x_i + cos * x_j
+                for t in range(m):
+                    g_i, g_j = mats[G, i, t], mats[G, j, t]
+                    mats[G, i, t] = cos * g_i - sin * g_j
+                    mats[G, j, t] = sin * g_i + cos * g_j
+        if not rotated:
+            break
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _row_norm(mats, X, i, n):
+    """The norm of row i of plane X: a singular value after :func:`_jacobi_rows`."""
+    acc = 0.0
+    for t in range(n):
+        acc += mats[X, i, t] * mats[X, i, t]
+    return np.sqrt(acc)
+
+
+@njit(cache=True, error_model="numpy")
+def _svd_pinv(mats, A, m, n, tol, Q, C):
+    """:func:`~sns_vs_qp.linalg.pinv_rank` of ``A[:m]`` by one-sided Jacobi: singular values
+    ``> tol`` are kept; ``A^# = Q[:, :rank] C[:rank, :m]`` with Q orthonormal (a basis of the
+    row space). Returns the rank."""
+    for i in range(m):
+        for t in range(n):
+            mats[_X, i, t] = mats[A, i, t]
+    _jacobi_rows(mats, _X, _G, m, n)
+    rank = 0
+    for i in range(m):
+        sigma = _row_norm(mats, _X, i, n)
+        if sigma > tol:
+            for t in range(n):
+                mats[Q, t, rank] = mats[_X, i, t] / sigma
+            for j in range(m):
+                mats[C, rank, j] = mats[_G, i, j] / sigma
+            rank += 1
+    return rank
+
+
+@njit(cache=True, error_model="numpy")
+def _spectral_norm(J, first, m, n, mats):
+    """``|J_k|``, the largest singular value of ``J[first : first + m]`` (one-sided Jacobi)."""
+    for i in range(m):
+        for t in range(n):
+            mats[_X, i, t] = J[first + i, t]
+    _jacobi_rows(mats, _X, _G, m, n)
+    largest = 0.0
+    for i in range(m):
+        largest = max(largest, _row_norm(mats, _X, i, n))
+    return largest
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _apply_pinv(mats, Q, C, rank, m, n, vecs, x, out):
+    """``out = A^# x = Q (C x)`` (vectors of ``vecs``)."""
+    for c in range(rank):
+        acc = 0.0
+        for i in range(m):
+            acc += mats[C, c, i] * vecs[x, i]
+        vecs[_SCRATCH, c] = acc
+    for t in range(n):
+        acc = 0.0
+        for c in range(rank):
+            acc += mats[Q, t, c] * vecs[_SCRATCH, c]
+        vecs[out, t] = acc
+
+
+@njit(cache=True, error_model="numpy")
+def _remove_row_space(mats, M, Q, rank, n, out):
+    """``out = M - Q Q^T`` (eq. 3 or eq. 10 with the row space basis Q of the product)."""
+    for s in range(n):
+        for t in range(n):
+            acc = mats[M, s, t]
+            for c in range(rank):
+                acc -= mats[Q, s, c] * mats[Q, t, c]
+            mats[out, s, t] = acc
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _project_out(J, first, m, n, mats, Q, c, A):
+    """``A -= (J q) q^T`` with ``q = Q[:, c]``: ``J P_bar`` after ``P_bar -= q q^T``."""
+    for i in range(m):
+        Jq = 0.0
+        for t in range(n):
+            Jq += J[first + i, t] * mats[Q, t, c]
+        for t in range(n):
+            mats[A, i, t] -= Jq * mats[Q, t, c]
+
+
+# --------------------------------------------------------------------------- Algorithm 2
+@njit(cache=True, error_model="numpy", inline="always")
+def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol):
+    """Algorithm 2, as :func:`~sns_vs_qp.methods.sns.scaling.task_scaling_factor`, on the vectors
+    ``a``, ``b`` of ``vecs``: returns ``(scale, critical)``. The candidates are the joints
+    ``t`` with ``index[candidates + t] != 0``, every joint when ``candidates < 0``."""
+    lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
+    a_max = 0.0
+    for i in range(n):
+        a_max = max(a_max, abs(vecs[a, i]))
+    a_zero = scale_atol * (1.0 + a_max)
+    smin, smax = -np.inf, np.inf
+    for i in range(n):
+        a_i, b_i = vecs[a, i], vecs[b, i]
+        inside = b_i >= real[lo + i] - real[lo_slack + i] and b_i <= real[up + i] + real[up_slack + i]
+        if abs(b_i - real[lo + i]) <= real[lo_slack + i]:
+            b_i = real[lo + i]
+        elif abs(b_i - real[up + i]) <= real[up_slack + i]:
+            b_i = real[up + i]
+        if abs(a_i) <= a_zero:
+            s_min_i, s_max_i = (-np.inf, np.inf) if inside else (np.inf, -np.inf)
+        elif a_i < 0.0:
+            s_min_i = (real[up + i] + real[up_slack + i] - b_i) / a_i
+            s_max_i = (real[lo + i] - b_i) / a_i
+        else:
+            s_min_i = (real[lo + i] - real[lo_slack + i] - b_i) / a_i
+            s_max_i = (real[up + i] - b_i) / a_i
+        vecs[_SCRATCH, i] = s_max_i
+        smin = max(smin, s_min_i)
+        smax = min(smax, s_max_i)
+    scale = 0.0 if (smin > smax or smax < 0.0 or smin > 1.0) else min(smax, 1.0)
+    if scale <= scale_atol:
+        scale = 0.0
+
+    smallest, pool = np.inf, False
+    for i in range(n):
+        if candidates < 0 or index[candidates + i] != 0:
+            smallest = min(smallest, vecs[_SCRATCH, i])
+            pool = True
+    if not pool:
+        return scale, -1
+    for i in range(n):  # the first candidate of the tie
+        if (candidates < 0 or index[candidates + i] != 0) and vecs[_SCRATCH, i] <= smallest + scale_atol:
+            return scale, i
+    return scale, -1
+
+
+# --------------------------------------------------------------------------- the levels
+@njit(cache=True, error_model="numpy")
+def _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat):
+    """Eqs. (9)-(10) for the r saturated joints ``index[sat : sat + r]`` through the SVD of S,
+    as :func:`~sns_vs_qp.methods.sns.reference.saturation_null_space` (the fallback of Remark 2 when
+    the saturated rows of ``P_{k-1}`` are not certified independent): ``qdd_N_bar = S^#
+    qdd_N`` and ``J P_bar = J P_{k-1} - (J Q_S) Q_S^T``. Returns the rank of S."""
+    for c in range(r):
+        joint = index[sat + c]
+        for t in range(n):
+            mats[_S_ROWS, c, t] = mats[_P, joint, t]
+        vecs[_X_TASK, c] = vecs[_QDD_N, joint]
+    rank_S = _svd_pinv(mats, _S_ROWS, r, n, rank_rtol, _Q_S, _C_S)
+    _apply_pinv(mats, _Q_S, _C_S, rank_S, r, n, vecs, _X_TASK, _QDD_N_BAR)
+    for i in range(m):
+        for t in range(n):
+            mats[_JP_BAR, i, t] = mats[_JP_PREV, i, t]
+    for c in range(rank_S):
+        _project_out(J, first, m, n, mats, _Q_S, c, _JP_BAR)
+    return rank_S
+
+
+@njit(cache=True, error_model="numpy")
+def _task_level(real, J, index, mats, vecs, k, project):
+    """The k-th loop of Algorithm 3 (Algorithm 1 for k = 1), as
+    :func:`~sns_vs_qp.methods.sns.reference.sns_task_level`, from ``qdd_{k-1}`` and ``P_{k-1}``.
+
+    Returns ``(s_k, passes)``; the command is left in ``vecs[_QDD_K]`` when ``s_k > 0``. With
+    ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3).
+    """
+    n, levels = index[0], index[1]
+    first, m = index[2 + k], index[3 + k] - index[2 + k]
+    W, candidates, sat = 3 + 2 * levels, 3 + 2 * levels + n, 3 + 2 * levels + 2 * n
+    lo, up = _BOX, _BOX + n
+    xdd, drift = _BOX + 4 * n + first, _BOX + 4 * n + index[2 + levels] + first
+    rank_rtol, scale_atol = real[0], real[1]
+
+    # |J_k| enters the rank cut-off; |J_k|_F / sqrt(m) <= |J_k| <= |J_k|_F bound it, the
+    # exact value is computed only when a decision falls between the two
+    fro = 0.0
+    for i in range(m):
+        vecs[_XDD, i] = real[xdd + i]
+        for t in range(n):
+            fro += J[first + i, t] * J[first + i, t]
+            acc = 0.0
+            for s in range(n):
+                acc += J[first + i, s] * mats[_P, s, t]
+            mats[_JP_PREV, i, t] = acc
+            mats[_JP_BAR, i, t] = acc
+    fro = np.sqrt(fro)
+    tol_high = rank_rtol * max(1.0, fro)
+    tol_low = rank_rtol * max(1.0, fro / np.sqrt(m))
+    tol = -1.0
+
+    sigma_low, _ = _qr_rows(mats, _JP_PREV, m, n, _Q, _R, _R_INV, _C, vecs, _V)
+    if sigma_low > tol_high:
+        rank0 = m
+    else:
+        tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
+        rank0 = _svd_pinv(mats, _JP_PREV, m, n, tol, _Q, _C)
+    rank = rank0
+    if project:
+        _remove_row_space(mats, _P, _Q, rank0, n, _P_NEXT)  # eq. (3)
+
+    for t in range(n):
+        index[W + t] = 1
+        vecs[_QDD_N, t] = 0.0
+        vecs[_QDD_N_BAR, t] = 0.0
+    r = 0
+    inv_fro2_S = 0.0
+    remark_2 = True  # the saturated rows of P_{k-1} are independent: S^T = Q_S R_S holds
+    held = False  # S has full rank: eq. (9) holds the disabled joints at their saturation
+    s_star = 0.0
+    passes = 0
+    while True:
+        passes += 1
+        # SNS projection equations (9)
+        for t in range(n):
+            vecs[_QDD_TILDE, t] = vecs[_QDD, t] + vecs[_QDD_N_BAR, t]
+        for i in range(m):
+            acc = real[xdd + i] - real[drift + i]
+            for t in range(n):
+                acc -= J[first + i, t] * vecs[_QDD_TILDE, t]
+            vecs[_X_TASK, i] = acc
+        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _QDD_BAR)
+        limit_exceeded = False
+        for t in range(n):
+            if held and index[W + t] == 0:
+                vecs[_QDD_BAR, t] = vecs[_QDD, t] + vecs[_QDD_N, t]
+            else:
+                vecs[_QDD_BAR, t] += vecs[_QDD_TILDE, t]
+            q = vecs[_QDD_BAR, t]
+            exceeded = q < real[lo + t] - real[lo + 2 * n + t] or q > real[up + t] + real[up + 2 * n + t]  # (7)
+            index[candidates + t] = 1 if exceeded and index[W + t] != 0 else 0
+            limit_exceeded = limit_exceeded or exceeded
+        if not limit_exceeded:
+            for t in range(n):
+                vecs[_QDD_K, t] = vecs[_QDD_BAR, t]
+            return 1.0, passes
+        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _XDD, _A)
+        for t in range(n):
+            if held and index[W + t] == 0:
+                vecs[_A, t] = 0.0
+            vecs[_B, t] = vecs[_QDD_BAR, t] - vecs[_A, t]
+        scale, j = _task_scaling_factor(real, n, vecs, _A, _B, index, candidates, scale_atol)
+        if scale > s_star + scale_atol:  # a gain of round-off is a tie; the command must be in the box
+            inside = True
+            for t in range(n):
+                q = vecs[_B, t] + scale * vecs[_A, t]
+                if q < real[lo + t] - real[lo + 2 * n + t] or q > real[up + t] + real[up + 2 * n + t]:
+                    inside = False
+            if inside:
+                s_star = scale
+                for t in range(n):
+                    vecs[_BEST_A, t] = vecs[_A, t]
+                    vecs[_BEST_B, t] = vecs[_B, t]
+        if j < 0:
+            break
+        index[W + j] = 0
+        bound = real[up + j] if vecs[_QDD_BAR, j] > real[up + j] else real[lo + j]
+        vecs[_QDD_N, j] = bound - vecs[_QDD, j]
+        index[sat + r] = j
+        r += 1
+
+        # eqs. (9)-(10) by Remark 2: one more column of S^T = Q_S R_S
+        if remark_2:
+            for t in range(n):
+                vecs[_V, t] = mats[_P, j, t]
+            r_jj = _append_orthonormal(mats, _Q_S, _R_S, r - 1, vecs, _V, n)
+            inv_fro2_S += _append_inverse_column(mats, _R_S, _R_S_INV, r - 1)
+            remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
+            if remark_2:
+                acc = vecs[_QDD_N, j]
+                for i in range(r - 1):
+                    acc -= mats[_R_S, i, r - 1] * vecs[_Z_S, i]
+                vecs[_Z_S, r - 1] = acc / r_jj
+                for t in range(n):
+                    vecs[_QDD_N_BAR, t] += mats[_Q_S, t, r - 1] * vecs[_Z_S, r - 1]
+                _project_out(J, first, m, n, mats, _Q_S, r - 1, _JP_BAR)
+            held = remark_2
+        if not remark_2:
+            held = _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat) == r
+
+        # rank test: rank(J_k P_bar_k) < rank(J_k P_{k-1}) ends the level
+        if rank0 == m:
+            sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, _C, vecs, _V)
+            if sigma_low > tol_high:
+                rank = m
+                continue
+            if r_min <= tol_low:
+                break
+        if tol < 0.0:
+            tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
+        rank = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
+        if rank < rank0:
+            break
+    if s_star == 0.0:
+        return 0.0, passes
+    for t in range(n):
+        vecs[_QDD_K, t] = vecs[_BEST_B, t] + s_star * vecs[_BEST_A, t]
+    return s_star, passes
+
+
+@njit(cache=True, error_model="numpy")
+def _configuration_space_level(real, index, mats, vecs, k, project):
+    """Algorithm 4, as :func:`~sns_vs_qp.methods.sns.reference.sns_configuration_space_level`, from
+    ``qdd_{k-1}`` and ``P_{k-1}``.
+
+    Returns ``s_k``; the command is left in ``vecs[_QDD_K]`` when ``s_k > 0``. With
+    ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3) for ``J_k = I``.
+    """
+    n, levels = index[0], index[1]
+    first = index[2 + k]
+    sat = 3 + 2 * levels + 2 * n
+    lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
+    xdd, drift = _BOX + 4 * n + first, _BOX + 4 * n + index[2 + levels] + first
+    rank_rtol, scale_atol = real[0], real[1]
+
+    # W_CS: every joint that the levels above left at a bound is disabled
+    r = 0
+    inv_fro2_S = 0.0
+    remark_2 = True
+    for i in range(n):
+        q = vecs[_QDD, i]
+        inside = q >= real[lo + i] - real[lo_slack + i] and q <= real[up + i] + real[up_slack + i]
+        if not (inside and (q <= real[lo + i] + real[lo_slack + i] or q >= real[up + i] - real[up_slack + i])):
+            continue
+        index[sat + r] = i
+        if remark_2:
+            for t in range(n):
+                vecs[_V, t] = mats[_P, i, t]
+            _append_orthonormal(mats, _Q_S, _R_S, r, vecs, _V, n)
+            inv_fro2_S += _append_inverse_column(mats, _R_S, _R_S_INV, r)
+            remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
+        r += 1
+    rank_S = r
+    if not remark_2:
+        for c in range(r):
+            for t in range(n):
+                mats[_S_ROWS, c, t] = mats[_P, index[sat + c], t]
+        rank_S = _svd_pinv(mats, _S_ROWS, r, n, rank_rtol, _Q_S, _C_S)
+
+    # a = P_bar_CS xdd, b = qdd_{k-1} - P_bar_CS drift, P_bar_CS = P_{k-1} - Q_S Q_S^T (eq. 10)
+    for c in range(rank_S):
+        x, y = 0.0, 0.0
+        for t in range(n):
+            x += mats[_Q_S, t, c] * real[xdd + t]
+            y += mats[_Q_S, t, c] * real[drift + t]
+        vecs[_X_TASK, c] = x
+        vecs[_V, c] = y
+    for s in range(n):
+        acc_a = 0.0
+        acc_b = 0.0
+        for t in range(n):
+            acc_a += mats[_P, s, t] * real[xdd + t]
+            acc_b += mats[_P, s, t] * real[drift + t]
+        for c in range(rank_S):
+            acc_a -= mats[_Q_S, s, c] * vecs[_X_TASK, c]
+            acc_b -= mats[_Q_S, s, c] * vecs[_V, c]
+        vecs[_A, s] = acc_a
+        vecs[_B, s] = vecs[_QDD, s] - acc_b
+    scale, _ = _task_scaling_factor(real, n, vecs, _A, _B, index, -1, scale_atol)
+
+    if project:  # eq. (3) with J_k = I: J_k P_{k-1} = P_{k-1}, |J_k| = 1
+        sigma_low, _ = _qr_rows(mats, _P, n, n, _Q, _R, _R_INV, _C, vecs, _V)
+        rank = n if sigma_low > rank_rtol else _svd_pinv(mats, _P, n, n, rank_rtol, _Q, _C)
+        _remove_row_space(mats, _P, _Q, rank, n, _P_NEXT)
+    if scale <= 0.0:
+        return 0.0
+    for t in range(n):
+        vecs[_QDD_K, t] = vecs[_B, t] + scale * vecs[_A, t]
+    return scale
+
+
+@njit(cache=True, error_model="numpy")
+def _sns_kernel(real, J, index, mats, level_qdd, scales):
+    """Algorithm 3 over the whole stack, as :func:`~sns_vs_qp.methods.sns.reference.sns_solve`,
+    on the arrays of a :class:`Workspace`. Writes the command after each level to
+    ``level_qdd`` (l, n), the last one ``qdd_SNS``, and the scales to ``scales`` (l,);
+    returns the iterations."""
+    n, levels = index[0], index[1]
+    vecs = mats[_MATS]
+    lo, up = _BOX, _BOX + n
+    box_atol, box_rtol = real[2], real[3]
+    for i in range(2 * n):  # box_slack of sns_vs_qp.tolerances, of lower and upper
+        real[_BOX + 2 * n + i] = box_atol + box_rtol * abs(real[_BOX + i])
+    for s in range(n):
+        vecs[_QDD, s] = 0.0
+        for t in range(n):
+            mats[_P, s, t] = 1.0 if s == t else 0.0
+    iterations = 0
+    for k in range(levels):
+        project = k < levels - 1  # P_k of eq. (3) serves only the levels below
+        if index[3 + levels + k]:
+            scale = _configuration_space_level(real, index, mats, vecs, k, project)
+            iterations += 1
+        else:
+            scale, passes = _task_level(real, J, index, mats, vecs, k, project)
+            iterations += passes
+        scales[k] = scale
+        if scale > 0.0:
+            for t in range(n):
+                vecs[_QDD, t] = vecs[_QDD_K, t]
+        elif k == 0:  # the point of the box nearest to 0
+            for t in range(n):
+                vecs[_QDD, t] = min(max(vecs[_QDD, t], real[lo + t]), real[up + t])
+        for t in range(n):
+            level_qdd[k, t] = vecs[_QDD, t]
+        if project:
+            for s in range(n):
+                for t in range(n):
+                    mats[_P, s, t] = mats[_P_NEXT, s, t]
+    return iterations
+
+
+# --------------------------------------------------------------------------- the work space
+class Workspace:
+    """The kernel's arrays for one shape of problem: ``n`` joints, levels of ``sizes`` rows,
+    ``flags`` the configuration-space ones (:attr:`~sns_vs_qp.problem.Task.is_configuration_space`).
+
+    ``real = [RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, lower, upper, box_slack(lower),
+    box_slack(upper), xdd_1, ..., xdd_l, drift_1, ..., drift_l]`` (the slacks written by the
+    kernel); ``J`` the task Jacobians stacked, ``(sum m_k, n)``; ``index = [n, l, row offsets
+    of the levels in J (l + 1), configuration-space flags (l)]`` followed by 3 n integers of
+    work space (``W``, the candidates of Algorithm 2, the saturated joints); ``mats`` the work
+    matrices, and in its last plane the work vectors. :meth:`load` copies a problem's
+    numbers in; the kernel overwrites every work entry before it reads it, so that one
+    work space serves every problem of its shape.
+    """
+
+    def __init__(self, n: int, sizes: tuple[int, ...], flags: tuple[bool, ...]) -> None:
+        levels, rows = len(sizes), int(sum(sizes))
+        offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        self.n, self.levels = n, levels
+        self.index = np.concatenate([[n, levels], offsets, flags, np.zeros(3 * n)]).astype(np.int64)
+        self.real = np.zeros(_BOX + 4 * n + 2 * rows)
+        self.real[:_BOX] = RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL
+        self.J = np.zeros((rows, n))
+        self.mats = np.zeros((_MATS + 1, max(n, _VECS), n))
+        xdd, drift = _BOX + 4 * n, _BOX + 4 * n + rows
+        self.lower, self.upper = self.real[_BOX : _BOX + n], self.real[_BOX + n : _BOX + 2 * n]
+        self.views = [
+            (self.J[a:b], self.real[xdd + a : xdd + b], self.real[drift + a : drift + b])
+            for a, b in zip(offsets[:-1].tolist(), offsets[1:].tolist())
+        ]
+        #: The shape of the kernel's ``level_qdd``.
+        self.answer_shape = (levels, n)
+
+    def load(self, problem) -> None:
+        """Copy the numbers of ``problem`` (of this work space's shape) in."""
+        self.lower[...] = problem.lower
+        self.upper[...] = problem.upper
+        for (J, xdd, drift), task in zip(self.views, problem.tasks):
+            J[...] = task.J
+            xdd[...] = task.xdd
+            drift[...] = task.drift
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(real, J, index, mats)``, the kernel's first four arguments."""
+        return self.real, self.J, self.index, self.mats
+
+
+def entry_point():
+    """Compile the kernel, or load it from numba's cache, and return the compiled entry point
+    of its one signature (float64 and int64 C-contiguous arrays), which unboxes the six
+    arrays and runs the kernel. Under ``NUMBA_DISABLE_JIT=1`` the kernel is plain Python and
+    is returned as it is."""
+    small = Workspace(2, (1,), (False,))
+    small.real[_BOX : _BOX + 4] = -1.0, -1.0, 1.0, 1.0
+    small.J[0] = 1.0
+    _sns_kernel(*small.arrays(), np.empty(small.answer_shape), np.empty(small.levels))
+    overloads = getattr(_sns_kernel, "overloads", None)
+    if overloads is None:  # NUMBA_DISABLE_JIT=1
+        return _sns_kernel
+    return overloads[_sns_kernel.signatures[0]].entry_point
