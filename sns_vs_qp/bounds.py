@@ -73,9 +73,48 @@ class JointLimits:
         return len(self.q_min)
 
     @cached_property
-    def _lists(self) -> tuple[list[float], ...]:
-        """``(q_min, q_max, v_max, a_min, a_max)`` as lists of floats (:func:`shape_bounds`)."""
-        return tuple(getattr(self, name).tolist() for name in ("q_min", "q_max", "v_max", "a_min", "a_max"))
+    def _accelerations(self) -> tuple[list[float], list[float]]:
+        """``(a_min, a_max)`` as lists of floats (:func:`shape_bounds`)."""
+        return self.a_min.tolist(), self.a_max.tolist()
+
+    @cached_property
+    def _steps(self) -> dict[float, list[tuple[float, ...]]]:
+        """:meth:`_joint_constants` by sampling time."""
+        return {}
+
+    def _joint_constants(self, T: float) -> list[tuple[float, ...]]:
+        """Per joint, the numbers :func:`shape_bounds` takes from the limits at the sampling
+        time ``T``, as floats: ``q_max``, ``q_min``, ``v_max`` and, of the braking towards
+        ``q_max`` and towards ``q_min``, ``A``, ``A T^2`` (computed as :func:`braking_velocity`
+        computes it, ``A * T * T``) and the room :func:`_far_room` beyond which the braking
+        velocity exceeds ``v_max``."""
+        constants = self._steps.get(T)
+        if constants is None:
+            constants = self._steps[T] = [
+                (q_max, q_min, v_max, -a_min, -a_min * T * T, a_max, a_max * T * T,
+                 _far_room(v_max, -a_min, T), _far_room(v_max, a_max, T))
+                for q_min, q_max, v_max, a_min, a_max in zip(
+                    *(getattr(self, name).tolist() for name in ("q_min", "q_max", "v_max", "a_min", "a_max"))
+                )
+            ]
+        return constants
+
+
+def _far_room(v_max: float, A: float, T: float) -> float:
+    """A room from which on :func:`_braking_velocity` exceeds ``v_max`` for sure (``inf`` when
+    none is found), so that :func:`shape_bounds` need not compute it there: its bound is then
+    ``min(v_max, braking velocity) = v_max``, the same number.
+
+    The braking velocity is increasing in the room and equals ``v_max`` at ``h(v_max) =
+    v_max T / 2 + D(v_max)`` (:func:`braking_velocity`); at ``h(v_max) + A T^2`` it exceeds
+    ``v_max`` by ``A T / (n + 1)``, ``n = floor(v_max / (A T))``. That room is kept when the
+    computed velocity there exceeds ``v_max`` by a thousand ulps, a hundred times the few ulps
+    by which the computed formula can differ from the exact one.
+    """
+    n = math.floor(v_max / (A * T))
+    room = v_max * T / 2.0 + (n + 0.5) * v_max * T - A * T * T * n * (n + 1.0) / 2.0 + A * T * T
+    beyond = _braking_velocity(room, A, T, A * T * T) - v_max
+    return room if beyond > 1024.0 * math.ulp(v_max) else math.inf
 
 
 def braking_velocity(room: np.ndarray, A: np.ndarray, T: float) -> np.ndarray:
@@ -104,17 +143,17 @@ def braking_velocity(room: np.ndarray, A: np.ndarray, T: float) -> np.ndarray:
     ``room``, ``A`` (positive) are arrays of one shape; returns that shape.
     """
     room, A = np.broadcast_arrays(np.asarray(room, dtype=float), np.asarray(A, dtype=float))
-    values = [_braking_velocity(r, a, T) for r, a in zip(room.ravel().tolist(), A.ravel().tolist())]
+    values = [_braking_velocity(r, a, T, a * T * T) for r, a in zip(room.ravel().tolist(), A.ravel().tolist())]
     return np.array(values, dtype=float).reshape(room.shape)
 
 
-def _braking_velocity(room: float, A: float, T: float) -> float:
-    """:func:`braking_velocity` of one joint, in floats (:func:`shape_bounds` calls it per
-    joint: for n = 7 far cheaper than numpy on small arrays). A NaN ``room`` gives NaN, an
-    infinite one NaN (``n`` infinite) or ``-inf``."""
+def _braking_velocity(room: float, A: float, T: float, ATT: float) -> float:
+    """:func:`braking_velocity` of one joint, in floats, with ``ATT = A * T * T`` (:func:`shape_bounds`
+    calls it per joint: for n = 7 far cheaper than numpy on small arrays). A NaN ``room`` gives
+    NaN, an infinite one NaN (``n`` infinite) or ``-inf``."""
     if not room >= 0.0:  # room < 0 (or NaN)
         return 2.0 * room / T
-    x = (math.sqrt(1.0 + 8.0 * (room / (A * T * T))) - 1.0) / 2.0
+    x = (math.sqrt(1.0 + 8.0 * (room / ATT)) - 1.0) / 2.0
     n = math.floor(x) if x < math.inf else x
     return room / ((n + 1.0) * T) + 0.5 * n * A * T
 
@@ -170,8 +209,8 @@ def shape_bounds(
     qdot = _floats(qdot, "qdot", n)
     if not (T > 0 and T < math.inf):  # NaN fails both
         raise ProblemError(f"T: sampling time must be positive and finite, got {T}")
-    acc_lo = limits._lists[3] if a_min is None else _floats(a_min, "a_min", n)
-    acc_hi = limits._lists[4] if a_max is None else _floats(a_max, "a_max", n)
+    acc_lo = limits._accelerations[0] if a_min is None else _floats(a_min, "a_min", n)
+    acc_hi = limits._accelerations[1] if a_max is None else _floats(a_max, "a_max", n)
     if a_min is not None or a_max is not None:
         for i, (lo, hi) in enumerate(zip(acc_lo, acc_hi)):
             if lo > hi:
@@ -182,30 +221,37 @@ def shape_bounds(
     # min / max as numpy's (``np.minimum(a, b)`` is ``a if a < b else b``: on a tie, the
     # second, so that even the sign of a zero bound is numpy's).
     T2 = T**2
-    lower, upper = [], []
-    for qi, vi, lo_i, hi_i, q_lo, q_hi, v_max, a_lo, a_hi in zip(
-        q, qdot, acc_lo, acc_hi, *limits._lists
+    lower, upper, empty = [], [], False
+    for qi, vi, lo_i, hi_i, (q_hi, q_lo, v_max, A_up, ATT_up, A_down, ATT_down, far_up, far_down) in zip(
+        q, qdot, acc_lo, acc_hi, limits._joint_constants(T)
     ):
         # Velocity limit that still allows the joint to stop inside its range (discrete time).
         half = 0.5 * vi * T
-        v_up = _braking_velocity(q_hi - qi - half, -a_lo, T)
-        v_up = v_max if v_max < v_up else v_up
-        v_down = _braking_velocity(qi - q_lo + half, a_hi, T)
-        v_down = v_max if v_max < v_down else v_down
+        room = q_hi - qi - half
+        if far_up <= room < math.inf:
+            v_up = v_max
+        else:
+            v_up = _braking_velocity(room, A_up, T, ATT_up)
+            v_up = v_max if v_max < v_up else v_up
+        room = qi - q_lo + half
+        if far_down <= room < math.inf:
+            v_down = v_max
+        else:
+            v_down = _braking_velocity(room, A_down, T, ATT_down)
+            v_down = v_max if v_max < v_down else v_down
         bound, velocity, reach = hi_i, (v_up - vi) / T, 2.0 * (q_hi - qi - vi * T) / T2
         bound = bound if bound < velocity else velocity
-        upper.append(bound if bound < reach else reach)
+        up_i = bound if bound < reach else reach
         bound, velocity, reach = lo_i, (-v_down - vi) / T, 2.0 * (q_lo - qi - vi * T) / T2
         bound = bound if bound > velocity else velocity
-        lower.append(bound if bound > reach else reach)
+        lo_i = bound if bound > reach else reach
+        upper.append(up_i)
+        lower.append(lo_i)
+        empty = empty or lo_i > up_i
     lower, upper = np.array(lower), np.array(upper)
-    if not apply_empty_rule:
+    if not (apply_empty_rule and empty):
         return lower, upper
-
-    empty = lower > upper
-    if np.count_nonzero(empty):
-        acc_lo, acc_hi = np.array(acc_lo), np.array(acc_hi)
-        braking = np.where(np.array(qdot) >= 0, np.clip(upper, acc_lo, acc_hi), np.clip(lower, acc_lo, acc_hi))
-        lower = np.where(empty, braking, lower)
-        upper = np.where(empty, braking, upper)
-    return lower, upper
+    wrong = lower > upper
+    acc_lo, acc_hi = np.array(acc_lo), np.array(acc_hi)
+    braking = np.where(np.array(qdot) >= 0, np.clip(upper, acc_lo, acc_hi), np.clip(lower, acc_lo, acc_hi))
+    return np.where(wrong, braking, lower), np.where(wrong, braking, upper)

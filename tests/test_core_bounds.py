@@ -177,19 +177,21 @@ def test_bad_input():
         JointLimits([0.0], [1.0], [1.0, 2.0], [-1.0], [1.0])
 
 
+def _array_formula(q, qdot, limits, T, acc_lo, acc_hi):
+    """The formulas of shape_bounds' docstring, in numpy on whole arrays."""
+    room = np.concatenate([limits.q_max - q - 0.5 * qdot * T, q - limits.q_min + 0.5 * qdot * T])
+    A = np.concatenate([-limits.a_min, limits.a_max])
+    n = np.floor((np.sqrt(1.0 + 8.0 * np.maximum(room, 0.0) / (A * T * T)) - 1.0) / 2.0)
+    v = np.where(room >= 0.0, room / ((n + 1.0) * T) + 0.5 * n * A * T, 2.0 * room / T)
+    v_up, v_down = np.split(np.minimum(np.tile(limits.v_max, 2), v), 2)
+    upper = np.minimum.reduce([acc_hi, (v_up - qdot) / T, 2.0 * (limits.q_max - q - qdot * T) / T**2])
+    lower = np.maximum.reduce([acc_lo, (-v_down - qdot) / T, 2.0 * (limits.q_min - q - qdot * T) / T**2])
+    return lower, upper
+
+
 def test_shape_bounds_is_the_array_formula_bit_for_bit():
     """shape_bounds works joint by joint in floats; it gives, to the bit (the sign of a zero
     bound included), the formulas of its docstring in numpy on whole arrays."""
-    def array_formula(q, qdot, limits, T, acc_lo, acc_hi):
-        room = np.concatenate([limits.q_max - q - 0.5 * qdot * T, q - limits.q_min + 0.5 * qdot * T])
-        A = np.concatenate([-limits.a_min, limits.a_max])
-        n = np.floor((np.sqrt(1.0 + 8.0 * np.maximum(room, 0.0) / (A * T * T)) - 1.0) / 2.0)
-        v = np.where(room >= 0.0, room / ((n + 1.0) * T) + 0.5 * n * A * T, 2.0 * room / T)
-        v_up, v_down = np.split(np.minimum(np.tile(limits.v_max, 2), v), 2)
-        upper = np.minimum.reduce([acc_hi, (v_up - qdot) / T, 2.0 * (limits.q_max - q - qdot * T) / T**2])
-        lower = np.maximum.reduce([acc_lo, (-v_down - qdot) / T, 2.0 * (limits.q_min - q - qdot * T) / T**2])
-        return lower, upper
-
     rng = np.random.default_rng(5)
     for k in range(3000):
         u = rng.random(7)
@@ -199,5 +201,28 @@ def test_shape_bounds_is_the_array_formula_bit_for_bit():
         acc = rng.uniform(0.1, 8.0, 7)
         acc_lo, acc_hi = (LIMITS.a_min, LIMITS.a_max) if k % 2 else (-acc, acc)
         ours = shape_bounds(q, qdot, LIMITS, step, a_min=acc_lo, a_max=acc_hi, apply_empty_rule=False)
-        for a, b in zip(ours, array_formula(q, qdot, LIMITS, step, acc_lo, acc_hi)):
+        for a, b in zip(ours, _array_formula(q, qdot, LIMITS, step, acc_lo, acc_hi)):
             assert a.tobytes() == b.tobytes()
+
+
+@pytest.mark.parametrize("step", [1e-3, 1e-4, 1e-5])
+def test_far_from_a_limit_the_velocity_bound_is_v_max_bit_for_bit(step):
+    """Where the room to a range limit exceeds what braking from v_max needs, shape_bounds
+    takes v_max without computing the braking velocity: the same bits as the array formula,
+    on rooms below, at and above that threshold, at speeds where the velocity bound is the
+    box's upper bound."""
+    rng = np.random.default_rng(8)
+    A = -LIMITS.a_min
+    n = np.floor(LIMITS.v_max / (A * step))
+    threshold = LIMITS.v_max * step / 2 + (n + 0.5) * LIMITS.v_max * step - A * step**2 * n * (n + 1) / 2
+    checked = 0
+    for factor in (0.99, 0.9995, 1 - 1e-6, 1 - 1e-12, 1.0, 1 + 1e-12, 1 + 1e-9, 1 + 1e-6, 1 + 1e-3):
+        for _ in range(40):
+            qdot = LIMITS.v_max - rng.uniform(0.0, 2.0, 7) * A * step  # the velocity bound is the box's
+            room = threshold * factor + rng.uniform(0.0, 1.0, 7) * A * step**2
+            q = LIMITS.q_max - room - 0.5 * qdot * step  # room towards q_max as shape_bounds computes it
+            ours = shape_bounds(q, qdot, LIMITS, step, apply_empty_rule=False)
+            for a, b in zip(ours, _array_formula(q, qdot, LIMITS, step, LIMITS.a_min, LIMITS.a_max)):
+                assert a.tobytes() == b.tobytes()
+            checked += 1
+    assert checked == 360

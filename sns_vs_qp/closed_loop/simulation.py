@@ -64,20 +64,22 @@ class RobotAtSample:
         self._ids = {frame: robot.model.getFrameId(frame) for frame in FRAMES}
         self._zero = np.zeros(robot.n)
         self.q = self.qdot = None
+        self._position: dict[str, np.ndarray] = {}
+        self._J: dict[str, np.ndarray] = {}
+        self._drift: dict[str, np.ndarray] = {}
         self._velocity: dict[str, np.ndarray] = {}
 
     def update(self, q: np.ndarray, qdot: np.ndarray) -> None:
         """Evaluate the kinematics of :data:`FRAMES` at ``(q, qdot)`` (zero acceleration)."""
-        model, data = self._model, self._data
+        model, data, world = self._model, self._data, pin.LOCAL_WORLD_ALIGNED
         pin.forwardKinematics(model, data, q, qdot, self._zero)
         pin.computeJointJacobians(model, data)
-        pin.updateFramePlacements(model, data)
         self.q, self.qdot = q, qdot
-        self._position, self._J, self._drift, self._velocity = {}, {}, {}, {}
+        self._velocity.clear()
         for frame, fid in self._ids.items():
-            self._position[frame] = data.oMf[fid].translation.copy()
-            self._J[frame] = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-            self._drift[frame] = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+            self._position[frame] = pin.updateFramePlacement(model, data, fid).translation.copy()
+            self._J[frame] = pin.getFrameJacobian(model, data, fid, world)
+            self._drift[frame] = pin.getFrameClassicalAcceleration(model, data, fid, world).vector
 
     def _check(self, q, frame: str) -> None:
         if q is not self.q:
@@ -195,6 +197,11 @@ class SimulationResult:
     summary: dict
 
 
+def _stack(rows: list, width: int) -> np.ndarray:
+    """The logged rows of one quantity as a (k, width) array."""
+    return np.array(rows, dtype=float).reshape(len(rows), width)
+
+
 def _secondary_tasks(kinds, robot: RobotAtSample, q, qdot, settings: Settings) -> list[Task]:
     tasks = []
     for kind in kinds:
@@ -266,21 +273,21 @@ def run_scenario(
     levels = 1 + len(spec.secondary)
 
     steps = int(round(settings.max_time / T))
-    vectors = {key: np.full((steps, 3), np.nan) for key in ("direction", "ee", "ee_velocity", "elbow",
-                                                            "elbow_velocity")}
-    joints = {key: np.full((steps, n), np.nan) for key in ("q", "qdot", "command", "qdd")}
-    V_h_log, solve_time = np.full(steps, np.nan), np.full(steps, np.nan)
-    target_index = np.zeros(steps, dtype=int)
-    clipped, stopped = np.zeros(steps, dtype=bool), np.zeros(steps, dtype=bool)
-    status = np.empty(steps, dtype=object)
-    scales = np.full((steps, levels), np.nan)
+    # One list per logged quantity: each sample appends its own new arrays (or floats), the
+    # arrays are stacked after the loop.
+    log = {key: [] for key in ("direction", "ee", "ee_velocity", "elbow", "elbow_velocity", "q", "qdot", "command",
+                               "qdd", "V_h", "solve_time", "target", "status", "scales")}
+    stopped = np.zeros(steps, dtype=bool)
+    (log_direction, log_ee, log_ee_velocity, log_elbow, log_elbow_velocity, log_q, log_qdot, log_command, log_qdd,
+     log_V_h, log_solve_time, log_target, log_status, log_scales) = (rows.append for rows in log.values())
 
     q = (np.asarray(settings.q_preferred, dtype=float) if constant_speed else Q0).copy()
     qdot = np.zeros(n)
     r, finished, h = 0, False, 0
     solution = None
     # Per-run constants of the loop (the same numbers the formulas below would give each sample).
-    q_high, q_low = limits.q_max + JOINT_RANGE_ATOL, limits.q_min - JOINT_RANGE_ATOL
+    q_high, q_low = (limits.q_max + JOINT_RANGE_ATOL).tolist(), (limits.q_min - JOINT_RANGE_ATOL).tolist()
+    T2 = T**2
     start = time.perf_counter()
     for h in range(steps):
         at.update(q, qdot)
@@ -312,32 +319,32 @@ def run_scenario(
         if warm:
             options["warm_start"] = solution
         solution = solve(Problem(tasks, lower, upper, name), method, **options)
-        command = solution.qdd
+        command = solution.qdd.copy()  # the method's array may be its own
 
         # np.clip(command, hw_lower, hw_upper) as numpy computes it (max, then min), cheaper
         qdd = np.minimum(np.maximum(command, hw_lower), hw_upper)
-        # changed by more than the slack (checked only where it changed at all, cheaper)
-        clipped[h] = np.count_nonzero(qdd != command) > 0 and np.count_nonzero(
-            np.abs(qdd - command) > box_slack(command)) > 0
         if torque_box is not None:
             M, nle = robot.mass_matrix(q), robot.nonlinear_effects(q, qdot)
             tau = M @ qdd + nle
             if np.any(np.abs(tau) > robot.torque_limits):
                 qdd = np.linalg.solve(M, np.clip(tau, -robot.torque_limits, robot.torque_limits) - nle)
 
-        vectors["direction"][h], vectors["ee"][h], vectors["ee_velocity"][h] = e, x, v
-        vectors["elbow"][h], vectors["elbow_velocity"][h] = at.position(q, "elbow"), at.velocity("elbow")
-        joints["q"][h], joints["qdot"][h], joints["command"][h], joints["qdd"][h] = q, qdot, command, qdd
-        V_h_log[h], solve_time[h], target_index[h], status[h] = V_h, solution.solve_time, r, solution.status
-        scales[h] = solution.scales
+        log_direction(e), log_ee(x), log_ee_velocity(v)
+        log_elbow(at.position(q, "elbow")), log_elbow_velocity(at.velocity("elbow"))
+        log_q(q), log_qdot(qdot), log_command(command), log_qdd(qdd)
+        log_V_h(V_h), log_solve_time(solution.solve_time), log_target(r), log_status(solution.status)
+        log_scales(solution.scales.tolist())
 
-        q = q + qdot * T + 0.5 * qdd * T**2  # the command held for T (eqs. 5-7)
-        qdot = qdot + qdd * T
+        # The command held for T (eqs. 5-7), joint by joint in floats (the arithmetic of
+        # ``q + qdot T + 0.5 qdd T^2`` and ``qdot + qdd T`` on arrays, cheaper for n = 7).
+        q_next = [qi + vi * T + 0.5 * ai * T2 for qi, vi, ai in zip(q.tolist(), qdot.tolist(), qdd.tolist())]
+        qdot_next = [vi + ai * T for vi, ai in zip(qdot.tolist(), qdd.tolist())]
+        q, qdot = np.array(q_next), np.array(qdot_next)
         if h == 0:  # the first sample, where a method may compile or start a worker, is not timed
             start = time.perf_counter()
-        beyond = (q > q_high) | (q < q_low)
-        if np.count_nonzero(beyond):  # the joint stops at its range limit
+        if any(qi > hi or qi < lo for qi, hi, lo in zip(q_next, q_high, q_low)):  # a joint at its range limit stops
             stopped[h] = True
+            beyond = (q > q_high) | (q < q_low)
             q = np.clip(q, limits.q_min, limits.q_max)
             qdot = np.where(beyond, 0.0, qdot)
     else:
@@ -345,19 +352,25 @@ def run_scenario(
     wall = time.perf_counter() - start
 
     k = h
-    columns = {"t": np.arange(k) * T, "target": target_index[:k],
-               "e_d": direction_error(vectors["direction"][:k], vectors["ee_velocity"][:k]),
-               "ee_speed": np.linalg.norm(vectors["ee_velocity"][:k], axis=1), "V_h": V_h_log[:k],
-               "elbow_speed": np.linalg.norm(vectors["elbow_velocity"][:k], axis=1)}
-    columns.update({f"scale_{j + 1}": scales[:k, j] for j in range(levels)})
+    rows = {key: _stack(log[key], 3) for key in ("direction", "ee", "ee_velocity", "elbow", "elbow_velocity")}
+    rows.update({key: _stack(log[key], n) for key in ("q", "qdot", "command", "qdd")})
+    command, qdd = rows["command"], rows["qdd"]
+    # the hardware changed the command by more than the slack
+    clipped = np.any(qdd != command, axis=1) & np.any(np.abs(qdd - command) > box_slack(command), axis=1)
+    scales = _stack(log["scales"], levels)
+    columns = {"t": np.arange(k) * T, "target": np.array(log["target"], dtype=int),
+               "e_d": direction_error(rows["direction"], rows["ee_velocity"]),
+               "ee_speed": np.linalg.norm(rows["ee_velocity"], axis=1), "V_h": np.array(log["V_h"], dtype=float),
+               "elbow_speed": np.linalg.norm(rows["elbow_velocity"], axis=1)}
+    columns.update({f"scale_{j + 1}": scales[:, j] for j in range(levels)})
     for frame in ("ee", "elbow"):
-        columns.update({f"{frame}_{c}": vectors[frame][:k, i] for i, c in enumerate("xyz")})
+        columns.update({f"{frame}_{c}": rows[frame][:, i] for i, c in enumerate("xyz")})
     for label in ("q", "qdot", "qdd"):
-        columns.update({f"{label}{i + 1}": joints[label][:k, i] for i in range(n)})
+        columns.update({f"{label}{i + 1}": rows[label][:, i] for i in range(n)})
     columns.update({
-        "status": status[:k], "solve_time": solve_time[:k],
-        "violation": limit_violation(limits, joints["q"][:k], joints["qdot"][:k], joints["command"][:k], T),
-        "clipped": clipped[:k], "stopped": stopped[:k],
+        "status": np.array(log["status"], dtype=object), "solve_time": np.array(log["solve_time"], dtype=float),
+        "violation": limit_violation(limits, rows["q"], rows["qdot"], command, T),
+        "clipped": clipped, "stopped": stopped[:k],
     })
     trajectory = pd.DataFrame(columns)
     options = {key: value for key, value in options.items() if key != "warm_start"}
