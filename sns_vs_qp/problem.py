@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import operator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,30 +33,30 @@ def _where(field: str, task: str | None) -> str:
     return field if task is None else f"task {task!r}.{field}" if task else f"task.{field}"
 
 
-def _array(value: Any, ndim: int, field: str, task: str | None = None) -> np.ndarray:
-    """``value`` as a read-only float array of ``ndim`` dimensions, a copy; ProblemError naming
-    the field (of the task named ``task``) when it is not one, or has an entry that is not
-    finite.
-
-    The entries are finite when their sum is (one ``sum`` of Python floats, cheap on small
-    arrays); only a sum that is not (an entry that is not finite, or an overflow of the sum
-    near 1e308) looks at each entry."""
-    if type(value) is np.ndarray and value.dtype is _FLOAT:
-        arr = value.copy()
-    else:
-        try:
-            arr = np.array(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ProblemError(f"{_where(field, task)}: not an array of numbers: {value!r} ({exc})") from None
+def _owned(value: Any, ndim: int, field: str, task: str | None = None) -> np.ndarray:
+    """``value`` as a new float array of ``ndim`` dimensions; ProblemError naming the field (of
+    the task named ``task``) when it is not one. Finiteness is checked by the caller: the
+    entries are finite when their sum is (one ``sum`` of Python floats, cheap on small
+    arrays), and only a sum that is not goes to :func:`_check_finite`."""
+    if type(value) is np.ndarray and value.dtype is _FLOAT and value.ndim == ndim:
+        return value.copy()
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ProblemError(f"{_where(field, task)}: not an array of numbers: {value!r} ({exc})") from None
     if arr.ndim != ndim:
         raise ProblemError(f"{_where(field, task)}: expected {ndim}-d array, got shape {arr.shape}")
-    if not math.isfinite(sum(arr.tolist() if ndim == 1 else arr.ravel().tolist())):
+    return arr
+
+
+def _check_finite(fields: dict[str, np.ndarray], task: str | None = None) -> None:
+    """ProblemError naming the first entry of the arrays ``fields`` that is not finite (none
+    when a sum of them overflowed near 1e308)."""
+    for name, arr in fields.items():
         bad = ~np.isfinite(arr)
         if bad.any():
             idx = tuple(int(i) for i in np.argwhere(bad)[0])
-            raise ProblemError(f"{_where(field, task)}{list(idx)}: value {arr[idx]} is not finite")
-    arr.setflags(write=False)
-    return arr
+            raise ProblemError(f"{_where(name, task)}{list(idx)}: value {arr[idx]} is not finite")
 
 
 #: ``I_n`` as a list of floats, by n.
@@ -91,21 +92,23 @@ class Task:
     name: str
 
     def __init__(self, J: Any, xdd: Any, drift: Any = None, name: str = "") -> None:
-        J = _array(J, 2, "J", name)
-        xdd = _array(xdd, 1, "xdd", name)
-        m = J.shape[0]
-        if drift is None:
-            drift = np.zeros(m)
-            drift.setflags(write=False)
-        else:
-            drift = _array(drift, 1, "drift", name)
-        if m == 0 or J.shape[1] == 0:
+        J = _owned(J, 2, "J", name)
+        xdd = _owned(xdd, 1, "xdd", name)
+        m, n = J.shape
+        drift = np.zeros(m) if drift is None else _owned(drift, 1, "drift", name)
+        J_values = J.ravel().tolist()
+        if not math.isfinite(sum(J_values) + sum(xdd.tolist()) + sum(drift.tolist())):
+            _check_finite({"J": J, "xdd": xdd, "drift": drift}, name)
+        if m == 0 or n == 0:
             raise ProblemError(f"{_where('J', name)}: empty matrix of shape {J.shape}")
-        if xdd.shape != (m,):
+        if xdd.shape[0] != m:
             raise ProblemError(f"{_where('xdd', name)}: shape {xdd.shape} does not match J's {m} rows")
-        if drift.shape != (m,):
+        if drift.shape[0] != m:
             raise ProblemError(f"{_where('drift', name)}: shape {drift.shape} does not match J's {m} rows")
-        configuration_space = m == J.shape[1] and J.ravel().tolist() == _identity(m)
+        J.setflags(write=False)
+        xdd.setflags(write=False)
+        drift.setflags(write=False)
+        configuration_space = m == n and J_values == _identity(n)
         # frozen: not through __setattr__
         vars(self).update(J=J, xdd=xdd, drift=drift, name=name, is_configuration_space=configuration_space)
 
@@ -139,16 +142,21 @@ class Problem:
         tasks = tuple(tasks)
         if not tasks:
             raise ProblemError(f"problem {name!r}: tasks: the stack is empty")
-        lower = _array(lower, 1, "lower")
-        upper = _array(upper, 1, "upper")
+        lower = _owned(lower, 1, "lower")
+        upper = _owned(upper, 1, "upper")
         n = lower.shape[0]
         if n == 0:
             raise ProblemError("lower: the box has no joints")
-        if upper.shape != (n,):
+        if upper.shape[0] != n:
             raise ProblemError(f"upper: shape {upper.shape} does not match lower's ({n},)")
-        if np.count_nonzero(lower > upper):
+        lower_values, upper_values = lower.tolist(), upper.tolist()
+        if not math.isfinite(sum(lower_values) + sum(upper_values)):
+            _check_finite({"lower": lower, "upper": upper})
+        if any(map(operator.gt, lower_values, upper_values)):
             i = int(np.flatnonzero(lower > upper)[0])
             raise ProblemError(f"lower[{i}] = {lower[i]} > upper[{i}] = {upper[i]}")
+        lower.setflags(write=False)
+        upper.setflags(write=False)
         sizes = []
         for k, task in enumerate(tasks):
             if not isinstance(task, Task):

@@ -269,6 +269,7 @@ def run_scenario(
     at = RobotAtSample(robot)
     limits, T, n = robot.limits, settings.T, robot.n
     targets = waypoints(spec.path, settings)
+    points = list(targets)  # the rows, as arrays
     constant_speed = spec.path != "hexagon"
     levels = 1 + len(spec.secondary)
 
@@ -292,14 +293,14 @@ def run_scenario(
     for h in range(steps):
         at.update(q, qdot)
         x = at.position(q, "ee")
-        e = targets[r] - x
+        e = points[r] - x
         d = _norm(e)
         while d < settings.epsilon:  # x_r reached within epsilon: head to the next point
             r += 1
-            if r == len(targets):
+            if r == len(points):
                 finished = True
                 break
-            e = targets[r] - x
+            e = points[r] - x
             d = _norm(e)
         if finished:
             break
@@ -337,8 +338,9 @@ def run_scenario(
 
         # The command held for T (eqs. 5-7), joint by joint in floats (the arithmetic of
         # ``q + qdot T + 0.5 qdd T^2`` and ``qdot + qdd T`` on arrays, cheaper for n = 7).
-        q_next = [qi + vi * T + 0.5 * ai * T2 for qi, vi, ai in zip(q.tolist(), qdot.tolist(), qdd.tolist())]
-        qdot_next = [vi + ai * T for vi, ai in zip(qdot.tolist(), qdd.tolist())]
+        velocities, accelerations = qdot.tolist(), qdd.tolist()
+        q_next = [qi + vi * T + 0.5 * ai * T2 for qi, vi, ai in zip(q.tolist(), velocities, accelerations)]
+        qdot_next = [vi + ai * T for vi, ai in zip(velocities, accelerations)]
         q, qdot = np.array(q_next), np.array(qdot_next)
         if h == 0:  # the first sample, where a method may compile or start a worker, is not timed
             start = time.perf_counter()

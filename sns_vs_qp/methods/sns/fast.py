@@ -17,6 +17,7 @@ after each level, so that the answer carries ``level_qdd``.
 
 from __future__ import annotations
 
+import operator
 import threading
 import time
 
@@ -56,16 +57,20 @@ def warm_up(problem: Problem | None = None) -> None:
 
 def _workspace(problem: Problem):
     """The work space of ``problem``'s shape in this thread, made on first use."""
-    spaces = getattr(_LOCAL, "spaces", None)
-    if spaces is None:
-        spaces = _LOCAL.spaces = {}
-    key = (problem.n, problem.sizes, tuple([task.is_configuration_space for task in problem.tasks]))
-    space = spaces.get(key)
-    if space is None:
-        from .kernel import Workspace
+    key = (problem.n, problem.sizes, tuple(map(_CONFIGURATION_SPACE, problem.tasks)))
+    try:
+        return _LOCAL.spaces[key]
+    except AttributeError:
+        _LOCAL.spaces = {}
+    except KeyError:
+        pass
+    from .kernel import Workspace
 
-        space = spaces[key] = Workspace(*key)
+    space = _LOCAL.spaces[key] = Workspace(*key)
     return space
+
+
+_CONFIGURATION_SPACE = operator.attrgetter("is_configuration_space")
 
 
 @register("sns-fast", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY)
