@@ -1,4 +1,4 @@
-"""Closed-loop runs of Sect. VII-VIII (issue 6): the loop's mechanics, and the issue's Done-when."""
+"""Closed-loop runs of Sect. VII-VIII: the loop's mechanics, and the paper's claims on them."""
 
 from dataclasses import replace
 
@@ -212,7 +212,7 @@ def test_table_one_section_has_every_controller_beside_the_paper():
                                   table.drop(columns=["solve median [us]", "real-time factor"]))
 
 
-# --------------------------------------------------------------------------- the Done-when of issue 6
+# --------------------------------------------------------------------------- the paper's claims
 NOT_REPRODUCED = (
     "Table I is not reproduced with the LWR model and the paper's limits (README, Closed-loop runs): "
     "with k_P = 10 and A_max = 300 deg/s^2 the arm cannot brake in time (every controller, the "
@@ -224,7 +224,7 @@ NOT_REPRODUCED = (
 
 @pytest.fixture(scope="module")
 def paper_runs():
-    """The paper's runs, once per module: sns for S2 and S4 (the issue's claims), its compiled
+    """The paper's runs, once per module: sns for S2 and S4 (the paper's claims), its compiled
     twin for S2-damp, tp-scaled (standard task scaling) for S1 and S3."""
     methods_used = {"S1": "tp-scaled", "S2": "sns", "S2-damp": "sns-fast" if "sns-fast" in methods() else "sns",
                     "S3": "tp-scaled", "S4": "sns"}

@@ -1,4 +1,4 @@
-"""sns-fast gives the answers of sns (issue 7): 10,000 seeded random problems, and the cases
+"""sns-fast gives the answers of sns: 10,000 seeded random problems, and the cases
 that take each of its fallbacks to the SVD."""
 
 import numpy as np
@@ -14,7 +14,7 @@ from sns_vs_qp.problem_sets.random import random_set
 from sns_vs_qp.tolerances import RANK_RTOL
 
 COUNT = 10_000
-TOL = 1e-9  # the agreement issue 7 asks for: scales, and the command relative to its size
+TOL = 1e-9  # the agreement held: scales, and the command relative to its size
 
 
 def _difference(ref, fast) -> str | None:
