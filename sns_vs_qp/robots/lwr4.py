@@ -10,7 +10,8 @@ written here as the equivalent URDF-style chain: every joint frame parallel to t
 0.7105, 0.902, 1.1005, 1.1785 m above the base, the flange at the origin of joint 7 (the
 split of the DH lengths between joints on one axis does not change the kinematics; this one
 is the split of the CAD model the inertias come from). Inertias are CAD-derived values,
-each in the frame of the joint that moves the link. The limits are the paper's (Sect. VII) and the LWR 4+ data sheet's torques.
+each in the frame of the joint that moves the link. The limits are the paper's (Sect. VII)
+and the LWR 4+ data sheet's torques.
 """
 
 from __future__ import annotations
