@@ -277,10 +277,11 @@ def run_scenario(
     # One list per logged quantity: each sample appends its own new arrays (or floats), the
     # arrays are stacked after the loop.
     log = {key: [] for key in ("direction", "ee", "ee_velocity", "elbow", "elbow_velocity", "q", "qdot", "command",
-                               "qdd", "V_h", "solve_time", "target", "status", "scales")}
+                               "clipped_command", "qdd", "V_h", "solve_time", "target", "status", "scales")}
     stopped = np.zeros(steps, dtype=bool)
-    (log_direction, log_ee, log_ee_velocity, log_elbow, log_elbow_velocity, log_q, log_qdot, log_command, log_qdd,
-     log_V_h, log_solve_time, log_target, log_status, log_scales) = (rows.append for rows in log.values())
+    (log_direction, log_ee, log_ee_velocity, log_elbow, log_elbow_velocity, log_q, log_qdot, log_command,
+     log_clipped_command, log_qdd, log_V_h, log_solve_time, log_target, log_status, log_scales) = (
+        rows.append for rows in log.values())
 
     q = (np.asarray(settings.q_preferred, dtype=float) if constant_speed else Q0).copy()
     qdot = np.zeros(n)
@@ -323,7 +324,7 @@ def run_scenario(
         command = solution.qdd.copy()  # the method's array may be its own
 
         # np.clip(command, hw_lower, hw_upper) as numpy computes it (max, then min), cheaper
-        qdd = np.minimum(np.maximum(command, hw_lower), hw_upper)
+        qdd = clipped_command = np.minimum(np.maximum(command, hw_lower), hw_upper)
         if torque_box is not None:
             M, nle = robot.mass_matrix(q), robot.nonlinear_effects(q, qdot)
             tau = M @ qdd + nle
@@ -332,7 +333,7 @@ def run_scenario(
 
         log_direction(e), log_ee(x), log_ee_velocity(v)
         log_elbow(at.position(q, "elbow")), log_elbow_velocity(at.velocity("elbow"))
-        log_q(q), log_qdot(qdot), log_command(command), log_qdd(qdd)
+        log_q(q), log_qdot(qdot), log_command(command), log_clipped_command(clipped_command), log_qdd(qdd)
         log_V_h(V_h), log_solve_time(solution.solve_time), log_target(r), log_status(solution.status)
         log_scales(solution.scales.tolist())
 
@@ -355,10 +356,10 @@ def run_scenario(
 
     k = h
     rows = {key: _stack(log[key], 3) for key in ("direction", "ee", "ee_velocity", "elbow", "elbow_velocity")}
-    rows.update({key: _stack(log[key], n) for key in ("q", "qdot", "command", "qdd")})
-    command, qdd = rows["command"], rows["qdd"]
-    # the hardware changed the command by more than the slack
-    clipped = np.any(qdd != command, axis=1) & np.any(np.abs(qdd - command) > box_slack(command), axis=1)
+    rows.update({key: _stack(log[key], n) for key in ("q", "qdot", "command", "clipped_command", "qdd")})
+    command, box = rows["command"], rows["clipped_command"]
+    # the hardware's clip to the box changed the command by more than the slack
+    clipped = np.any(box != command, axis=1) & np.any(np.abs(box - command) > box_slack(command), axis=1)
     scales = _stack(log["scales"], levels)
     columns = {"t": np.arange(k) * T, "target": np.array(log["target"], dtype=int),
                "e_d": direction_error(rows["direction"], rows["ee_velocity"]),
