@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sns_vs_qp.methods import method_options, methods, solve
+from sns_vs_qp.methods import method_options, method_names, solve
 from sns_vs_qp.methods.qp.backends import BACKENDS, installed_backends
 from sns_vs_qp.methods.qp.cascade import REFERENCE_BACKEND, comparable_levels, reference_solution
 from sns_vs_qp.metrics import agrees, lexicographic_gap, task_errors
@@ -60,7 +60,7 @@ def accuracy_table() -> str:
 def method_runs() -> list[tuple[str, str, dict]]:
     """``(method, backend label, options)`` for every registered method and backend."""
     runs = []
-    for name in methods():
+    for name in method_names():
         if "backend" in method_options(name):
             runs += [(name, b, {"backend": b}) for b in installed_backends()]
         else:

@@ -2,7 +2,7 @@
 
 from .bounds import JointLimits, shape_bounds
 from .errors import MethodError, ProblemError
-from .methods import methods, solve
+from .methods import method_info, method_names, register, solve, warm_up
 from .problem import Problem, Task, load_problem, save_problem
 from .solution import Solution
 
@@ -16,8 +16,11 @@ __all__ = [
     "Solution",
     "Task",
     "load_problem",
-    "methods",
+    "method_info",
+    "method_names",
+    "register",
     "save_problem",
     "shape_bounds",
     "solve",
+    "warm_up",
 ]

@@ -16,7 +16,7 @@ from .benchmark.main_job import DEFAULT_JOBS, DEFAULT_SETS, RunSettings, main_ru
 from .closed_loop.scenarios import SCENARIOS, SETTINGS, TABLE_I_COLUMNS
 from .closed_loop.simulation import TORQUE_BOXES, run_scenario
 from .errors import MethodError, ProblemError
-from .methods import methods, solve
+from .methods import method_names, solve
 from .metrics import bound_violation, task_errors
 from .problem import load_problem
 from .problem_sets import SET_NAMES, load_set, make_set, save_set
@@ -35,7 +35,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         if not 0 <= args.index < len(problem_set):
             raise ProblemError(f"{args.file}: --index {args.index} is outside the set's {len(problem_set)} problems")
         problem = problem_set[args.index]
-    names = args.method or methods()
+    names = args.method or method_names()
     header = f"{problem.name or args.file}: n = {problem.n}, levels {list(problem.sizes)}"
     print(header)
     rows = []
@@ -100,7 +100,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_methods(args: argparse.Namespace) -> int:
-    for name in methods():
+    for name in method_names():
         print(name)
     return 0
 
@@ -195,7 +195,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="small sets and 3 timed calls (under 20 s)")
     p.add_argument("--out", help="output folder (default reports/<run-id>)")
     p.add_argument("--sets", action="append", choices=SET_NAMES, help="set to run (repeatable); default: all")
-    p.add_argument("--methods", action="append", choices=methods(), help="method to run (repeatable); default: all")
+    p.add_argument("--methods", action="append", choices=method_names(),
+                   help="method to run (repeatable); default: all")
     p.add_argument("--count", type=int, help="problems per generated set (default 1000, --quick 60)")
     p.add_argument("--repeats", type=int, help="timed calls per problem and method (default 5, --quick 3)")
     p.add_argument("--jobs", type=int, default=DEFAULT_JOBS,
@@ -232,7 +233,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_problems_show)
     p = sub.add_parser("simulate", help="run a closed-loop scenario of Sect. VII-VIII and print its summary")
     p.add_argument("scenario", choices=list(SCENARIOS), help="S1, S2, S2-damp, S3, S4 (Sect. VII), E1, E2 (Sect. VIII)")
-    p.add_argument("--method", choices=methods(), help="controller (default: the paper's for the scenario)")
+    p.add_argument("--method", choices=method_names(), help="controller (default: the paper's for the scenario)")
     p.add_argument("--option", action="append", type=_param, metavar="KEY=VALUE",
                    help="method option, e.g. backend=daqp (repeatable)")
     p.add_argument("--torque-box", choices=TORQUE_BOXES, help="torque-limited robot, this box for the method")

@@ -98,8 +98,10 @@ PROXQP_MAX_ITER_IN = 100
 CALL_TIME_LIMIT = 30.0
 
 #: Longest wait [s] for a worker process of the benchmark's isolation to start and warm
-#: up (a fresh interpreter that imports numpy, the package, its plug-ins and the QP backends).
-WORKER_STARTUP_LIMIT = 120.0
+#: up: a fresh interpreter that imports numpy, the package, its plug-ins and the QP
+#: backends, and warms up the methods it will run (sns-fast compiles its kernel the first
+#: time on a machine: 42 s on an idle 2-core machine, over a minute under load).
+WORKER_STARTUP_LIMIT = 300.0
 
 #: The benchmark runner's timing repeats of a method on a problem stop once their solve
 #: times add up to this [s]: a 5 ms solve is five periods of a 1 kHz loop and is timed well

@@ -7,7 +7,7 @@ import pytest
 from helpers import make_problem
 
 from sns_vs_qp import load_problem, solve
-from sns_vs_qp.methods import methods
+from sns_vs_qp.methods import method_names
 from sns_vs_qp.methods.baselines import task_priority
 from sns_vs_qp.metrics import bound_violation
 
@@ -162,7 +162,7 @@ def test_an_ill_conditioned_pass_does_not_leave_the_box(method):
     reach 1e10 and b + s a cancels to a command 8.6e-7 outside the box, for a scale 2e-13 above
     the second pass's. That gain is a tie: the second pass's command is kept (sns-optimal runs
     the same loop, and the rank is not lost there: no vertex step)."""
-    if method not in methods():
+    if method not in method_names():
         pytest.skip(f"{method} is not registered")
     problem = load_problem(DATA / "s2_ill_conditioned_pass.json")
     sol = solve(problem, method)

@@ -8,8 +8,8 @@ import pytest
 from sns_vs_qp import Problem, solve
 from sns_vs_qp.problem_sets import make_set
 
-METHODS = [("qp-cascade", {"backend": "quadprog"}), ("qp-lexls", {}),
-           ("sns", {}), ("sns-optimal", {}), ("tp-scaled", {}), ("tp-clip", {})]
+METHODS = [("qp-cascade", {"backend": "quadprog"}), ("qp-lexls", {}), ("sns", {}), ("sns-optimal", {}),
+           ("sns-fast", {}), ("tp-scaled", {}), ("tp-clip", {})]
 
 
 @pytest.fixture(scope="module")

@@ -79,7 +79,7 @@ def test_the_registry_loads_an_installed_plugin(plugin, monkeypatch):
     monkeypatch.syspath_prepend(str(plugin))
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
     monkeypatch.setattr(registry, "_PLUGINS_LOADED", False)
-    assert registry.methods()[-3:] == ["plugin-sns", "plugin-crash", "plugin-hang"]
+    assert registry.method_names()[-3:] == ["plugin-sns", "plugin-crash", "plugin-hang"]
     assert registry.method_info("plugin-hang").aim == "direction"
 
 

@@ -1,4 +1,4 @@
-"""Closed-loop runs of Sect. VII-VIII (issue 6): the loop's mechanics, and the issue's Done-when."""
+"""Closed-loop runs of Sect. VII-VIII: the loop's mechanics, and the paper's claims on them."""
 
 from dataclasses import replace
 
@@ -17,7 +17,7 @@ from sns_vs_qp.closed_loop.simulation import (
     run_scenario,
 )
 from sns_vs_qp.closed_loop.table_one import QP_CONTROLLER, TABLE_I_SCENARIOS
-from sns_vs_qp.methods import methods
+from sns_vs_qp.methods import method_names
 from sns_vs_qp.robots import LWR4
 from sns_vs_qp.tolerances import (
     ELBOW_PLANE_TOL,
@@ -136,7 +136,7 @@ def test_a_run_integrates_the_command_held_for_T_and_records_every_sample():
     assert {"e_d", "scale_1", "scale_2", "ee_x", "elbow_y", "elbow_speed", "status", "violation"} <= set(tr.columns)
 
 
-@pytest.mark.parametrize("method", methods())
+@pytest.mark.parametrize("method", method_names())
 def test_every_registered_method_drives_every_scenario(method):
     for name in SCENARIOS:
         result = run_scenario(name, method, settings=SHORT)
@@ -156,7 +156,7 @@ def test_bad_arguments_are_clear_errors():
 
 
 def test_torque_limited_robot_keeps_its_torques():
-    method = "sns-fast" if "sns-fast" in methods() else "sns"
+    method = "sns-fast" if "sns-fast" in method_names() else "sns"
     result = run_scenario("S4", method, settings=replace(SETTINGS, max_time=0.2), torque_box="torque-guaranteed")
     tr = result.trajectory
     for _, row in tr.iloc[::10].iterrows():
@@ -167,7 +167,7 @@ def test_torque_limited_robot_keeps_its_torques():
 @pytest.mark.parametrize("name", ["E1", "E2"])
 def test_experiments_follow_their_points_at_V(name):
     """Sect. VIII: after the approach, the primary task is executed at the speed V."""
-    result = run_scenario(name, "sns-fast" if "sns-fast" in methods() else "sns")
+    result = run_scenario(name, "sns-fast" if "sns-fast" in method_names() else "sns")
     tr = result.trajectory
     assert result.summary["finished"]
     assert tr["e_d"].median() < 1e-3
@@ -185,7 +185,7 @@ def test_cli_simulate_prints_the_summary_and_the_paper_row(capsys, tmp_path):
     assert "has no option 'backend'" in capsys.readouterr().err
 
 
-# --------------------------------------------------------------------------- the Done-when of issue 6
+# --------------------------------------------------------------------------- the paper's claims
 NOT_REPRODUCED = (
     "Table I is not reproduced with the LWR model and the paper's limits (README, Closed-loop runs): "
     "with k_P = 10 and A_max = 300 deg/s^2 the arm cannot brake in time (every controller, the "
@@ -197,9 +197,9 @@ NOT_REPRODUCED = (
 
 @pytest.fixture(scope="module")
 def paper_runs():
-    """The paper's runs, once per module: sns for S2 and S4 (the issue's claims), its compiled
+    """The paper's runs, once per module: sns for S2 and S4 (the paper's claims), its compiled
     twin for S2-damp, tp-scaled (standard task scaling) for S1 and S3."""
-    methods_used = {"S1": "tp-scaled", "S2": "sns", "S2-damp": "sns-fast" if "sns-fast" in methods() else "sns",
+    methods_used = {"S1": "tp-scaled", "S2": "sns", "S2-damp": "sns-fast" if "sns-fast" in method_names() else "sns",
                     "S3": "tp-scaled", "S4": "sns"}
     return {name: run_scenario(name, method).summary for name, method in methods_used.items()}
 
@@ -231,7 +231,7 @@ def test_t_tot_is_within_20_percent_of_the_paper(paper_runs, name):
     assert abs(paper_runs[name]["T_tot"] - paper) <= T_TOT_RTOL * paper  # NaN (not finished) fails
 
 
-@pytest.mark.skipif(QP_CONTROLLER[0] not in methods(), reason=f"{QP_CONTROLLER[0]} is not registered yet")
+@pytest.mark.skipif(QP_CONTROLLER[0] not in method_names(), reason=f"{QP_CONTROLLER[0]} is not registered yet")
 def test_qp_cascade_drives_the_table_scenarios():
     method, options = QP_CONTROLLER
     for name in TABLE_I_SCENARIOS:

@@ -15,7 +15,7 @@ from sns_vs_qp.closed_loop.table_one import (
     table_one_runs,
     write_table_one,
 )
-from sns_vs_qp.methods import methods
+from sns_vs_qp.methods import method_names
 from sns_vs_qp.report.closed_loop import closed_loop_sections
 
 #: A few samples: enough to exercise every run, cheap enough for a test.
@@ -31,7 +31,7 @@ def test_table_one_has_every_controller_beside_the_paper(tmp_path):
     expected = [(name, method) for name in TABLE_I_SCENARIOS for method, _ in controllers(name)]
     assert list(zip(table["scenario"], table["method"])) == expected
     assert table.loc[table["scenario"] == "S4", "T_tot_paper"].iloc[0] == 5.018
-    assert (QP_CONTROLLER[0] in set(table["method"])) == (QP_CONTROLLER[0] in methods())
+    assert (QP_CONTROLLER[0] in set(table["method"])) == (QP_CONTROLLER[0] in method_names())
     assert list(table["role"]) == ["paper", "qp"] * len(TABLE_I_SCENARIOS)
     on_processes = table_one(table_one_runs(SHORT, jobs=2))  # sns-fast's runs last, back in their places
     pd.testing.assert_frame_equal(on_processes.drop(columns=TIMINGS), table.drop(columns=TIMINGS))

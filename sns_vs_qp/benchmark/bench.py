@@ -22,7 +22,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from ..methods import methods, solve
+from ..methods import method_names, solve
 from ..methods.qp.backends import installed_backends
 from ..problem import Problem, Task
 from ..problem_sets import ProblemSet, make_set
@@ -103,7 +103,7 @@ def call_ratios(count: int = 200, rounds: int = 3, seed: int = 0) -> pd.DataFram
 
 def bench_specs() -> list[MethodSpec]:
     """sns-fast, sns, sns-optimal, daqp-hier, then qp-cascade on each installed backend."""
-    specs = [MethodSpec(m, m) for m in ("sns-fast", "sns", "sns-optimal", "daqp-hier") if m in methods()]
+    specs = [MethodSpec(m, m) for m in ("sns-fast", "sns", "sns-optimal", "daqp-hier") if m in method_names()]
     return specs + [MethodSpec(f"qp-cascade[{b}]", "qp-cascade", {"backend": b}) for b in installed_backends()]
 
 

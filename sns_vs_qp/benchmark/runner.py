@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..methods import method_options, methods, solve
+from ..methods import method_names, method_options, solve, warm_up
 from ..methods.qp.backends import installed_backends
 from ..methods.qp.cascade import REFERENCE_BACKEND, comparable_levels
 from ..metrics import (
@@ -126,7 +126,7 @@ REFERENCE = MethodSpec("reference", REFERENCE_METHOD, REFERENCE_OPTIONS)
 def default_specs(names: Iterable[str] | None = None) -> list[MethodSpec]:
     """Every registered method (or ``names``), QP cascades once per installed backend."""
     specs = []
-    for name in names or methods():
+    for name in names or method_names():
         if name in BACKEND_SWEEP and "backend" in method_options(name):
             specs += [MethodSpec(f"{name}[{b}]", name, {"backend": b}) for b in installed_backends()]
         else:
@@ -305,20 +305,26 @@ def chunk_rows(set_name: str, items: Items, specs: list[MethodSpec], repeats: in
             for row in message[2]]
 
 
-def prepare_worker() -> list[str]:
-    """The warm-up of a chunk worker: the registry with its plug-ins, and the QP backends."""
+def prepare_worker(methods: tuple[str, ...]) -> list[str]:
+    """The warm-up of a chunk worker, before any call's time limit runs: the registry with
+    its plug-ins, the QP backends, and each of ``methods`` warmed up (``sns-fast`` compiles or
+    loads its kernel, tens of seconds the first time on a machine)."""
     installed_backends()
-    return methods()
+    for method in methods:
+        warm_up(method)
+    return method_names()
 
 
 _PER_THREAD = threading.local()
 
 
-def _isolation() -> Isolation:
-    """The chunk worker of the calling thread (each thread of a Dask worker has its own)."""
-    if not hasattr(_PER_THREAD, "isolation"):
-        _PER_THREAD.isolation = Isolation(warm_up=(prepare_worker, ()))
-    return _PER_THREAD.isolation
+def _isolation(methods: tuple[str, ...]) -> Isolation:
+    """The chunk worker of the calling thread for ``methods`` (each thread of a Dask worker
+    has its own)."""
+    workers = _PER_THREAD.__dict__.setdefault("workers", {})
+    if methods not in workers:
+        workers[methods] = Isolation(warm_up=(prepare_worker, (methods,)))
+    return workers[methods]
 
 
 def isolated_chunk(set_name: str, items: Items, specs: list[MethodSpec], repeats: int,
@@ -332,8 +338,9 @@ def isolated_chunk(set_name: str, items: Items, specs: list[MethodSpec], repeats
         todo = [(i, p) for i, p in items if i not in rows]
         current = None
         try:
-            for message in _isolation().stream(chunk_messages, (set_name, todo, specs, repeats, lost),
-                                               call_time_limit):
+            methods = tuple(dict.fromkeys(spec.method for spec in (REFERENCE, *specs)))
+            for message in _isolation(methods).stream(chunk_messages, (set_name, todo, specs, repeats, lost),
+                                                      call_time_limit):
                 if message[0] == "call":
                     current = message[1:]
                 else:

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..methods import methods
+from ..methods import method_names, warm_up
 from .scenarios import SCENARIOS, SETTINGS, TABLE_I_COLUMNS, Settings
 from .simulation import SimulationResult, run_scenario
 
@@ -51,7 +51,7 @@ def paper_controller(name: str) -> tuple[str, dict]:
     """The paper's method for scenario ``name``; ``sns-fast`` (the same answers, compiled)
     stands for ``sns`` when it is registered."""
     method = SCENARIOS[name].method
-    if method == "sns" and "sns-fast" in methods():
+    if method == "sns" and "sns-fast" in method_names():
         method = "sns-fast"
     return method, {}
 
@@ -60,16 +60,11 @@ def controllers(name: str) -> list[tuple[str, dict]]:
     """The controllers Table I runs on scenario ``name``: the paper's, then
     :data:`QP_CONTROLLER` when ``qp-cascade`` is registered."""
     chosen = [paper_controller(name)]
-    if QP_CONTROLLER[0] in methods():
+    if QP_CONTROLLER[0] in method_names():
         chosen.append(QP_CONTROLLER)
     return chosen
 
 
-def _load_sns_fast() -> None:
-    """Compile ``sns-fast`` (or load it from numba's cache, about 1 s)."""
-    from ..methods.sns.fast import compile_kernel
-
-    compile_kernel()
 
 
 def table_one_runs(settings: Settings = SETTINGS, jobs: int = 2) -> list[SimulationResult]:
@@ -88,7 +83,7 @@ def table_one_runs(settings: Settings = SETTINGS, jobs: int = 2) -> list[Simulat
     order = sorted(range(len(runs)), key=lambda i: runs[i][1] == "sns-fast")
     tasks = [delayed(run_scenario)(runs[i][0], runs[i][1], settings=settings, **runs[i][2]) for i in order]
     if any(method == "sns-fast" for _, method, _ in runs):
-        tasks.insert(0, delayed(_load_sns_fast)())
+        tasks.insert(0, delayed(warm_up)("sns-fast"))
     done = Parallel(n_jobs=jobs)(tasks)[len(tasks) - len(runs):]
     results = [None] * len(runs)
     for i, result in zip(order, done):
@@ -140,4 +135,4 @@ def write_table_one(folder: str | Path, settings: Settings = SETTINGS, jobs: int
     trajectories(results).to_parquet(out / "trajectories.parquet", index=False)
     targets(results).to_parquet(out / "targets.parquet", index=False)
     return {"settings": asdict(settings), "qp_controller": {"method": QP_CONTROLLER[0], **QP_CONTROLLER[1]},
-            "qp_registered": QP_CONTROLLER[0] in methods()}
+            "qp_registered": QP_CONTROLLER[0] in method_names()}

@@ -9,7 +9,7 @@ Methods of other packages are found through the entry-point group
 :data:`ENTRY_POINT_GROUP` (``sns_vs_qp.methods``): each entry point names a module (or an
 object in one) whose import registers its methods with :func:`register`. They are loaded
 the first time the registry is consulted, in every process alike (the benchmark's worker
-processes included), so ``methods()``, ``solve``, ``run --methods``, ``bench`` and
+processes included), so ``method_names()``, ``solve``, ``run --methods``, ``bench`` and
 ``simulate --method`` see them. ``docs/methods.md`` shows a plug-in from start to end.
 """
 
@@ -51,6 +51,8 @@ class MethodInfo:
     keeps_box : the command lies in ``[lower, upper]``.
     accuracy : how closely the promises hold (the ``tol`` of ``docs/honesty.md``): 1e-9
         for the SNS family, the solver's accuracy for a QP method.
+    prepare : what :func:`warm_up` does before the method's first call (compile, import a
+        backend), or None when a first call costs what any call does.
     """
 
     name: str
@@ -58,6 +60,7 @@ class MethodInfo:
     aim: str
     keeps_box: bool
     accuracy: float
+    prepare: Callable[[], None] | None = None
 
     @functools.cached_property
     def options(self) -> dict:
@@ -69,8 +72,11 @@ _REGISTRY: dict[str, MethodInfo] = {}
 _PLUGINS_LOADED = False
 
 
-def register(name: str, *, aim: str, keeps_box: bool, accuracy: float) -> Callable[[MethodFunction], MethodFunction]:
-    """Decorator: register ``func`` as the method ``name``, with what it promises (:class:`MethodInfo`).
+def register(
+    name: str, *, aim: str, keeps_box: bool, accuracy: float, prepare: Callable[[], None] | None = None
+) -> Callable[[MethodFunction], MethodFunction]:
+    """Decorator: register ``func`` as the method ``name``, with what it promises and how it
+    warms up (:class:`MethodInfo`).
 
     Example::
 
@@ -86,11 +92,13 @@ def register(name: str, *, aim: str, keeps_box: bool, accuracy: float) -> Callab
         raise MethodError(f"register({name!r}): keeps_box must be True or False, got {keeps_box!r}")
     if isinstance(accuracy, bool) or not isinstance(accuracy, int | float) or not 0.0 < accuracy < 1.0:
         raise MethodError(f"register({name!r}): accuracy must be a number in (0, 1), got {accuracy!r}")
+    if prepare is not None and not callable(prepare):
+        raise MethodError(f"register({name!r}): prepare must be callable or None, got {prepare!r}")
 
     def decorate(func: MethodFunction) -> MethodFunction:
         if name in _REGISTRY:
             raise MethodError(f"method {name!r} is registered twice")
-        _REGISTRY[name] = MethodInfo(name, func, aim, keeps_box, float(accuracy))
+        _REGISTRY[name] = MethodInfo(name, func, aim, keeps_box, float(accuracy), prepare)
         return func
 
     return decorate
@@ -113,7 +121,7 @@ def load_plugins() -> None:
             ) from exc
 
 
-def methods() -> list[str]:
+def method_names() -> list[str]:
     """Names of the registered methods, built-in ones first, in registration order."""
     load_plugins()
     return list(_REGISTRY)
@@ -147,6 +155,19 @@ def solve(problem: Problem, method: str = "sns", **options) -> Solution:
                 f"method {method!r} has no option {key!r}; its options: {', '.join(allowed) or 'none'}"
             )
     return info.func(problem, **options)
+
+
+def warm_up(method: str, problem: Problem | None = None, **options) -> None:
+    """Pay what the first call of ``method`` costs before a control loop starts: its
+    ``prepare`` (``sns-fast`` compiles its kernel or loads it from numba's cache; a QP method
+    imports its backends), then, with a ``problem``, one solve of it (the work space of its
+    shape, the code brought into the caches). Later calls cost nothing more.
+    """
+    info = method_info(method)
+    if info.prepare is not None:
+        info.prepare()
+    if problem is not None:
+        solve(problem, method, **options)
 
 
 class Stopwatch:

@@ -235,7 +235,7 @@ def _exact_hierarchy(problem, order, backoff, freezing, time_limit, previous) ->
     return solve_hierarchy(problem, solve_level, freezing, f"qp-cascade[{order[0]},exact]", extras)
 
 
-@register("qp-cascade", aim="direction", keeps_box=True, accuracy=QP_ACCURACY)
+@register("qp-cascade", aim="direction", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends)
 def solve_qp_cascade(
     problem: Problem,
     backend: str = "proxqp",

@@ -41,7 +41,7 @@ from ...problem import Problem
 from ...solution import Solution
 from ...tolerances import QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import Stopwatch, register
-from .backends import BACKENDS, BackendResult, check_backend, check_time_limit
+from .backends import BACKENDS, BackendResult, check_backend, check_time_limit, installed_backends
 from .hierarchy import fitted_scale, nearest_to_zero, previous_solution, snapped_status
 
 #: DAQP's exit flags (https://darnstrom.github.io/daqp/parameters): 1 optimal, 2 soft
@@ -118,7 +118,7 @@ def run_daqp_hierarchy(H, A, bupper, blower, break_points, time_limit, primal_st
     )
 
 
-@register("daqp-hier", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY)
+@register("daqp-hier", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends)
 def solve_daqp_hier(
     problem: Problem,
     time_limit: float = QP_TIME_LIMIT,

@@ -25,6 +25,7 @@ from ...problem import Problem, Task
 from ...solution import Solution
 from ...tolerances import LEXLS_REGULARIZATION, QP_ACCURACY, QP_FREEZE_WIDTH, QP_TIME_LIMIT
 from ..registry import register
+from .backends import installed_backends
 from .hierarchy import Freezing, LevelForm, extended_bounds, solve_one_qp_per_level
 
 
@@ -42,7 +43,7 @@ LEXLS_FORM = LevelForm(
 )
 
 
-@register("qp-lexls", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY)
+@register("qp-lexls", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends)
 def solve_qp_lexls(
     problem: Problem,
     backend: str = "quadprog",
