@@ -103,9 +103,9 @@ CALL_TIME_LIMIT = 30.0
 #: time on a machine: 42 s on an idle 2-core machine, over a minute under load).
 WORKER_STARTUP_LIMIT = 300.0
 
-#: The benchmark runner's timing repeats of a method on a problem stop once their solve
-#: times add up to this [s]: a 5 ms solve is five periods of a 1 kHz loop and is timed well
-#: enough by one call (a 1 ms solve by five), and the slow tails of some backends would
+#: The benchmark runner's timing repeats of a method on a problem stop once its whole calls
+#: add up to this [s]: a 5 ms call is five periods of a 1 kHz loop and is timed well
+#: enough by one call (a 1 ms call by five), and the slow tails of some backends would
 #: otherwise cost the run minutes (benchmark/runner.py, timed_solve).
 REPEAT_BUDGET = 0.005
 

@@ -3,6 +3,9 @@ failing methods as statuses, a lost call recorded alone and the chunk going on, 
 repeats and the whole call's time, joblib and Dask executors and the chunk worker giving
 the numbers of the calling process."""
 
+import dataclasses
+import time
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -40,10 +43,10 @@ def test_columns_and_rows(baseline, tmp_path):
     paper = baseline[(baseline["set"] == "paper-4r") & (baseline["method"] == "sns")]
     np.testing.assert_allclose(paper["scale"], [1.0, 1.0])
     assert paper["agree"].all()
-    # two calls asked: the second is made unless the first one's solve took REPEAT_BUDGET
+    # two calls asked: the second is made unless the first whole call took REPEAT_BUDGET
     # (its median is then the first call's time)
     assert 2 in set(baseline["repeats"]) and set(baseline["repeats"]) <= {1, 2}
-    assert (baseline.loc[baseline["repeats"] == 1, "solve_time"] >= REPEAT_BUDGET).all()
+    assert (baseline.loc[baseline["repeats"] == 1, "call_time"] >= REPEAT_BUDGET).all()
 
 
 def test_the_whole_call_takes_at_least_the_methods_own_time(baseline):
@@ -150,10 +153,13 @@ def _info(name, func):
 
 
 def _fake(status, solve_time):
+    """sns's answer to the first random problem, given in ``solve_time`` with ``status``."""
+    answer = registry._REGISTRY["sns"].func(make_set("random", 1, 1)[0])
     def method(problem):
-        sol = registry._REGISTRY["sns"].func(problem)
-        sol.status, sol.solve_time = status, solve_time
-        return sol
+        start = time.perf_counter()
+        while time.perf_counter() - start < solve_time:
+            pass
+        return dataclasses.replace(answer, status=status, solve_time=solve_time)
     return method
 
 
@@ -163,7 +169,7 @@ def test_timing_repeats_stop_on_failure_and_past_the_budget(sets, monkeypatch, s
     monkeypatch.setitem(registry._REGISTRY, "fake", _info("fake", _fake(status, solve_time)))
     measured = benchmark.timed_solve(MethodSpec("fake", "fake"), sets[1][0], repeats=5)
     assert measured.repeats == calls and measured.solve_time == solve_time  # REPEAT_BUDGET = 5 ms: 2 ms x 3
-    assert measured.call_time > 0.0 and measured.solution.status == status
+    assert measured.call_time >= solve_time and measured.solution.status == status
 
 
 def test_the_cut_stacks_come_from_the_method_or_are_solved_again(sets):

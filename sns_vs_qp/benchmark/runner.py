@@ -95,7 +95,7 @@ COLUMNS = {
     "method has none)",
     "iterations": "method iterations (NaN when the method does not count them)",
     "repeats": "number of timed calls (fewer than asked when a call failed or timed out, or the calls' solve "
-    "times reached REPEAT_BUDGET; 0 for a call lost with its worker)",
+    "calls took REPEAT_BUDGET; 0 for a call lost with its worker)",
     "qdd": "the applied command (list of n floats)",
 }
 
@@ -174,13 +174,13 @@ class Measured:
 def timed_solve(spec: MethodSpec, problem: Problem, repeats: int) -> Measured:
     """Solve once for the result, ``repeats`` calls in all, each a whole ``solve()`` call
     in this process. A call that failed or timed out is not repeated, nor one once the
-    solve times so far reached :data:`~sns_vs_qp.tolerances.REPEAT_BUDGET` (a solve that
-    slow is timed well enough by fewer calls). ``cut`` is left empty here (:func:`measure`)."""
+    whole calls so far took :data:`~sns_vs_qp.tolerances.REPEAT_BUDGET` (a call that slow is
+    timed well enough by fewer calls). ``cut`` is left empty here (:func:`measure`)."""
     solution, call_time = _timed_run(spec, problem)
     times, call_times = [solution.solve_time], [call_time]
     builds = [solution.extras.get("build_time", np.nan)]
     if solution.status not in ("failed", "timeout"):
-        while len(times) < repeats and sum(times) < REPEAT_BUDGET:
+        while len(times) < repeats and sum(call_times) < REPEAT_BUDGET:
             again, call_time = _timed_run(spec, problem)
             times.append(again.solve_time)
             call_times.append(call_time)
