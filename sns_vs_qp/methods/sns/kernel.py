@@ -5,8 +5,8 @@ This module imports numba; :mod:`.fast` imports it the first time ``sns-fast`` i
 warmed up (``sns_vs_qp.warm_up("sns-fast")``, :func:`~sns_vs_qp.methods.sns.fast.load_kernel`),
 so that ``import sns_vs_qp`` does not. The algorithm and its choices are those of
 :mod:`.reference` (rank test relative to ``rank(J_k P_{k-1})``, most critical joint among
-the enabled exceeding ones, Algorithm 2 over all joints, the fallback of a level not executed, Algorithm 4 for ``J = I``, no
-decision left to round-off, a pass's command kept only when it gains more than
+the enabled exceeding ones, Algorithm 2 over all joints, the fallback of a level not
+executed, Algorithm 4 for ``J = I``, no decision left to round-off, a pass's command kept only when it gains more than
 ``SCALE_ATOL`` of scale and lies in the box), with the same tolerances
 (:mod:`sns_vs_qp.tolerances`, passed in at run time so that numba's cache never keeps an
 old value). What differs is how each quantity is computed:
