@@ -115,7 +115,7 @@ def test_a_lost_call_is_recorded_alone_and_the_chunk_goes_on(sets, baseline, tmp
     crash, hang = (5, "sns"), (6, "reference")
     worker = _Losing({crash: WorkerLost("the worker process died (SIGSEGV)", timed_out=False),
                       hang: WorkerLost("killed after 30 s", timed_out=True)})
-    monkeypatch.setattr(benchmark, "_isolation", lambda: worker)
+    monkeypatch.setattr(benchmark, "_isolation", lambda methods: worker)
     with pytest.warns(RuntimeWarning) as warned:
         frame = run_benchmark(sets[1:], SPECS, tmp_path, repeats=2, chunk_size=4, progress=False)
     assert [str(w.message).split(";")[0] for w in warned] == [

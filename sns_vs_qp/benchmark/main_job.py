@@ -10,17 +10,19 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
+from ..methods import method_info
 from ..problem_sets import make_set, save_set
+from ..tolerances import REPEAT_BUDGET
 from .environment import cpu_name, versions
 from .runner import REFERENCE, default_specs, run_benchmark, sequential, with_dask, with_joblib
 
 #: Sizes of the default run and of ``--quick``: problems per generated set.
-FULL_COUNT = 1000
+FULL_COUNT = 400
 QUICK_COUNT = 60
 #: Seed of the default sets.
 SEED = 0
 #: Sets of the default run.
-DEFAULT_SETS = ("paper-4r", "random", "lwr")
+DEFAULT_SETS = ("paper-4r", "random", "lwr", "hard")
 #: Local processes of the default run: one per core.
 DEFAULT_JOBS = os.cpu_count() or 1
 
@@ -55,6 +57,12 @@ class RunSettings:
         return self.repeats or (3 if self.quick else 5)
 
 
+def promises(method: str) -> dict:
+    """What ``method`` promises (its registry entry), as run.json records it for the report."""
+    info = method_info(method)
+    return {"method": method, "aim": info.aim, "keeps_box": info.keeps_box, "accuracy": info.accuracy}
+
+
 def default_folder() -> Path:
     """``reports/<run-id>``, the run id being the UTC date and time."""
     return Path("reports") / datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
@@ -66,17 +74,20 @@ def main_run(settings: RunSettings) -> Path:
     start = time.perf_counter()
     folder = settings.out or default_folder()
     (folder / "sets").mkdir(parents=True, exist_ok=True)
+    phases = {}
     sets = []
     for name in settings.sets:
         problem_set = make_set(name) if name == "paper-4r" else make_set(name, settings.problems_per_set, SEED)
         save_set(problem_set, folder / "sets" / f"{name}.jsonl")
         sets.append(problem_set)
     specs = default_specs(settings.methods)
+    phases["sets_s"] = round(time.perf_counter() - start, 1)
     closed_loop = None
     if settings.with_closed_loop:  # first: it also compiles sns-fast once for the benchmark's processes
         from ..closed_loop.table_one import write_table_one
 
         closed_loop = write_table_one(folder, jobs=max(2, settings.jobs))
+        phases["closed_loop_s"] = round(time.perf_counter() - start - sum(phases.values()), 1)
     if settings.dask:
         executor, parallel = with_dask(settings.dask), f"Dask cluster at {settings.dask}"
     elif settings.jobs > 1:
@@ -85,6 +96,7 @@ def main_run(settings: RunSettings) -> Path:
         executor, parallel = sequential, ""
     run_benchmark(sets, specs, folder, repeats=settings.timed_repeats, executor=executor,
                   resume=settings.resume, progress=settings.progress)
+    phases["benchmark_s"] = round(time.perf_counter() - start - sum(phases.values()), 1)
     meta = {
         "date": datetime.now(UTC).isoformat(timespec="seconds"),
         "cpu": cpu_name(),
@@ -94,6 +106,8 @@ def main_run(settings: RunSettings) -> Path:
         "parallel": parallel,
         "sets": {s.name: {"count": len(s), "generator": s.generator} for s in sets},
         "methods": [s.label for s in specs],
+        "promises": {s.label: promises(s.method) for s in specs},
+        "repeat_budget_s": REPEAT_BUDGET,
         "reference": {"method": REFERENCE.method, "options": REFERENCE.options},
         "settings_text": (
             f"sets {', '.join(f'{s.name} ({len(s)})' for s in sets)}; {len(specs)} methods; "
@@ -103,5 +117,6 @@ def main_run(settings: RunSettings) -> Path:
     if closed_loop is not None:
         meta["closed_loop"] = closed_loop
     meta["duration_s"] = round(time.perf_counter() - start, 1)
+    meta["phases"] = phases
     (folder / "run.json").write_text(json.dumps(meta, indent=1))
     return folder

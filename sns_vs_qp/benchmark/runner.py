@@ -42,9 +42,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..methods import method_names, method_options, solve, warm_up
+from ..honesty import check
+from ..methods import method_info, method_names, method_options, solve, warm_up
 from ..methods.qp.backends import installed_backends
 from ..methods.qp.cascade import REFERENCE_BACKEND, comparable_levels
+from ..methods.registry import MethodInfo
 from ..metrics import (
     agrees,
     bound_violation,
@@ -62,7 +64,7 @@ from .isolation import Isolation, WorkerLost
 
 #: The columns of the results, and what each holds.
 COLUMNS = {
-    "set": "problem set name (paper-4r, random, lwr)",
+    "set": "problem set name (paper-4r, random, lwr, hard)",
     "problem_id": "index of the problem in its set",
     "problem": "problem name",
     "n": "number of joints",
@@ -87,6 +89,11 @@ COLUMNS = {
     "direction_error": "angle [rad] between achieved and desired task acceleration",
     "priority_kept": "the levels below k did not worsen level k's task error (same method, stack cut after k)",
     "agree": "every compared level's scale and task error equal the reference's (AGREE_TOL)",
+    "honest": "the level achieves what the method reports (honesty.check with the method's declared promises: "
+    "docs/honesty.md)",
+    "honesty_clause": "the clause that failed ('' when honest): box, scale, direction, optimal or first level",
+    "honesty_value": "what the failed clause measured (NaN when honest)",
+    "honesty_bound": "what it had to stay within (NaN when honest)",
     "box_violation": "max(0, lower - qdd, qdd - upper), infinity norm, of the problem",
     "solve_time": "median over the timed calls of the method's own solve time, Solution.solve_time [s]",
     "call_time": "median over the timed calls of the wall time of the whole solve() call [s] (the method's "
@@ -94,8 +101,8 @@ COLUMNS = {
     "build_time": "median over the timed calls of the time to build the method's matrices [s] (NaN when the "
     "method has none)",
     "iterations": "method iterations (NaN when the method does not count them)",
-    "repeats": "number of timed calls (fewer than asked when a call failed or timed out, or the calls' solve "
-    "calls took REPEAT_BUDGET; 0 for a call lost with its worker)",
+    "repeats": "number of timed calls (fewer than asked when a call failed or timed out, or the whole calls "
+    "took REPEAT_BUDGET; 0 for a call lost with its worker)",
     "qdd": "the applied command (list of n floats)",
 }
 
@@ -219,9 +226,10 @@ def comparable_with_reference(solution: Solution, reference: Solution) -> bool:
 
 
 def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: Solution,
-                 measured: dict[str, Measured]) -> list[dict]:
+                 measured: dict[str, Measured], promises: dict[str, MethodInfo]) -> list[dict]:
     """The tidy rows of :data:`COLUMNS` of one problem: each method's call (by label)
-    held against the reference's answer."""
+    held against the reference's answer, and checked against what the method promises
+    (``promises``, by label: honesty.check)."""
     ref_errors = [task_error(t, reference.qdd) for t in problem.tasks]
     compared = np.arange(comparable_levels(problem))
     sizes = [np.linalg.norm(t.xdd) + np.linalg.norm(t.drift) for t in problem.tasks]
@@ -231,6 +239,9 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
         errors = [task_error(t, sol.qdd) for t in problem.tasks]
         # error of level k when the stack ends at k (the last level: the full stack itself)
         alone = [task_error(problem.tasks[k], call.cut[k]) for k in range(problem.levels - 1)] + errors[-1:]
+        info = promises[label]
+        verdicts = check(problem, sol, info.aim, info.keeps_box, info.accuracy, call.cut,
+                         ref_errors[0] if np.isfinite(ref_errors[0]) else None)
         if comparable_with_reference(sol, reference):
             lex_gap, lex_level = lexicographic_gap(sol.scales[compared], reference.scales[compared])
             lex_level = int(compared[lex_level]) if lex_level >= 0 else -1
@@ -271,6 +282,10 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
                     "scaled_residual": scaled_residual(task, sol.qdd, sol.scales[k]),
                     "direction_error": direction_error(task, sol.qdd),
                     "priority_kept": priority_kept(errors[k], alone[k], sizes[k]),
+                    "honest": verdicts[k].honest,
+                    "honesty_clause": verdicts[k].clause,
+                    "honesty_value": verdicts[k].value,
+                    "honesty_bound": verdicts[k].bound,
                 }
             )
     return rows
@@ -285,6 +300,7 @@ def chunk_messages(set_name: str, items: Items, specs: list[MethodSpec], repeats
     (the reference's first), ``("rows", problem_id, rows)`` after each problem. A call in
     ``lost`` (``(problem_id, label) -> (status, error)``) is not run: it is recorded as
     :func:`lost_call` says (the reference's answer then has NaN command and scales 0)."""
+    promises = {spec.label: method_info(spec.method) for spec in specs}
     for problem_id, problem in items:
         calls = {}
         for spec in (REFERENCE, *specs):
@@ -296,7 +312,7 @@ def chunk_messages(set_name: str, items: Items, specs: list[MethodSpec], repeats
             else:
                 calls[spec.label] = measure(spec, problem, repeats)
         reference = calls.pop(REFERENCE.label).solution
-        yield ("rows", problem_id, problem_rows(set_name, problem_id, problem, reference, calls))
+        yield ("rows", problem_id, problem_rows(set_name, problem_id, problem, reference, calls, promises))
 
 
 def chunk_rows(set_name: str, items: Items, specs: list[MethodSpec], repeats: int) -> list[dict]:

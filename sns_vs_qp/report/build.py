@@ -16,7 +16,7 @@ import pandas as pd
 from markupsafe import Markup
 
 from ..problem_sets.paper_4r import PAPER_4R_ANSWERS
-from ..tolerances import AGREE_TOL, REPEAT_BUDGET
+from ..tolerances import AGREE_TOL
 from . import summary
 from .closed_loop import closed_loop_sections
 from .figures import figures
@@ -66,17 +66,48 @@ def _rate_formats(frame: pd.DataFrame) -> dict:
     return fmt
 
 
+def opening_command(set_name: str, problem_id, method: str, reference: str) -> str:
+    """The command that opens a problem of the run folder with ``method`` and the reference
+    (run in the folder; every word quoted for the shell)."""
+    words = ["python", "-m", "sns_vs_qp", "solve", f"sets/{set_name}.jsonl", "--index", str(problem_id),
+             "--method", str(method).split("[")[0], "--method", reference]
+    return " ".join(shlex.quote(w) for w in words)
+
+
+def honesty_sections(results: pd.DataFrame, reference: str) -> list[Section]:
+    """Honest answers: the count per method and set of problems with a level that is not
+    honest, by the clause that failed, then the worst levels with the command that opens each."""
+    counts = summary.honesty_counts(results)
+    text = ("<p>A level is honest when it achieves what its method reports, as the method declares "
+            "(docs/honesty.md): the command in the box within the method's accuracy; each level reported "
+            "executed at scale s &gt; 0 achieving s xdd (direction-keeping methods); a status optimal only when "
+            "every task error is within the accuracy, and the first level no worse than the reference "
+            "(least-squares methods). Columns: problems, the honest ones, and those with a failed clause.</p>")
+    body = text + html_table(counts)
+    cases = summary.dishonest_cases(results)
+    if len(cases):
+        commands = [opening_command(r["set"], r["problem_id"], r["method"], reference) for _, r in cases.iterrows()]
+        body += "<p>The levels furthest beyond their bound; each command, run in the run folder, opens one.</p>"
+        body += html_table(cases.assign(command=commands), float_format="{:.3g}".format)
+    return [Section("Honest answers", body)]
+
+
+def errors_section(results: pd.DataFrame, promises: dict) -> list[Section]:
+    """Task and direction errors per method and level, each family beside what it aims at."""
+    table = summary.errors_by_level(results)
+    table.insert(1, "aim", [promises.get(m, {}).get("aim", UNKNOWN) for m in table["method"]])
+    text = ("<p>The least-squares hierarchies aim at the smallest task error, the scaling methods at the "
+            "largest scale with the direction kept (direction error 0): each is rated by what it aims at, "
+            "here and in the figure of task error against direction error.</p>")
+    return [Section("Task and direction errors", text + html_table(table, float_format="{:.3g}".format))]
+
+
 def worst_cases(results: pd.DataFrame, reference: str) -> str:
     """The disagreements, each with the command that opens it from the run folder (quoted for the shell)."""
     worst = summary.disagreements(results)
     if worst.empty:
         return ""
-    commands = []
-    for _, row in worst.iterrows():
-        method = str(row["method"]).split("[")[0]
-        words = ["python", "-m", "sns_vs_qp", "solve", f"sets/{row['set']}.jsonl", "--index", str(row["problem_id"]),
-                 "--method", method, "--method", reference]
-        commands.append(" ".join(shlex.quote(w) for w in words))
+    commands = [opening_command(r["set"], r["problem_id"], r["method"], reference) for _, r in worst.iterrows()]
     return html_table(worst.assign(command=commands), formatters=_rate_formats(worst))
 
 
@@ -111,8 +142,9 @@ def build_report(folder: str | Path, out: str | Path | None = None) -> Path:
     reference = meta.get("reference", {}).get("method", "qp-cascade")
     table = summary.method_summary(results)
     ratios = summary.speed_ratios(table)
-    sections = [Section("Speed relative to sns-fast", html_table(ratios, float_format="{:.3g}".format))]
-    sections = (sections if len(ratios) else []) + optimal_shortfalls(results)
+    sections_speed = [Section("Speed relative to sns-fast", html_table(ratios, float_format="{:.3g}".format))]
+    sections = honesty_sections(results, reference) + errors_section(results, meta.get("promises", {}))
+    sections += (sections_speed if len(ratios) else []) + optimal_shortfalls(results)
     sections += closed_loop_sections(folder, meta.get("closed_loop", {}))
     gaps = summary.scale_gap_summary(results)
     per_set = [
@@ -135,7 +167,7 @@ def build_report(folder: str | Path, out: str | Path | None = None) -> Path:
         reference=f"{reference} {meta.get('reference', {}).get('options', '')}".strip(),
         agree_tol=AGREE_TOL,
         shift_us=TIME_SHIFT * 1e6,
-        repeat_budget_ms=f"{REPEAT_BUDGET * 1e3:g}",
+        repeat_budget_ms=f"{meta.get('repeat_budget_s', float('nan')) * 1e3:g}",
         summary_table=Markup(html_table(table, formatters=_rate_formats(table))),
         per_set=[(n, Markup(t)) for n, t in per_set],
         gap_table=Markup(html_table(gaps, formatters=_rate_formats(gaps))),

@@ -1,5 +1,6 @@
 """The report's figures of the benchmark results: solve times, scale gaps of the SNS
-variants, their scales against the reference's, priority preservation."""
+variants, their scales against the reference's, task error against direction error,
+priority preservation."""
 
 from __future__ import annotations
 
@@ -56,6 +57,9 @@ def figures(results: pd.DataFrame) -> list[dict]:
         axes[0][0].legend(fontsize=7)
         out.append({"title": "SNS scale against the reference scale, per level", "src": svg_data_uri(fig)})
 
+    out.append({"title": "Task error against direction error, per method (every level; colours: sets)",
+                "src": svg_data_uri(_errors_figure(results, methods))})
+
     rates = results.groupby(["method", "level"], sort=False)["priority_kept"].mean().unstack("level")
     fig, ax = plt.subplots(figsize=(7, 0.35 * len(methods) + 1.2))
     rates.loc[methods].plot.barh(ax=ax, width=0.8)
@@ -64,3 +68,35 @@ def figures(results: pd.DataFrame) -> list[dict]:
     ax.legend([f"level {k + 1}" for k in rates.columns], fontsize=7, loc="lower left")
     out.append({"title": "Priority preservation per method", "src": svg_data_uri(fig)})
     return out
+
+
+#: The smallest task error drawn (an error of 0 is drawn there, on the log axis).
+ERROR_FLOOR = 1e-16
+
+
+def _errors_figure(results: pd.DataFrame, methods: list[str]):
+    """One panel per method: each answered level as a point (task error, direction error),
+    the two axes the least-squares and the scaling families aim at."""
+    import matplotlib.pyplot as plt
+
+    columns = 4
+    rows_of_panels = -(-len(methods) // columns)
+    fig, axes = plt.subplots(rows_of_panels, columns, figsize=(3.0 * columns, 2.6 * rows_of_panels), squeeze=False,
+                             sharex=True, sharey=True)
+    answered = results[~results["status"].isin(summary.FAILED)]
+    sets = list(dict.fromkeys(results["set"]))
+    for ax, method in zip(axes.flat, methods):
+        for name in sets:
+            rows = answered[(answered["method"] == method) & (answered["set"] == name)]
+            ax.scatter(np.maximum(rows["task_error"], ERROR_FLOOR), rows["direction_error"], s=4, alpha=0.4,
+                       label=name, rasterized=True)
+        ax.set_xscale("log")
+        ax.set_title(method, fontsize=8)
+    for ax in axes.flat[len(methods):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("task error")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("direction error [rad]")
+    axes[0][0].legend(fontsize=6, markerscale=2)
+    return fig

@@ -12,33 +12,41 @@ FAILED = ("failed", "timeout")
 
 
 def per_problem(results: pd.DataFrame) -> pd.DataFrame:
-    """One row per (set, problem, method): the problem-level columns, and
-    ``priority_kept`` true when every level kept it."""
+    """One row per (set, problem, method): the problem-level columns, ``priority_kept`` and
+    ``honest`` true when every level kept it, ``honesty_clause`` the first level's failed
+    clause ('' when honest)."""
     keys = ["set", "problem_id", "method"]
-    first = results.groupby(keys, sort=False).first().reset_index()
-    first["priority_kept"] = results.groupby(keys, sort=False)["priority_kept"].all().to_numpy()
+    grouped = results.groupby(keys, sort=False)
+    first = grouped.first().reset_index()
+    first["priority_kept"] = grouped["priority_kept"].all().to_numpy()
+    first["honest"] = grouped["honest"].all().to_numpy()
+    first["honesty_clause"] = grouped["honesty_clause"].agg(lambda c: next((x for x in c if x), "")).to_numpy()
     return first
 
 
 def method_summary(results: pd.DataFrame) -> pd.DataFrame:
     """Per method: success, agreement with the reference, scale gaps, priority, box, times.
 
-    Columns: ``problems``, ``success_rate`` (status not failed/timeout), ``agree_rate``,
-    ``suboptimal_rate`` (lexicographic scale gap below -AGREE_TOL), ``above_reference_rate``
-    (gap above +AGREE_TOL: the reference would be wrong), ``priority_kept_rate``,
-    ``max_box_violation``, ``median_us``, ``p90_us``, ``p99_us``, ``shgeom_ratio`` (shifted
-    geometric mean of the solve time over that of the fastest method).
+    Columns: ``problems``, ``success_rate`` (status not failed/timeout), ``honest_rate``
+    (every level honest: docs/honesty.md), ``agree_rate``, ``suboptimal_rate`` (lexicographic
+    scale gap below -AGREE_TOL), ``above_reference_rate`` (gap above +AGREE_TOL: the reference
+    would be wrong), ``priority_kept_rate``, ``max_box_violation``, ``median_us``, ``p90_us``,
+    ``p99_us`` (the method's own solve time), ``call_median_us``, ``call_p99_us`` (the whole
+    call), ``shgeom_ratio`` (shifted geometric mean of the solve time over that of the fastest
+    method).
     """
     problems = per_problem(results)
     rows = []
     for method, group in problems.groupby("method", sort=False):
         ok = ~group["status"].isin(FAILED)
         times = group.loc[ok, "solve_time"].to_numpy(dtype=float)
+        calls = group.loc[ok, "call_time"].to_numpy(dtype=float)
         rows.append(
             {
                 "method": method,
                 "problems": len(group),
                 "success_rate": ok.mean(),
+                "honest_rate": group["honest"].mean(),
                 "agree_rate": group["agree"].mean(),
                 "suboptimal_rate": (group["lex_gap"] < -AGREE_TOL).mean(),
                 "above_reference_rate": (group["lex_gap"] > AGREE_TOL).mean(),
@@ -47,6 +55,8 @@ def method_summary(results: pd.DataFrame) -> pd.DataFrame:
                 "median_us": np.median(times) * 1e6 if times.size else np.nan,
                 "p90_us": np.percentile(times, 90) * 1e6 if times.size else np.nan,
                 "p99_us": np.percentile(times, 99) * 1e6 if times.size else np.nan,
+                "call_median_us": np.median(calls) * 1e6 if calls.size else np.nan,
+                "call_p99_us": np.percentile(calls, 99) * 1e6 if calls.size else np.nan,
                 "shgeom": shifted_geometric_mean(times),
             }
         )
@@ -112,3 +122,42 @@ def speed_ratios(table: pd.DataFrame, baseline: str = "sns-fast") -> pd.DataFram
             f"p99 / {baseline}": table["p99_us"] / base["p99_us"],
         }
     )
+
+
+def honesty_counts(results: pd.DataFrame) -> pd.DataFrame:
+    """Per method and set: the problems, and how many have a level that is not honest, by
+    the clause that failed (docs/honesty.md); every failure counted, none hidden."""
+    problems = per_problem(results)
+    table = pd.crosstab([problems["method"], problems["set"]], problems["honesty_clause"])
+    table = table.rename(columns={"": "honest"})
+    table.insert(0, "problems", table.sum(axis=1))
+    order = list(dict.fromkeys(problems["method"]))
+    return table.reindex(order, level=0).reset_index()
+
+
+def dishonest_cases(results: pd.DataFrame, limit: int = 20) -> pd.DataFrame:
+    """The levels that are not honest, the largest excess over their bound first: the set,
+    problem, method, level, the clause that failed, what it measured and its bound."""
+    bad = results[~results["honest"]]
+    bad = bad.assign(excess=bad["honesty_value"] / bad["honesty_bound"])
+    bad = bad.sort_values("excess", ascending=False, kind="stable").head(limit)
+    return bad[["set", "problem_id", "problem", "method", "status", "level", "honesty_clause", "honesty_value",
+                "honesty_bound"]]
+
+
+def errors_by_level(results: pd.DataFrame) -> pd.DataFrame:
+    """Per method and level, the two axes the families aim at: the task error
+    ``|J_k qdd + drift_k - xdd_k|`` (what the least-squares hierarchies make smallest) and the
+    direction error (the angle between achieved and desired task acceleration, what the
+    scaling methods keep at 0), medians and p90 over the problems the method answered."""
+    rows = results[~results["status"].isin(FAILED)]
+    grouped = rows.groupby(["method", "level"], sort=False)
+    table = pd.DataFrame({
+        "problems": grouped.size(),
+        "median_task_error": grouped["task_error"].median(),
+        "p90_task_error": grouped["task_error"].quantile(0.9),
+        "median_direction_error": grouped["direction_error"].median(),
+        "p90_direction_error": grouped["direction_error"].quantile(0.9),
+    }).reset_index()
+    table["level"] += 1
+    return table
