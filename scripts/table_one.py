@@ -1,12 +1,12 @@
-"""The README's Table I, ours beside the paper's, as Markdown: S1-S4 (and S2-damp) in closed
-loop with the paper's method of each scenario and the other controllers the README lists.
+"""docs/closed_loop.md's Table I, ours beside the paper's, as Markdown: S1-S4 (and S2-damp) in closed
+loop with the paper's method of each scenario and the other controllers docs/closed_loop.md lists.
 
     python scripts/table_one.py [--max-time 8] [--a-max-factor 1] [--runs S2:sns,S4:sns-fast]
 
 Runs one after the other in this process (``sns`` takes ~10 s per run, ``sns-fast`` ~3 s,
 ``qp-cascade`` on DAQP ~10 s). ``--a-max-factor`` multiplies the LWR's acceleration
 limits (A_max = 300 deg/s^2 times the factor) for the question how strong an arm Table I
-needs (README, "What keeps Table I out of reach").
+needs (docs/closed_loop.md, "What keeps Table I out of reach").
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from sns_vs_qp.closed_loop.simulation import run_scenario
 from sns_vs_qp.closed_loop.table_one import QP_CONTROLLER
 from sns_vs_qp.robots import LWR4
 
-#: The README's rows: (scenario, method).
+#: The rows of docs/closed_loop.md: (scenario, method).
 RUNS = (("S1", "tp-scaled"), ("S1", "qp-cascade"), ("S2", "sns"), ("S2", "sns-fast"), ("S2", "qp-cascade"),
         ("S2-damp", "sns"), ("S2-damp", "sns-fast"), ("S2-damp", "qp-cascade"), ("S3", "tp-scaled"),
         ("S3", "qp-cascade"), ("S4", "sns"), ("S4", "sns-fast"), ("S4", "qp-cascade"))
@@ -46,7 +46,7 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--max-time", type=float, default=SETTINGS.max_time)
     parser.add_argument("--a-max-factor", type=float, default=1.0)
-    parser.add_argument("--runs", default="", help="scenario:method,... (default: the README's rows)")
+    parser.add_argument("--runs", default="", help="scenario:method,... (default: the rows of docs/closed_loop.md)")
     args = parser.parse_args(argv)
     runs = [tuple(item.split(":")) for item in args.runs.split(",")] if args.runs else RUNS
     settings = replace(SETTINGS, max_time=args.max_time)

@@ -1,7 +1,7 @@
 """Time ``sns`` against ``sns-fast``: interleaved (A B A B ...) in one process.
 
 Each problem is solved ``--repeat`` times by each method in turn, and the median of its
-``solve_time`` is kept (DESIGN.md, metrics); the table gives the median and the 99th
+``solve_time`` is kept (docs/design.md, metrics); the table gives the median and the 99th
 percentile of those over the set, and the ratios ``sns / sns-fast``. ``sns-fast`` is
 compiled (or loaded from numba's cache) and warmed up before the first measurement.
 

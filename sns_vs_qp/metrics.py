@@ -1,4 +1,4 @@
-"""The metrics of DESIGN.md, defined once, on the command actually applied."""
+"""The metrics of docs/design.md, defined once, on the command actually applied."""
 
 from __future__ import annotations
 

@@ -145,7 +145,7 @@ LEXLS_REGULARIZATION = 1e-9
 
 
 # --------------------------------------------------------------------------- closed loop
-# The acceptance thresholds of the closed-loop runs of Sect. VII (issue 6, tests/test_simulation.py).
+# The acceptance thresholds of the closed-loop runs of Sect. VII (docs/closed_loop.md).
 
 #: A run holds the joint limits when ``max_bound_violation`` (the largest excess of the
 #: joint range [rad], velocity [rad/s] or acceleration [rad/s^2] limits its commands ask

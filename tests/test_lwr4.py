@@ -13,7 +13,7 @@ from sns_vs_qp.tolerances import EXACT_RTOL, FINITE_DIFFERENCE_ATOL
 ROBOT = LWR4()
 DEG = np.pi / 180
 
-# Standard DH parameters of reference/lwr4-parameters.md (a_i = 0, theta_i = q_i).
+# Standard DH parameters of docs/lwr.md (a_i = 0, theta_i = q_i).
 DH_ALPHA = np.array([90, -90, -90, 90, 90, -90, 0]) * DEG
 DH_D = np.array([0.3105, 0, 0.4, 0, 0.39, 0, 0.078])
 
@@ -44,7 +44,7 @@ def rotation(q, frame):
 
 
 def test_positions_at_q0_match_the_reference_values():
-    # reference/lwr4-parameters.md prints them with 4 decimals
+    # docs/lwr.md prints them with 4 decimals
     reference = {"elbow": (-0.2828, 0.0, 0.5933), "wrist": (-0.3400, 0.1950, 0.9262), "ee": (-0.3514, 0.2340, 0.9928)}
     for frame, value in reference.items():
         assert np.array_equal(np.round(ROBOT.position(Q0, frame), 4), value), frame
@@ -104,7 +104,7 @@ def test_mass_matrix_is_symmetric_positive_definite_and_consistent_with_inverse_
 
 
 def test_gravity_torque_and_mass_at_q0():
-    # reference/lwr4-parameters.md: about (0, -23.42, -4.54, -1.78, 0.04, 0, 0) N m, 12.42 kg
+    # docs/lwr.md: about (0, -23.42, -4.54, -1.78, 0.04, 0, 0) N m, 12.42 kg
     assert np.array_equal(np.round(ROBOT.gravity(Q0), 2), [0, -23.42, -4.54, -1.78, 0.04, 0, 0])
     assert np.array_equal(ROBOT.nonlinear_effects(Q0, np.zeros(7)), ROBOT.gravity(Q0))
     assert round(sum(inertia.mass for inertia in ROBOT.model.inertias), 2) == 12.42

@@ -187,7 +187,7 @@ def test_cli_simulate_prints_the_summary_and_the_paper_row(capsys, tmp_path):
 
 # --------------------------------------------------------------------------- the paper's claims
 NOT_REPRODUCED = (
-    "Table I is not reproduced with the LWR model and the paper's limits (README, Closed-loop runs): "
+    "Table I is not reproduced with the LWR model and the paper's limits (docs/closed_loop.md): "
     "with k_P = 10 and A_max = 300 deg/s^2 the arm cannot brake in time (every controller, the "
     "largest-scale LP included, loses the primary task); one hexagon vertex is out of reach, so "
     "epsilon = 3 cm, with which an ideal follower of eq. (15) finishes in ~2.7 s "

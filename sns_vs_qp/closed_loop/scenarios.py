@@ -41,7 +41,7 @@ class Settings:
     first_angle, turn : vertex order. The first point is at angle ``first_angle`` in the
         (Y, Z) plane, ``x = centre + radius (0, cos a, sin a)`` (90 deg: the top vertex), the
         next ones ``turn * 360/points`` deg further (-1: clockwise seen from +X, i.e. the
-        top vertex, then towards +Y), the order of ``reference/lwr4-parameters.md``.
+        top vertex, then towards +Y), the order of docs/lwr.md.
     epsilon : vertex tolerance [m]: the target switches to the next point at the first
         sample where ``|x_r - f_1(q)| < epsilon``. 3 cm, because with the model of
         :mod:`~sns_vs_qp.robots.lwr4` the lower-left vertex ``C + (0, -0.1732, -0.1)`` is
