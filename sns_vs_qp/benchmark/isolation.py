@@ -38,6 +38,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 import weakref
 from collections.abc import Callable, Iterator
 from multiprocessing.connection import Connection
@@ -259,3 +260,29 @@ def isolated_call(func: Callable, args: tuple, time_limit: float):
     if not hasattr(_PER_THREAD, "isolation"):
         _PER_THREAD.isolation = Isolation()
     return _PER_THREAD.isolation.call(func, args, time_limit)
+
+
+#: How often [s] a local executor process checks that the run's process is still there.
+PARENT_POLL = 0.5
+_TIED = threading.Event()
+
+
+def tie_executor_process() -> None:
+    """Make this process, a local executor's worker (a joblib process that solves chunks by
+    starting isolated workers), end with the run: it leaves Ctrl-C to the run's process, and a
+    daemon thread ends it within :data:`PARENT_POLL` seconds once its parent has gone, however
+    the parent went (SIGKILL included; joblib's processes outlive a killed parent otherwise).
+    Its own isolated workers then die with it (``PR_SET_PDEATHSIG``). Idempotent."""
+    if _TIED.is_set():
+        return
+    _TIED.set()
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="sns_vs_qp parent watch", daemon=True).start()

@@ -11,10 +11,12 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from ..methods import method_info
-from ..problem_sets import make_set, save_set
+from ..problem_sets import ProblemSet, make_set, save_set
 from ..tolerances import REPEAT_BUDGET
 from .environment import cpu_name, versions
-from .runner import REFERENCE, default_specs, run_benchmark, sequential, with_dask, with_joblib
+from .executors import sequential, with_dask, with_joblib
+from .runner import COLUMNS, REFERENCE, default_specs, run_benchmark, run_identity
+from .store import RunFolder
 
 #: Sizes of the default run and of ``--quick``: problems per generated set.
 FULL_COUNT = 400
@@ -68,25 +70,51 @@ def default_folder() -> Path:
     return Path("reports") / datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
 
 
+def save_sets(sets: list[ProblemSet], folder: Path) -> None:
+    """Write each set to ``folder/sets/<name>.jsonl`` unless it is there already (a resumed
+    run: the folder's settings say it is the same set); never over a file."""
+    (folder / "sets").mkdir(exist_ok=True)
+    for problem_set in sets:
+        path = folder / "sets" / f"{problem_set.name}.jsonl"
+        if not path.exists():
+            temporary = path.with_suffix(".tmp")
+            save_set(problem_set, temporary)
+            os.replace(temporary, path)
+
+
 def main_run(settings: RunSettings) -> Path:
     """Make the sets, run every method on them and Table I, write results, the closed-loop
-    files and run.json into the run folder. Returns the folder."""
+    files and run.json into the run folder (docs/benchmark.md). A resumed run keeps what the
+    folder holds and does only what is missing. Returns the folder."""
     start = time.perf_counter()
     folder = settings.out or default_folder()
-    (folder / "sets").mkdir(parents=True, exist_ok=True)
     phases = {}
-    sets = []
-    for name in settings.sets:
-        problem_set = make_set(name) if name == "paper-4r" else make_set(name, settings.problems_per_set, SEED)
-        save_set(problem_set, folder / "sets" / f"{name}.jsonl")
-        sets.append(problem_set)
+    sets = [make_set(name) if name == "paper-4r" else make_set(name, settings.problems_per_set, SEED)
+            for name in settings.sets]
     specs = default_specs(settings.methods)
-    phases["sets_s"] = round(time.perf_counter() - start, 1)
+    identity = {**run_identity(sets, specs, settings.timed_repeats), "closed_loop": settings.with_closed_loop}
+    run = RunFolder.open(folder, identity, settings.resume, list(COLUMNS))
+    try:
+        save_sets(sets, folder)
+        phases["sets_s"] = round(time.perf_counter() - start, 1)
+        meta = _run_in(run, settings, sets, specs, phases, start)
+    finally:
+        run.close()
+    (folder / "run.json").write_text(json.dumps(meta, indent=1))
+    return folder
+
+
+def _run_in(run: RunFolder, settings: RunSettings, sets: list[ProblemSet], specs: list, phases: dict,
+            start: float) -> dict:
+    """The closed loop and the benchmark in the claimed run folder; returns run.json's metadata."""
+    folder = run.folder
     closed_loop = None
     if settings.with_closed_loop:  # first: it also compiles sns-fast once for the benchmark's processes
-        from ..closed_loop.table_one import write_table_one
+        from ..closed_loop.table_one import read_table_one_meta, write_table_one
 
-        closed_loop = write_table_one(folder, jobs=max(2, settings.jobs))
+        closed_loop = read_table_one_meta(folder) if settings.resume else None
+        if closed_loop is None:
+            closed_loop = write_table_one(folder, jobs=max(2, settings.jobs))
         phases["closed_loop_s"] = round(time.perf_counter() - start - sum(phases.values()), 1)
     if settings.dask:
         executor, parallel = with_dask(settings.dask), f"Dask cluster at {settings.dask}"
@@ -94,7 +122,7 @@ def main_run(settings: RunSettings) -> Path:
         executor, parallel = with_joblib(settings.jobs), f"{settings.jobs} joblib processes"
     else:
         executor, parallel = sequential, ""
-    run_benchmark(sets, specs, folder, repeats=settings.timed_repeats, executor=executor,
+    run_benchmark(sets, specs, run, repeats=settings.timed_repeats, executor=executor,
                   resume=settings.resume, progress=settings.progress)
     phases["benchmark_s"] = round(time.perf_counter() - start - sum(phases.values()), 1)
     meta = {
@@ -118,5 +146,4 @@ def main_run(settings: RunSettings) -> Path:
         meta["closed_loop"] = closed_loop
     meta["duration_s"] = round(time.perf_counter() - start, 1)
     meta["phases"] = phases
-    (folder / "run.json").write_text(json.dumps(meta, indent=1))
-    return folder
+    return meta

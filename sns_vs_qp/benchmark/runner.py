@@ -30,12 +30,13 @@ method costs only that (problem, method) call, never the run.
 
 from __future__ import annotations
 
+import json
 import statistics
 import threading
 import time
 import traceback
 import warnings
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -60,7 +61,10 @@ from ..problem import Problem
 from ..problem_sets import ProblemSet
 from ..solution import Solution
 from ..tolerances import CALL_TIME_LIMIT, REPEAT_BUDGET
+from .environment import versions
+from .executors import Executor, sequential
 from .isolation import Isolation, WorkerLost
+from .store import RunFolder, contiguous_chunks
 
 #: The columns of the results, and what each holds.
 COLUMNS = {
@@ -395,93 +399,24 @@ def to_frame(rows: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
-class ChunkStore:
-    """Results written chunk by chunk under ``folder/parts``; gathered by :meth:`finalize`."""
-
-    def __init__(self, folder: str | Path):
-        self.folder = Path(folder)
-        self.parts = self.folder / "parts"
-        self.parts.mkdir(parents=True, exist_ok=True)
-
-    def done(self) -> set[tuple[str, int]]:
-        """(set, problem_id) pairs already stored."""
-        frame = self.read()
-        return set(zip(frame["set"], frame["problem_id"])) if len(frame) else set()
-
-    def write(self, rows: list[dict]) -> None:
-        if not rows:
-            return
-        number = len(list(self.parts.glob("part-*.parquet")))
-        path = self.parts / f"part-{number:06d}.parquet"
-        to_frame(rows).to_parquet(path.with_suffix(".tmp"), index=False)
-        path.with_suffix(".tmp").rename(path)  # a chunk is either whole or absent
-
-    def read(self) -> pd.DataFrame:
-        files = sorted(self.parts.glob("part-*.parquet"))
-        if not files:
-            return to_frame([])
-        return pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
-
-    def finalize(self) -> Path:
-        """Write ``results.parquet`` (sorted by set, problem, method, level) and return its path."""
-        frame = self.read().sort_values(["set", "problem_id", "method", "level"], kind="stable")
-        path = self.folder / "results.parquet"
-        frame.reset_index(drop=True).to_parquet(path, index=False)
-        return path
-
-
-def _chunks(sets: list[ProblemSet], done: set, size: int) -> Iterator[tuple[str, list[tuple[int, Problem]]]]:
-    for problem_set in sets:
-        todo = [(i, p) for i, p in enumerate(problem_set) if (problem_set.name, i) not in done]
-        for start in range(0, len(todo), size):
-            yield problem_set.name, todo[start : start + size]
-
-
-def _chunks(sets: list[ProblemSet], done: set, size: int) -> Iterator[tuple[str, list[tuple[int, Problem]]]]:
-    for problem_set in sets:
-        todo = [(i, p) for i, p in enumerate(problem_set) if (problem_set.name, i) not in done]
-        for start in range(0, len(todo), size):
-            yield problem_set.name, todo[start : start + size]
-
-
-Chunks = list[tuple[str, Items]]
-Executor = Callable[[Chunks, ChunkJob], Iterator[list[dict]]]
-
-
-def sequential(chunks: Chunks, job: ChunkJob) -> Iterator[list[dict]]:
-    """Chunks one after the other from this process."""
-    for set_name, items in chunks:
-        yield job(set_name, items)
-
-
-def with_joblib(jobs: int) -> Executor:
-    """Chunks on ``jobs`` local processes (joblib), yielded as they finish."""
-    from joblib import Parallel, delayed
-
-    def run(chunks: Chunks, job: ChunkJob) -> Iterator[list[dict]]:
-        parallel = Parallel(n_jobs=jobs, return_as="generator_unordered")
-        yield from parallel(delayed(job)(name, items) for name, items in chunks)
-
-    return run
-
-
-def with_dask(address) -> Executor:
-    """Chunks on a Dask cluster (``address`` of its scheduler, or a ``distributed.Client``)."""
-    from dask.distributed import Client, as_completed
-
-    def run(chunks: Chunks, job: ChunkJob) -> Iterator[list[dict]]:
-        client = address if isinstance(address, Client) else Client(address)
-        futures = [client.submit(job, name, items, pure=False) for name, items in chunks]
-        for future in as_completed(futures):
-            yield future.result()
-
-    return run
+def run_identity(sets: list[ProblemSet], specs: list[MethodSpec], repeats: int) -> dict:
+    """What a run is, for its folder (``store.SETTINGS_FILE``): everything that changes which
+    rows exist or their values (the sets with their counts and generator parameters, the
+    methods with their options, the timing repeats, the reference, the versions of the
+    package and of the solvers); not how it is run (processes, Dask, progress bar)."""
+    return json.loads(json.dumps({
+        "sets": {s.name: {"count": len(s), "generator": s.generator} for s in sets},
+        "methods": {spec.label: {"method": spec.method, "options": spec.options} for spec in specs},
+        "repeats": repeats,
+        "reference": {"method": REFERENCE.method, "options": REFERENCE.options},
+        "versions": versions(),
+    }, default=repr))
 
 
 def run_benchmark(
     sets: list[ProblemSet],
     specs: list[MethodSpec],
-    folder: str | Path,
+    folder: str | Path | RunFolder,
     repeats: int = 5,
     executor: Executor = sequential,
     resume: bool = False,
@@ -490,14 +425,15 @@ def run_benchmark(
     isolated: bool = True,
     call_time_limit: float | None = None,
 ) -> pd.DataFrame:
-    """Run ``specs`` on every problem of ``sets``; rows stored in ``folder`` as they come.
+    """Run ``specs`` on every problem of ``sets``; rows stored in the run folder ``folder``
+    (``store.RunFolder``: claimed here unless given open) chunk by chunk as they come.
 
-    Each chunk of ``chunk_size`` problems is a :class:`ChunkJob`: in a worker process with
-    a hard limit of ``call_time_limit`` seconds a call (default
+    Each chunk of at most ``chunk_size`` consecutive problems is a :class:`ChunkJob`: in a
+    worker process with a hard limit of ``call_time_limit`` seconds a call (default
     :data:`~sns_vs_qp.tolerances.CALL_TIME_LIMIT`), or in the executor's own process when
-    ``isolated`` is False. Returns the full results (previous chunks included when
-    ``resume``). On KeyboardInterrupt the chunks finished so far are kept and gathered into
-    ``results.parquet`` before the interrupt goes on.
+    ``isolated`` is False. With ``resume``, only the problems that no readable chunk holds
+    are solved. Returns the full results. On KeyboardInterrupt the chunks finished so far
+    are kept and gathered into ``results.parquet`` before the interrupt goes on.
     """
     from tqdm import tqdm
 
@@ -506,19 +442,23 @@ def run_benchmark(
     limit = CALL_TIME_LIMIT if call_time_limit is None else call_time_limit
     if not limit > 0.0:
         raise ValueError(f"call_time_limit must be > 0 seconds, got {limit}")
-    store = ChunkStore(folder)
-    if not resume:
-        for old in store.parts.glob("part-*"):
-            old.unlink()
-    done = store.done() if resume else set()
-    chunks = list(_chunks(sets, done, chunk_size))
-    total = sum(len(items) for _, items in chunks)
-    job = ChunkJob(specs, repeats, isolated, limit)
-    with tqdm(total=total, disable=not progress, unit="problem", desc="benchmark", mininterval=1.0) as bar:
-        try:
-            for rows in executor(chunks, job):
-                store.write(rows)
-                bar.update(len({(r["set"], r["problem_id"]) for r in rows}))
-        finally:
-            store.finalize()
-    return store.read()
+    owned = not isinstance(folder, RunFolder)
+    run = RunFolder.open(folder, run_identity(sets, specs, repeats), resume, list(COLUMNS)) if owned else folder
+    try:
+        done = run.done()
+        chunks = [(s.name, [(i, s[i]) for i in ids]) for s in sets
+                  for ids in contiguous_chunks([i for i in range(len(s)) if (s.name, i) not in done], chunk_size)]
+        job = ChunkJob(specs, repeats, isolated, limit)
+        total = sum(len(items) for _, items in chunks)
+        with tqdm(total=total, disable=not progress, unit="problem", desc="benchmark", mininterval=1.0) as bar:
+            try:
+                for rows in executor(chunks, job):
+                    ids = sorted({r["problem_id"] for r in rows})
+                    run.write(rows[0]["set"], ids, to_frame(rows))
+                    bar.update(len(ids))
+            finally:
+                run.finalize(["set", "problem_id", "method", "level"])
+        return run.read()
+    finally:
+        if owned:
+            run.close()

@@ -2,15 +2,16 @@
 
 It imports only the standard library itself, so that it starts in a fraction of a
 second; what a call needs is imported when the call's function is unpickled (by its
-module's name, from the caller's ``sys.path``). Its first act ties it to its parent: on
-Linux it asks the kernel for SIGKILL when the parent thread goes (``prctl(PR_SET_PDEATHSIG)``)
-and exits if the parent has already gone; then it serves requests until its request pipe
-closes (:func:`serve`).
+module's name, from the caller's ``sys.path``). Its first act ties it to its parent: it
+ignores Ctrl-C (the parent decides), on Linux it asks the kernel for SIGKILL when the parent
+thread goes (``prctl(PR_SET_PDEATHSIG)``) and exits if the parent has already gone; then it
+serves requests until its request pipe closes (:func:`serve`).
 """
 
 import ctypes
 import os
 import pickle
+import signal
 import sys
 from multiprocessing.connection import Connection
 
@@ -19,7 +20,9 @@ PR_SET_PDEATHSIG, SIGKILL = 1, 9
 
 
 def tie_to_parent(parent: int) -> None:
-    """Die with the parent process ``parent`` (Linux; elsewhere the closed pipe ends the loop)."""
+    """Die with the parent process ``parent`` (Linux; elsewhere the closed pipe ends the loop),
+    and leave Ctrl-C (SIGINT, sent to the whole foreground process group) to the parent."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, SIGKILL)
         if os.getppid() != parent:  # it went before the request

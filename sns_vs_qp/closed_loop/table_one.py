@@ -14,6 +14,8 @@ The report draws Table I and Figs. 1-4 from these files alone (``report/closed_l
 
 from __future__ import annotations
 
+import json
+import os
 from dataclasses import asdict
 from pathlib import Path
 
@@ -124,15 +126,35 @@ def targets(results: list[SimulationResult]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["scenario", "index", "x", "y", "z"])
 
 
+#: The files of ``folder/closed_loop``, and the one (written last) that says they are whole.
+FILES = ("table_one.parquet", "trajectories.parquet", "targets.parquet")
+META_FILE = "meta.json"
+
+
 def write_table_one(folder: str | Path, settings: Settings = SETTINGS, jobs: int = 2) -> dict:
-    """Run Table I (:func:`table_one_runs`) and write its three files under
-    ``folder/closed_loop`` (module docstring). Returns the metadata for ``run.json``: the
-    settings of the runs and the QP controller."""
+    """Run Table I (:func:`table_one_runs`) and write its files under ``folder/closed_loop``
+    (module docstring), each atomically, the metadata last. Returns the metadata for
+    ``run.json``: the settings of the runs and the QP controller."""
     results = table_one_runs(settings, jobs)
     out = Path(folder) / FOLDER
     out.mkdir(parents=True, exist_ok=True)
-    table_one(results).to_parquet(out / "table_one.parquet", index=False)
-    trajectories(results).to_parquet(out / "trajectories.parquet", index=False)
-    targets(results).to_parquet(out / "targets.parquet", index=False)
-    return {"settings": asdict(settings), "qp_controller": {"method": QP_CONTROLLER[0], **QP_CONTROLLER[1]},
+    for name, frame in zip(FILES, (table_one(results), trajectories(results), targets(results))):
+        frame.to_parquet(out / f".{name}.tmp", index=False)
+        os.replace(out / f".{name}.tmp", out / name)
+    meta = {"settings": asdict(settings), "qp_controller": {"method": QP_CONTROLLER[0], **QP_CONTROLLER[1]},
             "qp_registered": QP_CONTROLLER[0] in method_names()}
+    (out / f".{META_FILE}.tmp").write_text(json.dumps(meta, indent=1))
+    os.replace(out / f".{META_FILE}.tmp", out / META_FILE)
+    return meta
+
+
+def read_table_one_meta(folder: str | Path) -> dict | None:
+    """The metadata of the Table I files a run wrote in ``folder`` (a resumed run keeps them),
+    or None when they are not all there."""
+    out = Path(folder) / FOLDER
+    if not all((out / name).exists() for name in (*FILES, META_FILE)):
+        return None
+    try:
+        return json.loads((out / META_FILE).read_text())
+    except ValueError:
+        return None
