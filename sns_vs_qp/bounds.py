@@ -11,27 +11,33 @@ from functools import cached_property
 import numpy as np
 
 from .errors import ProblemError
+from .tolerances import VALUE_LIMIT
+from .values import FAST_NORM, LIMIT_TEXT, bounded, check_values, describe, float_array
+
+#: The sampling times :func:`shape_bounds` takes [s], and the smallest ``v_max``, ``-a_min``
+#: and ``a_max`` of :class:`JointLimits`: 1 / VALUE_LIMIT, so that the quotients and products
+#: of eqs. (5)-(7) stay finite (``v_max / (A T)`` at most 1e36).
+SMALLEST = 1.0 / VALUE_LIMIT
 
 
 def _vector(value, where: str, n: int | None = None) -> np.ndarray:
-    arr = np.array(value, dtype=float)
-    if arr.ndim != 1 or (n is not None and arr.shape != (n,)):
-        want = "a 1-d array" if n is None else f"shape ({n},)"
-        raise ProblemError(f"{where}: expected {want}, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        i = int(np.flatnonzero(~np.isfinite(arr))[0])
-        raise ProblemError(f"{where}[{i}]: value {arr[i]} is not finite")
+    """``value`` as a read-only float (n,) array of real numbers, finite and at most
+    VALUE_LIMIT in size (:mod:`sns_vs_qp.values`); ProblemError naming ``where`` and the entry."""
+    arr = float_array(value, 1, where)
+    if n is not None and arr.shape != (n,):
+        raise ProblemError(f"{where}: expected shape ({n},), got shape {arr.shape}")
+    check_values({where: arr})
     arr.setflags(write=False)
     return arr
 
 
 def _floats(value, where: str, n: int) -> list[float]:
     """The entries of ``value``, checked as :func:`_vector` checks them (its errors), as a
-    list of floats; cheaply for a float (n,) array, the closed loop's case (its sum is finite
-    exactly when every entry is, bar an overflow, which the full check then clears)."""
+    list of floats; cheaply for a float (n,) array, the closed loop's case (one ``hypot``
+    against FAST_NORM, and the full check only when that fails)."""
     if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,):
         values = value.tolist()
-        if math.isfinite(sum(values)):
+        if math.hypot(*values) <= FAST_NORM:
             return values
     return _vector(value, where, n).tolist()
 
@@ -39,7 +45,13 @@ def _floats(value, where: str, n: int) -> list[float]:
 @dataclass(frozen=True, eq=False)
 class JointLimits:
     """The robot capabilities of eq. (4): ``q_min <= q <= q_max``, ``|qdot| <= v_max``,
-    ``a_min <= qdd <= a_max`` (rad, rad/s, rad/s^2)."""
+    ``a_min <= qdd <= a_max`` (rad, rad/s, rad/s^2).
+
+    Five (n,) arrays of real numbers, each at most VALUE_LIMIT in size, with ``q_min <
+    q_max``, ``a_min < 0 < a_max`` and ``v_max``, ``-a_min``, ``a_max`` at least
+    :data:`SMALLEST`; the object keeps read-only float copies. ProblemError names the field,
+    the joint and the value.
+    """
 
     q_min: np.ndarray
     q_max: np.ndarray
@@ -59,13 +71,13 @@ class JointLimits:
                     f"JointLimits.{lo}[{i}] = {getattr(self, lo)[i]} is not below "
                     f"{hi}[{i}] = {getattr(self, hi)[i]}"
                 )
-        if np.any(self.v_max <= 0):
-            i = int(np.flatnonzero(self.v_max <= 0)[0])
-            raise ProblemError(f"JointLimits.v_max[{i}] = {self.v_max[i]} must be positive")
-        if np.any(self.a_min >= 0) or np.any(self.a_max <= 0):
-            raise ProblemError(
-                f"JointLimits: a_min must be negative and a_max positive, got {self.a_min}, {self.a_max}"
-            )
+        for name, sign in (("v_max", 1.0), ("a_min", -1.0), ("a_max", 1.0)):
+            values = sign * getattr(self, name)
+            if np.any(values < SMALLEST):
+                i = int(np.flatnonzero(values < SMALLEST)[0])
+                want = "positive" if sign > 0 else "negative"
+                raise ProblemError(f"JointLimits.{name}[{i}] = {getattr(self, name)[i]} must be {want}, "
+                                   f"at least {SMALLEST:g} in size")
 
     @property
     def n(self) -> int:
@@ -204,11 +216,17 @@ def shape_bounds(
     -------
     lower, upper : (n,) arrays.
     """
+    if not isinstance(limits, JointLimits):
+        raise ProblemError(f"limits: expected a JointLimits, got {describe(limits)}")
     n = limits.n
     q = _floats(q, "q", n)
     qdot = _floats(qdot, "qdot", n)
-    if not (T > 0 and T < math.inf):  # NaN fails both
-        raise ProblemError(f"T: sampling time must be positive and finite, got {T}")
+    if not (type(T) is float and SMALLEST <= T <= VALUE_LIMIT):  # NaN fails
+        T = bounded(T, "T")
+        if not SMALLEST <= T <= VALUE_LIMIT:
+            raise ProblemError(f"T: sampling time must be positive, in [{SMALLEST:g}, {LIMIT_TEXT}] s, got {T!r}")
+    if type(apply_empty_rule) is not bool:
+        raise ProblemError(f"apply_empty_rule: expected True or False, got {describe(apply_empty_rule)}")
     acc_lo = limits._accelerations[0] if a_min is None else _floats(a_min, "a_min", n)
     acc_hi = limits._accelerations[1] if a_max is None else _floats(a_max, "a_max", n)
     if a_min is not None or a_max is not None:

@@ -4,8 +4,11 @@ A :class:`Problem` is one control instant: tasks ``J_k qdd + drift_k = xdd_k`` o
 eq. (1), highest priority first, and the box ``lower <= qdd <= upper`` of eq. (7).
 Construction validates everything, so that every method can trust what it gets, and is
 cheap enough for a controller that builds one problem every sample: each array is copied
-once (the object owns read-only copies) and checked with a handful of numpy calls.
-Files: one problem is a JSON object ``{"format": "sns-vs-qp/problem", "version": 1, ...}``.
+once (the object owns read-only copies) and checked with a handful of calls
+(:mod:`sns_vs_qp.values`: real numbers, finite, at most VALUE_LIMIT in size).
+Files: one problem is a JSON object ``{"format": "sns-vs-qp/problem", "version": 1, ...}``
+with exactly the fields of :meth:`Problem.to_dict` (``meta`` is free-form); see
+``docs/library.md`` for the rules.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import operator
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,9 +24,16 @@ from typing import Any
 import numpy as np
 
 from .errors import ProblemError
+from .jsonfile import atomic_write, check_fields, read_json
+from .values import FAST_NORM, check_values, describe, float_array, short
 
 FORMAT = "sns-vs-qp/problem"
 VERSION = 1
+
+#: The fields of a problem in a file, and those it must have; the same of a task.
+PROBLEM_FIELDS, PROBLEM_REQUIRED = ("format", "version", "name", "lower", "upper", "tasks", "meta"), (
+    "format", "version", "lower", "upper", "tasks")
+TASK_FIELDS, TASK_REQUIRED = ("name", "J", "xdd", "drift"), ("J", "xdd")
 
 #: The dtype of every array of a problem.
 _FLOAT = np.dtype(np.float64)
@@ -34,29 +45,30 @@ def _where(field: str, task: str | None) -> str:
 
 
 def _owned(value: Any, ndim: int, field: str, task: str | None = None) -> np.ndarray:
-    """``value`` as a new float array of ``ndim`` dimensions; ProblemError naming the field (of
-    the task named ``task``) when it is not one. Finiteness is checked by the caller: the
-    entries are finite when their sum is (one ``sum`` of Python floats, cheap on small
-    arrays), and only a sum that is not goes to :func:`_check_finite`."""
+    """``value`` as a new float array of ``ndim`` dimensions (:func:`~sns_vs_qp.values.float_array`,
+    the field named as a field of the task named ``task``). Its values are checked by the
+    caller: all the arrays of a task, or the box, at once against FAST_NORM, and only when
+    that fails entry by entry (:func:`~sns_vs_qp.values.check_values`)."""
     if type(value) is np.ndarray and value.dtype is _FLOAT and value.ndim == ndim:
         return value.copy()
+    return float_array(value, ndim, _where(field, task))
+
+
+def _name(name: Any, where: str) -> None:
+    if type(name) is not str:
+        raise ProblemError(f"{where}: expected a string, got {describe(name)}")
+
+
+def _tasks(tasks: Any) -> tuple:
+    """``tasks`` as a tuple when it is a sequence (of anything: the caller checks the items)."""
+    if isinstance(tasks, Task):
+        raise ProblemError("tasks: expected a sequence of Task, got one Task: write tasks=(task,)")
+    if tasks is None or isinstance(tasks, str | bytes | Mapping):
+        raise ProblemError(f"tasks: expected a sequence of Task, got {describe(tasks)}")
     try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ProblemError(f"{_where(field, task)}: not an array of numbers: {value!r} ({exc})") from None
-    if arr.ndim != ndim:
-        raise ProblemError(f"{_where(field, task)}: expected {ndim}-d array, got shape {arr.shape}")
-    return arr
-
-
-def _check_finite(fields: dict[str, np.ndarray], task: str | None = None) -> None:
-    """ProblemError naming the first entry of the arrays ``fields`` that is not finite (none
-    when a sum of them overflowed near 1e308)."""
-    for name, arr in fields.items():
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            idx = tuple(int(i) for i in np.argwhere(bad)[0])
-            raise ProblemError(f"{_where(name, task)}{list(idx)}: value {arr[idx]} is not finite")
+        return tuple(tasks)
+    except TypeError:
+        raise ProblemError(f"tasks: expected a sequence of Task, got {describe(tasks)}") from None
 
 
 #: ``I_n`` as a list of floats, by n.
@@ -92,13 +104,15 @@ class Task:
     name: str
 
     def __init__(self, J: Any, xdd: Any, drift: Any = None, name: str = "") -> None:
+        if type(name) is not str:
+            _name(name, "task.name")
         J = _owned(J, 2, "J", name)
         xdd = _owned(xdd, 1, "xdd", name)
         m, n = J.shape
         drift = np.zeros(m) if drift is None else _owned(drift, 1, "drift", name)
         J_values = J.ravel().tolist()
-        if not math.isfinite(sum(J_values) + sum(xdd.tolist()) + sum(drift.tolist())):
-            _check_finite({"J": J, "xdd": xdd, "drift": drift}, name)
+        if not math.hypot(*J_values, *xdd.tolist(), *drift.tolist()) <= FAST_NORM:
+            check_values({_where(f, name): a for f, a in (("J", J), ("xdd", xdd), ("drift", drift))})
         if m == 0 or n == 0:
             raise ProblemError(f"{_where('J', name)}: empty matrix of shape {J.shape}")
         if xdd.shape[0] != m:
@@ -127,7 +141,8 @@ class Problem:
     tasks : the :class:`Task` s, highest priority first; each ``m_k <= n``.
     lower, upper : (n,) the box, ``lower <= upper``; the problem keeps read-only copies.
     name : label used in tables.
-    meta : anything that says where the problem comes from (a copy is kept).
+    meta : a dict of anything that says where the problem comes from (a shallow copy is
+        kept; :func:`save_problem` needs it to be JSON-ready).
 
     ``sizes`` holds the task dimensions ``(m_1, ..., m_l)``.
     """
@@ -139,7 +154,10 @@ class Problem:
     meta: dict = field(default_factory=dict)
 
     def __init__(self, tasks: Any, lower: Any, upper: Any, name: str = "", meta: dict | None = None) -> None:
-        tasks = tuple(tasks)
+        if type(tasks) is not tuple:
+            tasks = _tasks(tasks)
+        if type(name) is not str:
+            _name(name, "problem.name")
         if not tasks:
             raise ProblemError(f"problem {name!r}: tasks: the stack is empty")
         lower = _owned(lower, 1, "lower")
@@ -150,8 +168,8 @@ class Problem:
         if upper.shape[0] != n:
             raise ProblemError(f"upper: shape {upper.shape} does not match lower's ({n},)")
         lower_values, upper_values = lower.tolist(), upper.tolist()
-        if not math.isfinite(sum(lower_values) + sum(upper_values)):
-            _check_finite({"lower": lower, "upper": upper})
+        if not math.hypot(*lower_values, *upper_values) <= FAST_NORM:
+            check_values({"lower": lower, "upper": upper})
         if any(map(operator.gt, lower_values, upper_values)):
             i = int(np.flatnonzero(lower > upper)[0])
             raise ProblemError(f"lower[{i}] = {lower[i]} > upper[{i}] = {upper[i]}")
@@ -168,7 +186,12 @@ class Problem:
                     raise ProblemError(f"{label}.J: {columns} columns, but the box has n = {n}")
                 raise ProblemError(f"{label}.J: m = {m} rows exceed n = {n} joints")
             sizes.append(m)
-        meta = dict(meta) if meta else {}
+        if meta is None:
+            meta = {}
+        elif isinstance(meta, Mapping):
+            meta = dict(meta)
+        else:
+            raise ProblemError(f"meta: expected a dict (or None), got {describe(meta)}")
         vars(self).update(tasks=tasks, lower=lower, upper=upper, name=name, meta=meta, sizes=tuple(sizes))
 
     @property
@@ -199,54 +222,56 @@ class Problem:
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "problem") -> Problem:
-        """Build a problem from :meth:`to_dict`'s shape; errors name ``where`` and the field."""
-        if not isinstance(data, dict):
-            raise ProblemError(f"{where}: expected a JSON object, got {type(data).__name__}")
-        if data.get("format") != FORMAT:
-            raise ProblemError(f"{where}: field 'format' is {data.get('format')!r}, expected {FORMAT!r}")
-        if data.get("version") != VERSION:
-            raise ProblemError(f"{where}: field 'version' is {data.get('version')!r}, expected {VERSION}")
-        for key in ("lower", "upper", "tasks"):
-            if key not in data:
-                raise ProblemError(f"{where}: missing field {key!r}")
+        """Build a problem from :meth:`to_dict`'s shape, as strictly as a file is read: exactly
+        its fields (``name``, ``drift`` and ``meta`` may be left out), numbers where it has
+        numbers (not strings or booleans), ``meta`` an object. Errors name ``where`` and the field."""
+        found = data.get("format", FORMAT) if isinstance(data, dict) else FORMAT
+        if not (isinstance(found, str) and found == FORMAT):  # another file's, before its other fields
+            raise ProblemError(f"{where}: field 'format' is {short(found)}, expected {FORMAT!r}")
+        check_fields(data, PROBLEM_FIELDS, PROBLEM_REQUIRED, where, "a problem")
+        if type(data["version"]) is not int or data["version"] != VERSION:
+            raise ProblemError(f"{where}: field 'version' is {describe(data['version'])}, "
+                               f"expected the integer {VERSION}")
         if not isinstance(data["tasks"], list):
-            raise ProblemError(f"{where}: field 'tasks' must be a list, got {data['tasks']!r}")
-        try:
-            tasks = []
-            for k, t in enumerate(data["tasks"]):
-                if not isinstance(t, dict):
-                    raise ProblemError(f"tasks[{k}]: expected an object, got {t!r}")
-                for key in ("J", "xdd"):
-                    if key not in t:
-                        raise ProblemError(f"tasks[{k}]: missing field {key!r}")
+            raise ProblemError(f"{where}: field 'tasks' must be a list, got {describe(data['tasks'])}")
+        if not isinstance(data.get("meta", {}), dict):
+            raise ProblemError(f"{where}: field 'meta' must be an object, got {describe(data['meta'])}")
+        tasks = []
+        for k, t in enumerate(data["tasks"]):
+            label = f"{where}: tasks[{k}]"
+            check_fields(t, TASK_FIELDS, TASK_REQUIRED, label, "a task")
+            if "drift" in t and t["drift"] is None:
+                raise ProblemError(f"{label}: field 'drift' is null; leave it out for a zero drift")
+            try:
                 tasks.append(Task(J=t["J"], xdd=t["xdd"], drift=t.get("drift"), name=t.get("name", "")))
-            return cls(
-                tasks=tuple(tasks),
-                lower=data["lower"],
-                upper=data["upper"],
-                name=data.get("name", ""),
-                meta=data.get("meta", {}),
-            )
+            except ProblemError as exc:
+                raise ProblemError(f"{label}: {exc}") from None
+        try:
+            return cls(tasks=tuple(tasks), lower=data["lower"], upper=data["upper"], name=data.get("name", ""),
+                       meta=data.get("meta"))
         except ProblemError as exc:
             raise ProblemError(f"{where}: {exc}") from None
 
 
 def load_problem(path: str | Path) -> Problem:
-    """Read one problem from a JSON file (format ``sns-vs-qp/problem``, version 1)."""
-    path = Path(path)
+    """Read one problem from a JSON file (format ``sns-vs-qp/problem``, version 1); ProblemError
+    naming the file and the field for anything :meth:`Problem.from_dict` or the file rejects."""
+    return Problem.from_dict(read_json(path), where=str(path))
+
+
+def problem_json(problem: Problem, **dumps) -> str:
+    """``problem`` as JSON text (``json.dumps`` of :meth:`Problem.to_dict` with ``dumps``);
+    ProblemError when it is not a Problem or its ``meta`` is not JSON-ready."""
+    if not isinstance(problem, Problem):
+        raise ProblemError(f"expected a Problem to write, got {describe(problem)}")
     try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise ProblemError(f"{path}: no such file") from None
-    except OSError as exc:
-        raise ProblemError(f"{path}: cannot read ({exc})") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ProblemError(f"{path}: not JSON: {exc}") from None
-    return Problem.from_dict(data, where=str(path))
+        return json.dumps(problem.to_dict(), **dumps)
+    except (TypeError, ValueError) as exc:
+        raise ProblemError(f"problem {problem.name!r}: meta: cannot be written as JSON ({exc})") from None
 
 
 def save_problem(problem: Problem, path: str | Path) -> None:
-    """Write one problem as JSON; :func:`load_problem` gives back the same numbers bit for bit."""
-    Path(path).write_text(json.dumps(problem.to_dict(), indent=1) + "\n")
+    """Write one problem as JSON (atomically); :func:`load_problem` gives back the same numbers bit for bit."""
+    text = problem_json(problem, indent=1) + "\n"
+    with atomic_write(path) as f:
+        f.write(text)

@@ -6,6 +6,18 @@ other module writes a tolerance of its own.
 
 import numpy as np
 
+#: The largest magnitude of a number the package takes: every entry of a problem (``J``,
+#: ``xdd``, ``drift``, ``lower``, ``upper``), of the joint limits and the state given to
+#: :func:`~sns_vs_qp.bounds.shape_bounds` (its sampling time T lies in ``[1 / VALUE_LIMIT,
+#: VALUE_LIMIT]``), and a number option of a method. Larger numbers are rejected with a
+#: ProblemError (MethodError for an option) naming the field, the index and the value, never
+#: solved. Why 1e12: no task acceleration, box bound or Jacobian entry of a physical robot is
+#: near it in SI units (the sets reach 1e6, the hard set's largest desired acceleration), and
+#: the methods' squares and products of such numbers (``J J^T``, ``|qdd|^2``, ``A T^2``) stay
+#: below 1e40, far from float64's overflow at 1.8e308, while a relative tolerance such as
+#: BOX_RTOL still means something at that size (an absolute error of 1 on 1e12).
+VALUE_LIMIT = 1e12
+
 #: Relative cut-off on singular values: a singular value ``sigma`` counts for the rank of
 #: a matrix ``A`` (and is inverted by the pseudoinverse) when
 #: ``sigma > RANK_RTOL * max(1, sigma_max(A_ref))``, where ``A_ref`` is the unprojected

@@ -73,7 +73,7 @@ def _task(**kw):
         ({"xdd": [1.0, 2.0]}, ["xdd", "(2,)"]),
         ({"drift": [1.0, 2.0]}, ["drift", "(2,)"]),
         ({"J": [1.0, 2.0, 3.0]}, ["J", "2-d"]),
-        ({"J": [["a", 1, 2]]}, ["J", "not an array"]),
+        ({"J": [["a", 1, 2]]}, ["J[0, 0]", "'a' is a string"]),
     ],
 )
 def test_bad_task(kwargs, words):
@@ -129,7 +129,7 @@ def test_file_errors(tmp_path):
     broken = json.loads(PAPER_4R_FILE.read_text())
     broken["tasks"][0]["J"][1][2] = "x"
     (tmp_path / "h.json").write_text(json.dumps(broken))
-    with pytest.raises(ProblemError, match="h.json: .*J.*not an array"):
+    with pytest.raises(ProblemError, match=r"h.json: tasks\[0\]: .*J\[1, 2\]: 'x' is a string, expected a number"):
         load_problem(tmp_path / "h.json")
     (tmp_path / "v.json").write_text(json.dumps({**data, "version": 9}))
     with pytest.raises(ProblemError, match="'version' is 9"):
@@ -178,19 +178,21 @@ def test_the_objects_own_read_only_copies():
     assert Task(J=np.ones((1, 2)), xdd=[1.0]).drift.flags.writeable is False
 
 
-@pytest.mark.parametrize("J, valid", [
-    (np.array([[1.7e308, 1.7e308, 0.0]]), True),  # the cheap test's sum overflows: each entry is looked at
-    (np.array([[1e308, -np.inf, np.inf]]), False),  # inf - inf: the sum is NaN
-    (np.array([[1.0, 2.0, 3.0]], dtype=np.float32), True),
-    (np.array([[1, 2, 3]]), True),  # integers become floats
-    (np.asfortranarray(np.arange(6.0).reshape(2, 3))[:1], True),  # any memory layout
+@pytest.mark.parametrize("J, bad", [
+    (np.array([[1e12, -1e12, 1e12]]), None),  # the cheap test (the norm) fails: each entry is looked at
+    (np.array([[1.0, -np.inf, np.inf]]), r"\[0, 1\]: value -inf is not finite"),
+    (np.array([[1.0, 0.0, np.nextafter(-1e12, -np.inf)]]), r"\[0, 2\]: value -1000000000000.0001 exceeds the limit"),
+    (np.array([[1.7e308, 1.7e308, 0.0]]), r"\[0, 0\]: value 1.7e\+308 exceeds the limit \|value\| <= 1e12"),
+    (np.array([[1.0, 2.0, 3.0]], dtype=np.float32), None),
+    (np.array([[1, 2, 3]]), None),  # integers become floats
+    (np.asfortranarray(np.arange(6.0).reshape(2, 3))[:1], None),  # any memory layout
 ])
-def test_finiteness_is_checked_entry_by_entry_when_the_sum_is_not_finite(J, valid):
-    if valid:
+def test_values_are_checked_entry_by_entry_when_the_norm_is_large(J, bad):
+    if bad is None:
         task = Task(J=J, xdd=[1.0])
         assert task.J.dtype == np.float64 and np.array_equal(task.J, J)
     else:
-        with pytest.raises(ProblemError, match=r"task.J\[0, 1\]: value -inf is not finite"):
+        with pytest.raises(ProblemError, match=r"task.J" + bad):
             Task(J=J, xdd=[1.0])
 
 
