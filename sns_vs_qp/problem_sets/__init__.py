@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import fields
-
 from ..errors import ProblemError
+from ..values import describe
 from .hard import HardSetParameters, hard_set
 from .io import ProblemSet, load_set, save_set
 from .lwr import LWRSetParameters, lwr_set
@@ -25,9 +24,12 @@ def make_set(name: str, count: int | None = None, seed: int | None = None, **par
     """The set ``name`` (one of :data:`SET_NAMES`) with ``count`` problems from ``seed``.
 
     ``params`` set the other fields of the generator's parameters
-    (:class:`RandomSetParameters`, :class:`LWRSetParameters`); what is not given keeps its
-    default. ``paper-4r`` is one fixed problem and takes no count, seed or parameters.
+    (:class:`RandomSetParameters`, :class:`LWRSetParameters`, :class:`HardSetParameters`);
+    what is not given keeps its default. ProblemError names an unknown parameter or one whose
+    value is wrong. ``paper-4r`` is one fixed problem and takes no count, seed or parameters.
     """
+    if not isinstance(name, str):
+        raise ProblemError(f"set: expected a set name (a string), got {describe(name)}")
     if name == "paper-4r":
         given = {k: v for k, v in {"count": count, "seed": seed, **params}.items() if v is not None}
         if given:
@@ -35,31 +37,9 @@ def make_set(name: str, count: int | None = None, seed: int | None = None, **par
         return paper_4r_set()
     if name not in GENERATORS:
         raise ProblemError(f"set: unknown set {name!r}; one of {', '.join(SET_NAMES)}")
-    generator, parameters = GENERATORS[name]
-    defaults = {f.name: f.default for f in fields(parameters)}
-    given = {**params, **{k: v for k, v in {"count": count, "seed": seed}.items() if v is not None}}
-    for key, value in given.items():
-        if key not in defaults:
-            raise ProblemError(f"set {name!r}: unknown parameter {key!r}; parameters: {', '.join(sorted(defaults))}")
-        if not _same_kind(value, defaults[key]):
-            raise ProblemError(
-                f"set {name!r}: parameter {key!r} = {value!r} should be a {type(defaults[key]).__name__} "
-                f"like its default {defaults[key]!r}"
-            )
-    return generator(**given)
-
-
-def _same_kind(value, default) -> bool:
-    """Whether ``value`` can stand for a parameter whose default is ``default``."""
-    if isinstance(default, bool) or isinstance(value, bool):
-        return isinstance(value, bool) and isinstance(default, bool)
-    if isinstance(default, int):
-        return isinstance(value, int)
-    if isinstance(default, float):
-        return isinstance(value, int | float)
-    if isinstance(default, tuple):
-        return isinstance(value, list | tuple) and all(_same_kind(v, d) for v in value for d in default[:1])
-    return isinstance(value, type(default))
+    generator, _ = GENERATORS[name]
+    given = {k: v for k, v in {"count": count, "seed": seed}.items() if v is not None}
+    return generator(**params, **given)  # parameters.with_overrides checks each name and value
 
 
 __all__ = [

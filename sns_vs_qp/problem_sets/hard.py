@@ -30,6 +30,7 @@ import numpy as np
 from ..errors import ProblemError
 from ..problem import Problem, Task
 from .io import ProblemSet
+from .parameters import check_parameters, with_overrides
 
 #: The categories of the set, in the order of their shares.
 KINDS = ("ill-conditioned", "rank-deficient", "duplicated-rows", "conflicting", "zero-width", "box-without-zero",
@@ -52,6 +53,7 @@ class HardSetParameters:
     share_feasible: float = 0.5
 
     def __post_init__(self) -> None:
+        check_parameters(self, "hard")
         if self.count < 0:
             raise ProblemError(f"hard set: count must be >= 0, got {self.count}")
         if not 2 <= self.n_min <= self.n_max:
@@ -157,6 +159,6 @@ def hard_problem(params: HardSetParameters, index: int) -> Problem:
 
 def hard_set(params: HardSetParameters | None = None, **overrides) -> ProblemSet:
     """The seeded hard set; ``overrides`` replace fields of ``params``."""
-    params = HardSetParameters(**{**asdict(params or HardSetParameters()), **overrides})
+    params = with_overrides(HardSetParameters, params, overrides, "hard")
     problems = [hard_problem(params, i) for i in range(params.count)]
     return ProblemSet(name="hard", problems=problems, generator={"generator": "hard", **asdict(params)})

@@ -26,12 +26,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..bounds import JointLimits
+from ..bounds import SMALLEST, JointLimits
 from ..errors import ProblemError
 from ..problem import Problem
 from ..robots.lwr4 import LWR4
 from ..robots.state import BOXES, ELBOW_Y, POSITION, damping_task, frame_task, robot_problem
+from ..tolerances import VALUE_LIMIT
 from .io import ProblemSet
+from .parameters import check_parameters, with_overrides
 
 
 @dataclass(frozen=True)
@@ -51,6 +53,7 @@ class LWRSetParameters:
     T: float = 1e-3
 
     def __post_init__(self) -> None:
+        check_parameters(self, "lwr")
         object.__setattr__(self, "magnitudes", tuple(float(a) for a in self.magnitudes))
         if self.count < 0:
             raise ProblemError(f"lwr set: count must be >= 0, got {self.count}")
@@ -58,10 +61,12 @@ class LWRSetParameters:
             value = getattr(self, name)
             if not 0.0 <= value <= 1.0:
                 raise ProblemError(f"lwr set: {name} must be in [0, 1], got {value}")
-        for name in ("near_limit_margin", "k_d", "T"):
+        for name in ("near_limit_margin", "k_d"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
+            if not value > 0:
                 raise ProblemError(f"lwr set: {name} must be positive, got {value}")
+        if not SMALLEST <= self.T <= VALUE_LIMIT:
+            raise ProblemError(f"lwr set: T must be in [{SMALLEST:g}, {VALUE_LIMIT:g}] s, got {self.T}")
         if not self.magnitudes or min(self.magnitudes) <= 0:
             raise ProblemError(f"lwr set: magnitudes must be positive and not empty, got {self.magnitudes}")
         if self.box not in BOXES:
@@ -116,7 +121,7 @@ def lwr_problem(params: LWRSetParameters, index: int, robot: LWR4) -> Problem:
 
 def lwr_set(params: LWRSetParameters | None = None, **overrides) -> ProblemSet:
     """The seeded lwr set; ``overrides`` replace fields of ``params``."""
-    params = LWRSetParameters(**{**asdict(params or LWRSetParameters()), **overrides})
+    params = with_overrides(LWRSetParameters, params, overrides, "lwr")
     robot = LWR4()
     problems = [lwr_problem(params, i, robot) for i in range(params.count)]
     generator = {"generator": "lwr", **asdict(params), "magnitudes": list(params.magnitudes)}
