@@ -11,20 +11,31 @@ object in one) whose import registers its methods with :func:`register`. They ar
 the first time the registry is consulted, in every process alike (the benchmark's worker
 processes included), so ``method_names()``, ``solve``, ``run --methods``, ``bench`` and
 ``simulate --method`` see them. ``docs/methods.md`` shows a plug-in from start to end.
+
+:func:`solve` checks each option it passes against the option's annotation in the
+method's signature, or else its default's type (:func:`option_check`), so that a method
+receives options of the types it declares: a MethodError names the method, the option
+and the value otherwise. Ranges (a time limit above 0, a pass count of at least 1) are the
+method's own to check.
 """
 
 from __future__ import annotations
 
 import functools
 import inspect
+import numbers
 import time
+import types
+import typing
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import metadata
+from typing import Any
 
 from ..errors import MethodError
 from ..problem import Problem
 from ..solution import Solution
+from ..values import bounded, describe
 
 MethodFunction = Callable[..., Solution]
 
@@ -66,6 +77,71 @@ class MethodInfo:
     def options(self) -> dict:
         """The keyword options the method takes after the problem, with their defaults (in order)."""
         return {p.name: p.default for p in list(inspect.signature(self.func).parameters.values())[1:]}
+
+    @functools.cached_property
+    def option_checks(self) -> dict[str, Callable[[Any], None]]:
+        """Per option, the check :func:`solve` applies to its value (:func:`option_check`)."""
+        try:  # the annotations as types (they are strings under ``from __future__ import annotations``)
+            signature = inspect.signature(self.func, eval_str=True)
+        except Exception:  # an annotation that names what the module does not define at run time
+            signature = inspect.signature(self.func)
+        return {p.name: option_check(self.name, p.name, p.annotation, p.default)
+                for p in list(signature.parameters.values())[1:]}
+
+
+def _no_check(value: Any) -> None:
+    return None
+
+
+def option_check(method: str, option: str, annotation: Any, default: Any) -> Callable[[Any], None]:
+    """The check of the value of ``option`` of ``method``: from its ``annotation`` when it is
+    one of ``bool``, ``int``, ``float``, ``str``, a class, or one of them ``| None``; else from
+    the type of its ``default`` (no check for a default of None and no annotation).
+
+    - ``bool``: only True or False (not 0, 1 or "no");
+    - ``int``: an integer (not a bool), at most VALUE_LIMIT in size;
+    - ``float``: a real number (not a bool or a string), finite, at most VALUE_LIMIT in size
+      (:func:`~sns_vs_qp.values.bounded`);
+    - ``str``: a string; a class: an instance of it.
+    """
+    where = f"method {method!r}: option {option!r}"
+    kind = annotation if annotation is not inspect.Parameter.empty and not isinstance(annotation, str) else None
+    optional = False
+    if isinstance(kind, types.UnionType) or typing.get_origin(kind) is typing.Union:
+        members = [a for a in typing.get_args(kind) if a is not type(None)]
+        optional = len(members) < len(typing.get_args(kind))
+        kind = members[0] if len(members) == 1 else None
+    if not isinstance(kind, type):
+        if default is None or default is inspect.Parameter.empty:
+            return _no_check
+        kind = type(default)
+
+    if kind is bool:
+        def check(value: Any) -> None:
+            if type(value) is not bool:
+                raise MethodError(f"{where}: expected True or False, got {describe(value)}")
+    elif kind is int:
+        def check(value: Any) -> None:
+            if not isinstance(value, numbers.Integral) or isinstance(value, bool):
+                raise MethodError(f"{where}: expected an integer, got {describe(value)}")
+            bounded(int(value), where, MethodError)
+    elif kind is float:
+        def check(value: Any) -> None:
+            bounded(value, where, MethodError)
+    else:
+        def check(value: Any) -> None:
+            if not isinstance(value, kind):
+                want = "a string" if kind is str else f"an instance of {kind.__name__}"
+                raise MethodError(f"{where}: expected {want}, got {describe(value)}")
+
+    if not optional:
+        return check
+
+    def check_optional(value: Any) -> None:
+        if value is not None:
+            check(value)
+
+    return check_optional
 
 
 _REGISTRY: dict[str, MethodInfo] = {}
@@ -129,10 +205,12 @@ def method_names() -> list[str]:
 
 def method_info(name: str) -> MethodInfo:
     """The :class:`MethodInfo` of method ``name``; MethodError listing the methods when unknown."""
-    info = _REGISTRY.get(name) if isinstance(name, str) else None
+    if not isinstance(name, str):
+        raise MethodError(f"method: expected a method name (a string), got {describe(name)}")
+    info = _REGISTRY.get(name)
     if info is None:
         load_plugins()
-        info = _REGISTRY.get(name) if isinstance(name, str) else None
+        info = _REGISTRY.get(name)
     if info is None:
         raise MethodError(f"unknown method {name!r}; registered methods: {', '.join(_REGISTRY)}")
     return info
@@ -144,16 +222,20 @@ def method_options(name: str) -> dict:
 
 
 def solve(problem: Problem, method: str = "sns", **options) -> Solution:
-    """Solve ``problem`` with the registered ``method`` in this process; ``options`` go to the method."""
+    """Solve ``problem`` with the registered ``method`` in this process; ``options`` go to the
+    method, each checked first (:func:`option_check`: MethodError naming the option and the value)."""
     info = method_info(method)
     if not isinstance(problem, Problem):
-        raise MethodError(f"solve: expected a Problem, got {type(problem).__name__}")
-    allowed = info.options
-    for key in options:
-        if key not in allowed:
-            raise MethodError(
-                f"method {method!r} has no option {key!r}; its options: {', '.join(allowed) or 'none'}"
-            )
+        raise MethodError(f"solve: expected a Problem, got {describe(problem)}")
+    if options:
+        checks = info.option_checks
+        for key, value in options.items():
+            check = checks.get(key)
+            if check is None:
+                raise MethodError(
+                    f"method {method!r} has no option {key!r}; its options: {', '.join(checks) or 'none'}"
+                )
+            check(value)
     return info.func(problem, **options)
 
 
