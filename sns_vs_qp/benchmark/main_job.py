@@ -10,7 +10,11 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from ..problem_sets import make_set, save_set
+from ..errors import MethodError, RunFolderError
+from ..jsonfile import as_path
+from ..methods import method_names
+from ..problem_sets import SET_NAMES, make_set, save_set
+from ..values import describe
 from .environment import cpu_name, versions
 from .runner import REFERENCE, default_specs, run_benchmark, sequential, with_dask, with_joblib
 
@@ -41,6 +45,41 @@ class RunSettings:
     progress: bool = True
     closed_loop: bool | None = None
 
+    def __post_init__(self) -> None:
+        """Check every setting before any work is done: RunFolderError (MethodError for a
+        method) naming the setting and its value. ``jobs`` follows joblib: ``-1`` is every
+        core, ``-2`` all but one, and so on; 0 is an error. It is kept resolved (at least 1)."""
+        if self.out is not None:
+            self.out = as_path(self.out, RunFolderError)
+            try:
+                is_file = self.out.exists() and not self.out.is_dir()
+            except OSError as exc:  # a name too long, a folder that cannot be searched
+                raise RunFolderError(f"out: {self.out}: not a usable folder ({exc.strerror or exc})") from None
+            if is_file:
+                raise RunFolderError(f"out: {self.out} is a file, not a folder")
+        for name in ("quick", "resume", "progress"):
+            if type(getattr(self, name)) is not bool:
+                raise RunFolderError(f"{name}: expected True or False, got {describe(getattr(self, name))}")
+        if self.closed_loop is not None and type(self.closed_loop) is not bool:
+            raise RunFolderError(f"closed_loop: expected True, False or None, got {describe(self.closed_loop)}")
+        self.sets = _names(self.sets, "sets", SET_NAMES, RunFolderError)
+        if self.methods is not None:
+            self.methods = _names(self.methods, "methods", method_names(), MethodError)
+        for name in ("repeats", "count"):
+            value = getattr(self, name)
+            if value is not None and (type(value) is not int or value < 1):
+                raise RunFolderError(f"{name}: expected an integer >= 1 (None: the default), got {describe(value)}")
+        if type(self.jobs) is not int or self.jobs == 0:
+            raise RunFolderError(f"jobs: expected a positive integer, or -1 for every core (joblib), got "
+                                 f"{describe(self.jobs)}")
+        if self.jobs < 0:
+            cores = os.cpu_count() or 1
+            if cores + 1 + self.jobs < 1:
+                raise RunFolderError(f"jobs: {self.jobs} leaves no process on {cores} cores (-1 is every core)")
+            self.jobs = cores + 1 + self.jobs
+        if self.dask is not None and (not isinstance(self.dask, str) or not self.dask):
+            raise RunFolderError(f"dask: expected a scheduler address, got {describe(self.dask)}")
+
     @property
     def with_closed_loop(self) -> bool:
         """Table I and Figs. 1-4 (closed-loop runs): in the full run, not in ``--quick``."""
@@ -48,11 +87,23 @@ class RunSettings:
 
     @property
     def problems_per_set(self) -> int:
-        return self.count or (QUICK_COUNT if self.quick else FULL_COUNT)
+        return self.count if self.count is not None else QUICK_COUNT if self.quick else FULL_COUNT
 
     @property
     def timed_repeats(self) -> int:
-        return self.repeats or (3 if self.quick else 5)
+        return self.repeats if self.repeats is not None else 3 if self.quick else 5
+
+
+def _names(value, name: str, known, error: type[Exception]) -> tuple[str, ...]:
+    """``value`` as a tuple of names, each one of ``known`` and each once; ``error`` naming ``name``."""
+    if isinstance(value, str) or not isinstance(value, list | tuple) or not value:
+        raise error(f"{name}: expected a non-empty list of names, got {describe(value)}")
+    for item in value:
+        if item not in known:
+            raise error(f"{name}: unknown name {describe(item)}; one of {', '.join(known)}")
+    if len(set(value)) != len(value):
+        raise error(f"{name}: a name given twice in {list(value)}")
+    return tuple(value)
 
 
 def default_folder() -> Path:

@@ -13,7 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..bounds import SMALLEST
 from ..errors import ProblemError
+from ..values import check_kinds
 
 DEG = np.pi / 180.0
 
@@ -92,11 +94,23 @@ class Settings:
     max_time: float = 8.0
 
     def __post_init__(self) -> None:
+        check_kinds(self, "Settings")  # each field of its default's kind, numbers finite and at most 1e12
+        for name in ("hexagon_centre", "circle_centre", "q_preferred"):
+            value, default = getattr(self, name), getattr(Settings, name)
+            if len(value) != len(default):
+                raise ProblemError(f"Settings.{name}: expected {len(default)} numbers, got {len(value)}")
         for name in ("T", "k_P", "k_d", "k_e", "hexagon_radius", "circle_radius", "V",
                      "alpha_beta", "alpha_plus_beta", "epsilon", "max_time"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ProblemError(f"Settings.{name}: must be positive and finite, got {value}")
+            if not value > 0:
+                raise ProblemError(f"Settings.{name}: must be positive, got {value}")
+        if not SMALLEST <= self.T:
+            raise ProblemError(f"Settings.T: must be at least {SMALLEST:g} s (shape_bounds), got {self.T}")
+        if self.k_D < 0:
+            raise ProblemError(f"Settings.k_D: must be >= 0, got {self.k_D}")
+        for name in ("hexagon_laps", "circle_points", "triangle_points", "experiment_laps"):
+            if getattr(self, name) < 1:
+                raise ProblemError(f"Settings.{name}: must be >= 1, got {getattr(self, name)}")
         if self.turn not in (-1, 1):
             raise ProblemError(f"Settings.turn: -1 (clockwise) or +1, got {self.turn}")
 
