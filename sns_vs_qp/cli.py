@@ -1,9 +1,17 @@
-"""Command line: ``python -m sns_vs_qp run | report | bench | solve | simulate | methods | problems``."""
+"""Command line: ``python -m sns_vs_qp run | report | bench | solve | simulate | methods | problems``.
+
+Every error is one line on standard error (after argparse's usage line for a malformed
+option) and exit status 2; ``--debug`` shows the traceback instead. Ctrl-C ends with one line
+saying what was kept (for ``run``, the command that resumes) and exit status 130. Option
+values are never changed silently: a count or a number of repeats or rounds is at least 1,
+``--jobs`` follows joblib (-1: every core; 0 is an error), output folders must exist.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 import time
 from collections import Counter
@@ -12,15 +20,61 @@ from pathlib import Path
 
 import numpy as np
 
-from .benchmark.main_job import DEFAULT_JOBS, DEFAULT_SETS, RunSettings, main_run
+from .benchmark.main_job import DEFAULT_JOBS, DEFAULT_SETS, RunSettings, default_folder, main_run
 from .closed_loop.scenarios import SCENARIOS, SETTINGS, TABLE_I_COLUMNS
 from .closed_loop.simulation import TORQUE_BOXES, run_scenario
-from .errors import MethodError, ProblemError
+from .errors import ProblemError, SnsVsQpError
+from .jsonfile import as_path, check_output
 from .methods import method_names, solve
 from .metrics import bound_violation, task_errors
 from .problem import load_problem
 from .problem_sets import SET_NAMES, load_set, make_set, save_set
 from .report.build import build_report
+from .report.read import read_meta, read_results, run_paths
+
+#: Exit status of an error, and of an interrupted command (128 + SIGINT).
+ERROR_STATUS, INTERRUPTED_STATUS = 2, 130
+
+
+def _count(text: str) -> int:
+    """An integer >= 1 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _natural(text: str) -> int:
+    """An integer >= 0 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
+    return value
+
+
+def _jobs(text: str) -> int:
+    """``--jobs`` as joblib reads it: n processes, -1 every core, -2 all but one, ...; not 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer (-1: every core), got {text!r}") from None
+    if value == 0:
+        raise argparse.ArgumentTypeError("0 runs nothing: give a number of processes, or -1 for every core")
+    return value
+
+
+def _output_file(text: str, option: str) -> Path:
+    """The file ``text`` an option writes, checked before any work: its folder exists, it is
+    not a folder itself."""
+    path = as_path(text, SnsVsQpError)
+    check_output(path, f"{option} {text}", SnsVsQpError)
+    return path
 
 
 def _fmt(values: np.ndarray) -> str:
@@ -53,10 +107,28 @@ def cmd_solve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _resume_command(args: argparse.Namespace, folder: Path) -> str:
+    """The command that resumes the run of ``args`` in ``folder`` (quoted for the shell)."""
+    words = ["python", "-m", "sns_vs_qp", "run"] + (["--quick"] if args.quick else [])
+    for option in ("sets", "methods"):
+        for value in getattr(args, option) or ():
+            words += [f"--{option}", value]
+    for option in ("count", "repeats", "dask"):
+        if getattr(args, option) is not None:
+            words += [f"--{option}", str(getattr(args, option))]
+    if args.jobs != DEFAULT_JOBS:
+        words += ["--jobs", str(args.jobs)]
+    words += ["--no-progress"] if args.no_progress else []
+    words += ["--no-closed-loop"] if args.no_closed_loop else []
+    return shlex.join([*words, "--resume", "--out", str(folder)])
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     start = time.perf_counter()
+    if args.resume and args.out is None:
+        raise SnsVsQpError("run --resume: give the folder of the run to resume with --out")
     settings = RunSettings(
-        out=Path(args.out) if args.out else None,
+        out=Path(args.out) if args.out else default_folder(),
         quick=args.quick,
         sets=tuple(args.sets or DEFAULT_SETS),
         methods=tuple(args.methods) if args.methods else None,
@@ -68,8 +140,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         closed_loop=False if args.no_closed_loop else None,
     )
-    if settings.resume and settings.out is None:
-        raise ProblemError("run --resume: give the folder of the run to resume with --out")
+    args.kept = (f"what was finished is kept in {settings.out}; resume with: "
+                 f"{_resume_command(args, settings.out)}")
     folder = main_run(settings)
     report = build_report(folder)
     print(f"results: {folder / 'results.parquet'}")
@@ -79,11 +151,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    folder = Path(args.folder)
-    results = folder if folder.suffix == ".parquet" else folder / "results.parquet"
-    if not results.exists():
-        raise ProblemError(f"{results}: no such file")
-    print(f"report: {build_report(folder, args.out)}")
+    results, folder = run_paths(args.folder)
+    read_meta(folder)  # both checked before the report is drawn
+    read_results(results)
+    out = _output_file(args.out, "--out") if args.out else None
+    args.kept = f"{out or folder / 'report.html'} was not written"
+    print(f"report: {build_report(args.folder, out)}")
     return 0
 
 
@@ -121,10 +194,12 @@ def cmd_problems_make(args: argparse.Namespace) -> int:
     for key in ("count", "seed"):
         if key in params:
             raise ProblemError(f"--param {key}=...: give the {key} with --{key}")
+    out = _output_file(args.out, "--out")
+    args.kept = f"{out} was not written"
     start = time.perf_counter()
     problem_set = make_set(args.name, args.count, args.seed, **params)
     seconds = time.perf_counter() - start
-    save_set(problem_set, args.out)
+    save_set(problem_set, out)
     print(f"{args.out}: set {problem_set.name!r}, {len(problem_set)} problems, made in {seconds:.2f} s")
     return 0
 
@@ -165,6 +240,9 @@ def cmd_problems_show(args: argparse.Namespace) -> int:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     settings = SETTINGS if args.max_time is None else replace(SETTINGS, max_time=args.max_time)
+    path = _output_file(args.trajectory, "--trajectory") if args.trajectory else None
+    if path is not None:
+        args.kept = f"{path} was not written"
     result = run_scenario(args.scenario, args.method, settings=settings, torque_box=args.torque_box,
                           **dict(args.option or []))
     spec = result.scenario
@@ -173,8 +251,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
     if spec.paper:
         print("  paper (Table I): " + ", ".join(f"{k} {v:g}" for k, v in zip(TABLE_I_COLUMNS, spec.paper)))
-    if args.trajectory:
-        path = Path(args.trajectory)
+    if path is not None:
         if path.suffix == ".parquet":
             result.trajectory.to_parquet(path)
         else:
@@ -184,54 +261,64 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m sns_vs_qp", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m sns_vs_qp", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--debug", action="store_true", help="on an error, show the traceback")
+    # --debug after the command too; SUPPRESS: not given there, it keeps the value given before
+    debug = argparse.ArgumentParser(add_help=False)
+    debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("solve", help="solve one problem file with each method and print a table")
+    p = sub.add_parser("solve", parents=[debug], help="solve one problem file with each method and print a table")
     p.add_argument("file", help="problem file (JSON, format sns-vs-qp/problem)")
     p.add_argument("--method", action="append", help="method name (repeatable); default: all")
-    p.add_argument("--index", type=int, help="with a set file (JSON Lines): the problem's index in the set")
+    p.add_argument("--index", type=_natural, help="with a set file (JSON Lines): the problem's index in the set")
     p.set_defaults(func=cmd_solve)
-    p = sub.add_parser("run", help="the default benchmark: every method on every set, results and HTML report")
+    p = sub.add_parser("run", parents=[debug],
+                       help="the default benchmark: every method on every set, results and HTML report")
     p.add_argument("--quick", action="store_true", help="small sets and 3 timed calls (under 20 s)")
     p.add_argument("--out", help="output folder (default reports/<run-id>)")
     p.add_argument("--sets", action="append", choices=SET_NAMES, help="set to run (repeatable); default: all")
     p.add_argument("--methods", action="append", choices=method_names(),
                    help="method to run (repeatable); default: all")
-    p.add_argument("--count", type=int, help="problems per generated set (default 1000, --quick 60)")
-    p.add_argument("--repeats", type=int, help="timed calls per problem and method (default 5, --quick 3)")
-    p.add_argument("--jobs", type=int, default=DEFAULT_JOBS,
-                   help=f"local processes (joblib; default {DEFAULT_JOBS}, one per core); 1: quieter timings")
+    p.add_argument("--count", type=_count, help="problems per generated set (default 1000, --quick 60)")
+    p.add_argument("--repeats", type=_count, help="timed calls per problem and method (default 5, --quick 3)")
+    p.add_argument("--jobs", type=_jobs, default=DEFAULT_JOBS,
+                   help=f"local processes (joblib: -1 every core, -2 all but one; default {DEFAULT_JOBS}, one per "
+                        "core); 1: quieter timings")
     p.add_argument("--dask", metavar="ADDRESS", help="run on the Dask scheduler at ADDRESS")
     p.add_argument("--resume", action="store_true", help="go on with the interrupted run in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-closed-loop", action="store_true", help="leave out Table I and Figs. 1-4 (closed-loop runs)")
     p.set_defaults(func=cmd_run)
-    p = sub.add_parser("bench", help="speed: methods timed interleaved in one process, ratios to sns-fast")
-    p.add_argument("--count", type=int, default=200, help="problems per set (default 200)")
-    p.add_argument("--rounds", type=int, default=3, help="interleaved rounds per problem (default 3)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the sets (default 0)")
+    p = sub.add_parser("bench", parents=[debug],
+                       help="speed: methods timed interleaved in one process, ratios to sns-fast")
+    p.add_argument("--count", type=_count, default=200, help="problems per set (default 200)")
+    p.add_argument("--rounds", type=_count, default=3, help="interleaved rounds per problem (default 3)")
+    p.add_argument("--seed", type=_natural, default=0, help="seed of the sets (default 0)")
     p.set_defaults(func=cmd_bench)
-    p = sub.add_parser("report", help="rebuild the HTML report of a run folder")
+    p = sub.add_parser("report", parents=[debug], help="rebuild the HTML report of a run folder")
     p.add_argument("folder", help="the run folder (or its results.parquet); the report reads only that folder")
     p.add_argument("--out", help="HTML file to write (default: report.html beside the results)")
     p.set_defaults(func=cmd_report)
-    p = sub.add_parser("methods", help="list the registered methods")
+    p = sub.add_parser("methods", parents=[debug], help="list the registered methods")
     p.set_defaults(func=cmd_methods)
-    p = sub.add_parser("problems", help="make a problem set, or summarise a set file")
+    p = sub.add_parser("problems", parents=[debug], help="make a problem set, or summarise a set file")
     problems = p.add_subparsers(dest="problems_command", required=True)
-    p = problems.add_parser("make", help="make a seeded problem set and save it as JSON Lines")
+    p = problems.add_parser("make", parents=[debug], help="make a seeded problem set and save it as JSON Lines")
     p.add_argument("name", choices=SET_NAMES, help="set to make")
-    p.add_argument("--count", type=int, help="number of problems (default: the generator's)")
-    p.add_argument("--seed", type=int, help="seed (default: the generator's, 0)")
+    p.add_argument("--count", type=_count, help="number of problems (default: the generator's)")
+    p.add_argument("--seed", type=_natural, help="seed (default: the generator's, 0)")
     p.add_argument("--out", required=True, help="file to write (JSON Lines, format sns-vs-qp/set)")
     p.add_argument("--param", action="append", type=_param, metavar="KEY=VALUE",
                    help="other generator parameter, e.g. box=torque-guaranteed (repeatable)")
     p.set_defaults(func=cmd_problems_make)
-    p = problems.add_parser("show", help="summarise a set file: sizes, and how many are feasible/scaled/infeasible")
+    p = problems.add_parser("show", parents=[debug],
+                       help="summarise a set file: sizes, and how many are feasible/scaled/infeasible")
     p.add_argument("file", help="set file (JSON Lines, format sns-vs-qp/set)")
     p.add_argument("--method", default="sns", help="method that decides feasible/scaled/infeasible (default sns)")
     p.set_defaults(func=cmd_problems_show)
-    p = sub.add_parser("simulate", help="run a closed-loop scenario of Sect. VII-VIII and print its summary")
+    p = sub.add_parser("simulate", parents=[debug],
+                       help="run a closed-loop scenario of Sect. VII-VIII and print its summary")
     p.add_argument("scenario", choices=list(SCENARIOS), help="S1, S2, S2-damp, S3, S4 (Sect. VII), E1, E2 (Sect. VIII)")
     p.add_argument("--method", choices=method_names(), help="controller (default: the paper's for the scenario)")
     p.add_argument("--option", action="append", type=_param, metavar="KEY=VALUE",
@@ -243,13 +330,39 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line."""
+    return " ".join(line.strip() for line in str(exc).splitlines() if line.strip()) or type(exc).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); its exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv  # known before parsing: building the parser loads the plug-ins
+    args = argparse.Namespace(kept="nothing was written")
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv, namespace=args)
         return args.func(args)
-    except (ProblemError, MethodError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print(f"interrupted: {args.kept}", file=sys.stderr)
+        # CPython marks a KeyboardInterrupt that passed through exec() of a string (some imports
+        # do that, scipy's among them) as unhandled, and ends the process by SIGINT at exit
+        # despite the status returned; the next exec() of a string clears the mark.
+        exec("None")
+        return INTERRUPTED_STATUS
+    except SnsVsQpError as exc:
+        if debug:
+            raise
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return ERROR_STATUS
+    except Exception as exc:
+        if debug:
+            raise
+        print(f"error: {type(exc).__name__}: {_one_line(exc)} (unexpected; --debug shows where)", file=sys.stderr)
+        return ERROR_STATUS
 
 
 if __name__ == "__main__":
