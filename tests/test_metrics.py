@@ -67,7 +67,8 @@ def test_shortfalls_name_the_deciding_level_and_its_kind():
     def rows(pid, scales, refs, lex_gap, lex_level):
         return [{"set": "random", "problem_id": pid, "method": "sns-optimal", "level": k, "scale": s,
                  "reference_scale": r, "lex_gap": lex_gap, "lex_level": lex_level, "iterations": 7.0,
-                 "status": "scaled", "priority_kept": True, "honest": True} for k, (s, r) in enumerate(zip(scales, refs))]
+                 "status": "scaled", "priority_kept": True, "honest": True,
+                 "honesty_clause": ""} for k, (s, r) in enumerate(zip(scales, refs))]
 
     results = pd.DataFrame(rows(0, [1.0, 0.5], [1.0, 0.5], 0.0, -1) + rows(1, [0.0, 1.0], [0.4, 1.0], -0.4, 0)
                            + rows(2, [1.0, 0.3], [1.0, 0.31], -0.01, 1) + rows(3, [0.9], [0.8], 0.1, 0))

@@ -109,7 +109,7 @@ def test_the_cli_refuses_in_one_line(tmp_path, capsys):
     assert "no run to resume" in capsys.readouterr().err
     (tmp_path / "file").write_text("x")
     assert main([*args[:-1], str(tmp_path / "file")]) == 2
-    assert "is a file, not a run folder" in capsys.readouterr().err
+    assert "is a file, not a folder" in capsys.readouterr().err
 
 
 def _processes_with(token: str) -> list[int]:
