@@ -74,17 +74,23 @@ class LWRSetParameters:
 
 
 def lwr_state(
-    params: LWRSetParameters, limits: JointLimits, rng: np.random.Generator
+    params, limits: JointLimits, rng: np.random.Generator, unbounded: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, dict]:
     """A state ``(q, qdot)`` inside ``limits``, and what it is: ``{"kind": "plain" | "near-limit" |
-    "fast", "near_limit": joints, "fast": joints}`` (0-based joint indices)."""
+    "fast", "near_limit": joints, "fast": joints}`` (0-based joint indices).
+
+    ``params`` has the fields ``speed``, ``share_near_limit``, ``near_limit_margin`` and
+    ``share_fast`` of :class:`LWRSetParameters`. A joint of ``unbounded`` (no range bound,
+    :class:`~sns_vs_qp.robots.robot.Robot`) draws its angle in ``[-pi, pi]`` and is never near a limit."""
     n = limits.n
-    q = rng.uniform(limits.q_min, limits.q_max)
+    free = np.zeros(n, dtype=bool) if unbounded is None else unbounded
+    q = rng.uniform(np.where(free, -np.pi, limits.q_min), np.where(free, np.pi, limits.q_max))
     qdot = params.speed * limits.v_max * rng.uniform(-1.0, 1.0, n)
     kind = {"kind": "plain", "near_limit": [], "fast": []}
+    bounded = np.flatnonzero(~free)
     u = rng.random()
-    if u < params.share_near_limit:
-        joints = rng.choice(n, size=int(rng.integers(1, 4)), replace=False)
+    if u < params.share_near_limit and bounded.size:
+        joints = rng.choice(bounded, size=min(int(rng.integers(1, 4)), bounded.size), replace=False)
         for j in joints:
             up = rng.random() < 0.5
             gap = 0.0 if rng.random() < 0.25 else params.near_limit_margin * rng.random()

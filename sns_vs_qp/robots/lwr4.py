@@ -20,8 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..bounds import JointLimits
-from ..errors import ProblemError
-from ..tolerances import JOINT_RANGE_ATOL
+from .robot import Robot
 
 DEG = np.pi / 180.0
 
@@ -54,8 +53,9 @@ T_MAX = np.array([176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0])
 Q0 = np.array([0, 45, 45, 45, 0, 0, 0]) * DEG
 
 
-class LWR4:
-    """Kinematics and dynamics of the 7-joint KUKA LWR IV (Pinocchio).
+class LWR4(Robot):
+    """Kinematics and dynamics of the 7-joint KUKA LWR IV (Pinocchio): a :class:`~sns_vs_qp.robots.robot.Robot`
+    built from the numbers above, with the paper's limits (Sect. VII).
 
     Frames: ``"ee"`` (the flange), ``"elbow"`` (origin of joint 4, fixed on the upper arm)
     and ``"wrist"`` (origin of joint 6, fixed on the forearm). Every method checks its
@@ -72,111 +72,29 @@ class LWR4:
     FRAMES = ("ee", "elbow", "wrist")
 
     def __init__(self) -> None:
-        self.n = 7
-        self.limits = JointLimits(q_min=-Q_MAX, q_max=Q_MAX, v_max=V_MAX, a_min=-A_MAX, a_max=A_MAX)
-        self.torque_limits = T_MAX.copy()
-        self.torque_limits.setflags(write=False)
-        self.model = self._build_model()
-        self._data = self.model.createData()
-        self._frame_ids = {name: self.model.getFrameId(name) for name in self.FRAMES}
+        limits = JointLimits(q_min=-Q_MAX, q_max=Q_MAX, v_max=V_MAX, a_min=-A_MAX, a_max=A_MAX)
+        super().__init__(lwr4_model(), limits, T_MAX, {frame: frame for frame in self.FRAMES}, name="lwr4",
+                         label="LWR IV", kind="arm")
 
-    def _build_model(self) -> pin.Model:
-        model = pin.Model()
-        model.name = "kuka_lwr4"
-        parent = 0
-        for i, (offset, axis, (mass, com, (ixx, iyy, izz, iyz))) in enumerate(
-            zip(JOINT_OFFSETS, JOINT_AXES, LINK_INERTIAS)
-        ):
-            placement = pin.SE3(np.eye(3), np.array([0.0, 0.0, offset]))
-            joint = pin.JointModelRevoluteUnaligned(np.array(axis, dtype=float))
-            parent = model.addJoint(
-                parent, joint, placement, f"joint{i + 1}",
-                T_MAX[i:i + 1], V_MAX[i:i + 1], -Q_MAX[i:i + 1], Q_MAX[i:i + 1],
-            )
-            inertia = np.array([[ixx, 0.0, 0.0], [0.0, iyy, iyz], [0.0, iyz, izz]])
-            model.appendBodyToJoint(parent, pin.Inertia(mass, np.array(com), inertia), pin.SE3.Identity())
-        # Elbow = origin of joint 4 on link 3; wrist = origin of joint 6 on link 5.
-        for name, joint_id in (("elbow", 4), ("wrist", 6)):
-            model.addFrame(pin.Frame(name, joint_id - 1, model.jointPlacements[joint_id], pin.FrameType.OP_FRAME))
-        model.addFrame(pin.Frame("ee", parent, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
-        return model
 
-    # ------------------------------------------------------------------ checks
-    def _q(self, q) -> np.ndarray:
-        q = self._vector(q, "q")
-        lo, hi = self.limits.q_min - JOINT_RANGE_ATOL, self.limits.q_max + JOINT_RANGE_ATOL
-        outside = np.flatnonzero((q < lo) | (q > hi))
-        if outside.size:
-            i = int(outside[0])
-            raise ProblemError(
-                f"q[{i}] = {q[i]} rad is outside the joint range "
-                f"[{self.limits.q_min[i]}, {self.limits.q_max[i]}] of the LWR IV"
-            )
-        return q
-
-    def _vector(self, value, name: str) -> np.ndarray:
-        arr = np.asarray(value, dtype=float)
-        if arr.shape != (self.n,):
-            raise ProblemError(f"{name}: expected shape ({self.n},) for the LWR IV, got {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            i = int(np.flatnonzero(~np.isfinite(arr))[0])
-            raise ProblemError(f"{name}[{i}]: value {arr[i]} is not finite")
-        return arr
-
-    def _frame(self, frame: str) -> int:
-        try:
-            return self._frame_ids[frame]
-        except (KeyError, TypeError):
-            raise ProblemError(f"frame: unknown frame {frame!r}; the LWR IV has {', '.join(self.FRAMES)}") from None
-
-    # ------------------------------------------------------------------ kinematics
-    def position(self, q, frame: str = "ee") -> np.ndarray:
-        """Position ``f(q)`` of ``frame``'s origin in the base frame, (3,) [m]."""
-        fid = self._frame(frame)
-        pin.forwardKinematics(self.model, self._data, self._q(q))
-        return pin.updateFramePlacement(self.model, self._data, fid).translation.copy()
-
-    def jacobian(self, q, frame: str = "ee") -> np.ndarray:
-        """Jacobian ``J(q)`` of ``frame`` in eq. (1), (6, 7).
-
-        Rows 0-2 map ``qdot`` to the linear velocity of the frame's origin, rows 3-5 to its
-        angular velocity, both in base-frame axes (``LOCAL_WORLD_ALIGNED``).
-        """
-        fid = self._frame(frame)
-        return pin.computeFrameJacobian(self.model, self._data, self._q(q), fid, pin.LOCAL_WORLD_ALIGNED)
-
-    def drift(self, q, qdot, frame: str = "ee") -> np.ndarray:
-        """The term ``Jdot(q, qdot) qdot`` of eq. (1) for ``frame``, (6,).
-
-        It is the *classical* acceleration of the frame at ``qdd = 0`` (linear rows 0-2:
-        the second time derivative of the origin's position; angular rows 3-5), in the
-        same axes as :meth:`jacobian`. The spatial acceleration differs from it by
-        ``omega x v`` in the linear part.
-        """
-        fid = self._frame(frame)
-        q, qdot = self._q(q), self._vector(qdot, "qdot")
-        pin.forwardKinematics(self.model, self._data, q, qdot, np.zeros(self.n))
-        acc = pin.getFrameClassicalAcceleration(self.model, self._data, fid, pin.LOCAL_WORLD_ALIGNED)
-        return acc.vector.copy()
-
-    # ------------------------------------------------------------------ dynamics
-    def mass_matrix(self, q) -> np.ndarray:
-        """Inertia matrix ``M(q)`` of Sect. IV-A, (7, 7), symmetric positive definite."""
-        return pin.crba(self.model, self._data, self._q(q)).copy()
-
-    def nonlinear_effects(self, q, qdot) -> np.ndarray:
-        """``n(q, qdot)`` of Sect. IV-A: centrifugal, Coriolis and gravity torques, (7,) [N m].
-
-        The robot's torque is ``tau = M(q) qdd + n(q, qdot)``.
-        """
-        q, qdot = self._q(q), self._vector(qdot, "qdot")
-        return pin.nonLinearEffects(self.model, self._data, q, qdot).copy()
-
-    def gravity(self, q) -> np.ndarray:
-        """Gravity torque ``g(q) = n(q, 0)``, (7,) [N m]."""
-        return pin.computeGeneralizedGravity(self.model, self._data, self._q(q)).copy()
-
-    def torque(self, q, qdot, qdd) -> np.ndarray:
-        """Inverse dynamics ``tau = M(q) qdd + n(q, qdot)`` (recursive Newton-Euler), (7,) [N m]."""
-        q, qdot, qdd = self._q(q), self._vector(qdot, "qdot"), self._vector(qdd, "qdd")
-        return pin.rnea(self.model, self._data, q, qdot, qdd).copy()
+def lwr4_model() -> pin.Model:
+    """The LWR IV's ``pinocchio.Model``: the chain, inertias and limits above, and its frames."""
+    model = pin.Model()
+    model.name = "kuka_lwr4"
+    parent = 0
+    for i, (offset, axis, (mass, com, (ixx, iyy, izz, iyz))) in enumerate(
+        zip(JOINT_OFFSETS, JOINT_AXES, LINK_INERTIAS)
+    ):
+        placement = pin.SE3(np.eye(3), np.array([0.0, 0.0, offset]))
+        joint = pin.JointModelRevoluteUnaligned(np.array(axis, dtype=float))
+        parent = model.addJoint(
+            parent, joint, placement, f"joint{i + 1}",
+            T_MAX[i:i + 1], V_MAX[i:i + 1], -Q_MAX[i:i + 1], Q_MAX[i:i + 1],
+        )
+        inertia = np.array([[ixx, 0.0, 0.0], [0.0, iyy, iyz], [0.0, iyz, izz]])
+        model.appendBodyToJoint(parent, pin.Inertia(mass, np.array(com), inertia), pin.SE3.Identity())
+    # Elbow = origin of joint 4 on link 3; wrist = origin of joint 6 on link 5.
+    for name, joint_id in (("elbow", 4), ("wrist", 6)):
+        model.addFrame(pin.Frame(name, joint_id - 1, model.jointPlacements[joint_id], pin.FrameType.OP_FRAME))
+    model.addFrame(pin.Frame("ee", parent, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+    return model

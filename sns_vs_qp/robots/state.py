@@ -1,9 +1,9 @@
 """Problems from a robot state ``(q, qdot)``: tasks of eq. (1) and the box of eq. (7).
 
-The robot is any object with the interface of :class:`~sns_vs_qp.robots.lwr4.LWR4`
+The robot is any object with the interface of :class:`~sns_vs_qp.robots.robot.Robot`
 (``jacobian``, ``drift``, ``mass_matrix``, ``nonlinear_effects``, ``limits``,
-``torque_limits``). A closed-loop simulation builds its problem at each sampling instant
-with these three functions::
+``torque_limits``). Whole stacks of tasks for any robot are :mod:`sns_vs_qp.robots.stacks`. A
+closed-loop simulation builds its problem at each sampling instant with these three functions::
 
     tasks = (frame_task(robot, q, qdot, "ee", POSITION, xdd_1, "ee"),      # eq. (16)
              frame_task(robot, q, qdot, "elbow", ELBOW_Y, xdd_2, "elbow-y"),  # eq. (19)
@@ -22,14 +22,26 @@ from .torque_box import guaranteed_torque_box, paper_torque_box
 
 #: Rows of a 6-row frame Jacobian: the position (linear part, 3 rows).
 POSITION = (0, 1, 2)
+#: Rows of a 6-row frame Jacobian: the orientation (angular part, 3 rows).
+ORIENTATION = (3, 4, 5)
+#: Rows of a 6-row frame Jacobian: position and orientation.
+POSE = (0, 1, 2, 3, 4, 5)
 #: The y coordinate of the position (1 row): the elbow task of Sect. VII, eq. (18).
 ELBOW_Y = (1,)
 
 #: The row sets above as slices (views: the same numbers as indexing with the rows, cheaper).
-_ROW_SLICES = {POSITION: slice(0, 3), ELBOW_Y: slice(1, 2)}
+_ROW_SLICES = {POSITION: slice(0, 3), ORIENTATION: slice(3, 6), POSE: slice(0, 6), ELBOW_Y: slice(1, 2)}
 
 #: Box kinds of :func:`state_box`.
 BOXES = ("kinematic", "torque-paper", "torque-guaranteed")
+
+
+def frame_rows(robot, q, qdot, frame: str, rows) -> tuple[np.ndarray, np.ndarray]:
+    """``(J, Jdot qdot)`` of eq. (1) on the given ``rows`` (linear 0-2, angular 3-5) of ``frame``'s motion."""
+    index = _ROW_SLICES.get(rows) if type(rows) is tuple else None
+    if index is None:
+        index = list(rows)
+    return robot.jacobian(q, frame)[index], robot.drift(q, qdot, frame)[index]
 
 
 def frame_task(robot, q, qdot, frame: str, rows, xdd, name: str = "") -> Task:
@@ -44,10 +56,7 @@ def frame_task(robot, q, qdot, frame: str, rows, xdd, name: str = "") -> Task:
     xdd : (len(rows),) desired task acceleration.
     name : label of the level.
     """
-    index = _ROW_SLICES.get(rows) if type(rows) is tuple else None
-    if index is None:
-        index = list(rows)
-    J, drift = robot.jacobian(q, frame)[index], robot.drift(q, qdot, frame)[index]
+    J, drift = frame_rows(robot, q, qdot, frame, rows)
     return Task(J=J, xdd=xdd, drift=drift, name=name or frame)
 
 
@@ -72,7 +81,8 @@ def state_box(robot, q, qdot, box: str = "kinematic", T: float = 1e-3) -> tuple[
         (:func:`~sns_vs_qp.robots.torque_box.paper_torque_box`, an approximation);
         ``"torque-guaranteed"``: :func:`~sns_vs_qp.robots.torque_box.guaranteed_torque_box`.
         Each is intersected with the velocity and range bounds (5)-(6) by
-        :func:`~sns_vs_qp.bounds.shape_bounds`.
+        :func:`~sns_vs_qp.bounds.shape_bounds`. A torque box needs a torque limit at every
+        joint (ProblemError otherwise).
     T : sampling time [s].
 
     Returns
@@ -83,6 +93,9 @@ def state_box(robot, q, qdot, box: str = "kinematic", T: float = 1e-3) -> tuple[
         return shape_bounds(q, qdot, robot.limits, T)
     if box not in BOXES:
         raise ProblemError(f"box: unknown box {box!r}; one of {', '.join(BOXES)}")
+    missing = np.flatnonzero(~np.isfinite(robot.torque_limits))
+    if missing.size:
+        raise ProblemError(f"box: {box!r} needs a torque limit at every joint; joint {int(missing[0])} has none")
     torque_box = paper_torque_box if box == "torque-paper" else guaranteed_torque_box
     a_min, a_max = torque_box(robot.mass_matrix(q), robot.nonlinear_effects(q, qdot), robot.torque_limits)
     return shape_bounds(q, qdot, robot.limits, T, a_min=a_min, a_max=a_max)
