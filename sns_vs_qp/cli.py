@@ -31,6 +31,8 @@ from .problem import load_problem
 from .problem_sets import SET_NAMES, load_set, make_set, save_set
 from .report.build import build_report
 from .report.read import read_meta, read_results, run_paths
+from .robots.catalogue import robot_names
+from .robots.stacks import STACKS
 
 #: Exit status of an error, and of an interrupted command (128 + SIGINT).
 ERROR_STATUS, INTERRUPTED_STATUS = 2, 130
@@ -191,9 +193,10 @@ def _param(text: str) -> tuple[str, object]:
 
 def cmd_problems_make(args: argparse.Namespace) -> int:
     params = dict(args.param or [])
-    for key in ("count", "seed"):
+    for key in ("count", "seed", "robot", "stack"):
         if key in params:
             raise ProblemError(f"--param {key}=...: give the {key} with --{key}")
+    params.update({key: getattr(args, key) for key in ("robot", "stack") if getattr(args, key) is not None})
     out = _output_file(args.out, "--out")
     args.kept = f"{out} was not written"
     start = time.perf_counter()
@@ -309,6 +312,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--count", type=_count, help="number of problems (default: the generator's)")
     p.add_argument("--seed", type=_natural, help="seed (default: the generator's, 0)")
     p.add_argument("--out", required=True, help="file to write (JSON Lines, format sns-vs-qp/set)")
+    p.add_argument("--robot", help=f"set robot: {', '.join(robot_names())}, chain-N or a URDF path (default panda)")
+    p.add_argument("--stack", choices=STACKS, metavar="STACK",
+                   help="set robot: the task stack (default: the robot kind's; docs/robots.md): " + ", ".join(STACKS))
     p.add_argument("--param", action="append", type=_param, metavar="KEY=VALUE",
                    help="other generator parameter, e.g. box=torque-guaranteed (repeatable)")
     p.set_defaults(func=cmd_problems_make)

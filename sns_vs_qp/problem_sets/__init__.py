@@ -3,30 +3,38 @@
 from __future__ import annotations
 
 from ..errors import ProblemError
+from ..robots.catalogue import HUMANOID
 from ..values import describe
 from .hard import HardSetParameters, hard_set
 from .io import ProblemSet, load_set, save_set
 from .lwr import LWRSetParameters, lwr_set
 from .paper_4r import paper_4r_set
 from .random import RandomSetParameters, random_set
+from .robot import RobotSetParameters, robot_set
 
 #: The seeded generators by set name, with their parameter classes.
 GENERATORS = {
     "random": (random_set, RandomSetParameters),
     "lwr": (lwr_set, LWRSetParameters),
     "hard": (hard_set, HardSetParameters),
+    "robot": (robot_set, RobotSetParameters),
 }
+#: Named sets of the robot generator: the parameters they fix (the humanoid with its kind's
+#: default stack, docs/robots.md); count, seed and the other parameters as for ``robot``.
+ROBOT_SETS = {"humanoid": {"robot": HUMANOID}}
 #: Every set :func:`make_set` can build.
-SET_NAMES = (*GENERATORS, "paper-4r")
+SET_NAMES = (*GENERATORS, *ROBOT_SETS, "paper-4r")
 
 
 def make_set(name: str, count: int | None = None, seed: int | None = None, **params) -> ProblemSet:
     """The set ``name`` (one of :data:`SET_NAMES`) with ``count`` problems from ``seed``.
 
     ``params`` set the other fields of the generator's parameters
-    (:class:`RandomSetParameters`, :class:`LWRSetParameters`, :class:`HardSetParameters`);
-    what is not given keeps its default. ProblemError names an unknown parameter or one whose
-    value is wrong. ``paper-4r`` is one fixed problem and takes no count, seed or parameters.
+    (:class:`RandomSetParameters`, :class:`LWRSetParameters`, :class:`HardSetParameters`,
+    :class:`RobotSetParameters`); what is not given keeps its default. A set of
+    :data:`ROBOT_SETS` is the robot generator with its parameters fixed. ProblemError names an
+    unknown parameter or one whose value is wrong. ``paper-4r`` is one fixed problem and takes
+    no count, seed or parameters.
     """
     if not isinstance(name, str):
         raise ProblemError(f"set: expected a set name (a string), got {describe(name)}")
@@ -35,10 +43,15 @@ def make_set(name: str, count: int | None = None, seed: int | None = None, **par
         if given:
             raise ProblemError(f"set 'paper-4r' is fixed: it takes no count, seed or parameters, got {given}")
         return paper_4r_set()
+    given = {k: v for k, v in {"count": count, "seed": seed}.items() if v is not None}
+    if name in ROBOT_SETS:
+        fixed = sorted(set(params) & set(ROBOT_SETS[name]))
+        if fixed:
+            raise ProblemError(f"set {name!r} fixes {', '.join(fixed)}; use the set 'robot' to choose")
+        return robot_set(set_name=name, **ROBOT_SETS[name], **params, **given)
     if name not in GENERATORS:
         raise ProblemError(f"set: unknown set {name!r}; one of {', '.join(SET_NAMES)}")
     generator, _ = GENERATORS[name]
-    given = {k: v for k, v in {"count": count, "seed": seed}.items() if v is not None}
     return generator(**params, **given)  # parameters.with_overrides checks each name and value
 
 
@@ -48,6 +61,8 @@ __all__ = [
     "LWRSetParameters",
     "ProblemSet",
     "RandomSetParameters",
+    "ROBOT_SETS",
+    "RobotSetParameters",
     "SET_NAMES",
     "load_set",
     "lwr_set",
@@ -55,5 +70,6 @@ __all__ = [
     "make_set",
     "paper_4r_set",
     "random_set",
+    "robot_set",
     "save_set",
 ]

@@ -11,20 +11,22 @@ A level controls one of (docs/robots.md):
   acceleration :func:`posture_acceleration` pulls towards the middle of the joint ranges.
 
 :data:`STACKS` holds the named stacks; a stack fits a robot that names all its frames
-(``arm-*`` for arms and generated chains, ``humanoid-*`` for humanoids). The box is the
-robot's, shaped from the state by :func:`~sns_vs_qp.robots.state.robot_problem`.
+(``arm-*`` for arms and generated chains, ``humanoid-*`` for humanoids). :func:`stack_tasks`
+builds the tasks at a state; the box is the robot's, shaped from the state by
+:func:`~sns_vs_qp.robots.state.robot_problem`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ProblemError
-from ..problem import Problem, Task
+from ..problem import Task
 from ..values import describe
-from .state import ORIENTATION, POSE, POSITION, frame_rows, robot_problem
+from .state import ORIENTATION, POSE, POSITION, frame_rows
 
 #: The rows of each frame level.
 FRAME_ROWS = {"position": POSITION, "orientation": ORIENTATION, "pose": POSE}
@@ -35,7 +37,8 @@ LEVEL_KINDS = (*FRAME_ROWS, "com", "posture")
 @dataclass(frozen=True)
 class Level:
     """One level of a stack: its name, what it controls (:data:`LEVEL_KINDS`) and the frames of a
-    frame level; ``hold``: its desired acceleration is 0 (a foot that stays as it moves)."""
+    frame level; ``hold``: the level is brought to rest (a foot: the generator of docs/robots.md
+    damps its velocity instead of moving it)."""
 
     name: str
     kind: str
@@ -65,7 +68,7 @@ STACKS: dict[str, tuple[Level, ...]] = {
     ),
 }
 #: The stack a robot gets when none is named, by its kind.
-DEFAULT_STACKS = {"arm": "arm-ee-elbow-posture", "humanoid": "humanoid-feet-com-hands-posture"}
+DEFAULT_STACKS = {"arm": "arm-ee-elbow-posture", "humanoid": "humanoid-hands-feet-com-posture"}
 
 
 def stack_levels(stack: str, robot=None) -> tuple[Level, ...]:
@@ -101,17 +104,16 @@ def posture_acceleration(robot, q, qdot, k_p: float, k_d: float) -> np.ndarray:
     return k_p * (robot.q_reference - np.asarray(q, dtype=float)) - k_d * np.asarray(qdot, dtype=float)
 
 
-def stack_problem(
-    robot, q, qdot, stack: str, xdds, box: str = "kinematic", T: float = 1e-3, name: str = "",
-    meta: dict | None = None,
-) -> Problem:
-    """The :class:`~sns_vs_qp.problem.Problem` of ``stack`` at ``(q, qdot)``: level k wants the
-    task acceleration ``xdds[k]``; the box by :func:`~sns_vs_qp.robots.state.robot_problem`."""
-    levels = stack_levels(stack, robot)
-    if len(xdds) != len(levels):
-        raise ProblemError(f"xdds: stack {stack!r} has {len(levels)} levels, got {len(xdds)} accelerations")
+def stack_tasks(robot, q, qdot, stack: str, desired: Callable[[Level, np.ndarray], np.ndarray]) -> tuple[Task, ...]:
+    """The tasks of ``stack`` at the state ``(q, qdot)``, level k wanting ``desired(level_k, J_k)``.
+
+    With :func:`~sns_vs_qp.robots.state.robot_problem` they make the problem at that state::
+
+        tasks = stack_tasks(robot, q, qdot, "arm-ee-posture", desired)
+        problem = robot_problem(robot, q, qdot, tasks, box="kinematic", T=1e-3)
+    """
     tasks = []
-    for level, xdd in zip(levels, xdds):
+    for level in stack_levels(stack, robot):
         J, drift = level_terms(robot, q, qdot, level)
-        tasks.append(Task(J=J, xdd=xdd, drift=drift, name=level.name))
-    return robot_problem(robot, q, qdot, tasks, box, T, name=name, meta={**(meta or {}), "stack": stack})
+        tasks.append(Task(J=J, xdd=desired(level, J), drift=drift, name=level.name))
+    return tuple(tasks)

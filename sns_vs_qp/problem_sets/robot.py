@@ -1,0 +1,112 @@
+"""The ``robot`` set: states of any robot and a named task stack (docs/robots.md).
+
+The robot is a name of :func:`~sns_vs_qp.robots.load_robot` (``panda``, ``talos``,
+``chain-28``, a URDF path, ...), the stack one of :data:`~sns_vs_qp.robots.stacks.STACKS`
+that fits it (by default the one of its kind, :data:`~sns_vs_qp.robots.stacks.DEFAULT_STACKS`).
+Each problem ``i`` draws from its own generator ``numpy.random.default_rng([seed, i])``, so
+any single problem can be rebuilt from ``(seed, i)``; its state is kept in ``meta["q"]`` and
+``meta["qdot"]``.
+
+- **State**: as the lwr set's (:func:`~sns_vs_qp.problem_sets.lwr.lwr_state`): inside the
+  limits, some joints near a range limit or near their velocity limit; a joint without a
+  range draws its angle in ``[-pi, pi]``.
+- **Levels**: a frame or centre-of-mass level wants ``a u`` per frame (3 rows: ``u`` a random
+  unit vector, in m/s^2 for a position, rad/s^2 for an orientation), ``a`` drawn once per
+  problem from ``magnitudes``; a held level (the feet) wants ``-k_d J qdot``, its velocity
+  damped; the posture level
+  ``k_p (q_ref - q) - k_d qdot`` (:func:`~sns_vs_qp.robots.stacks.posture_acceleration`).
+- **Box**: eq. (7) from the robot's limits (``box="kinematic"``) or torque-shaped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..bounds import SMALLEST
+from ..errors import ProblemError
+from ..problem import Problem
+from ..robots import load_robot
+from ..robots.stacks import DEFAULT_STACKS, STACKS, posture_acceleration, stack_levels, stack_tasks
+from ..robots.state import BOXES, robot_problem
+from ..tolerances import VALUE_LIMIT
+from .io import ProblemSet
+from .lwr import lwr_state
+from .parameters import check_parameters, with_overrides
+
+
+@dataclass(frozen=True)
+class RobotSetParameters:
+    """The generator's parameters, stored in the set file's header. ``stack=""``: the robot's default."""
+
+    count: int = 1000
+    seed: int = 0
+    robot: str = "panda"
+    stack: str = ""
+    speed: float = 0.2  # |qdot_i| <= speed * V_max,i in an ordinary state
+    share_near_limit: float = 0.25
+    near_limit_margin: float = 0.05  # rad
+    share_fast: float = 0.15
+    magnitudes: tuple[float, ...] = (0.1, 0.3, 1.0, 3.0, 10.0, 30.0)  # m/s^2 or rad/s^2
+    k_p: float = 25.0  # posture: 1/s^2
+    k_d: float = 10.0  # posture: 1/s
+    box: str = "kinematic"
+    T: float = 1e-3
+
+    def __post_init__(self) -> None:
+        check_parameters(self, "robot")
+        object.__setattr__(self, "magnitudes", tuple(float(a) for a in self.magnitudes))
+        if self.count < 0:
+            raise ProblemError(f"robot set: count must be >= 0, got {self.count}")
+        for name in ("share_near_limit", "share_fast", "speed"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= 1.0:
+                raise ProblemError(f"robot set: {name} must be in [0, 1], got {value}")
+        for name in ("near_limit_margin", "k_p", "k_d"):
+            value = getattr(self, name)
+            if not 0 < value <= VALUE_LIMIT:
+                raise ProblemError(f"robot set: {name} must be positive, at most {VALUE_LIMIT:g}, got {value}")
+        if not SMALLEST <= self.T <= VALUE_LIMIT:
+            raise ProblemError(f"robot set: T must be in [{SMALLEST:g}, {VALUE_LIMIT:g}] s, got {self.T}")
+        if not self.magnitudes or not 0 < min(self.magnitudes) <= max(self.magnitudes) <= VALUE_LIMIT:
+            raise ProblemError(f"robot set: magnitudes must be positive and not empty, got {self.magnitudes}")
+        if self.box not in BOXES:
+            raise ProblemError(f"robot set: box must be one of {', '.join(BOXES)}, got {self.box!r}")
+        if self.stack and self.stack not in STACKS:
+            raise ProblemError(f"robot set: unknown stack {self.stack!r}; one of {', '.join(STACKS)}")
+        if not self.robot:
+            raise ProblemError("robot set: robot must be a robot name or a URDF path, got ''")
+
+
+def robot_set_problem(params: RobotSetParameters, index: int, robot, stack: str, set_name: str = "robot") -> Problem:
+    """Problem ``index`` of the robot set with ``params`` on ``robot`` (independent of the others)."""
+    rng = np.random.default_rng([params.seed, index])
+    q, qdot, kind = lwr_state(params, robot.limits, rng, robot.unbounded)
+    a = float(params.magnitudes[int(rng.integers(len(params.magnitudes)))])
+
+    def desired(level, J):
+        if level.kind == "posture":
+            return posture_acceleration(robot, q, qdot, params.k_p, params.k_d)
+        if level.hold:
+            return -params.k_d * (J @ qdot)
+        u = rng.standard_normal((len(J) // 3, 3))
+        return (a * u / np.linalg.norm(u, axis=1, keepdims=True)).ravel()
+
+    tasks = stack_tasks(robot, q, qdot, stack, desired)
+    meta = {"set": set_name, "robot": robot.name, "stack": stack, "seed": params.seed, "index": index, "magnitude": a,
+            **kind}
+    return robot_problem(robot, q, qdot, tasks, params.box, params.T, name=f"{set_name}-{params.seed}-{index}",
+                         meta=meta)
+
+
+def robot_set(params: RobotSetParameters | None = None, set_name: str = "robot", **overrides) -> ProblemSet:
+    """The seeded robot set; ``overrides`` replace fields of ``params``. ProblemError names an
+    unknown robot or a stack that does not fit it, before any problem is made."""
+    params = with_overrides(RobotSetParameters, params, overrides, "robot")
+    robot = load_robot(params.robot)
+    stack = params.stack or DEFAULT_STACKS[robot.kind]
+    stack_levels(stack, robot)
+    problems = [robot_set_problem(params, i, robot, stack, set_name) for i in range(params.count)]
+    generator = {"generator": "robot", **asdict(params), "stack": stack, "magnitudes": list(params.magnitudes)}
+    return ProblemSet(name=set_name, problems=problems, generator=generator)
