@@ -111,7 +111,11 @@ def _from_urdf(path: Path, frames: dict | None, name: str, label: str | None, ki
 
     from .models import robot_from_model
 
-    if not path.is_file():
+    try:
+        found = path.is_file()
+    except (OSError, ValueError):  # a name the system cannot take (too long, a NUL)
+        found = False
+    if not found:
         raise ProblemError(f"robot: {path}: no such URDF file")
     try:
         model = pin.buildModelFromUrdf(str(path))
