@@ -4,7 +4,6 @@ repeats and the whole call's time, joblib and Dask executors and the chunk worke
 the numbers of the calling process."""
 
 import dataclasses
-import time
 
 import numpy as np
 import pandas as pd
@@ -153,13 +152,23 @@ def _info(name, func):
     return registry.MethodInfo(name, func, "direction", True, 1e-9)
 
 
-def _fake(status, solve_time):
-    """sns's answer to the first random problem, given in ``solve_time`` with ``status``."""
+class _Clock:
+    """The runner's clock in these tests: it moves only when the fake method says it took time,
+    so that the repeat rules are tested on exact call times, whatever the machine's load."""
+
+    def __init__(self):
+        self.ns = 0
+
+    def perf_counter_ns(self):
+        return self.ns
+
+
+def _fake(status, solve_time, clock):
+    """sns's answer to the first random problem, given in ``solve_time`` with ``status``; the
+    call takes ``solve_time`` on ``clock``."""
     answer = registry._REGISTRY["sns"].func(make_set("random", 1, 1)[0])
     def method(problem):
-        start = time.perf_counter()
-        while time.perf_counter() - start < solve_time:
-            pass
+        clock.ns += round(solve_time * 1e9)
         return dataclasses.replace(answer, status=status, solve_time=solve_time)
     return method
 
@@ -167,10 +176,12 @@ def _fake(status, solve_time):
 @pytest.mark.parametrize(("status", "solve_time", "calls"), [
     ("scaled", 1e-5, 5), ("timeout", 1e-5, 1), ("failed", 1e-5, 1), ("scaled", 0.002, 3), ("scaled", 0.01, 1)])
 def test_timing_repeats_stop_on_failure_and_past_the_budget(sets, monkeypatch, status, solve_time, calls):
-    monkeypatch.setitem(registry._REGISTRY, "fake", _info("fake", _fake(status, solve_time)))
+    clock = _Clock()
+    monkeypatch.setattr(benchmark, "time", clock)
+    monkeypatch.setitem(registry._REGISTRY, "fake", _info("fake", _fake(status, solve_time, clock)))
     measured = benchmark.timed_solve(MethodSpec("fake", "fake"), sets[1][0], repeats=5)
     assert measured.repeats == calls and measured.solve_time == solve_time  # REPEAT_BUDGET = 5 ms: 2 ms x 3
-    assert measured.call_time >= solve_time and measured.solution.status == status
+    assert measured.call_time == pytest.approx(solve_time) and measured.solution.status == status
 
 
 def test_the_cut_stacks_come_from_the_method_or_are_solved_again(sets):
