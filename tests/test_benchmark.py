@@ -35,6 +35,7 @@ def _numbers(frame):
     return frame[NUMBERS].sort_values(["set", "problem_id", "method", "level"]).reset_index(drop=True)
 
 
+@pytest.mark.slow
 def test_columns_and_rows(baseline, tmp_path):
     assert list(baseline.columns) == list(COLUMNS)
     levels = sum(p.levels for s in [make_set("paper-4r"), make_set("random", 12, 1)] for p in s)
@@ -54,6 +55,7 @@ def test_the_whole_call_takes_at_least_the_methods_own_time(baseline):
     assert (baseline["call_time"] >= baseline["solve_time"]).all()
 
 
+@pytest.mark.slow
 def test_results_file_is_parquet_with_the_columns(sets, tmp_path):
     run_benchmark(sets[:1], SPECS[:1], tmp_path, repeats=1, progress=False)
     frame = pd.read_parquet(tmp_path / "results.parquet")
@@ -135,11 +137,13 @@ def test_a_lost_call_is_recorded_alone_and_the_chunk_goes_on(sets, baseline, tmp
     pd.testing.assert_frame_equal(got[others].reset_index(drop=True), expected[others].reset_index(drop=True))
 
 
+@pytest.mark.slow
 def test_joblib_gives_the_same_numbers(sets, baseline, tmp_path):
     frame = run_benchmark(sets, SPECS, tmp_path, repeats=2, chunk_size=4, executor=with_joblib(2), progress=False)
     pd.testing.assert_frame_equal(_numbers(frame), _numbers(baseline))
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_the_same_numbers(sets, baseline, tmp_path):
     from dask.distributed import Client, LocalCluster
 

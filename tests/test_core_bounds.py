@@ -51,6 +51,7 @@ def braking_distance(v1, A):
     return distance
 
 
+@pytest.mark.slow
 def test_braking_velocity_is_the_discrete_stopping_limit():
     rng = np.random.default_rng(0)
     for _ in range(2000):
@@ -84,6 +85,7 @@ def braking_command(qdot, limits):
     return np.where(qdot > 0, -np.minimum(-limits.a_min, qdot / T), np.minimum(limits.a_max, -qdot / T))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("limits", [LIMITS, LWR4().limits], ids=["test-limits", "lwr"])
 def test_following_the_box_is_viable(limits):
     """The invariant of shape_bounds: from any state a command of the box led to, the box is not
@@ -127,6 +129,7 @@ def test_empty_intersection_rule_brakes_hardest():
     assert np.array_equal(lo, hi) and np.array_equal(lo, LIMITS.a_max)
 
 
+@pytest.mark.slow
 def test_never_empty_on_many_states():
     rng = np.random.default_rng(0)
     for _ in range(20000):
@@ -138,6 +141,7 @@ def test_never_empty_on_many_states():
         assert np.all(lo >= LIMITS.a_min) and np.all(hi <= LIMITS.a_max)
 
 
+@pytest.mark.slow
 def test_inside_the_box_the_next_state_keeps_the_limits_when_viable():
     """A command inside a non-degenerate box keeps q and qdot within their limits one step later."""
     rng = np.random.default_rng(1)
@@ -189,6 +193,7 @@ def _array_formula(q, qdot, limits, T, acc_lo, acc_hi):
     return lower, upper
 
 
+@pytest.mark.slow
 def test_shape_bounds_is_the_array_formula_bit_for_bit():
     """shape_bounds works joint by joint in floats; it gives, to the bit (the sign of a zero
     bound included), the formulas of its docstring in numpy on whole arrays."""

@@ -29,6 +29,7 @@ def test_tp_clip_computes_the_paper_unclipped_command():
     assert sol.status == "clipped"
 
 
+@pytest.mark.slow
 def test_cli_solve_table(capsys):
     assert main(["solve", str(PAPER_4R_FILE)]) == 0
     out = capsys.readouterr().out

@@ -15,6 +15,9 @@ from sns_vs_qp.benchmark.runner import default_specs, run_benchmark
 from sns_vs_qp.problem_sets import make_set
 from sns_vs_qp.report.summary import method_summary
 
+#: Thousands of problems, or a whole run: the slow part of the suite.
+pytestmark = pytest.mark.slow
+
 GOLDEN = Path(__file__).parent / "golden" / "agreement.json"
 RATES = ("success_rate", "agree_rate", "suboptimal_rate", "above_reference_rate", "priority_kept_rate")
 #: One problem in the smaller set: what a platform's round-off may move.

@@ -34,6 +34,7 @@ def test_a_call_answers_in_another_process_and_raises_what_the_function_raises()
     assert isolated_call(os.getppid, (), PROMPT) == os.getpid()  # the same worker goes on
 
 
+@pytest.mark.slow
 def test_a_hung_call_is_killed_at_its_time_limit_and_the_next_one_runs(isolation):
     isolation.call(int, (), PROMPT)  # started and warm
     start = time.perf_counter()
@@ -43,6 +44,7 @@ def test_a_hung_call_is_killed_at_its_time_limit_and_the_next_one_runs(isolation
     assert isolation.call(os.getppid, (), PROMPT) == os.getpid()
 
 
+@pytest.mark.slow
 def test_a_crash_is_a_lost_worker_and_the_next_call_runs(isolation):
     with pytest.raises(WorkerLost, match=r"died \(SIGSEGV\)") as lost:
         isolation.call(ctypes.string_at, (0,), PROMPT)
@@ -52,6 +54,7 @@ def test_a_crash_is_a_lost_worker_and_the_next_call_runs(isolation):
     assert isolation.call(sum, ([4, 5],), PROMPT) == 9
 
 
+@pytest.mark.slow
 def test_after_a_loss_a_spare_worker_takes_the_next_call(isolation):
     first = isolation.call(os.getpid, (), PROMPT)
     with pytest.raises(WorkerLost):
@@ -62,6 +65,7 @@ def test_after_a_loss_a_spare_worker_takes_the_next_call(isolation):
     assert isolation._spare is not None and isolation._spare is not spare  # and replaced
 
 
+@pytest.mark.slow
 def test_a_stream_gives_each_item_within_the_time_limit(isolation):
     assert list(isolation.stream(map, (abs, [-1, -2, 3]), PROMPT)) == [1, 2, 3]
     got = []
@@ -72,6 +76,7 @@ def test_a_stream_gives_each_item_within_the_time_limit(isolation):
     assert list(isolation.stream(map, (abs, [-4]), PROMPT)) == [4]
 
 
+@pytest.mark.slow
 def test_a_worker_started_from_a_thread_outlives_the_thread(isolation):
     """The kernel's parent-death signal follows the thread that started the worker: the
     workers are started by the module's own long-lived thread, not by the caller's."""
@@ -101,6 +106,7 @@ time.sleep(600)
 """
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
 def test_the_worker_dies_with_a_caller_killed_by_sigkill():
     caller = subprocess.Popen([sys.executable, "-c", CALLER], stdout=subprocess.PIPE, text=True)
@@ -122,6 +128,7 @@ def _in_daemon() -> tuple[bool, int]:
     return multiprocessing.current_process().daemon, isolated_call(os.getppid, (), PROMPT) == os.getpid()
 
 
+@pytest.mark.slow
 def test_a_worker_starts_inside_a_daemonic_pool_worker():
     with multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn").Pool(1) as pool:
         assert pool.apply(_in_daemon) == (True, True)

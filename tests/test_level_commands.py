@@ -17,6 +17,7 @@ def problems():
     return list(make_set("random", 150, 31)) + list(make_set("lwr", 150, 31))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("method", "options"), METHODS)
 def test_the_command_after_each_level_is_the_answer_to_the_cut_stack(problems, method, options):
     compared = 0

@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 #: What a controller that imports the library must not pay for.
 HEAVY = ("pandas", "matplotlib", "jinja2", "dask", "distributed", "pinocchio", "numba", "qpsolvers", "osqp")
@@ -26,6 +28,7 @@ def test_import_loads_none_of_the_heavy_packages():
     assert _loaded_after("import sns_vs_qp; sns_vs_qp.method_names()") == []
 
 
+@pytest.mark.slow
 def test_numba_comes_with_the_first_use_of_sns_fast():
     loaded = _loaded_after(
         "import sns_vs_qp\n"

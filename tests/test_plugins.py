@@ -83,6 +83,7 @@ def test_the_registry_loads_an_installed_plugin(plugin, monkeypatch):
     assert registry.method_info("plugin-hang").aim == "direction"
 
 
+@pytest.mark.slow
 def test_a_plugin_method_is_listed_solved_and_simulated(plugin, tmp_path):
     listed = _cli(plugin, "methods").split()
     assert {"sns", "plugin-sns", "plugin-crash", "plugin-hang"} <= set(listed)
@@ -104,6 +105,7 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+@pytest.mark.slow
 def test_a_run_gives_a_crash_and_a_hang_their_rows_and_every_other_row(plugin, tmp_path):
     """Two joblib processes (the default), each solving its chunks in a worker of its own."""
     _cli(plugin, "run", "--sets", "paper-4r", "--sets", "random", "--count", "4", "--repeats", "1",

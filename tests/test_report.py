@@ -12,6 +12,9 @@ from sns_vs_qp.benchmark.runner import COLUMNS
 from sns_vs_qp.cli import main
 from sns_vs_qp.tolerances import AGREE_TOL
 
+#: Thousands of problems, or a whole run: the slow part of the suite.
+pytestmark = pytest.mark.slow
+
 METHODS = ["sns", "sns-optimal", "tp-clip", "tp-scaled", "qp-cascade"]
 
 

@@ -38,6 +38,7 @@ def _numbers(frame):
     return frame[[*KEYS, "status", "scale"]].sort_values(KEYS).reset_index(drop=True)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("damage", ["deleted", "truncated", "garbage", "every chunk"])
 def test_a_damaged_folder_is_resumed_to_the_whole_run(sets, whole, tmp_path, damage, capsys):
     run_benchmark(sets, SPECS, tmp_path, repeats=1, chunk_size=5, progress=False, isolated=False)
@@ -94,6 +95,7 @@ def test_a_live_run_keeps_a_second_one_off_its_folder(sets, tmp_path):
     RunFolder.open(tmp_path, identity, True, list(COLUMNS)).close()  # released: the resume may claim it
 
 
+@pytest.mark.slow
 def test_the_cli_refuses_in_one_line(tmp_path, capsys):
     out = tmp_path / "run"
     args = ["run", "--quick", "--count", "3", "--sets", "random", "--methods", "sns", "--no-closed-loop",

@@ -136,6 +136,7 @@ def test_a_run_integrates_the_command_held_for_T_and_records_every_sample():
     assert {"e_d", "scale_1", "scale_2", "ee_x", "elbow_y", "elbow_speed", "status", "violation"} <= set(tr.columns)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", method_names())
 def test_every_registered_method_drives_every_scenario(method):
     for name in SCENARIOS:
@@ -164,6 +165,7 @@ def test_torque_limited_robot_keeps_its_torques():
         assert np.all(np.abs(ROBOT.torque(q, qdot, qdd)) <= ROBOT.torque_limits * (1 + TORQUE_RTOL))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["E1", "E2"])
 def test_experiments_follow_their_points_at_V(name):
     """Sect. VIII: after the approach, the primary task is executed at the speed V."""
@@ -204,6 +206,7 @@ def paper_runs():
     return {name: run_scenario(name, method).summary for name, method in methods_used.items()}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["S2", "S4"])
 def test_sns_holds_every_joint_limit(paper_runs, name):
     """With sns itself (not sns-fast: the closed loop amplifies their 1e-12 differences into
@@ -231,6 +234,7 @@ def test_t_tot_is_within_20_percent_of_the_paper(paper_runs, name):
     assert abs(paper_runs[name]["T_tot"] - paper) <= T_TOT_RTOL * paper  # NaN (not finished) fails
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(QP_CONTROLLER[0] not in method_names(), reason=f"{QP_CONTROLLER[0]} is not registered yet")
 def test_qp_cascade_drives_the_table_scenarios():
     method, options = QP_CONTROLLER
