@@ -28,6 +28,7 @@ def _difference(ref, fast) -> str | None:
     return None
 
 
+@pytest.mark.slow
 def test_equals_sns_on_10000_random_problems():
     differences = []
     for problem in random_set(count=COUNT, seed=7):

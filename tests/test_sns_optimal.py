@@ -41,22 +41,26 @@ def solved():
     return [(p, solve(p, "sns-optimal"), solve(p, "sns")) for p in random_set(count=COUNT, seed=2027)]
 
 
+@pytest.mark.slow
 def test_reaches_the_largest_scales(solved):
     short = [p.name for p, sol, _ in solved if not _reaches(sol.scales, reference_scales(p))]
     assert 1.0 - len(short) / COUNT >= RATE, f"{len(short)} of {COUNT} off the reference: {short[:10]}"
 
 
+@pytest.mark.slow
 def test_never_leaves_the_box(solved):
     worst = max(bound_violation(p, sol.qdd) / (1 + np.max(np.abs(p.upper - p.lower))) for p, sol, _ in solved)
     assert worst <= 1e-9
 
 
+@pytest.mark.slow
 def test_scales_and_passes(solved):
     for p, sol, _ in solved:
         assert np.all((sol.scales >= 0.0) & (sol.scales <= 1.0))
         assert sol.iterations <= p.levels * 2 * (p.n + 1)
 
 
+@pytest.mark.slow
 def test_never_below_sns_and_sns_where_sns_executes_everything(solved):
     """Lexicographically (the first task level that differs decides) never below sns; where
     sns executes every level at scale 1, the same command."""

@@ -10,6 +10,7 @@ from sns_vs_qp.closed_loop.simulation import run_scenario
 from sns_vs_qp.tolerances import LIMIT_VIOLATION_TOL
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["S2", "S4"])
 def test_sns_optimal_holds_every_joint_limit(name):
     summary = run_scenario(name, "sns-optimal").summary
