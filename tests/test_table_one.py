@@ -24,6 +24,7 @@ SHORT = replace(SETTINGS, max_time=0.02)
 TIMINGS = ["solve_time_median_us", "real_time_factor"]
 
 
+@pytest.mark.slow
 def test_table_one_has_every_controller_beside_the_paper(tmp_path):
     results = table_one_runs(SHORT, jobs=1)
     table = table_one(results)
@@ -37,6 +38,7 @@ def test_table_one_has_every_controller_beside_the_paper(tmp_path):
     pd.testing.assert_frame_equal(on_processes.drop(columns=TIMINGS), table.drop(columns=TIMINGS))
 
 
+@pytest.mark.slow
 def test_the_run_folder_holds_what_the_report_draws(tmp_path):
     meta = write_table_one(tmp_path, SHORT, jobs=1)
     table = pd.read_parquet(tmp_path / "closed_loop" / "table_one.parquet")
