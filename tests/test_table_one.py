@@ -4,6 +4,7 @@ numbers on processes as in this process, files the report draws Table I and Figs
 from dataclasses import replace
 
 import pandas as pd
+import pytest
 
 from sns_vs_qp.closed_loop.scenarios import SETTINGS
 from sns_vs_qp.closed_loop.table_one import (
