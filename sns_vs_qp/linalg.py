@@ -2,26 +2,38 @@
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-from .tolerances import RANK_RTOL
+from .tolerances import SNS_RANK_RTOL
 
 
-def pinv_rank(A: np.ndarray, reference_norm: float = 1.0) -> tuple[np.ndarray, int]:
-    """Return ``(A^#, rank A)``.
+class Pseudoinverse(NamedTuple):
+    """What :func:`pinv_rank` gives."""
 
-    Singular values at or below ``RANK_RTOL * max(1, reference_norm)`` are treated as zero
-    (not inverted, not counted). ``reference_norm`` is the spectral norm of the unprojected
-    matrix ``A`` comes from (``|J_k|`` for ``A = J_k P``), so that a projection that kills a
-    direction is seen as rank loss whatever the scale of ``J_k``.
+    pinv: np.ndarray  #: ``A^#``, the kept singular values inverted
+    rank: int  #: how many singular values are kept
+    dropped: float  #: the largest singular value treated as zero; 0.0 when none is
+    range_basis: np.ndarray  #: orthonormal basis of ``range(A)`` (the kept left singular vectors), (m, rank)
+
+
+def pinv_rank(A: np.ndarray, reference_norm: float = 1.0) -> Pseudoinverse:
+    """Return ``(A^#, rank A, dropped, range_basis)``.
+
+    Singular values at or below ``SNS_RANK_RTOL * max(1, reference_norm)`` are treated as zero
+    (not inverted, not counted); ``dropped`` is the largest of them. ``reference_norm`` is
+    the spectral norm of the unprojected matrix ``A`` comes from (``|J_k|`` for ``A = J_k
+    P``), so that a projection that kills a direction is seen as rank loss whatever the scale
+    of ``J_k``.
     """
     if A.size == 0:
-        return np.zeros(A.T.shape), 0
+        return Pseudoinverse(np.zeros(A.T.shape), 0, 0.0, np.zeros((A.shape[0], 0)))
     U, sigma, Vt = np.linalg.svd(A, full_matrices=False)
-    keep = sigma > RANK_RTOL * max(1.0, reference_norm)
+    keep = sigma > SNS_RANK_RTOL * max(1.0, reference_norm)
     rank = int(np.count_nonzero(keep))
     A_pinv = (Vt[:rank].T / sigma[:rank]) @ U[:, :rank].T
-    return A_pinv, rank
+    return Pseudoinverse(A_pinv, rank, float(sigma[rank]) if rank < len(sigma) else 0.0, U[:, :rank])
 
 
 def null_space_update(P: np.ndarray, JP: np.ndarray, JP_pinv: np.ndarray) -> np.ndarray:

@@ -12,6 +12,15 @@ import numpy as np
 #: matrix the product comes from (``J_k`` for ``J_k P``, the identity for projectors).
 RANK_RTOL = 1e-10
 
+SNS_RANK_RTOL = 1e-4
+
+#: The direction rule of SNS and tp-scaled (methods/sns/scaling.followed_scales): a level is
+#: executed at a scale s only when what its command misses of the scaled task ``s xdd_k``,
+#: plus what the levels below can change through the singular values the rank rule drops,
+#: is within ``DIRECTION_RTOL (1 + |xdd_k|)``: a tenth of SNS_ACCURACY, the rest left to
+#: round-off.
+DIRECTION_RTOL = 1e-10
+
 #: The QP presolve's shortcut (methods/qp/hierarchy.independent_equalities): the m rows of
 #: ``A`` are independent by RANK_RTOL, without an SVD, when ``det(S) / tr(S)^(m-1) >
 #: FULL_RANK_MARGIN * max(1, tr(S))``, ``S = A A^T``. The left side is a lower bound on
@@ -31,7 +40,7 @@ BOX_RTOL = 1e-12
 #: its bounds, and makes the level infeasible when it is not. A scale factor at or below
 #: SCALE_ATOL is round-off: the level is not executed (scale 0). Two ``S_max,i`` within
 #: SCALE_ATOL of each other are a tie (the most critical joint is the first of the tie).
-SCALE_ATOL = 1e-12
+SCALE_ATOL = 1e-10
 
 #: sns-optimal: the multiplier ``mu_i`` of a saturated joint (KKT of the largest scale at
 #: the vertex where the SNS loop stops) has the wrong sign when it lies beyond

@@ -59,7 +59,7 @@ def test_executed_levels_are_exact_at_their_scale(solved):
         P = np.eye(p.n)
         for k, task in enumerate(p.tasks):
             JP = task.J @ P
-            JP_pinv, rank = pinv_rank(JP, np.linalg.norm(task.J, 2))
+            JP_pinv, rank = pinv_rank(JP, np.linalg.norm(task.J, 2))[:2]
             if s.scales[k] > 0 and rank == task.m and not task.is_configuration_space:
                 residual = task.J @ s.qdd + task.drift - s.scales[k] * task.xdd
                 size = np.linalg.norm(task.xdd) + np.linalg.norm(task.drift)

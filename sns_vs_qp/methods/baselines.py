@@ -10,7 +10,7 @@ from ..problem import Problem
 from ..solution import Solution, status_from_scales
 from ..tolerances import SNS_ACCURACY
 from .registry import Stopwatch, register
-from .sns.scaling import task_scaling_factor
+from .sns.scaling import followed_scales, read_line, task_scaling_factor
 
 
 def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -35,11 +35,15 @@ def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndar
     level_qdd = np.empty((problem.levels, n))
     for k, task in enumerate(problem.tasks):
         JP = task.J @ P
-        JP_pinv, _ = pinv_rank(JP, np.linalg.norm(task.J, 2))
+        JP_split = pinv_rank(JP, np.linalg.norm(task.J, 2))
+        JP_pinv = JP_split.pinv
         a = JP_pinv @ task.xdd
         b = qdd + JP_pinv @ (-task.drift - task.J @ qdd)
         if scale_to_box:
-            scales[k], _ = task_scaling_factor(a, b, problem.lower, problem.upper)
+            a, b = read_line(a, b, problem.lower, problem.upper)
+            within = followed_scales(task, qdd, JP_split, np.linalg.norm(problem.upper - problem.lower))
+            scales[k] = 0.0 if within is None else task_scaling_factor(a, b, problem.lower, problem.upper,
+                                                                       within=within)[0]
         if scales[k] > 0.0:
             qdd = b + scales[k] * a
         elif k == 0:

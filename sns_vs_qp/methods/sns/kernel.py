@@ -48,7 +48,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ...tolerances import BOX_ATOL, BOX_RTOL, RANK_RTOL, SCALE_ATOL
+from ...tolerances import BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, SCALE_ATOL, SNS_RANK_RTOL
 
 #: One-sided Jacobi rotates two rows until their cosine is at machine precision ...
 _EPS = float(np.finfo(np.float64).eps)
@@ -64,9 +64,9 @@ _X, _G, _P, _P_NEXT = range(11, 15)  # Jacobi rows and rotations; P_{k-1}, P_k
 _MATS = 15
 # ... and the rows of ``vecs = mats[_MATS]`` (n used).
 _QDD_N, _QDD_N_BAR, _QDD_TILDE, _QDD_BAR, _A, _B, _BEST_A, _BEST_B = range(8)
-_Z_S, _V, _XDD, _X_TASK, _SCRATCH, _QDD, _QDD_K = range(8, 15)  # R_S^{-T} qdd_N; Gram-Schmidt; ...
-_VECS = 15
-_BOX = 4  # real[_BOX:]: lower, upper, box_slack(lower), box_slack(upper), n each
+_Z_S, _V, _XDD, _X_TASK, _SCRATCH, _QDD, _QDD_K, _SIGMA = range(8, 16)  # R_S^{-T} qdd_N; Gram-Schmidt; ...
+_VECS = 16
+_BOX = 5  # real[_BOX:]: lower, upper, box_slack(lower), box_slack(upper), n each
 
 
 # --------------------------------------------------------------------------- linear algebra
@@ -193,12 +193,14 @@ def _row_norm(mats, X, i, n):
 def _svd_pinv(mats, A, m, n, tol, Q, C):
     """:func:`~sns_vs_qp.linalg.pinv_rank` of ``A[:m]`` by one-sided Jacobi: singular values
     ``> tol`` are kept; ``A^# = Q[:, :rank] C[:rank, :m]`` with Q orthonormal (a basis of the
-    row space). Returns the rank."""
+    row space); the kept singular values go to ``vecs[_SIGMA]``. Returns ``(rank, dropped)``,
+    ``dropped`` the largest singular value not kept."""
     for i in range(m):
         for t in range(n):
             mats[_X, i, t] = mats[A, i, t]
     _jacobi_rows(mats, _X, _G, m, n)
     rank = 0
+    dropped = 0.0
     for i in range(m):
         sigma = _row_norm(mats, _X, i, n)
         if sigma > tol:
@@ -206,8 +208,11 @@ def _svd_pinv(mats, A, m, n, tol, Q, C):
                 mats[Q, t, rank] = mats[_X, i, t] / sigma
             for j in range(m):
                 mats[C, rank, j] = mats[_G, i, j] / sigma
+            mats[_MATS, _SIGMA, rank] = sigma
             rank += 1
-    return rank
+        else:
+            dropped = max(dropped, sigma)
+    return rank, dropped
 
 
 @njit(cache=True, error_model="numpy")
@@ -262,24 +267,41 @@ def _project_out(J, first, m, n, mats, Q, c, A):
 
 # --------------------------------------------------------------------------- Algorithm 2
 @njit(cache=True, error_model="numpy", inline="always")
-def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol):
-    """Algorithm 2, as :func:`~sns_vs_qp.methods.sns.scaling.task_scaling_factor`, on the vectors
-    ``a``, ``b`` of ``vecs``: returns ``(scale, critical)``. The candidates are the joints
-    ``t`` with ``index[candidates + t] != 0``, every joint when ``candidates < 0``."""
+def _read_line(real, n, vecs, a, b, scale_atol):
+    """:func:`~sns_vs_qp.methods.sns.scaling.read_line` on the vectors ``a``, ``b`` of ``vecs``
+    (overwritten)."""
     lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
     a_max = 0.0
+    b_max = 0.0
     for i in range(n):
         a_max = max(a_max, abs(vecs[a, i]))
+        b_max = max(b_max, abs(vecs[b, i]))
     a_zero = scale_atol * (1.0 + a_max)
-    smin, smax = -np.inf, np.inf
+    b_round = scale_atol * (1.0 + b_max)
+    for i in range(n):
+        slack = 0.0
+        if abs(vecs[a, i]) <= a_zero:
+            vecs[a, i] = 0.0
+            slack = b_round
+        b_i = vecs[b, i]
+        if abs(b_i - real[lo + i]) <= real[lo_slack + i] + slack:
+            vecs[b, i] = real[lo + i]
+        elif abs(b_i - real[up + i]) <= real[up_slack + i] + slack:
+            vecs[b, i] = real[up + i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol, s_low, s_high):
+    """Algorithm 2, as :func:`~sns_vs_qp.methods.sns.scaling.task_scaling_factor`, on the read
+    line ``a``, ``b`` of ``vecs``, within the scales ``[s_low, s_high]``: returns ``(scale,
+    critical)``. The candidates are the joints ``t`` with ``index[candidates + t] != 0``, every
+    joint when ``candidates < 0``."""
+    lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
+    smin, smax = s_low, s_high
     for i in range(n):
         a_i, b_i = vecs[a, i], vecs[b, i]
-        inside = b_i >= real[lo + i] - real[lo_slack + i] and b_i <= real[up + i] + real[up_slack + i]
-        if abs(b_i - real[lo + i]) <= real[lo_slack + i]:
-            b_i = real[lo + i]
-        elif abs(b_i - real[up + i]) <= real[up_slack + i]:
-            b_i = real[up + i]
-        if abs(a_i) <= a_zero:
+        if a_i == 0.0:
+            inside = b_i >= real[lo + i] and b_i <= real[up + i]
             s_min_i, s_max_i = (-np.inf, np.inf) if inside else (np.inf, -np.inf)
         elif a_i < 0.0:
             s_min_i = (real[up + i] + real[up_slack + i] - b_i) / a_i
@@ -307,6 +329,63 @@ def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol):
     return scale, -1
 
 
+@njit(cache=True, error_model="numpy")
+def _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, dropped, diameter):
+    """The direction rule, :func:`~sns_vs_qp.methods.sns.scaling.followed_scales`, from the
+    pseudoinverse of ``J_k P_{k-1}`` of rank ``rank0`` (its kept left singular vectors are
+    ``sigma_c C[c, :]``, ``C`` the plane ``_C``): returns ``(lo, hi)``, empty (``lo > hi``) when no
+    scale follows. ``y`` and ``z`` go to ``vecs[_X_TASK]`` and ``vecs[_V]``."""
+    rank_rtol, direction_rtol = real[0], real[4]
+    xdd_norm = 0.0
+    for i in range(m):
+        xdd_norm += real[xdd + i] * real[xdd + i]
+    xdd_norm = np.sqrt(xdd_norm)
+    budget = direction_rtol * (1.0 + xdd_norm) - dropped * diameter
+    if budget <= 0.0:
+        return np.inf, -np.inf
+    if rank0 == m:
+        return -np.inf, np.inf
+    for i in range(m):  # y = xdd_k and z = drift_k + J_k qdd_{k-1}, then their parts outside the range
+        vecs[_X_TASK, i] = real[xdd + i]
+        acc = real[drift + i]
+        for t in range(n):
+            acc += J[first + i, t] * vecs[_QDD, t]
+        vecs[_V, i] = acc
+    for c in range(rank0):
+        sigma = vecs[_SIGMA, c]
+        uy = 0.0
+        uz = 0.0
+        for i in range(m):
+            uy += sigma * mats[_C, c, i] * real[xdd + i]
+            uz += sigma * mats[_C, c, i] * vecs[_V, i]
+        for i in range(m):
+            vecs[_X_TASK, i] -= uy * sigma * mats[_C, c, i]
+            vecs[_V, i] -= uz * sigma * mats[_C, c, i]
+    yy = 0.0
+    zz = 0.0
+    yz = 0.0
+    for i in range(m):
+        yy += vecs[_X_TASK, i] * vecs[_X_TASK, i]
+        zz += vecs[_V, i] * vecs[_V, i]
+        yz += vecs[_X_TASK, i] * vecs[_V, i]
+    y_norm = np.sqrt(yy)
+    if y_norm <= budget / 2:
+        if np.sqrt(zz) <= budget / 2:
+            return -np.inf, np.inf
+        return np.inf, -np.inf
+    if y_norm <= rank_rtol * (1.0 + xdd_norm):
+        return np.inf, -np.inf
+    s_c = yz / (y_norm * y_norm)
+    miss = 0.0
+    for i in range(m):
+        d = vecs[_V, i] - s_c * vecs[_X_TASK, i]
+        miss += d * d
+    width = budget / (2 * y_norm)
+    if s_c <= width or np.sqrt(miss) > budget / 2:
+        return np.inf, -np.inf
+    return s_c - width, s_c + width
+
+
 # --------------------------------------------------------------------------- the levels
 @njit(cache=True, error_model="numpy")
 def _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat):
@@ -319,7 +398,7 @@ def _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat):
         for t in range(n):
             mats[_S_ROWS, c, t] = mats[_P, joint, t]
         vecs[_X_TASK, c] = vecs[_QDD_N, joint]
-    rank_S = _svd_pinv(mats, _S_ROWS, r, n, rank_rtol, _Q_S, _C_S)
+    rank_S, _ = _svd_pinv(mats, _S_ROWS, r, n, rank_rtol, _Q_S, _C_S)
     _apply_pinv(mats, _Q_S, _C_S, rank_S, r, n, vecs, _X_TASK, _QDD_N_BAR)
     for i in range(m):
         for t in range(n):
@@ -330,9 +409,10 @@ def _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat):
 
 
 @njit(cache=True, error_model="numpy")
-def _task_level(real, J, index, mats, vecs, k, project):
+def _task_level(real, J, index, mats, vecs, k, project, diameter):
     """The k-th loop of Algorithm 3 (Algorithm 1 for k = 1), as
-    :func:`~sns_vs_qp.methods.sns.reference.sns_task_level`, from ``qdd_{k-1}`` and ``P_{k-1}``.
+    :func:`~sns_vs_qp.methods.sns.reference.sns_task_level`, from ``qdd_{k-1}`` and ``P_{k-1}``
+    (``diameter``: ``|upper - lower|``, for the direction rule).
 
     Returns ``(s_k, passes)``; the command is left in ``vecs[_QDD_K]`` when ``s_k > 0``. With
     ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3).
@@ -362,14 +442,18 @@ def _task_level(real, J, index, mats, vecs, k, project):
     tol = -1.0
 
     sigma_low, _ = _qr_rows(mats, _JP_PREV, m, n, _Q, _R, _R_INV, _C, vecs, _V)
+    dropped = 0.0
     if sigma_low > tol_high:
         rank0 = m
     else:
         tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
-        rank0 = _svd_pinv(mats, _JP_PREV, m, n, tol, _Q, _C)
+        rank0, dropped = _svd_pinv(mats, _JP_PREV, m, n, tol, _Q, _C)
     rank = rank0
     if project:
         _remove_row_space(mats, _P, _Q, rank0, n, _P_NEXT)  # eq. (3)
+    s_low, s_high = _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, dropped, diameter)
+    if s_low > s_high:  # the direction rule: the level is not executed
+        return 0.0, 0
 
     for t in range(n):
         index[W + t] = 1
@@ -383,35 +467,35 @@ def _task_level(real, J, index, mats, vecs, k, project):
     passes = 0
     while True:
         passes += 1
-        # SNS projection equations (9)
+        # SNS projection equations (9): the command b + s a
         for t in range(n):
             vecs[_QDD_TILDE, t] = vecs[_QDD, t] + vecs[_QDD_N_BAR, t]
         for i in range(m):
-            acc = real[xdd + i] - real[drift + i]
+            acc = -real[drift + i]
             for t in range(n):
                 acc -= J[first + i, t] * vecs[_QDD_TILDE, t]
             vecs[_X_TASK, i] = acc
-        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _QDD_BAR)
-        limit_exceeded = False
-        for t in range(n):
-            if held and index[W + t] == 0:
-                vecs[_QDD_BAR, t] = vecs[_QDD, t] + vecs[_QDD_N, t]
-            else:
-                vecs[_QDD_BAR, t] += vecs[_QDD_TILDE, t]
-            q = vecs[_QDD_BAR, t]
-            exceeded = q < real[lo + t] - real[lo + 2 * n + t] or q > real[up + t] + real[up + 2 * n + t]  # (7)
-            index[candidates + t] = 1 if exceeded and index[W + t] != 0 else 0
-            limit_exceeded = limit_exceeded or exceeded
-        if not limit_exceeded:
-            for t in range(n):
-                vecs[_QDD_K, t] = vecs[_QDD_BAR, t]
-            return 1.0, passes
+        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B)
         _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _XDD, _A)
         for t in range(n):
             if held and index[W + t] == 0:
+                vecs[_B, t] = vecs[_QDD, t] + vecs[_QDD_N, t]
                 vecs[_A, t] = 0.0
-            vecs[_B, t] = vecs[_QDD_BAR, t] - vecs[_A, t]
-        scale, j = _task_scaling_factor(real, n, vecs, _A, _B, index, candidates, scale_atol)
+            else:
+                vecs[_B, t] += vecs[_QDD_TILDE, t]
+        _read_line(real, n, vecs, _A, _B, scale_atol)
+        limit_exceeded = False
+        for t in range(n):
+            q = vecs[_B, t] + vecs[_A, t]
+            vecs[_QDD_BAR, t] = q
+            exceeded = q < real[lo + t] - real[lo + 2 * n + t] or q > real[up + t] + real[up + 2 * n + t]  # (7)
+            index[candidates + t] = 1 if exceeded and index[W + t] != 0 else 0
+            limit_exceeded = limit_exceeded or exceeded
+        if not limit_exceeded and s_low <= 1.0 <= s_high:
+            for t in range(n):
+                vecs[_QDD_K, t] = vecs[_QDD_BAR, t]
+            return 1.0, passes
+        scale, j = _task_scaling_factor(real, n, vecs, _A, _B, index, candidates, scale_atol, s_low, s_high)
         if scale > s_star + scale_atol:  # a gain of round-off is a tie; the command must be in the box
             inside = True
             for t in range(n):
@@ -460,7 +544,7 @@ def _task_level(real, J, index, mats, vecs, k, project):
                 break
         if tol < 0.0:
             tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
-        rank = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
+        rank, _ = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
         if rank < rank0:
             break
     if s_star == 0.0:
@@ -503,11 +587,12 @@ def _configuration_space_level(real, index, mats, vecs, k, project):
             remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
         r += 1
     rank_S = r
+    dropped = 0.0
     if not remark_2:
         for c in range(r):
             for t in range(n):
                 mats[_S_ROWS, c, t] = mats[_P, index[sat + c], t]
-        rank_S = _svd_pinv(mats, _S_ROWS, r, n, rank_rtol, _Q_S, _C_S)
+        rank_S, dropped = _svd_pinv(mats, _S_ROWS, r, n, rank_rtol, _Q_S, _C_S)
 
     # a = P_bar_CS xdd, b = qdd_{k-1} - P_bar_CS drift, P_bar_CS = P_{k-1} - Q_S Q_S^T (eq. 10)
     for c in range(rank_S):
@@ -528,11 +613,21 @@ def _configuration_space_level(real, index, mats, vecs, k, project):
             acc_b -= mats[_Q_S, s, c] * vecs[_V, c]
         vecs[_A, s] = acc_a
         vecs[_B, s] = vecs[_QDD, s] - acc_b
-    scale, _ = _task_scaling_factor(real, n, vecs, _A, _B, index, -1, scale_atol)
+    xdd_norm = 0.0
+    drift_norm = 0.0
+    for t in range(n):
+        xdd_norm += real[xdd + t] * real[xdd + t]
+        drift_norm += real[drift + t] * real[drift + t]
+    if dropped * (np.sqrt(xdd_norm) + np.sqrt(drift_norm)) <= real[2]:  # eq. (10) keeps them where they are
+        for c in range(r):
+            vecs[_A, index[sat + c]] = 0.0
+            vecs[_B, index[sat + c]] = vecs[_QDD, index[sat + c]]
+    _read_line(real, n, vecs, _A, _B, scale_atol)
+    scale, _ = _task_scaling_factor(real, n, vecs, _A, _B, index, -1, scale_atol, -np.inf, np.inf)
 
     if project:  # eq. (3) with J_k = I: J_k P_{k-1} = P_{k-1}, |J_k| = 1
         sigma_low, _ = _qr_rows(mats, _P, n, n, _Q, _R, _R_INV, _C, vecs, _V)
-        rank = n if sigma_low > rank_rtol else _svd_pinv(mats, _P, n, n, rank_rtol, _Q, _C)
+        rank = n if sigma_low > rank_rtol else _svd_pinv(mats, _P, n, n, rank_rtol, _Q, _C)[0]
         _remove_row_space(mats, _P, _Q, rank, n, _P_NEXT)
     if scale <= 0.0:
         return 0.0
@@ -553,6 +648,10 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
     box_atol, box_rtol = real[2], real[3]
     for i in range(2 * n):  # box_slack of sns_vs_qp.tolerances, of lower and upper
         real[_BOX + 2 * n + i] = box_atol + box_rtol * abs(real[_BOX + i])
+    diameter = 0.0
+    for i in range(n):
+        diameter += (real[up + i] - real[lo + i]) ** 2
+    diameter = np.sqrt(diameter)
     for s in range(n):
         vecs[_QDD, s] = 0.0
         for t in range(n):
@@ -564,7 +663,7 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
             scale = _configuration_space_level(real, index, mats, vecs, k, project)
             iterations += 1
         else:
-            scale, passes = _task_level(real, J, index, mats, vecs, k, project)
+            scale, passes = _task_level(real, J, index, mats, vecs, k, project, diameter)
             iterations += passes
         scales[k] = scale
         if scale > 0.0:
@@ -587,7 +686,7 @@ class Workspace:
     """The kernel's arrays for one shape of problem: ``n`` joints, levels of ``sizes`` rows,
     ``flags`` the configuration-space ones (:attr:`~sns_vs_qp.problem.Task.is_configuration_space`).
 
-    ``real = [RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, lower, upper, box_slack(lower),
+    ``real = [SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, lower, upper, box_slack(lower),
     box_slack(upper), xdd_1, ..., xdd_l, drift_1, ..., drift_l]`` (the slacks written by the
     kernel); ``J`` the task Jacobians stacked, ``(sum m_k, n)``; ``index = [n, l, row offsets
     of the levels in J (l + 1), configuration-space flags (l)]`` followed by 3 n integers of
@@ -603,7 +702,7 @@ class Workspace:
         self.n, self.levels = n, levels
         self.index = np.concatenate([[n, levels], offsets, flags, np.zeros(3 * n)]).astype(np.int64)
         self.real = np.zeros(_BOX + 4 * n + 2 * rows)
-        self.real[:_BOX] = RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL
+        self.real[:_BOX] = SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL
         self.J = np.zeros((rows, n))
         self.mats = np.zeros((_MATS + 1, max(n, _VECS), n))
         xdd, drift = _BOX + 4 * n, _BOX + 4 * n + rows

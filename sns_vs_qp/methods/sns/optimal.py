@@ -70,7 +70,7 @@ def wrong_sign_joint(
     if np.linalg.norm(y) <= RANK_RTOL * max(1.0, np.linalg.norm(xdd)):
         return -1
     lam = -y / (y @ xdd)
-    S_pinv, _ = pinv_rank(np.where(W[:, None], 0.0, P_prev))  # ((I - W) P_{k-1})^#
+    S_pinv = pinv_rank(np.where(W[:, None], 0.0, P_prev)).pinv  # ((I - W) P_{k-1})^#
     mu = -S_pinv.T @ (P_prev @ (task.J.T @ lam))
     signed = np.where(at_upper, mu, -mu)  # >= 0 is the right sign
     wrong = ~W & (signed < -MULTIPLIER_RTOL * (1.0 + np.max(np.abs(mu))))
@@ -90,5 +90,5 @@ def solve_sns_optimal(problem: Problem, max_passes: int | None = None) -> Soluti
     """
     with Stopwatch() as sw:
         cap = 2 * (problem.n + 1) if max_passes is None else max_passes
-        result = sns_solve(problem, vertex_step=wrong_sign_joint, max_passes=cap, project_not_executed=False)
+        result = sns_solve(problem, vertex_step=wrong_sign_joint, max_passes=cap)
     return stack_solution(result, "sns-optimal", sw.seconds, releases=result.releases)

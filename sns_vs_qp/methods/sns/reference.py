@@ -62,9 +62,9 @@ import numpy as np
 from ...linalg import null_space_update, pinv_rank
 from ...problem import Problem, Task
 from ...solution import Solution, status_from_scales
-from ...tolerances import SCALE_ATOL, SNS_ACCURACY, box_slack
+from ...tolerances import BOX_ATOL, SCALE_ATOL, SNS_ACCURACY, box_slack
 from ..registry import Stopwatch, register
-from .scaling import task_scaling_factor
+from .scaling import followed_scales, read_line, task_scaling_factor
 
 
 def outside_box(qdd: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -82,7 +82,7 @@ def saturation_null_space(P_prev: np.ndarray, W: np.ndarray, qdd_N: np.ndarray):
     disabled joints. ``W`` is the boolean diagonal of the selection matrix (True = enabled).
     """
     S = np.where(W[:, None], 0.0, P_prev)  # (I - W) P_{k-1}
-    S_pinv, rank = pinv_rank(S)
+    S_pinv, rank = pinv_rank(S)[:2]
     return S_pinv @ qdd_N, null_space_update(P_prev, S, S_pinv), rank
 
 
@@ -97,18 +97,19 @@ def sns_projection(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The SNS projection equations (9) of one pass, in the form Algorithm 2 takes.
 
-    Returns ``(qdd_bar, a)``: the command ``qdd_bar_k = qdd_tilde_k + (J_k P_bar_k)^# (xdd_k -
-    Jdot_k qdot - J_k qdd_tilde_k)`` with ``qdd_tilde_k = qdd_{k-1} + qdd_N_bar_k``, and
-    ``a = (J_k P_bar_k)^# xdd_k``; at scale s the command is ``b + s a``, ``b = qdd_bar_k - a``.
+    Returns ``(b, a)``: at scale s eq. (9) commands ``qdd_bar_k = qdd_tilde_k + (J_k P_bar_k)^#
+    (s xdd_k - Jdot_k qdot - J_k qdd_tilde_k) = b + s a`` with ``qdd_tilde_k = qdd_{k-1} +
+    qdd_N_bar_k``, so ``a = (J_k P_bar_k)^# xdd_k`` and ``b`` is the command at s = 0 (computed as
+    such, not as ``qdd_bar_k - a``, which would lose ``eps |a|`` when ``|xdd_k|`` is large).
     With ``held`` (``(I - W) P_{k-1}`` of full rank) eq. (9) puts the disabled joints exactly at
     their saturation values ``qdd_{k-1} + qdd_N`` with ``a_i = 0``, and so does the result.
     """
     qdd_tilde = qdd_prev + qdd_N_bar
-    qdd_bar = qdd_tilde + JP_bar_pinv @ (task.xdd - task.drift - task.J @ qdd_tilde)
+    b = qdd_tilde - JP_bar_pinv @ (task.drift + task.J @ qdd_tilde)
     a = JP_bar_pinv @ task.xdd
     if held:
-        qdd_bar[~W], a[~W] = qdd_prev[~W] + qdd_N[~W], 0.0
-    return qdd_bar, a
+        b[~W], a[~W] = qdd_prev[~W] + qdd_N[~W], 0.0
+    return b, a
 
 
 class LevelResult(NamedTuple):
@@ -157,7 +158,9 @@ def sns_task_level(
     J = task.J
     J_norm = np.linalg.norm(J, 2)
     JP_bar = J @ P_prev
-    JP_bar_pinv, rank0 = pinv_rank(JP_bar, J_norm)
+    JP = pinv_rank(JP_bar, J_norm)
+    JP_bar_pinv, rank0 = JP.pinv, JP.rank
+    within = followed_scales(task, qdd_prev, JP, np.linalg.norm(upper - lower))  # the direction rule
     cap = n + 1 if max_passes is None else max_passes
 
     W = np.ones(n, dtype=bool)
@@ -167,14 +170,15 @@ def sns_task_level(
     held = False
     s_star, best = 0.0, None
     passes = releases = 0
-    while passes < cap:
+    while within is not None and passes < cap:
         passes += 1
-        qdd_bar, a = sns_projection(task, qdd_prev, W, qdd_N, qdd_N_bar, JP_bar_pinv, held)
+        b, a = sns_projection(task, qdd_prev, W, qdd_N, qdd_N_bar, JP_bar_pinv, held)
+        a, b = read_line(a, b, lower, upper)
+        qdd_bar = b + a  # eq. (9) at s_k = 1
         exceeded = outside_box(qdd_bar, lower, upper)
-        if not exceeded.any():
+        if not exceeded.any() and within[0] <= 1.0 <= within[1]:
             return LevelResult(qdd_bar, 1.0, passes, releases)
-        b = qdd_bar - a
-        scale, j = task_scaling_factor(a, b, lower, upper, candidates=W & exceeded)
+        scale, j = task_scaling_factor(a, b, lower, upper, candidates=W & exceeded, within=within)
         if scale > s_star + SCALE_ATOL:  # eq. (9) at scale s_k^*: b + s_k^* a
             candidate = b + scale * a
             if not outside_box(candidate, lower, upper).any():  # round-off of an ill-conditioned pass
@@ -187,7 +191,7 @@ def sns_task_level(
         while True:  # eqs. (9)-(10) for the new W, and the rank test
             qdd_N_bar, P_bar, rank_S = saturation_null_space(P_prev, W, qdd_N)
             JP_bar = J @ P_bar
-            JP_bar_pinv, rank = pinv_rank(JP_bar, J_norm)
+            JP_bar_pinv, rank = pinv_rank(JP_bar, J_norm)[:2]
             at_vertex = rank < rank0 and 0.0 < scale >= s_star  # the rank lost after the best pass
             if vertex_step is None or not at_vertex:
                 break
@@ -222,10 +226,13 @@ def sns_configuration_space_level(
     )
     W_CS = ~at_bound
     S = np.where(W_CS[:, None], 0.0, P_prev)
-    S_pinv, _ = pinv_rank(S)
+    S_pinv, _, dropped, _ = pinv_rank(S)
     P_CS = null_space_update(P_prev, S, S_pinv)
     a = P_CS @ task.xdd
     b = qdd_prev - P_CS @ task.drift
+    if dropped * (np.linalg.norm(task.xdd) + np.linalg.norm(task.drift)) <= BOX_ATOL:
+        a[at_bound], b[at_bound] = 0.0, qdd_prev[at_bound]  # eq. (10) keeps them where they are
+    a, b = read_line(a, b, lower, upper)
     scale, _ = task_scaling_factor(a, b, lower, upper)
     if scale <= 0.0:
         return LevelResult(qdd_prev, 0.0, 1)
@@ -246,7 +253,6 @@ def sns_solve(
     problem: Problem,
     vertex_step: VertexStep | None = None,
     max_passes: int | None = None,
-    project_not_executed: bool = True,
 ) -> StackResult:
     """Algorithm 3 over the whole stack.
 
@@ -275,9 +281,9 @@ def sns_solve(
         elif k == 0:
             qdd = np.clip(qdd, lower, upper)  # the point of the box nearest to 0
         level_qdd[k] = qdd
-        if level.scale > 0.0 or project_not_executed:
+        if True:
             JP = task.J @ P
-            P = null_space_update(P, JP, pinv_rank(JP, np.linalg.norm(task.J, 2))[0])  # eq. (3)
+            P = null_space_update(P, JP, pinv_rank(JP, np.linalg.norm(task.J, 2)).pinv)  # eq. (3)
     return StackResult(qdd, scales, iterations, releases, level_qdd)
 
 
