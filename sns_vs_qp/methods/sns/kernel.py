@@ -276,8 +276,8 @@ def _read_line(real, n, vecs, a, b, scale_atol):
     for i in range(n):
         a_max = max(a_max, abs(vecs[a, i]))
         b_max = max(b_max, abs(vecs[b, i]))
-    a_zero = scale_atol * (1.0 + a_max)
-    b_round = scale_atol * (1.0 + b_max)
+    a_zero = scale_atol * a_max
+    b_round = scale_atol * b_max
     for i in range(n):
         slack = 0.0
         if abs(vecs[a, i]) <= a_zero:
@@ -337,10 +337,13 @@ def _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, droppe
     scale follows. ``y`` and ``z`` go to ``vecs[_X_TASK]`` and ``vecs[_V]``."""
     rank_rtol, direction_rtol = real[0], real[4]
     xdd_norm = 0.0
+    J_fro = 0.0
     for i in range(m):
         xdd_norm += real[xdd + i] * real[xdd + i]
+        for t in range(n):
+            J_fro += J[first + i, t] * J[first + i, t]
     xdd_norm = np.sqrt(xdd_norm)
-    budget = direction_rtol * (1.0 + xdd_norm) - dropped * diameter
+    budget = direction_rtol * (1.0 + xdd_norm) - max(dropped, _EPS * m * n * np.sqrt(J_fro)) * diameter
     if budget <= 0.0:
         return np.inf, -np.inf
     if rank0 == m:

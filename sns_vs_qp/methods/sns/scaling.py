@@ -9,20 +9,22 @@ from ...linalg import Pseudoinverse
 from ...problem import Task
 from ...tolerances import DIRECTION_RTOL, SCALE_ATOL, SNS_RANK_RTOL, box_slack
 
+EPS = float(np.finfo(np.float64).eps)
+
 
 def read_line(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The line ``b + s a`` of a pass as Algorithm 2 takes it, round-off read as what it stands for.
 
-    A component ``a_i`` within ``SCALE_ATOL (1 + max|a|)`` of 0 is 0: the pass does not move
-    joint i. A ``b_i`` within the box tolerance of a bound (:func:`~sns_vs_qp.tolerances.box_slack`)
+    A component ``a_i`` within ``SCALE_ATOL max|a|`` of 0 is 0: the pass does not move joint i
+    (relative only: a command of 1e-12 for a task whose ``J_k`` is 1e12 is what it is). A ``b_i`` within the box tolerance of a bound (:func:`~sns_vs_qp.tolerances.box_slack`)
     is on it, so that a joint saturated by a previous step does not read as a violation; for
-    a joint the pass does not move, the tolerance grows by ``SCALE_ATOL (1 + max|b|)``, the
+    a joint the pass does not move, the tolerance grows by ``SCALE_ATOL max|b|``, the
     round-off of ``b`` alike (both come out of the same pseudoinverse, and ``|b|`` is large
     when the line passes far from the box). Returns the line as read; the command of a scale
     is ``b + s a`` on it.
     """
-    zero = np.abs(a) <= SCALE_ATOL * (1.0 + np.max(np.abs(a), initial=0.0))
-    slack = np.where(zero, SCALE_ATOL * (1.0 + np.max(np.abs(b), initial=0.0)), 0.0)
+    zero = np.abs(a) <= SCALE_ATOL * np.max(np.abs(a), initial=0.0)
+    slack = np.where(zero, SCALE_ATOL * np.max(np.abs(b), initial=0.0), 0.0)
     on_lower, on_upper = np.abs(b - lower) <= box_slack(lower) + slack, np.abs(b - upper) <= box_slack(upper) + slack
     return np.where(zero, 0.0, a), np.where(on_lower, lower, np.where(on_upper, upper, b))
 
@@ -103,9 +105,11 @@ def followed_scales(task: Task, qdd_prev: np.ndarray, JP: Pseudoinverse, diamete
     above reaches; the saturations of Algorithm 3 keep that range), ``z`` that part of
     ``drift_k + J_k qdd_{k-1}``. Both vanish when ``J_k P_{k-1}`` keeps its ``m_k`` rows. The
     levels below may move the command anywhere in the box, by up to its ``diameter``, and so
-    change ``J_k qdd`` by up to ``JP.dropped`` (the largest singular value the rank rule treats
-    as zero) times that. The budget ``DIRECTION_RTOL (1 + |xdd_k|) - dropped * diameter`` is
-    what is left for ``|e(s)|``:
+    change ``J_k qdd`` by up to ``leak = max(JP.dropped, eps m_k n |J_k|_F) * diameter``:
+    ``JP.dropped`` is the largest singular value the rank rule treats as zero, ``eps m_k n
+    |J_k|_F`` bounds the round-off of ``J_k P_k`` (what no projector computed in floating point
+    avoids; it matters only when ``|J_k|`` times the box dwarfs ``|xdd_k|``). The budget
+    ``DIRECTION_RTOL (1 + |xdd_k|) - leak`` is what is left for ``|e(s)|``:
 
     - no budget left: None (the levels below could undo the level);
     - ``|y|`` within half the budget (every part of ``xdd_k`` is reached): every ``s`` when
@@ -118,7 +122,8 @@ def followed_scales(task: Task, qdd_prev: np.ndarray, JP: Pseudoinverse, diamete
       without drift, has ``s_c = 0``).
     """
     xdd_norm = float(np.linalg.norm(task.xdd))
-    budget = DIRECTION_RTOL * (1.0 + xdd_norm) - JP.dropped * diameter
+    leak = max(JP.dropped, EPS * task.J.size * float(np.linalg.norm(task.J))) * diameter
+    budget = DIRECTION_RTOL * (1.0 + xdd_norm) - leak
     if budget <= 0.0:
         return None
     if JP.rank == task.m:
