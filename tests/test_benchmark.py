@@ -11,8 +11,9 @@ import pandas as pd
 import pytest
 
 from sns_vs_qp.benchmark import runner as benchmark
+from sns_vs_qp.benchmark.executors import sequential, with_dask, with_joblib
 from sns_vs_qp.benchmark.isolation import WorkerLost
-from sns_vs_qp.benchmark.runner import COLUMNS, MethodSpec, run_benchmark, sequential, with_dask, with_joblib
+from sns_vs_qp.benchmark.runner import COLUMNS, MethodSpec, run_benchmark
 from sns_vs_qp.methods import registry
 from sns_vs_qp.problem_sets import make_set
 from sns_vs_qp.tolerances import REPEAT_BUDGET
@@ -115,7 +116,7 @@ def test_a_lost_call_is_recorded_alone_and_the_chunk_goes_on(sets, baseline, tmp
     crash, hang = (5, "sns"), (6, "reference")
     worker = _Losing({crash: WorkerLost("the worker process died (SIGSEGV)", timed_out=False),
                       hang: WorkerLost("killed after 30 s", timed_out=True)})
-    monkeypatch.setattr(benchmark, "_isolation", lambda: worker)
+    monkeypatch.setattr(benchmark, "_isolation", lambda methods: worker)
     with pytest.warns(RuntimeWarning) as warned:
         frame = run_benchmark(sets[1:], SPECS, tmp_path, repeats=2, chunk_size=4, progress=False)
     assert [str(w.message).split(";")[0] for w in warned] == [
