@@ -24,6 +24,14 @@ VALUE_LIMIT = 1e12
 #: matrix the product comes from (``J_k`` for ``J_k P``, the identity for projectors).
 RANK_RTOL = 1e-10
 
+#: The rank rule of the SNS family and tp-scaled (``sns``, ``sns-fast``, ``sns-optimal``:
+#: linalg.pinv_rank and its mirror in methods/sns/kernel.py): a singular value of ``J_k P``
+#: (of ``(I - W) P`` for the saturations) counts, and is inverted, when ``sigma >
+#: SNS_RANK_RTOL * max(1, |J_k|)``. The condition number the rule keeps, ``max(1, |J_k|) /
+#: sigma_min``, is then at most 1 / SNS_RANK_RTOL = 1e4, so that a command of a kept
+#: direction is at most 1e4 |xdd_k| and two factorizations of the same matrix (the SVD of
+#: ``sns``, the Gram-Schmidt and Jacobi of ``sns-fast``) give commands that differ by
+#: ``eps cond^2 |xdd_k|``, far below SNS_ACCURACY (docs/methods.md, *The rank rule*).
 SNS_RANK_RTOL = 1e-4
 
 #: The direction rule of SNS and tp-scaled (methods/sns/scaling.followed_scales): a level is
@@ -32,6 +40,13 @@ SNS_RANK_RTOL = 1e-4
 #: is within ``DIRECTION_RTOL (1 + |xdd_k|)``: a tenth of SNS_ACCURACY, the rest left to
 #: round-off.
 DIRECTION_RTOL = 1e-10
+
+#: The priority guard of SNS and tp-scaled (methods/sns/scaling.keeps_levels): a level's
+#: command is taken only when every executed task level above it and itself still meet
+#: their scaled tasks, ``|J_j qdd + drift_j - s_j xdd_j| + eps m_j n |J_j|_F |qdd| <=
+#: PRIORITY_RTOL (1 + |xdd_j|)`` (the second term the round-off of evaluating ``J_j qdd``):
+#: half of SNS_ACCURACY, so that the answer is honest (docs/honesty.md) by construction.
+PRIORITY_RTOL = 5e-10
 
 #: The QP presolve's shortcut (methods/qp/hierarchy.independent_equalities): the m rows of
 #: ``A`` are independent by RANK_RTOL, without an SVD, when ``det(S) / tr(S)^(m-1) >

@@ -10,7 +10,7 @@ from ..problem import Problem
 from ..solution import Solution, status_from_scales
 from ..tolerances import SNS_ACCURACY
 from .registry import Stopwatch, register
-from .sns.scaling import followed_scales, read_line, task_scaling_factor
+from .sns.scaling import followed_scales, keeps_levels, read_line, task_scaling_factor
 
 
 def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -44,6 +44,8 @@ def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndar
             within = followed_scales(task, qdd, JP_split, np.linalg.norm(problem.upper - problem.lower))
             scales[k] = 0.0 if within is None else task_scaling_factor(a, b, problem.lower, problem.upper,
                                                                        within=within)[0]
+            if scales[k] > 0.0 and not keeps_levels(problem.tasks, scales, b + scales[k] * a, k):
+                scales[k] = 0.0  # the priority guard: the step would change a level above
         if scales[k] > 0.0:
             qdd = b + scales[k] * a
         elif k == 0:

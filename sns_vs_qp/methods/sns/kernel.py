@@ -5,8 +5,9 @@ This module imports numba; :mod:`.fast` imports it the first time ``sns-fast`` i
 warmed up (``sns_vs_qp.warm_up("sns-fast")``, :func:`~sns_vs_qp.methods.sns.fast.load_kernel`),
 so that ``import sns_vs_qp`` does not. The algorithm and its choices are those of
 :mod:`.reference` (rank test relative to ``rank(J_k P_{k-1})``, most critical joint among
-the enabled exceeding ones, Algorithm 2 over all joints, the fallback of a level not
-executed, Algorithm 4 for ``J = I``, no decision left to round-off, a pass's command kept only when it gains more than
+the enabled exceeding ones, Algorithm 2 over all joints, the rank rule, the direction rule,
+the priority guard, the fallback of a level not executed, Algorithm 4 for ``J = I``, no
+decision left to round-off, a pass's command kept only when it gains more than
 ``SCALE_ATOL`` of scale and lies in the box), with the same tolerances
 (:mod:`sns_vs_qp.tolerances`, passed in at run time so that numba's cache never keeps an
 old value). What differs is how each quantity is computed:
@@ -22,10 +23,10 @@ old value). What differs is how each quantity is computed:
 - *Rank test without an SVD.* ``(J_k P_bar_k)^T = Q R`` by Gram-Schmidt; the singular values
   of ``J_k P_bar_k`` are those of R, and ``1 / |R^{-1}|_F <= sigma_min <= min_i |r_ii|``.
   With ``|J_k|_F / sqrt(m_k) <= |J_k| <= |J_k|_F`` these bounds decide the test of
-  :func:`~sns_vs_qp.linalg.pinv_rank` (``sigma > RANK_RTOL max(1, |J_k|)``) in all but a
+  :func:`~sns_vs_qp.linalg.pinv_rank` (``sigma > SNS_RANK_RTOL max(1, |J_k|)``) in all but a
   band of width sqrt(m_k) around the cut-off; then ``(J_k P_bar_k)^# = Q R^{-T}``. Inside the
   band, or when ``J_k P_{k-1}`` itself is rank deficient, a one-sided Jacobi SVD takes the
-  decision exactly as ``pinv_rank`` does. The same holds for S (cut-off ``RANK_RTOL``): a
+  decision exactly as ``pinv_rank`` does. The same holds for S (cut-off ``SNS_RANK_RTOL``): a
   saturated joint whose row of ``P_{k-1}`` depends on those already saturated switches the
   level to the SVD of S. A pass costs O(n (r + m^2)) instead of two SVDs.
 - *The best pass* is kept as ``(a, b)`` of its command ``b + s_k^* a`` (the ``a, b`` of
@@ -48,7 +49,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ...tolerances import BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, SCALE_ATOL, SNS_RANK_RTOL
+from ...tolerances import BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, SCALE_ATOL, SNS_RANK_RTOL
 
 #: One-sided Jacobi rotates two rows until their cosine is at machine precision ...
 _EPS = float(np.finfo(np.float64).eps)
@@ -66,7 +67,7 @@ _MATS = 15
 _QDD_N, _QDD_N_BAR, _QDD_TILDE, _QDD_BAR, _A, _B, _BEST_A, _BEST_B = range(8)
 _Z_S, _V, _XDD, _X_TASK, _SCRATCH, _QDD, _QDD_K, _SIGMA = range(8, 16)  # R_S^{-T} qdd_N; Gram-Schmidt; ...
 _VECS = 16
-_BOX = 5  # real[_BOX:]: lower, upper, box_slack(lower), box_slack(upper), n each
+_BOX = 6  # real[_BOX:]: lower, upper, box_slack(lower), box_slack(upper), n each
 
 
 # --------------------------------------------------------------------------- linear algebra
@@ -337,13 +338,10 @@ def _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, droppe
     scale follows. ``y`` and ``z`` go to ``vecs[_X_TASK]`` and ``vecs[_V]``."""
     rank_rtol, direction_rtol = real[0], real[4]
     xdd_norm = 0.0
-    J_fro = 0.0
     for i in range(m):
         xdd_norm += real[xdd + i] * real[xdd + i]
-        for t in range(n):
-            J_fro += J[first + i, t] * J[first + i, t]
     xdd_norm = np.sqrt(xdd_norm)
-    budget = direction_rtol * (1.0 + xdd_norm) - max(dropped, _EPS * m * n * np.sqrt(J_fro)) * diameter
+    budget = direction_rtol * (1.0 + xdd_norm) - dropped * diameter
     if budget <= 0.0:
         return np.inf, -np.inf
     if rank0 == m:
@@ -389,6 +387,36 @@ def _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, droppe
     return s_c - width, s_c + width
 
 
+@njit(cache=True, error_model="numpy")
+def _keeps_levels(real, J, index, vecs, scales, k):
+    """The priority guard, :func:`~sns_vs_qp.methods.sns.scaling.keeps_levels`, for the command
+    ``vecs[_QDD_K]`` of level k."""
+    n, levels = index[0], index[1]
+    rows, priority_rtol = index[2 + levels], real[5]
+    qdd_norm = 0.0
+    for t in range(n):
+        qdd_norm += vecs[_QDD_K, t] * vecs[_QDD_K, t]
+    qdd_norm = np.sqrt(qdd_norm)
+    for j in range(k + 1):
+        if scales[j] <= 0.0 or index[3 + levels + j]:
+            continue
+        first, m = index[2 + j], index[3 + j] - index[2 + j]
+        xdd, drift = _BOX + 4 * n + first, _BOX + 4 * n + rows + first
+        miss = 0.0
+        fro = 0.0
+        xdd_norm = 0.0
+        for i in range(m):
+            acc = real[drift + i] - scales[j] * real[xdd + i]
+            for t in range(n):
+                acc += J[first + i, t] * vecs[_QDD_K, t]
+                fro += J[first + i, t] * J[first + i, t]
+            miss += acc * acc
+            xdd_norm += real[xdd + i] * real[xdd + i]
+        if np.sqrt(miss) + _EPS * m * n * np.sqrt(fro) * qdd_norm > priority_rtol * (1.0 + np.sqrt(xdd_norm)):
+            return False
+    return True
+
+
 # --------------------------------------------------------------------------- the levels
 @njit(cache=True, error_model="numpy")
 def _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat):
@@ -417,8 +445,8 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     :func:`~sns_vs_qp.methods.sns.reference.sns_task_level`, from ``qdd_{k-1}`` and ``P_{k-1}``
     (``diameter``: ``|upper - lower|``, for the direction rule).
 
-    Returns ``(s_k, passes)``; the command is left in ``vecs[_QDD_K]`` when ``s_k > 0``. With
-    ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3).
+    Returns ``(s_k, passes, rank(J_k P_{k-1}))``; the command is left in ``vecs[_QDD_K]`` when
+    ``s_k > 0``. With ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3).
     """
     n, levels = index[0], index[1]
     first, m = index[2 + k], index[3 + k] - index[2 + k]
@@ -456,7 +484,7 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
         _remove_row_space(mats, _P, _Q, rank0, n, _P_NEXT)  # eq. (3)
     s_low, s_high = _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, dropped, diameter)
     if s_low > s_high:  # the direction rule: the level is not executed
-        return 0.0, 0
+        return 0.0, 0, rank0
 
     for t in range(n):
         index[W + t] = 1
@@ -497,7 +525,7 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
         if not limit_exceeded and s_low <= 1.0 <= s_high:
             for t in range(n):
                 vecs[_QDD_K, t] = vecs[_QDD_BAR, t]
-            return 1.0, passes
+            return 1.0, passes, rank0
         scale, j = _task_scaling_factor(real, n, vecs, _A, _B, index, candidates, scale_atol, s_low, s_high)
         if scale > s_star + scale_atol:  # a gain of round-off is a tie; the command must be in the box
             inside = True
@@ -551,16 +579,16 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
         if rank < rank0:
             break
     if s_star == 0.0:
-        return 0.0, passes
+        return 0.0, passes, rank0
     for t in range(n):
         vecs[_QDD_K, t] = vecs[_BEST_B, t] + s_star * vecs[_BEST_A, t]
-    return s_star, passes
+    return s_star, passes, rank0
 
 
 @njit(cache=True, error_model="numpy")
-def _configuration_space_level(real, index, mats, vecs, k, project):
+def _configuration_space_level(real, index, mats, vecs, k, project, free):
     """Algorithm 4, as :func:`~sns_vs_qp.methods.sns.reference.sns_configuration_space_level`, from
-    ``qdd_{k-1}`` and ``P_{k-1}``.
+    ``qdd_{k-1}`` and ``P_{k-1}`` of rank ``free``.
 
     Returns ``s_k``; the command is left in ``vecs[_QDD_K]`` when ``s_k > 0``. With
     ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3) for ``J_k = I``.
@@ -625,6 +653,10 @@ def _configuration_space_level(real, index, mats, vecs, k, project):
         for c in range(r):
             vecs[_A, index[sat + c]] = 0.0
             vecs[_B, index[sat + c]] = vecs[_QDD, index[sat + c]]
+    if rank_S >= free:  # the saturated rows span range(P_{k-1}): P_bar_CS = 0
+        for t in range(n):
+            vecs[_A, t] = 0.0
+            vecs[_B, t] = vecs[_QDD, t]
     _read_line(real, n, vecs, _A, _B, scale_atol)
     scale, _ = _task_scaling_factor(real, n, vecs, _A, _B, index, -1, scale_atol, -np.inf, np.inf)
 
@@ -660,15 +692,20 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
         for t in range(n):
             mats[_P, s, t] = 1.0 if s == t else 0.0
     iterations = 0
+    free = n  # rank P_{k-1}
     for k in range(levels):
         project = k < levels - 1  # P_k of eq. (3) serves only the levels below
         if index[3 + levels + k]:
-            scale = _configuration_space_level(real, index, mats, vecs, k, project)
+            scale = _configuration_space_level(real, index, mats, vecs, k, project, free)
             iterations += 1
+            free = 0  # P_k of eq. (3) for J_k = I
         else:
-            scale, passes = _task_level(real, J, index, mats, vecs, k, project, diameter)
+            scale, passes, rank = _task_level(real, J, index, mats, vecs, k, project, diameter)
             iterations += passes
+            free -= rank
         scales[k] = scale
+        if scale > 0.0 and not _keeps_levels(real, J, index, vecs, scales, k):
+            scale = scales[k] = 0.0  # the priority guard: the step would change a level above
         if scale > 0.0:
             for t in range(n):
                 vecs[_QDD, t] = vecs[_QDD_K, t]
@@ -689,8 +726,8 @@ class Workspace:
     """The kernel's arrays for one shape of problem: ``n`` joints, levels of ``sizes`` rows,
     ``flags`` the configuration-space ones (:attr:`~sns_vs_qp.problem.Task.is_configuration_space`).
 
-    ``real = [SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, lower, upper, box_slack(lower),
-    box_slack(upper), xdd_1, ..., xdd_l, drift_1, ..., drift_l]`` (the slacks written by the
+    ``real = [SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, lower, upper,
+    box_slack(lower), box_slack(upper), xdd_1, ..., xdd_l, drift_1, ..., drift_l]`` (the slacks written by the
     kernel); ``J`` the task Jacobians stacked, ``(sum m_k, n)``; ``index = [n, l, row offsets
     of the levels in J (l + 1), configuration-space flags (l)]`` followed by 3 n integers of
     work space (``W``, the candidates of Algorithm 2, the saturated joints); ``mats`` the work
@@ -705,7 +742,7 @@ class Workspace:
         self.n, self.levels = n, levels
         self.index = np.concatenate([[n, levels], offsets, flags, np.zeros(3 * n)]).astype(np.int64)
         self.real = np.zeros(_BOX + 4 * n + 2 * rows)
-        self.real[:_BOX] = SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL
+        self.real[:_BOX] = SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL
         self.J = np.zeros((rows, n))
         self.mats = np.zeros((_MATS + 1, max(n, _VECS), n))
         xdd, drift = _BOX + 4 * n, _BOX + 4 * n + rows

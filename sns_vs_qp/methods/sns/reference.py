@@ -5,8 +5,7 @@ Written to be read beside the paper: the names are the paper's (``W``, ``qdd_N``
 ``P_bar``, ``s_star`` ...), each step cites its equation. Plain numpy; ``sns-fast`` is
 the compiled twin. One level loop (:func:`sns_task_level`) and one stack loop
 (:func:`sns_solve`) serve ``sns`` and ``sns-optimal``: ``sns-optimal``
-(:mod:`~sns_vs_qp.methods.sns.optimal`) adds a *vertex step* to the loop and makes the
-other choice for a level that is not executed, both below.
+(:mod:`~sns_vs_qp.methods.sns.optimal`) adds a *vertex step* to the loop, below.
 
 Choices where the paper is silent, each kept in this module:
 
@@ -25,14 +24,24 @@ Choices where the paper is silent, each kept in this module:
 - *Box guarantee.* Algorithm 2 runs over all joints, disabled ones included (their
   ``a_i`` is 0): a saturation that the null space of the levels above cannot realise
   yields scale 0 and is never kept.
+- *The rank rule.* Every pseudoinverse keeps the singular values above ``SNS_RANK_RTOL
+  max(1, |J_k|)`` (:func:`~sns_vs_qp.linalg.pinv_rank`), the one cut-off of ``sns``,
+  ``sns-fast``, ``sns-optimal`` and ``tp-scaled``; a task whose ``J_k P_{k-1}`` is 0 or
+  below it keeps nothing (docs/methods.md, *The rank rule*).
+- *The direction rule.* A level is executed only at scales where its command follows the
+  scaled task, ``J_k qdd + drift_k = s xdd_k`` (eq. 1), within ``DIRECTION_RTOL``
+  (:func:`~.scaling.followed_scales`); Algorithm 2 takes its scale within them. A task the
+  null space of the levels above cannot move (``J_k P_{k-1} = 0`` with ``xdd_k != 0``) has
+  none and gets scale 0.
+- *The priority guard.* A level's command is taken only when every executed level above
+  and the level itself still meet their scaled tasks within ``PRIORITY_RTOL``
+  (:func:`~.scaling.keeps_levels`); else the level is not executed.
 - *A level not executed* (best scale 0) leaves the command of the levels above; for the
   first level that command is the point of the box nearest to 0 (0 itself whenever the
-  box holds it). Whether it still restricts the levels below is the one choice the two
-  methods make differently (``project_not_executed`` of :func:`sns_solve`). ``sns``
-  updates the projector by eq. (3), so lower levels never change ``J_k qdd`` of a level
-  above, executed or not. ``sns-optimal`` keeps ``P_k = P_{k-1}``, as the QP cascade does
-  (it freezes nothing for a level without a feasible point), so that the levels below
-  reach the largest scales of that cascade.
+  box holds it). It still restricts the levels below by eq. (3), in ``sns`` and in
+  ``sns-optimal`` alike, so that lower levels never change ``J_k qdd`` of a level above,
+  executed or not (strict priority: the error of the level stays the error of the stack
+  cut after it).
 - *Iterations.* A pass is one evaluation of eq. (9) and Algorithm 2. In ``sns`` each pass
   either stops or disables one more joint, so a level takes at most ``n + 1`` passes:
   ``iterations <= l (n + 1)``. A vertex step enables a joint again, so ``sns-optimal``
@@ -64,7 +73,7 @@ from ...problem import Problem, Task
 from ...solution import Solution, status_from_scales
 from ...tolerances import BOX_ATOL, SCALE_ATOL, SNS_ACCURACY, box_slack
 from ..registry import Stopwatch, register
-from .scaling import followed_scales, read_line, task_scaling_factor
+from .scaling import followed_scales, keeps_levels, read_line, task_scaling_factor
 
 
 def outside_box(qdd: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -214,20 +223,24 @@ def sns_configuration_space_level(
     P_prev: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
+    free: int,
 ) -> LevelResult:
     """Algorithm 4: simplified SNS for a configuration-space task ``J = I`` (eq. 11).
 
     Every joint saturated by the levels above is disabled at once, the task
     ``qdd_CS = xdd`` is projected by ``P_bar_CS = (I - ((I - W_CS) P_{k-1})^#) P_{k-1}``
     and scaled by one call of Algorithm 2. A drift, if given, is compensated in ``b``.
+    ``free`` is ``rank P_{k-1}``: when the saturated rows have that rank, ``P_bar_CS`` is 0
+    and the level moves nothing (the computed projector would be round-off, of the order of
+    ``eps cond(S) |xdd|``, which must not move the levels above).
     """
     at_bound = ~outside_box(qdd_prev, lower, upper) & (
         (qdd_prev <= lower + box_slack(lower)) | (qdd_prev >= upper - box_slack(upper))
     )
     W_CS = ~at_bound
     S = np.where(W_CS[:, None], 0.0, P_prev)
-    S_pinv, _, dropped, _ = pinv_rank(S)
-    P_CS = null_space_update(P_prev, S, S_pinv)
+    S_pinv, rank_S, dropped, _ = pinv_rank(S)
+    P_CS = np.zeros_like(P_prev) if rank_S >= free else null_space_update(P_prev, S, S_pinv)
     a = P_CS @ task.xdd
     b = qdd_prev - P_CS @ task.drift
     if dropped * (np.linalg.norm(task.xdd) + np.linalg.norm(task.drift)) <= BOX_ATOL:
@@ -258,9 +271,10 @@ def sns_solve(
 
     ``level_qdd[k]`` is the command after task k, the answer to the stack cut after k (the
     loop over tasks never goes back). ``vertex_step`` and ``max_passes`` go to
-    :func:`sns_task_level`; ``project_not_executed`` says whether a level that is not
-    executed still restricts the levels below by eq. (3) (True for ``sns``, False for
-    ``sns-optimal``: module docstring, *A level not executed*).
+    :func:`sns_task_level`. A level's command is taken only when it keeps the levels above
+    (:func:`~.scaling.keeps_levels`, the priority guard), else the level is not executed; a
+    level not executed still restricts the levels below by eq. (3) (module docstring, *A
+    level not executed*).
     """
     n, lower, upper = problem.n, problem.lower, problem.upper
     P = np.eye(n)
@@ -268,22 +282,26 @@ def sns_solve(
     scales = np.zeros(problem.levels)
     level_qdd = np.empty((problem.levels, n))
     iterations = releases = 0
+    free = n  # rank P_{k-1}
     for k, task in enumerate(problem.tasks):
         if task.is_configuration_space:
-            level = sns_configuration_space_level(task, qdd, P, lower, upper)
+            level = sns_configuration_space_level(task, qdd, P, lower, upper, free)
         else:
             level = sns_task_level(task, qdd, P, lower, upper, vertex_step, max_passes)
         scales[k] = level.scale
         iterations += level.passes
         releases += level.releases
-        if level.scale > 0.0:
+        if level.scale > 0.0 and not keeps_levels(problem.tasks, scales, level.qdd, k):
+            scales[k] = 0.0  # the priority guard: the step would change a level above
+        if scales[k] > 0.0:
             qdd = level.qdd
         elif k == 0:
             qdd = np.clip(qdd, lower, upper)  # the point of the box nearest to 0
         level_qdd[k] = qdd
-        if True:
-            JP = task.J @ P
-            P = null_space_update(P, JP, pinv_rank(JP, np.linalg.norm(task.J, 2)).pinv)  # eq. (3)
+        JP = task.J @ P
+        JP_split = pinv_rank(JP, np.linalg.norm(task.J, 2))
+        P = null_space_update(P, JP, JP_split.pinv)  # eq. (3)
+        free -= JP_split.rank
     return StackResult(qdd, scales, iterations, releases, level_qdd)
 
 

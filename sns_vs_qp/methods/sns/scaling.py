@@ -1,13 +1,16 @@
 """Algorithm 2: the task scaling factor at the acceleration level, and the scales at which a
-command of eq. (9) follows its task (the direction rule of :mod:`.reference`)."""
+command of eq. (9) follows its task (the direction rule of :mod:`.reference`), and the guard
+that a level's command keeps the levels above it (the priority guard)."""
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 
 from ...linalg import Pseudoinverse
 from ...problem import Task
-from ...tolerances import DIRECTION_RTOL, SCALE_ATOL, SNS_RANK_RTOL, box_slack
+from ...tolerances import DIRECTION_RTOL, PRIORITY_RTOL, SCALE_ATOL, SNS_RANK_RTOL, box_slack
 
 EPS = float(np.finfo(np.float64).eps)
 
@@ -16,12 +19,13 @@ def read_line(a: np.ndarray, b: np.ndarray, lower: np.ndarray, upper: np.ndarray
     """The line ``b + s a`` of a pass as Algorithm 2 takes it, round-off read as what it stands for.
 
     A component ``a_i`` within ``SCALE_ATOL max|a|`` of 0 is 0: the pass does not move joint i
-    (relative only: a command of 1e-12 for a task whose ``J_k`` is 1e12 is what it is). A ``b_i`` within the box tolerance of a bound (:func:`~sns_vs_qp.tolerances.box_slack`)
-    is on it, so that a joint saturated by a previous step does not read as a violation; for
-    a joint the pass does not move, the tolerance grows by ``SCALE_ATOL max|b|``, the
-    round-off of ``b`` alike (both come out of the same pseudoinverse, and ``|b|`` is large
-    when the line passes far from the box). Returns the line as read; the command of a scale
-    is ``b + s a`` on it.
+    (relative only: a command of 1e-12 for a task whose ``J_k`` is 1e12 is what it is). A
+    ``b_i`` within the box tolerance of a bound (:func:`~sns_vs_qp.tolerances.box_slack`) is on
+    it, so that a joint saturated by a previous step does not read as a violation; for a joint
+    the pass does not move, the tolerance grows by ``SCALE_ATOL max|b|``, the round-off of
+    ``b`` alike (both come out of the same pseudoinverse, and ``|b|`` is large when the line
+    passes far from the box). Returns the line as read; the command of a scale is ``b + s a``
+    on it.
     """
     zero = np.abs(a) <= SCALE_ATOL * np.max(np.abs(a), initial=0.0)
     slack = np.where(zero, SCALE_ATOL * np.max(np.abs(b), initial=0.0), 0.0)
@@ -105,11 +109,11 @@ def followed_scales(task: Task, qdd_prev: np.ndarray, JP: Pseudoinverse, diamete
     above reaches; the saturations of Algorithm 3 keep that range), ``z`` that part of
     ``drift_k + J_k qdd_{k-1}``. Both vanish when ``J_k P_{k-1}`` keeps its ``m_k`` rows. The
     levels below may move the command anywhere in the box, by up to its ``diameter``, and so
-    change ``J_k qdd`` by up to ``leak = max(JP.dropped, eps m_k n |J_k|_F) * diameter``:
-    ``JP.dropped`` is the largest singular value the rank rule treats as zero, ``eps m_k n
-    |J_k|_F`` bounds the round-off of ``J_k P_k`` (what no projector computed in floating point
-    avoids; it matters only when ``|J_k|`` times the box dwarfs ``|xdd_k|``). The budget
-    ``DIRECTION_RTOL (1 + |xdd_k|) - leak`` is what is left for ``|e(s)|``:
+    change ``J_k qdd`` by up to ``leak = JP.dropped * diameter``, ``JP.dropped`` the largest
+    singular value the rank rule treats as zero. (What the round-off of ``P_k`` lets them
+    change, ``eps |J_k|`` times their step, is known only once they are solved:
+    :func:`keeps_levels` holds it.) The budget ``DIRECTION_RTOL (1 + |xdd_k|) - leak`` is what
+    is left for ``|e(s)|``:
 
     - no budget left: None (the levels below could undo the level);
     - ``|y|`` within half the budget (every part of ``xdd_k`` is reached): every ``s`` when
@@ -122,8 +126,7 @@ def followed_scales(task: Task, qdd_prev: np.ndarray, JP: Pseudoinverse, diamete
       without drift, has ``s_c = 0``).
     """
     xdd_norm = float(np.linalg.norm(task.xdd))
-    leak = max(JP.dropped, EPS * task.J.size * float(np.linalg.norm(task.J))) * diameter
-    budget = DIRECTION_RTOL * (1.0 + xdd_norm) - leak
+    budget = DIRECTION_RTOL * (1.0 + xdd_norm) - JP.dropped * diameter
     if budget <= 0.0:
         return None
     if JP.rank == task.m:
@@ -142,3 +145,26 @@ def followed_scales(task: Task, qdd_prev: np.ndarray, JP: Pseudoinverse, diamete
     if s_c <= width or np.linalg.norm(z - s_c * y) > budget / 2:
         return None
     return s_c - width, s_c + width
+
+
+def keeps_levels(tasks: Sequence[Task], scales: np.ndarray, qdd: np.ndarray, k: int) -> bool:
+    """The priority guard: whether the command ``qdd`` of level k (at scale ``scales[k] > 0``)
+    keeps every executed task level ``j <= k``, ``|J_j qdd + drift_j - s_j xdd_j| + eps m_j n
+    |J_j|_F |qdd| <= PRIORITY_RTOL (1 + |xdd_j|)`` (eq. 1; the second term is the round-off of
+    evaluating ``J_j qdd``). A level whose command does not is not executed (scale 0, the
+    command of the levels above stays): its step would change a level above by more than the
+    accuracy the family promises, through what eq. (3) computed in floating point leaves of
+    that level in its null space (``eps |J_j|`` times the step, which matters when the step
+    dwarfs ``|xdd_j|``). Configuration-space levels (eq. 11) are held by Algorithm 4 itself
+    and are not checked.
+    """
+    qdd_norm = float(np.linalg.norm(qdd))
+    for j in range(k + 1):
+        task = tasks[j]
+        if scales[j] <= 0.0 or task.is_configuration_space:
+            continue
+        miss = float(np.linalg.norm(task.J @ qdd + task.drift - scales[j] * task.xdd))
+        round_off = EPS * task.J.size * float(np.linalg.norm(task.J)) * qdd_norm
+        if miss + round_off > PRIORITY_RTOL * (1.0 + float(np.linalg.norm(task.xdd))):
+            return False
+    return True
