@@ -21,9 +21,12 @@ def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndar
 
     With ``scale_to_box=False`` every ``s_k = 1`` (eqs. 2-3 as written). With
     ``scale_to_box=True`` each ``s_k`` is the largest in [0, 1] that keeps the command in
-    the box left by the levels above (Algorithm 2 on ``a = (J_k P_{k-1})^# xdd_k``); a
-    level with ``s_k = 0`` is not executed (the command of the levels above stays; for the
-    first level, the point of the box nearest to 0).
+    the box left by the levels above (Algorithm 2 on ``a = (J_k P_{k-1})^# xdd_k``) among the
+    scales that follow the task (the direction rule, :func:`~.sns.scaling.followed_scales`; a
+    configuration-space level, eq. 11, follows it in the null space of the levels above at
+    every scale), its command taken only when it keeps the levels above
+    (:func:`~.sns.scaling.keeps_levels`); a level with ``s_k = 0`` is not executed (the
+    command of the levels above stays; for the first level, the point of the box nearest to 0).
 
     Returns ``(qdd, scales, level_qdd)``, ``level_qdd[k]`` the command ``qdd_k`` after level
     k: the recursion never goes back, so it is the answer to the stack cut after k.
@@ -41,7 +44,8 @@ def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndar
         b = qdd + JP_pinv @ (-task.drift - task.J @ qdd)
         if scale_to_box:
             a, b = read_line(a, b, problem.lower, problem.upper)
-            within = followed_scales(task, qdd, JP_split, np.linalg.norm(problem.upper - problem.lower))
+            within = (-np.inf, np.inf) if task.is_configuration_space else followed_scales(
+                task, qdd, JP_split, np.linalg.norm(problem.upper - problem.lower))  # eq. (11): in P_{k-1} only
             scales[k] = 0.0 if within is None else task_scaling_factor(a, b, problem.lower, problem.upper,
                                                                        within=within)[0]
             if scales[k] > 0.0 and not keeps_levels(problem.tasks, scales, b + scales[k] * a, k):
