@@ -56,8 +56,8 @@ def _dishonest(problem_list, solutions, method):
     return found
 
 
-@pytest.mark.parametrize("method", ["sns-fast"] + [pytest.param(m, marks=SLOW)
-                                                    for m in ("sns", "sns-optimal", "tp-scaled", "tp-clip")])
+@pytest.mark.parametrize("method", ["sns", "sns-fast", "sns-optimal", "tp-scaled", "tp-clip"])
+@SLOW
 def test_every_answer_is_honest(problems, solved, method):
     """Every level reported executed achieves its scale (eq. 1, or eq. 11 in the null space of
     the levels above) and the command is in the box, to the method's accuracy (1e-9); tp-clip,
@@ -191,7 +191,8 @@ def extreme_problems():
     return [_extreme_problem(rng, i % 4) for i in range(400)]
 
 
-@pytest.mark.parametrize("method", DIRECTION_METHODS + ("tp-clip",))
+@pytest.mark.parametrize("method", ["sns-fast", "tp-scaled", "tp-clip"] + [pytest.param(m, marks=SLOW)
+                                                                         for m in ("sns", "sns-optimal")])
 def test_extreme_inputs(extreme_problems, method):
     """No exception, no NaN, and honest (the same clauses as above)."""
     solutions = [solve(p, method) for p in extreme_problems]
