@@ -59,7 +59,7 @@ HONEST = Verdict()
 
 
 def _null_space(rows: np.ndarray, n: int) -> np.ndarray:
-    """The projector onto the null space of ``rows`` (rank cut-off RANK_RTOL, as linalg.pinv_rank)."""
+    """The projector onto the null space of ``rows`` (rank cut-off RANK_RTOL)."""
     if rows.size == 0:
         return np.eye(n)
     _, sigma, Vt = np.linalg.svd(rows, full_matrices=False)

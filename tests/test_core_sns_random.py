@@ -11,6 +11,9 @@ from sns_vs_qp.methods.baselines import task_priority
 from sns_vs_qp.metrics import bound_violation
 from sns_vs_qp.problem_sets.random import random_set
 
+#: Thousands of problems, or a whole run: the slow part of the suite.
+pytestmark = pytest.mark.slow
+
 COUNT = 5000
 
 
