@@ -24,10 +24,16 @@ RATE = 0.995  # issue 7: the exact reference scales on at least 99.5 % of the pr
 
 
 def reference_scales(problem) -> np.ndarray:
-    """The exact cascade's scales on the comparable levels (NaN below them)."""
+    """The exact cascade's scales on the comparable levels (NaN below them), down to the first
+    level it does not execute (scale 0): below such a level the cascade freezes nothing, so its
+    lower levels may change that level's error, which sns-optimal's strict priority forbids
+    (docs/methods.md, *A level that cannot be followed*; tests/test_sns_honesty.py holds it)."""
     scales = np.full(problem.levels, np.nan)
     k = comparable_levels(problem)
-    scales[:k] = reference_solution(problem).scales[:k]
+    reference = reference_solution(problem).scales[:k]
+    not_executed = np.flatnonzero(reference == 0.0)
+    k = min(k, int(not_executed[0]) + 1) if not_executed.size else k
+    scales[:k] = reference[:k]
     return scales
 
 
