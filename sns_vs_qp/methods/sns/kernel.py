@@ -70,31 +70,77 @@ _BOX = 4  # real[_BOX:]: lower, upper, box_slack(lower), box_slack(upper), n eac
 
 
 # --------------------------------------------------------------------------- linear algebra
+# Every orthonormal basis is stored by rows (vector c of the basis Q is ``mats[Q, c, :]``),
+# so that the loops over n read and write contiguous memory.
 @njit(cache=True, error_model="numpy", inline="always")
-def _append_orthonormal(mats, Q, R, k, vecs, v, n):
-    """Gram-Schmidt, reorthogonalised once: column k of ``V = Q R`` from the vector ``v``
-    (overwritten). Stores the coefficients of ``v`` on ``Q[:, :k]`` in ``R[:k, k]``, the norm
-    of what is left in ``R[k, k]`` and that part, normalised, in ``Q[:, k]``. Returns
-    ``R[k, k]``."""
+def _orthogonalise(mats, Q, R, k, vecs, v, n):
+    """One pass of classical Gram-Schmidt of the vector ``v`` (overwritten) against the rows
+    ``Q[:k]``, its coefficients added to ``R[:k, k]``."""
     for i in range(k):
-        mats[R, i, k] = 0.0
-    for _ in range(2):
-        for i in range(k):
-            c = 0.0
-            for t in range(n):
-                c += mats[Q, t, i] * vecs[v, t]
-            mats[R, i, k] += c
-            for t in range(n):
-                vecs[v, t] -= c * mats[Q, t, i]
-    norm = 0.0
+        c = 0.0
+        for t in range(n):
+            c += mats[Q, i, t] * vecs[v, t]
+        mats[R, i, k] += c
+        for t in range(n):
+            vecs[v, t] -= c * mats[Q, i, t]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _norm(vecs, v, n):
+    """``|vecs[v, :n]|``."""
+    acc = 0.0
     for t in range(n):
-        norm += vecs[v, t] * vecs[v, t]
-    norm = np.sqrt(norm)
+        acc += vecs[v, t] * vecs[v, t]
+    return np.sqrt(acc)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _store_row(mats, Q, R, k, vecs, v, n, norm):
+    """``R[k, k] = norm`` and ``Q[k] = v / norm`` (0 when ``norm = 0``). Returns ``norm``."""
     mats[R, k, k] = norm
     inv = 1.0 / norm if norm > 0.0 else 0.0
     for t in range(n):
-        mats[Q, t, k] = vecs[v, t] * inv
+        mats[Q, k, t] = vecs[v, t] * inv
     return norm
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _append_orthonormal(mats, Q, R, k, vecs, v, n):
+    """Gram-Schmidt, reorthogonalised once, of the vector ``v`` (overwritten) against the rows
+    ``Q[:k]``: its coefficients go to ``R[:k, k]``, the norm of what is left to ``R[k, k]`` and
+    that part, normalised, to ``Q[k]``. Returns ``R[k, k]``."""
+    for i in range(k):
+        mats[R, i, k] = 0.0
+    _orthogonalise(mats, Q, R, k, vecs, v, n)
+    _orthogonalise(mats, Q, R, k, vecs, v, n)
+    return _store_row(mats, Q, R, k, vecs, v, n, _norm(vecs, v, n))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _append_saturated_row(mats, vecs, j, k, n):
+    """Row k of ``Q_S`` (Remark 2's ``S^T = Q_S R_S``, module docstring) for the saturated joint
+    j: ``P_{k-1} e_j`` orthogonalised against ``Q_S[:k]``. Each row of ``Q_S`` lies in the
+    range of the projector ``P_{k-1}``, so that its coefficient ``Q_S[i] . P_{k-1} e_j`` is
+    ``(P_{k-1} Q_S[i])_j = Q_S[i, j]``: the first pass of Gram-Schmidt reads them instead of
+    computing k inner products (and skips the zero ones: on the first level, ``P_0 = I``,
+    they all are). A second pass, with inner products, is run only when the first has
+    removed more than half of the vector's norm, the case where round-off could leave it off
+    orthogonal by more than a few ulps ("twice is enough", Kahan and Parlett). Returns
+    ``R_S[k, k]``."""
+    for t in range(n):
+        vecs[_V, t] = mats[_P, j, t]
+    before = _norm(vecs, _V, n)
+    for i in range(k):
+        c = mats[_Q_S, i, j]
+        mats[_R_S, i, k] = c
+        if c != 0.0:
+            for t in range(n):
+                vecs[_V, t] -= c * mats[_Q_S, i, t]
+    after = _norm(vecs, _V, n)
+    if after < 0.5 * before:
+        _orthogonalise(mats, _Q_S, _R_S, k, vecs, _V, n)
+        after = _norm(vecs, _V, n)
+    return _store_row(mats, _Q_S, _R_S, k, vecs, _V, n, after)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -116,26 +162,97 @@ def _append_inverse_column(mats, R, R_inv, k):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _qr_rows(mats, A, m, n, Q, R, R_inv, C, vecs, v):
-    """``A[:m]^T = Q R``; ``C = R^{-T}``, so that ``A^# = Q C`` when A has full row rank.
-
-    Returns ``(sigma_low, r_min)``: ``sigma_low = 1 / |R^{-1}|_F <= sigma_min(A) <= r_min =
-    min_i |r_ii|`` (0, 0 when a row depends exactly on those above it).
-    """
+def _inverse_and_bounds(mats, m, R, R_inv, C):
+    """``C = R^{-T}`` of the m x m triangle R, and ``(sigma_low, r_min)``: ``sigma_low = 1 /
+    |R^{-1}|_F <= sigma_min(R) <= r_min = min_i |r_ii|`` (0, 0 when some ``r_ii = 0``)."""
     inv_fro2 = 0.0
     r_min = np.inf
     for i in range(m):
-        for t in range(n):
-            vecs[v, t] = mats[A, i, t]
-        r_ii = _append_orthonormal(mats, Q, R, i, vecs, v, n)
-        if r_ii == 0.0:
-            return 0.0, 0.0
-        r_min = min(r_min, r_ii)
+        r_min = min(r_min, abs(mats[R, i, i]))
         inv_fro2 += _append_inverse_column(mats, R, R_inv, i)
+    if r_min == 0.0:
+        return 0.0, 0.0
     for c in range(m):
         for i in range(m):
             mats[C, c, i] = mats[R_inv, i, c] if i <= c else 0.0
     return 1.0 / np.sqrt(inv_fro2), r_min
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _qr_rows(mats, A, m, n, Q, R, R_inv, C, vecs, v):
+    """``A[:m]^T = Q^T R`` (Q by rows); ``C = R^{-T}``, so that ``A^# = Q^T C`` when A has full
+    row rank. Returns ``(sigma_low, r_min)`` of :func:`_inverse_and_bounds` (0, 0 when a row
+    depends exactly on those above it)."""
+    for i in range(m):
+        for t in range(n):
+            vecs[v, t] = mats[A, i, t]
+        if _append_orthonormal(mats, Q, R, i, vecs, v, n) == 0.0:
+            return 0.0, 0.0
+    return _inverse_and_bounds(mats, m, R, R_inv, C)
+
+
+@njit(cache=True, error_model="numpy")
+def _qr_remove_direction(mats, m, n, vecs, q):
+    """The QR of ``(J_k P_bar_k)^T = Q^T R`` (planes ``_Q``, ``_R``, m >= 1) after ``P_bar_k``
+    loses the direction ``u = Q_S[q]`` (eq. 10 by Remark 2: ``P_bar_k - u u^T``), in O(n m)
+    instead of the O(n m^2) of a new factorisation; then ``C`` and the bounds, as
+    :func:`_qr_rows` returns them.
+
+    ``(I - u u^T) Q^T R = [Q^T e] (I - z z^T) [R; 0]`` with ``z = [Q u; rho]`` and ``rho e`` the
+    part of u outside the rows of Q. Givens rotations ``G`` in the planes (i, i + 1), from the
+    last, take z to ``e_1``; ``G [R; 0]`` is upper Hessenberg and ``G (I - z z^T) [R; 0]`` is
+    the same without its first row. The new R is rows 1..m of ``G [R; 0]``, an upper
+    triangle, and the new Q rows 1..m of ``G [Q; e]`` (the update of a QR by a rank one,
+    Golub and Van Loan, *Matrix Computations*, section 6.5)."""
+    z, e = _SCRATCH, _V
+    for t in range(n):
+        vecs[e, t] = mats[_Q_S, q, t]
+    for i in range(m):
+        vecs[z, i] = 0.0
+    for _ in range(2):  # z = Q u, reorthogonalised; e = u - Q^T z
+        for i in range(m):
+            c = 0.0
+            for t in range(n):
+                c += mats[_Q, i, t] * vecs[e, t]
+            vecs[z, i] += c
+            for t in range(n):
+                vecs[e, t] -= c * mats[_Q, i, t]
+    below = _norm(vecs, e, n)  # z[i + 1] as the rotations go up: rho first
+    inv = 1.0 / below if below > 0.0 else 0.0
+    for t in range(n):
+        vecs[e, t] *= inv
+    for i in range(m - 1):  # R is upper triangular: the subdiagonal the rotations read is 0
+        mats[_R, i + 1, i] = 0.0
+    last = 0.0  # row m of G [R; 0]: one entry, in column m - 1
+    for i in range(m - 1, -1, -1):
+        h = np.hypot(vecs[z, i], below)
+        cos, sin = (vecs[z, i] / h, below / h) if h > 0.0 else (1.0, 0.0)
+        below = h
+        if i == m - 1:  # rows m - 1 and m: the row [0 ... 0] of R and the vector e
+            last = -sin * mats[_R, i, i]
+            mats[_R, i, i] *= cos
+            for t in range(n):
+                q_i, q_j = mats[_Q, i, t], vecs[e, t]
+                mats[_Q, i, t] = cos * q_i + sin * q_j
+                vecs[e, t] = cos * q_j - sin * q_i
+        else:
+            for t in range(i, m):
+                r_i, r_j = mats[_R, i, t], mats[_R, i + 1, t]
+                mats[_R, i, t] = cos * r_i + sin * r_j
+                mats[_R, i + 1, t] = cos * r_j - sin * r_i
+            for t in range(n):
+                q_i, q_j = mats[_Q, i, t], mats[_Q, i + 1, t]
+                mats[_Q, i, t] = cos * q_i + sin * q_j
+                mats[_Q, i + 1, t] = cos * q_j - sin * q_i
+    for i in range(m - 1):  # drop row 0: the new R and Q are rows 1..m
+        for t in range(i, m):
+            mats[_R, i, t] = mats[_R, i + 1, t]
+        for t in range(n):
+            mats[_Q, i, t] = mats[_Q, i + 1, t]
+    mats[_R, m - 1, m - 1] = last
+    for t in range(n):
+        mats[_Q, m - 1, t] = vecs[e, t]
+    return _inverse_and_bounds(mats, m, _R, _R_INV, _C)
 
 
 @njit(cache=True, error_model="numpy")
@@ -192,8 +309,8 @@ def _row_norm(mats, X, i, n):
 @njit(cache=True, error_model="numpy")
 def _svd_pinv(mats, A, m, n, tol, Q, C):
     """:func:`~sns_vs_qp.linalg.pinv_rank` of ``A[:m]`` by one-sided Jacobi: singular values
-    ``> tol`` are kept; ``A^# = Q[:, :rank] C[:rank, :m]`` with Q orthonormal (a basis of the
-    row space). Returns the rank."""
+    ``> tol`` are kept; ``A^# = Q[:rank]^T C[:rank, :m]`` with the rows of Q orthonormal (a
+    basis of the row space). Returns the rank."""
     for i in range(m):
         for t in range(n):
             mats[_X, i, t] = mats[A, i, t]
@@ -203,7 +320,7 @@ def _svd_pinv(mats, A, m, n, tol, Q, C):
         sigma = _row_norm(mats, _X, i, n)
         if sigma > tol:
             for t in range(n):
-                mats[Q, t, rank] = mats[_X, i, t] / sigma
+                mats[Q, rank, t] = mats[_X, i, t] / sigma
             for j in range(m):
                 mats[C, rank, j] = mats[_G, i, j] / sigma
             rank += 1
@@ -225,39 +342,40 @@ def _spectral_norm(J, first, m, n, mats):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _apply_pinv(mats, Q, C, rank, m, n, vecs, x, out):
-    """``out = A^# x = Q (C x)`` (vectors of ``vecs``)."""
+    """``out = A^# x = Q^T (C x)`` (vectors of ``vecs``)."""
+    for t in range(n):
+        vecs[out, t] = 0.0
     for c in range(rank):
         acc = 0.0
         for i in range(m):
             acc += mats[C, c, i] * vecs[x, i]
-        vecs[_SCRATCH, c] = acc
-    for t in range(n):
-        acc = 0.0
-        for c in range(rank):
-            acc += mats[Q, t, c] * vecs[_SCRATCH, c]
-        vecs[out, t] = acc
+        for t in range(n):
+            vecs[out, t] += acc * mats[Q, c, t]
 
 
 @njit(cache=True, error_model="numpy")
 def _remove_row_space(mats, M, Q, rank, n, out):
-    """``out = M - Q Q^T`` (eq. 3 or eq. 10 with the row space basis Q of the product)."""
+    """``out = M - Q^T Q`` (eq. 3 or eq. 10 with the row space basis Q of the product); the
+    terms are subtracted in the same order for ``(s, t)`` and ``(t, s)``, so that a symmetric
+    M gives a symmetric ``out``."""
     for s in range(n):
         for t in range(n):
-            acc = mats[M, s, t]
-            for c in range(rank):
-                acc -= mats[Q, s, c] * mats[Q, t, c]
-            mats[out, s, t] = acc
+            mats[out, s, t] = mats[M, s, t]
+        for c in range(rank):
+            q_s = mats[Q, c, s]
+            for t in range(n):
+                mats[out, s, t] -= q_s * mats[Q, c, t]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _project_out(J, first, m, n, mats, Q, c, A):
-    """``A -= (J q) q^T`` with ``q = Q[:, c]``: ``J P_bar`` after ``P_bar -= q q^T``."""
+    """``A -= (J q) q^T`` with ``q = Q[c]``: ``J P_bar`` after ``P_bar -= q q^T``."""
     for i in range(m):
         Jq = 0.0
         for t in range(n):
-            Jq += J[first + i, t] * mats[Q, t, c]
+            Jq += J[first + i, t] * mats[Q, c, t]
         for t in range(n):
-            mats[A, i, t] -= Jq * mats[Q, t, c]
+            mats[A, i, t] -= Jq * mats[Q, c, t]
 
 
 # --------------------------------------------------------------------------- Algorithm 2
@@ -352,8 +470,8 @@ def _task_level(real, J, index, mats, vecs, k, project):
         for t in range(n):
             fro += J[first + i, t] * J[first + i, t]
             acc = 0.0
-            for s in range(n):
-                acc += J[first + i, s] * mats[_P, s, t]
+            for s in range(n):  # P_{k-1} is symmetric: read its rows
+                acc += J[first + i, s] * mats[_P, t, s]
             mats[_JP_PREV, i, t] = acc
             mats[_JP_BAR, i, t] = acc
     fro = np.sqrt(fro)
@@ -362,7 +480,8 @@ def _task_level(real, J, index, mats, vecs, k, project):
     tol = -1.0
 
     sigma_low, _ = _qr_rows(mats, _JP_PREV, m, n, _Q, _R, _R_INV, _C, vecs, _V)
-    if sigma_low > tol_high:
+    qr = sigma_low > tol_high  # the planes _Q, _R hold the QR of J_k P_bar_k (not an SVD)
+    if qr:
         rank0 = m
     else:
         tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
@@ -433,9 +552,7 @@ def _task_level(real, J, index, mats, vecs, k, project):
 
         # eqs. (9)-(10) by Remark 2: one more column of S^T = Q_S R_S
         if remark_2:
-            for t in range(n):
-                vecs[_V, t] = mats[_P, j, t]
-            r_jj = _append_orthonormal(mats, _Q_S, _R_S, r - 1, vecs, _V, n)
+            r_jj = _append_saturated_row(mats, vecs, j, r - 1, n)
             inv_fro2_S += _append_inverse_column(mats, _R_S, _R_S_INV, r - 1)
             remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
             if remark_2:
@@ -444,15 +561,20 @@ def _task_level(real, J, index, mats, vecs, k, project):
                     acc -= mats[_R_S, i, r - 1] * vecs[_Z_S, i]
                 vecs[_Z_S, r - 1] = acc / r_jj
                 for t in range(n):
-                    vecs[_QDD_N_BAR, t] += mats[_Q_S, t, r - 1] * vecs[_Z_S, r - 1]
+                    vecs[_QDD_N_BAR, t] += mats[_Q_S, r - 1, t] * vecs[_Z_S, r - 1]
                 _project_out(J, first, m, n, mats, _Q_S, r - 1, _JP_BAR)
             held = remark_2
         if not remark_2:
             held = _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat) == r
+            qr = False  # J_k P_bar_k is recomputed from J_k P_{k-1}: factor it again
 
         # rank test: rank(J_k P_bar_k) < rank(J_k P_{k-1}) ends the level
         if rank0 == m:
-            sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, _C, vecs, _V)
+            if qr:  # J_k P_bar_k lost the rank one (J_k q) q^T of the new row q of Q_S
+                sigma_low, r_min = _qr_remove_direction(mats, m, n, vecs, r - 1)
+            else:
+                sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, _C, vecs, _V)
+            qr = True
             if sigma_low > tol_high:
                 rank = m
                 continue
@@ -461,6 +583,7 @@ def _task_level(real, J, index, mats, vecs, k, project):
         if tol < 0.0:
             tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
         rank = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
+        qr = False
         if rank < rank0:
             break
     if s_star == 0.0:
@@ -496,9 +619,7 @@ def _configuration_space_level(real, index, mats, vecs, k, project):
             continue
         index[sat + r] = i
         if remark_2:
-            for t in range(n):
-                vecs[_V, t] = mats[_P, i, t]
-            _append_orthonormal(mats, _Q_S, _R_S, r, vecs, _V, n)
+            _append_saturated_row(mats, vecs, i, r, n)
             inv_fro2_S += _append_inverse_column(mats, _R_S, _R_S_INV, r)
             remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
         r += 1
@@ -513,21 +634,24 @@ def _configuration_space_level(real, index, mats, vecs, k, project):
     for c in range(rank_S):
         x, y = 0.0, 0.0
         for t in range(n):
-            x += mats[_Q_S, t, c] * real[xdd + t]
-            y += mats[_Q_S, t, c] * real[drift + t]
+            x += mats[_Q_S, c, t] * real[xdd + t]
+            y += mats[_Q_S, c, t] * real[drift + t]
         vecs[_X_TASK, c] = x
         vecs[_V, c] = y
-    for s in range(n):
+    for s in range(n):  # P_bar_CS drift in _B, then b
         acc_a = 0.0
         acc_b = 0.0
         for t in range(n):
             acc_a += mats[_P, s, t] * real[xdd + t]
             acc_b += mats[_P, s, t] * real[drift + t]
-        for c in range(rank_S):
-            acc_a -= mats[_Q_S, s, c] * vecs[_X_TASK, c]
-            acc_b -= mats[_Q_S, s, c] * vecs[_V, c]
         vecs[_A, s] = acc_a
-        vecs[_B, s] = vecs[_QDD, s] - acc_b
+        vecs[_B, s] = acc_b
+    for c in range(rank_S):
+        for s in range(n):
+            vecs[_A, s] -= mats[_Q_S, c, s] * vecs[_X_TASK, c]
+            vecs[_B, s] -= mats[_Q_S, c, s] * vecs[_V, c]
+    for s in range(n):
+        vecs[_B, s] = vecs[_QDD, s] - vecs[_B, s]
     scale, _ = _task_scaling_factor(real, n, vecs, _A, _B, index, -1, scale_atol)
 
     if project:  # eq. (3) with J_k = I: J_k P_{k-1} = P_{k-1}, |J_k| = 1
