@@ -54,6 +54,8 @@ from ...tolerances import BOX_ATOL, BOX_RTOL, RANK_RTOL, SCALE_ATOL
 _EPS = float(np.finfo(np.float64).eps)
 #: ... which takes a handful of sweeps on these sizes; the bound only guards the loop.
 _JACOBI_SWEEPS = 60
+#: How every function of the kernel is compiled (module docstring).
+_JIT = {"cache": True, "error_model": "numpy", "fastmath": {"reassoc", "contract"}}
 
 
 # The work space of one call (:class:`Workspace`), addressed by name, never by views
@@ -72,20 +74,20 @@ _BOX = 4  # real[_BOX:]: lower, upper, box_slack(lower), box_slack(upper), n eac
 # --------------------------------------------------------------------------- linear algebra
 # Every orthonormal basis is stored by rows (vector c of the basis Q is ``mats[Q, c, :]``),
 # so that the loops over n read and write contiguous memory.
-@njit(cache=True, error_model="numpy", inline="always")
-def _orthogonalise(mats, Q, R, k, vecs, v, n):
+@njit(inline="always", **_JIT)
+def _orthogonalise(mats, Q, k, vecs, v, n, coefficients):
     """One pass of classical Gram-Schmidt of the vector ``v`` (overwritten) against the rows
-    ``Q[:k]``, its coefficients added to ``R[:k, k]``."""
+    ``Q[:k]``, its coefficients added to ``vecs[coefficients, :k]``."""
     for i in range(k):
         c = 0.0
         for t in range(n):
             c += mats[Q, i, t] * vecs[v, t]
-        mats[R, i, k] += c
+        vecs[coefficients, i] += c
         for t in range(n):
             vecs[v, t] -= c * mats[Q, i, t]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _norm(vecs, v, n):
     """``|vecs[v, :n]|``."""
     acc = 0.0
@@ -94,7 +96,7 @@ def _norm(vecs, v, n):
     return np.sqrt(acc)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _store_row(mats, Q, R, k, vecs, v, n, norm):
     """``R[k, k] = norm`` and ``Q[k] = v / norm`` (0 when ``norm = 0``). Returns ``norm``."""
     mats[R, k, k] = norm
@@ -104,19 +106,21 @@ def _store_row(mats, Q, R, k, vecs, v, n, norm):
     return norm
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _append_orthonormal(mats, Q, R, k, vecs, v, n):
     """Gram-Schmidt, reorthogonalised once, of the vector ``v`` (overwritten) against the rows
     ``Q[:k]``: its coefficients go to ``R[:k, k]``, the norm of what is left to ``R[k, k]`` and
     that part, normalised, to ``Q[k]``. Returns ``R[k, k]``."""
     for i in range(k):
-        mats[R, i, k] = 0.0
-    _orthogonalise(mats, Q, R, k, vecs, v, n)
-    _orthogonalise(mats, Q, R, k, vecs, v, n)
+        vecs[_SCRATCH, i] = 0.0
+    _orthogonalise(mats, Q, k, vecs, v, n, _SCRATCH)
+    _orthogonalise(mats, Q, k, vecs, v, n, _SCRATCH)
+    for i in range(k):
+        mats[R, i, k] = vecs[_SCRATCH, i]
     return _store_row(mats, Q, R, k, vecs, v, n, _norm(vecs, v, n))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _append_saturated_row(mats, vecs, j, k, n):
     """Row k of ``Q_S`` (Remark 2's ``S^T = Q_S R_S``, module docstring) for the saturated joint
     j: ``P_{k-1} e_j`` orthogonalised against ``Q_S[:k]``. Each row of ``Q_S`` lies in the
@@ -132,18 +136,20 @@ def _append_saturated_row(mats, vecs, j, k, n):
     before = _norm(vecs, _V, n)
     for i in range(k):
         c = mats[_Q_S, i, j]
-        mats[_R_S, i, k] = c
+        vecs[_SCRATCH, i] = c
         if c != 0.0:
             for t in range(n):
                 vecs[_V, t] -= c * mats[_Q_S, i, t]
     after = _norm(vecs, _V, n)
     if after < 0.5 * before:
-        _orthogonalise(mats, _Q_S, _R_S, k, vecs, _V, n)
+        _orthogonalise(mats, _Q_S, k, vecs, _V, n, _SCRATCH)
         after = _norm(vecs, _V, n)
+    for i in range(k):
+        mats[_R_S, i, k] = vecs[_SCRATCH, i]
     return _store_row(mats, _Q_S, _R_S, k, vecs, _V, n, after)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _append_inverse_column(mats, R, R_inv, k):
     """Column k of ``R^{-1}`` (upper triangular) from its first k columns. Returns the
     squared norm of that column, a term of ``|R^{-1}|_F^2``; infinite when ``R[k, k] = 0``."""
@@ -161,7 +167,7 @@ def _append_inverse_column(mats, R, R_inv, k):
     return total
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _inverse_and_bounds(mats, m, R, R_inv, C):
     """``C = R^{-T}`` of the m x m triangle R, and ``(sigma_low, r_min)``: ``sigma_low = 1 /
     |R^{-1}|_F <= sigma_min(R) <= r_min = min_i |r_ii|`` (0, 0 when some ``r_ii = 0``)."""
@@ -178,7 +184,7 @@ def _inverse_and_bounds(mats, m, R, R_inv, C):
     return 1.0 / np.sqrt(inv_fro2), r_min
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _qr_rows(mats, A, m, n, Q, R, R_inv, C, vecs, v):
     """``A[:m]^T = Q^T R`` (Q by rows); ``C = R^{-T}``, so that ``A^# = Q^T C`` when A has full
     row rank. Returns ``(sigma_low, r_min)`` of :func:`_inverse_and_bounds` (0, 0 when a row
@@ -191,7 +197,7 @@ def _qr_rows(mats, A, m, n, Q, R, R_inv, C, vecs, v):
     return _inverse_and_bounds(mats, m, R, R_inv, C)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _qr_remove_direction(mats, m, n, vecs, q):
     """The QR of ``(J_k P_bar_k)^T = Q^T R`` (planes ``_Q``, ``_R``, m >= 1) after ``P_bar_k``
     loses the direction ``u = Q_S[q]`` (eq. 10 by Remark 2: ``P_bar_k - u u^T``), in O(n m)
@@ -209,15 +215,11 @@ def _qr_remove_direction(mats, m, n, vecs, q):
         vecs[e, t] = mats[_Q_S, q, t]
     for i in range(m):
         vecs[z, i] = 0.0
-    for _ in range(2):  # z = Q u, reorthogonalised; e = u - Q^T z
-        for i in range(m):
-            c = 0.0
-            for t in range(n):
-                c += mats[_Q, i, t] * vecs[e, t]
-            vecs[z, i] += c
-            for t in range(n):
-                vecs[e, t] -= c * mats[_Q, i, t]
-    below = _norm(vecs, e, n)  # z[i + 1] as the rotations go up: rho first
+    _orthogonalise(mats, _Q, m, vecs, e, n, z)  # z = Q u and e = u - Q^T z, |u| = 1 ...
+    below = _norm(vecs, e, n)  # (z[i + 1] as the rotations go up: rho first)
+    if below < 0.5:  # ... reorthogonalised when that lost more than half of u ("twice is enough")
+        _orthogonalise(mats, _Q, m, vecs, e, n, z)
+        below = _norm(vecs, e, n)
     inv = 1.0 / below if below > 0.0 else 0.0
     for t in range(n):
         vecs[e, t] *= inv
@@ -255,7 +257,7 @@ def _qr_remove_direction(mats, m, n, vecs, q):
     return _inverse_and_bounds(mats, m, _R, _R_INV, _C)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _jacobi_rows(mats, X, G, m, n):
     """One-sided Jacobi on the rows of ``X[:m]``: rotations ``G`` (m x m, orthogonal) with
     ``G X_in = X_out`` and the rows of ``X_out`` orthogonal. ``X_in = G^T X_out`` is then an
@@ -297,7 +299,7 @@ def _jacobi_rows(mats, X, G, m, n):
             break
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _row_norm(mats, X, i, n):
     """The norm of row i of plane X: a singular value after :func:`_jacobi_rows`."""
     acc = 0.0
@@ -306,7 +308,7 @@ def _row_norm(mats, X, i, n):
     return np.sqrt(acc)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _svd_pinv(mats, A, m, n, tol, Q, C):
     """:func:`~sns_vs_qp.linalg.pinv_rank` of ``A[:m]`` by one-sided Jacobi: singular values
     ``> tol`` are kept; ``A^# = Q[:rank]^T C[:rank, :m]`` with the rows of Q orthonormal (a
@@ -327,7 +329,7 @@ def _svd_pinv(mats, A, m, n, tol, Q, C):
     return rank
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _spectral_norm(J, first, m, n, mats):
     """``|J_k|``, the largest singular value of ``J[first : first + m]`` (one-sided Jacobi)."""
     for i in range(m):
@@ -340,7 +342,7 @@ def _spectral_norm(J, first, m, n, mats):
     return largest
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _apply_pinv(mats, Q, C, rank, m, n, vecs, x, out):
     """``out = A^# x = Q^T (C x)`` (vectors of ``vecs``)."""
     for t in range(n):
@@ -353,7 +355,7 @@ def _apply_pinv(mats, Q, C, rank, m, n, vecs, x, out):
             vecs[out, t] += acc * mats[Q, c, t]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _remove_row_space(mats, M, Q, rank, n, out):
     """``out = M - Q^T Q`` (eq. 3 or eq. 10 with the row space basis Q of the product); the
     terms are subtracted in the same order for ``(s, t)`` and ``(t, s)``, so that a symmetric
@@ -367,7 +369,7 @@ def _remove_row_space(mats, M, Q, rank, n, out):
                 mats[out, s, t] -= q_s * mats[Q, c, t]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _project_out(J, first, m, n, mats, Q, c, A):
     """``A -= (J q) q^T`` with ``q = Q[c]``: ``J P_bar`` after ``P_bar -= q q^T``."""
     for i in range(m):
@@ -379,7 +381,7 @@ def _project_out(J, first, m, n, mats, Q, c, A):
 
 
 # --------------------------------------------------------------------------- Algorithm 2
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol):
     """Algorithm 2, as :func:`~sns_vs_qp.methods.sns.scaling.task_scaling_factor`, on the vectors
     ``a``, ``b`` of ``vecs``: returns ``(scale, critical)``. The candidates are the joints
@@ -426,7 +428,7 @@ def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol):
 
 
 # --------------------------------------------------------------------------- the levels
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat):
     """Eqs. (9)-(10) for the r saturated joints ``index[sat : sat + r]`` through the SVD of S,
     as :func:`~sns_vs_qp.methods.sns.reference.saturation_null_space` (the fallback of Remark 2 when
@@ -447,7 +449,7 @@ def _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat):
     return rank_S
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _task_level(real, J, index, mats, vecs, k, project):
     """The k-th loop of Algorithm 3 (Algorithm 1 for k = 1), as
     :func:`~sns_vs_qp.methods.sns.reference.sns_task_level`, from ``qdd_{k-1}`` and ``P_{k-1}``.
@@ -469,11 +471,13 @@ def _task_level(real, J, index, mats, vecs, k, project):
         vecs[_XDD, i] = real[xdd + i]
         for t in range(n):
             fro += J[first + i, t] * J[first + i, t]
-            acc = 0.0
-            for s in range(n):  # P_{k-1} is symmetric: read its rows
-                acc += J[first + i, s] * mats[_P, t, s]
-            mats[_JP_PREV, i, t] = acc
-            mats[_JP_BAR, i, t] = acc
+            mats[_JP_PREV, i, t] = 0.0
+        for s in range(n):  # J_k P_{k-1}, row by row of P_{k-1}
+            c = J[first + i, s]
+            for t in range(n):
+                mats[_JP_PREV, i, t] += c * mats[_P, s, t]
+        for t in range(n):
+            mats[_JP_BAR, i, t] = mats[_JP_PREV, i, t]
     fro = np.sqrt(fro)
     tol_high = rank_rtol * max(1.0, fro)
     tol_low = rank_rtol * max(1.0, fro / np.sqrt(m))
@@ -593,7 +597,7 @@ def _task_level(real, J, index, mats, vecs, k, project):
     return s_star, passes
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _configuration_space_level(real, index, mats, vecs, k, project):
     """Algorithm 4, as :func:`~sns_vs_qp.methods.sns.reference.sns_configuration_space_level`, from
     ``qdd_{k-1}`` and ``P_{k-1}``.
@@ -665,7 +669,7 @@ def _configuration_space_level(real, index, mats, vecs, k, project):
     return scale
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _sns_kernel(real, J, index, mats, level_qdd, scales):
     """Algorithm 3 over the whole stack, as :func:`~sns_vs_qp.methods.sns.reference.sns_solve`,
     on the arrays of a :class:`Workspace`. Writes the command after each level to
