@@ -1,5 +1,6 @@
-"""sns-fast gives the answers of sns: 10,000 seeded random problems, and the cases
-that take each of its fallbacks to the SVD."""
+"""sns-fast gives the answers of sns: 10,000 seeded random problems, larger ones (n = 28 and
+100), and the cases that take each of its fallbacks to the SVD; the factorisations it
+updates as joints saturate equal what they stand for."""
 
 import numpy as np
 import pytest
@@ -8,6 +9,7 @@ from helpers import make_problem
 from sns_vs_qp import solve
 from sns_vs_qp.linalg import pinv_rank
 from sns_vs_qp.methods.sns import fast, kernel
+from sns_vs_qp.methods.sns.kernel import Workspace
 from sns_vs_qp.problem_sets import make_set
 from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_ANSWERS, paper_4r_set
 from sns_vs_qp.problem_sets.random import random_set
@@ -35,6 +37,69 @@ def test_equals_sns_on_10000_random_problems():
         if why:
             differences.append(f"{problem.name}: {why}")
     assert not differences, f"{len(differences)} of {COUNT}: {differences[:5]}"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("n", "count"), [(28, 40), (100, 6)])
+def test_equals_sns_on_large_problems(n, count):
+    """Tens of saturations per level: the updated factorisations stay those of ``sns``."""
+    problems = random_set(count=count, seed=n, n_min=n, n_max=n)
+    differences = [f"{p.name}: {why}" for p in problems if (why := _difference(solve(p, "sns"), solve(p, "sns-fast")))]
+    assert not differences
+    assert max(solve(p, "sns-fast").iterations for p in problems) > n // 2  # many joints did saturate
+
+
+def _factor_rows(rng, n, m):
+    """A work space whose plane ``_JP_BAR`` holds m random rows, factored by ``_qr_rows``."""
+    space = Workspace(n, (m,), (False,))
+    mats = space.mats
+    A = rng.standard_normal((m, n))
+    mats[kernel._JP_BAR, :m] = A
+    kernel._qr_rows(mats, kernel._JP_BAR, m, n, kernel._Q, kernel._R, kernel._R_INV, kernel._C, mats[kernel._MATS],
+                    kernel._V)
+    return mats, A
+
+
+@pytest.mark.parametrize("inside", [False, True])
+def test_qr_update_removes_a_direction(inside):
+    """``_qr_remove_direction``: ``Q^T R = (I - u u^T) A^T`` with orthonormal rows of Q, an upper
+    triangular R and ``C = R^{-T}``; a u in the row space of A loses a rank (``r_min`` ~ 0)."""
+    rng = np.random.default_rng(5)
+    n, m = 12, 4
+    mats, A = _factor_rows(rng, n, m)
+    u = A.T @ rng.standard_normal(m) if inside else rng.standard_normal(n)
+    u /= np.linalg.norm(u)
+    mats[kernel._Q_S, 0] = u
+    sigma_low, r_min = kernel._qr_remove_direction(mats, m, n, mats[kernel._MATS], 0, 0, 0.0)
+    Q, R = mats[kernel._Q, :m], np.triu(mats[kernel._R, :m, :m])
+    np.testing.assert_allclose(Q @ Q.T, np.eye(m), atol=1e-14)
+    np.testing.assert_allclose(Q.T @ R, (np.eye(n) - np.outer(u, u)) @ A.T, atol=1e-13)
+    sigma = np.linalg.svd(A - np.outer(A @ u, u), compute_uv=False)
+    if inside:
+        assert r_min < 1e-13 * sigma[0]
+    else:
+        np.testing.assert_allclose(mats[kernel._C, :m, :m], np.linalg.inv(R).T, rtol=1e-12, atol=1e-14)
+        assert sigma_low <= sigma[-1] * (1 + 1e-12) and sigma[-1] <= r_min * (1 + 1e-12)
+
+
+def test_saturated_rows_of_a_projector():
+    """``_append_saturated_row`` reads its first Gram-Schmidt coefficients from ``Q_S`` (the rows
+    of ``Q_S`` lie in the range of ``P_{k-1}``): still ``Q_S^T R_S = S^T`` with orthonormal rows,
+    also past the point where the second pass runs (most of ``range(P_{k-1})`` saturated)."""
+    rng = np.random.default_rng(8)
+    n = 10
+    U, _ = np.linalg.qr(rng.standard_normal((n, 3)))
+    P = np.eye(n) - U @ U.T  # rank 7
+    space = Workspace(n, (1,), (False,))
+    mats = space.mats
+    mats[kernel._P, :n] = P
+    joints = rng.permutation(n)[:6]
+    for k, j in enumerate(joints):
+        kernel._append_saturated_row(mats, mats[kernel._MATS], j, k, n)
+    Q_S, R_S = mats[kernel._Q_S, :6], np.triu(mats[kernel._R_S, :6, :6])
+    np.testing.assert_allclose(Q_S @ Q_S.T, np.eye(6), atol=1e-14)
+    np.testing.assert_allclose(Q_S.T @ R_S, P[joints].T, atol=1e-14)
+    assert np.any(np.abs(np.diag(R_S)) < 0.5 * np.linalg.norm(P[joints], axis=1))  # the second pass ran
 
 
 def _orthonormal_rows(rng, rows, cols):

@@ -198,11 +198,17 @@ def _qr_rows(mats, A, m, n, Q, R, R_inv, C, vecs, v):
 
 
 @njit(**_JIT)
-def _qr_remove_direction(mats, m, n, vecs, q):
+def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq):
     """The QR of ``(J_k P_bar_k)^T = Q^T R`` (planes ``_Q``, ``_R``, m >= 1) after ``P_bar_k``
     loses the direction ``u = Q_S[q]`` (eq. 10 by Remark 2: ``P_bar_k - u u^T``), in O(n m)
     instead of the O(n m^2) of a new factorisation; then ``C`` and the bounds, as
     :func:`_qr_rows` returns them.
+
+    u is ``(P_{k-1} e_joint - Q_S[:q]^T R_S[:q, q]) / r_qq`` (row q of
+    :func:`_append_saturated_row`), and ``Q u = Q[:, joint] / r_qq`` costs no inner product:
+    the rows of Q lie in the range of ``P_bar_k``, that of ``P_{k-1}`` without the rows
+    ``Q_S[:q]``. Round-off of Q enters it divided by ``r_qq``: for ``r_qq < 1/2``, ``Q u`` is
+    computed instead.
 
     ``(I - u u^T) Q^T R = [Q^T e] (I - z z^T) [R; 0]`` with ``z = [Q u; rho]`` and ``rho e`` the
     part of u outside the rows of Q. Givens rotations ``G`` in the planes (i, i + 1), from the
@@ -213,9 +219,15 @@ def _qr_remove_direction(mats, m, n, vecs, q):
     z, e = _SCRATCH, _V
     for t in range(n):
         vecs[e, t] = mats[_Q_S, q, t]
-    for i in range(m):
-        vecs[z, i] = 0.0
-    _orthogonalise(mats, _Q, m, vecs, e, n, z)  # z = Q u and e = u - Q^T z, |u| = 1 ...
+    if r_qq >= 0.5:  # z = Q u and e = u - Q^T z, |u| = 1 ...
+        for i in range(m):
+            vecs[z, i] = mats[_Q, i, joint] / r_qq
+            for t in range(n):
+                vecs[e, t] -= vecs[z, i] * mats[_Q, i, t]
+    else:
+        for i in range(m):
+            vecs[z, i] = 0.0
+        _orthogonalise(mats, _Q, m, vecs, e, n, z)
     below = _norm(vecs, e, n)  # (z[i + 1] as the rotations go up: rho first)
     if below < 0.5:  # ... reorthogonalised when that lost more than half of u ("twice is enough")
         _orthogonalise(mats, _Q, m, vecs, e, n, z)
@@ -503,6 +515,7 @@ def _task_level(real, J, index, mats, vecs, k, project):
     remark_2 = True  # the saturated rows of P_{k-1} are independent: S^T = Q_S R_S holds
     held = False  # S has full rank: eq. (9) holds the disabled joints at their saturation
     s_star = 0.0
+    r_jj = 1.0  # R_S[r - 1, r - 1] of the last saturation
     passes = 0
     while True:
         passes += 1
@@ -575,7 +588,7 @@ def _task_level(real, J, index, mats, vecs, k, project):
         # rank test: rank(J_k P_bar_k) < rank(J_k P_{k-1}) ends the level
         if rank0 == m:
             if qr:  # J_k P_bar_k lost the rank one (J_k q) q^T of the new row q of Q_S
-                sigma_low, r_min = _qr_remove_direction(mats, m, n, vecs, r - 1)
+                sigma_low, r_min = _qr_remove_direction(mats, m, n, vecs, r - 1, j, r_jj)
             else:
                 sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, _C, vecs, _V)
             qr = True
