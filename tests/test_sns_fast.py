@@ -93,11 +93,11 @@ def test_saturated_rows_of_a_projector():
     space = Workspace(n, (1,), (False,))
     mats = space.mats
     mats[kernel._P, :n] = P
-    joints = rng.permutation(n)[:6]
+    joints = rng.permutation(n)[:7]  # all of range(P): the last row keeps less than half its norm
     for k, j in enumerate(joints):
         kernel._append_saturated_row(mats, mats[kernel._MATS], j, k, n)
-    Q_S, R_S = mats[kernel._Q_S, :6], np.triu(mats[kernel._R_S, :6, :6])
-    np.testing.assert_allclose(Q_S @ Q_S.T, np.eye(6), atol=1e-14)
+    Q_S, R_S = mats[kernel._Q_S, :7], np.triu(mats[kernel._R_S, :7, :7])
+    np.testing.assert_allclose(Q_S @ Q_S.T, np.eye(7), atol=1e-14)
     np.testing.assert_allclose(Q_S.T @ R_S, P[joints].T, atol=1e-14)
     assert np.any(np.abs(np.diag(R_S)) < 0.5 * np.linalg.norm(P[joints], axis=1))  # the second pass ran
 
