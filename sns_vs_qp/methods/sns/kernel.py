@@ -18,7 +18,9 @@ old value). What differs is how each quantity is computed:
   ``P_{k-1}``, obtained without forming that submatrix (whose rounding would square the
   condition number). Then ``S^# = Q_S R_S^{-T}``: eq. (9)'s ``qdd_N_bar = Q_S R_S^{-T}
   qdd_N`` is one more step of a triangular solve, eq. (10)'s ``P_bar_k = P_{k-1} - Q_S
-  Q_S^T`` and ``J_k P_bar_k`` loses one rank-one term.
+  Q_S^T`` and ``J_k P_bar_k`` loses one rank-one term. The rows of ``Q_S`` lie in the range
+  of ``P_{k-1}``, so the coefficients of a new row on the old ones are entries of ``Q_S``
+  (:func:`_append_saturated_row`): a saturation costs O(n r) without inner products.
 - *Rank test without an SVD.* ``(J_k P_bar_k)^T = Q R`` by Gram-Schmidt; the singular values
   of ``J_k P_bar_k`` are those of R, and ``1 / |R^{-1}|_F <= sigma_min <= min_i |r_ii|``.
   With ``|J_k|_F / sqrt(m_k) <= |J_k| <= |J_k|_F`` these bounds decide the test of
@@ -27,7 +29,14 @@ old value). What differs is how each quantity is computed:
   band, or when ``J_k P_{k-1}`` itself is rank deficient, a one-sided Jacobi SVD takes the
   decision exactly as ``pinv_rank`` does. The same holds for S (cut-off ``RANK_RTOL``): a
   saturated joint whose row of ``P_{k-1}`` depends on those already saturated switches the
-  level to the SVD of S. A pass costs O(n (r + m^2)) instead of two SVDs.
+  level to the SVD of S.
+- *Updated, not refactored.* When a joint saturates, ``J_k P_bar_k`` loses ``(J_k q) q^T``
+  and its QR is updated by m Givens rotations (:func:`_qr_remove_direction`), O(n m) where a
+  new Gram-Schmidt costs O(n m^2); it is factored anew only after an SVD. A pass costs
+  O(n (r + m)) instead of two SVDs, a level of r saturations O(n r^2 + n r m) where
+  refactoring cost O(n r^2 + n r m^2).
+- *Bases by rows.* Every orthonormal basis is stored by rows and ``J_k P_{k-1}`` is formed row
+  by row of ``P_{k-1}``, so that the loops over n run on contiguous memory.
 - *The best pass* is kept as ``(a, b)`` of its command ``b + s_k^* a`` (the ``a, b`` of
   Algorithm 2), which is eq. (9) at scale ``s_k^*``.
 - *No allocation, no views, no exceptions* inside the kernel: it runs on the four arrays of
@@ -40,7 +49,9 @@ old value). What differs is how each quantity is computed:
   redundant: it fixes the types (float64 and int64, C-contiguous).
 - *Compiled with numba's defaults* (``NUMBA_OPT``, ``NUMBA_LOOP_VECTORIZE``, ...: numba's
   documented environment variables apply, and numba's cache keeps whatever code was
-  compiled first). ``docs/library.md`` gives what they cost on LWR problems.
+  compiled first) and two fast-math flags, ``reassoc`` and ``contract``, so that sums are
+  vectorised; none of the flags that assume finite numbers (the kernel computes with
+  infinities). ``docs/library.md`` gives what they cost on LWR problems.
 """
 
 from __future__ import annotations
