@@ -3,6 +3,8 @@
 import numpy as np
 
 from sns_vs_qp import Problem, Task
+from sns_vs_qp.linalg import null_space_update, pinv_rank
+from sns_vs_qp.tolerances import SNS_ACCURACY
 
 
 def make_problem(levels, lower, upper, **kw):
@@ -12,3 +14,25 @@ def make_problem(levels, lower, upper, **kw):
         J, xdd, *drift = level
         tasks.append(Task(J=np.atleast_2d(J), xdd=np.atleast_1d(xdd), drift=drift[0] if drift else None, name=f"t{k}"))
     return Problem(tasks=tuple(tasks), lower=lower, upper=upper, **kw)
+
+
+def kept_conditioning(problem: Problem) -> float:
+    """``cond_kept``: the largest ``max(1, |J_k|) / sigma_min`` over the pseudoinverses of ``J_k
+    P_{k-1}`` the rank rule takes (eq. 3 for ``P``), at most ``1 / SNS_RANK_RTOL``."""
+    P = np.eye(problem.n)
+    worst = 1.0
+    for task in problem.tasks:
+        JP = task.J @ P
+        J_norm = np.linalg.norm(task.J, 2)
+        split = pinv_rank(JP, J_norm)
+        if split.rank:
+            sigma = np.linalg.svd(JP, compute_uv=False)[split.rank - 1]
+            worst = max(worst, max(1.0, J_norm) / sigma)
+        P = null_space_update(P, JP, split.pinv)
+    return worst
+
+
+def command_bound(problem: Problem) -> float:
+    """How far the commands of ``sns`` and ``sns-fast`` may differ: ``1e-9 cond_kept (1 +
+    max_k |xdd_k|)`` (docs/methods.md, *sns and sns-fast*)."""
+    return SNS_ACCURACY * kept_conditioning(problem) * (1.0 + max(np.linalg.norm(t.xdd) for t in problem.tasks))

@@ -10,10 +10,10 @@ each set once).
 
 import numpy as np
 import pytest
+from helpers import command_bound, kept_conditioning
 
 from sns_vs_qp import solve
 from sns_vs_qp.honesty import check
-from sns_vs_qp.linalg import null_space_update, pinv_rank
 from sns_vs_qp.methods.registry import method_info
 from sns_vs_qp.metrics import priority_kept, task_error
 from sns_vs_qp.problem import Problem, Task
@@ -67,22 +67,6 @@ def test_every_answer_is_honest(problems, solved, method):
         assert not bad, f"{method} on {set_name}: {len(bad)} dishonest answers, first {bad[:3]}"
 
 
-def kept_conditioning(problem: Problem) -> float:
-    """``cond_kept``: the largest ``max(1, |J_k|) / sigma_min`` over the pseudoinverses of ``J_k
-    P_{k-1}`` the rank rule takes (eq. 3 for ``P``), at most ``1 / SNS_RANK_RTOL``."""
-    P = np.eye(problem.n)
-    worst = 1.0
-    for task in problem.tasks:
-        JP = task.J @ P
-        J_norm = np.linalg.norm(task.J, 2)
-        split = pinv_rank(JP, J_norm)
-        if split.rank:
-            sigma = np.linalg.svd(JP, compute_uv=False)[split.rank - 1]
-            worst = max(worst, max(1.0, J_norm) / sigma)
-        P = null_space_update(P, JP, split.pinv)
-    return worst
-
-
 @SLOW
 def test_sns_fast_gives_the_answers_of_sns(problems, solved):
     """Scales to 1e-9; commands to ``1e-9 cond_kept (1 + max_k |xdd_k|)`` (docs/methods.md)."""
@@ -91,10 +75,8 @@ def test_sns_fast_gives_the_answers_of_sns(problems, solved):
         for p, ref, fast in pairs:
             assert np.max(np.abs(ref.scales - fast.scales)) <= SNS_ACCURACY, (set_name, p.name, ref.scales,
                                                                                 fast.scales)
-            cond = kept_conditioning(p)
-            assert cond <= 1.0 / SNS_RANK_RTOL * (1.0 + 1e-9)
-            bound = SNS_ACCURACY * cond * (1.0 + max(np.linalg.norm(t.xdd) for t in p.tasks))
-            assert np.linalg.norm(ref.qdd - fast.qdd) <= bound, (set_name, p.name)
+            assert kept_conditioning(p) <= 1.0 / SNS_RANK_RTOL * (1.0 + 1e-9)
+            assert np.linalg.norm(ref.qdd - fast.qdd) <= command_bound(p), (set_name, p.name)
             assert ref.status == fast.status
 
 
