@@ -1,4 +1,4 @@
-"""Command line: ``python -m sns_vs_qp run | report | bench | solve | simulate | methods | problems``.
+"""Command line: ``python -m sns_vs_qp run | sweep | report | bench | solve | simulate | methods | problems``.
 
 Every error is one line on standard error (after argparse's usage line for a malformed
 option) and exit status 2; ``--debug`` shows the traceback instead. Ctrl-C ends with one line
@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .benchmark.main_job import DEFAULT_JOBS, DEFAULT_SETS, RunSettings, default_folder, main_run
+from .benchmark.main_job import DEFAULT_SETS, RunSettings, default_folder, main_run
+from .benchmark.settings import DEFAULT_JOBS, ExecutionSettings
 from .closed_loop.scenarios import SCENARIOS, SETTINGS, TABLE_I_COLUMNS
 from .closed_loop.simulation import TORQUE_BOXES, run_scenario
 from .errors import ProblemError, SnsVsQpError
@@ -108,18 +109,19 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _resume_command(args: argparse.Namespace, folder: Path) -> str:
-    """The command that resumes the run of ``args`` in ``folder`` (quoted for the shell)."""
-    words = ["python", "-m", "sns_vs_qp", "run"] + (["--quick"] if args.quick else [])
+    """The command that resumes the run (``run`` or ``sweep``) of ``args`` in ``folder``
+    (quoted for the shell)."""
+    words = ["python", "-m", "sns_vs_qp", args.command] + (["--quick"] if args.quick else [])
     for option in ("sets", "methods"):
-        for value in getattr(args, option) or ():
+        for value in getattr(args, option, None) or ():
             words += [f"--{option}", value]
     for option in ("count", "repeats", "dask"):
-        if getattr(args, option) is not None:
+        if getattr(args, option, None) is not None:
             words += [f"--{option}", str(getattr(args, option))]
     if args.jobs != DEFAULT_JOBS:
         words += ["--jobs", str(args.jobs)]
-    words += ["--no-progress"] if args.no_progress else []
-    words += ["--no-closed-loop"] if args.no_closed_loop else []
+    for flag in ("no_progress", "no_closed_loop", "no_sweep"):
+        words += [f"--{flag.replace('_', '-')}"] if getattr(args, flag, False) else []
     return shlex.join([*words, "--resume", "--out", str(folder)])
 
 
@@ -139,10 +141,37 @@ def cmd_run(args: argparse.Namespace) -> int:
         count=args.count,
         progress=not args.no_progress,
         closed_loop=False if args.no_closed_loop else None,
+        sweep=not args.no_sweep,
     )
     args.kept = (f"what was finished is kept in {settings.out}; resume with: "
                  f"{_resume_command(args, settings.out)}")
     folder = main_run(settings)
+    report = build_report(folder)
+    print(f"results: {folder / 'results.parquet'}")
+    print(f"report:  {report}")
+    print(f"took {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .benchmark.sweep import run_sweep
+
+    start = time.perf_counter()
+    if args.resume and args.out is None:
+        raise SnsVsQpError("sweep --resume: give the folder of the sweep to resume with --out")
+    settings = ExecutionSettings(
+        out=Path(args.out) if args.out else default_folder("sweep-"),
+        quick=args.quick,
+        methods=tuple(args.methods) if args.methods else None,
+        repeats=args.repeats,
+        jobs=args.jobs,
+        dask=args.dask,
+        resume=args.resume,
+        progress=not args.no_progress,
+    )
+    args.kept = (f"what was finished is kept in {settings.out}; resume with: "
+                 f"{_resume_command(args, settings.out)}")
+    folder = run_sweep(settings)
     report = build_report(folder)
     print(f"results: {folder / 'results.parquet'}")
     print(f"report:  {report}")
@@ -289,7 +318,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="go on with the interrupted run in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-closed-loop", action="store_true", help="leave out Table I and Figs. 1-4 (closed-loop runs)")
+    p.add_argument("--no-sweep", action="store_true", help="leave out the quick sweep (sweep --quick into OUT/sweep)")
     p.set_defaults(func=cmd_run)
+    p = sub.add_parser("sweep", parents=[debug],
+                       help="the sweep: every method over n, levels, task sizes and box widths (docs/sweep.md)")
+    p.add_argument("--quick", action="store_true", help="n in 7, 14, 28 and few problems (about 20 s)")
+    p.add_argument("--out", help="output folder (default reports/sweep-<run-id>)")
+    p.add_argument("--methods", action="append", choices=method_names(),
+                   help="method to run (repeatable); default: all")
+    p.add_argument("--repeats", type=_count, help="timed calls per problem and method (default 5, --quick 3)")
+    p.add_argument("--jobs", type=_jobs, default=DEFAULT_JOBS,
+                   help=f"local processes (joblib: -1 every core; default {DEFAULT_JOBS})")
+    p.add_argument("--dask", metavar="ADDRESS", help="run on the Dask scheduler at ADDRESS (README: a cluster)")
+    p.add_argument("--resume", action="store_true", help="go on with the interrupted sweep in --out")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("bench", parents=[debug],
                        help="speed: methods timed interleaved in one process, ratios to sns-fast")
     p.add_argument("--count", type=_count, default=200, help="problems per set (default 200)")

@@ -10,16 +10,15 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from ..errors import MethodError, RunFolderError
-from ..jsonfile import as_path
-from ..methods import method_info, method_names
+from ..errors import RunFolderError
+from ..methods import method_info
 from ..problem_sets import SET_NAMES, ProblemSet, make_set, save_set
 from ..tolerances import REPEAT_BUDGET
 from ..values import describe
 from .environment import cpu_name, versions
-from .executors import sequential, with_dask, with_joblib
-from .runner import COLUMNS, REFERENCE, default_specs, run_benchmark, run_identity
-from .store import RunFolder
+from .runner import COLUMNS, REFERENCE, MethodSpec, default_specs, run_benchmark, run_identity
+from .settings import ExecutionSettings, check_names
+from .store import SETTINGS_FILE, RunFolder
 
 #: Sizes of the default run and of ``--quick``: problems per generated set.
 FULL_COUNT = 400
@@ -28,60 +27,31 @@ QUICK_COUNT = 60
 SEED = 0
 #: Sets of the default run.
 DEFAULT_SETS = ("paper-4r", "random", "lwr", "hard")
-#: Local processes of the default run: one per core.
-DEFAULT_JOBS = os.cpu_count() or 1
+#: The sweep's subfolder of a run folder (``sweep --quick``, docs/sweep.md).
+SWEEP_FOLDER = "sweep"
 
 
 @dataclass
-class RunSettings:
-    """What the main job runs; the CLI fills it from its options."""
+class RunSettings(ExecutionSettings):
+    """What the main job runs; the CLI fills it from its options (the shared ones:
+    settings.ExecutionSettings)."""
 
-    out: Path | None = None
-    quick: bool = False
     sets: tuple[str, ...] = DEFAULT_SETS
-    methods: tuple[str, ...] | None = None
-    repeats: int | None = None
-    jobs: int = DEFAULT_JOBS
-    dask: str | None = None
-    resume: bool = False
     count: int | None = None
-    progress: bool = True
     closed_loop: bool | None = None
+    sweep: bool = True
 
     def __post_init__(self) -> None:
-        """Check every setting before any work is done: RunFolderError (MethodError for a
-        method) naming the setting and its value. ``jobs`` follows joblib: ``-1`` is every
-        core, ``-2`` all but one, and so on; 0 is an error. It is kept resolved (at least 1)."""
-        if self.out is not None:
-            self.out = as_path(self.out, RunFolderError)
-            try:
-                is_file = self.out.exists() and not self.out.is_dir()
-            except OSError as exc:  # a name too long, a folder that cannot be searched
-                raise RunFolderError(f"out: {self.out}: not a usable folder ({exc.strerror or exc})") from None
-            if is_file:
-                raise RunFolderError(f"out: {self.out} is a file, not a folder")
-        for name in ("quick", "resume", "progress"):
-            if type(getattr(self, name)) is not bool:
-                raise RunFolderError(f"{name}: expected True or False, got {describe(getattr(self, name))}")
+        """Check every setting before any work is done (ExecutionSettings), then the sets, the
+        count, and the closed-loop and sweep switches."""
+        super().__post_init__()
         if self.closed_loop is not None and type(self.closed_loop) is not bool:
             raise RunFolderError(f"closed_loop: expected True, False or None, got {describe(self.closed_loop)}")
-        self.sets = _names(self.sets, "sets", SET_NAMES, RunFolderError)
-        if self.methods is not None:
-            self.methods = _names(self.methods, "methods", method_names(), MethodError)
-        for name in ("repeats", "count"):
-            value = getattr(self, name)
-            if value is not None and (type(value) is not int or value < 1):
-                raise RunFolderError(f"{name}: expected an integer >= 1 (None: the default), got {describe(value)}")
-        if type(self.jobs) is not int or self.jobs == 0:
-            raise RunFolderError(f"jobs: expected a positive integer, or -1 for every core (joblib), got "
-                                 f"{describe(self.jobs)}")
-        if self.jobs < 0:
-            cores = os.cpu_count() or 1
-            if cores + 1 + self.jobs < 1:
-                raise RunFolderError(f"jobs: {self.jobs} leaves no process on {cores} cores (-1 is every core)")
-            self.jobs = cores + 1 + self.jobs
-        if self.dask is not None and (not isinstance(self.dask, str) or not self.dask):
-            raise RunFolderError(f"dask: expected a scheduler address, got {describe(self.dask)}")
+        if type(self.sweep) is not bool:
+            raise RunFolderError(f"sweep: expected True or False, got {describe(self.sweep)}")
+        self.sets = check_names(self.sets, "sets", SET_NAMES, RunFolderError)
+        if self.count is not None and (type(self.count) is not int or self.count < 1):
+            raise RunFolderError(f"count: expected an integer >= 1 (None: the default), got {describe(self.count)}")
 
     @property
     def with_closed_loop(self) -> bool:
@@ -92,22 +62,6 @@ class RunSettings:
     def problems_per_set(self) -> int:
         return self.count if self.count is not None else QUICK_COUNT if self.quick else FULL_COUNT
 
-    @property
-    def timed_repeats(self) -> int:
-        return self.repeats if self.repeats is not None else 3 if self.quick else 5
-
-
-def _names(value, name: str, known, error: type[Exception]) -> tuple[str, ...]:
-    """``value`` as a tuple of names, each one of ``known`` and each once; ``error`` naming ``name``."""
-    if isinstance(value, str) or not isinstance(value, list | tuple) or not value:
-        raise error(f"{name}: expected a non-empty list of names, got {describe(value)}")
-    for item in value:
-        if item not in known:
-            raise error(f"{name}: unknown name {describe(item)}; one of {', '.join(known)}")
-    if len(set(value)) != len(value):
-        raise error(f"{name}: a name given twice in {list(value)}")
-    return tuple(value)
-
 
 def promises(method: str) -> dict:
     """What ``method`` promises (its registry entry), as run.json records it for the report."""
@@ -115,9 +69,27 @@ def promises(method: str) -> dict:
     return {"method": method, "aim": info.aim, "keeps_box": info.keeps_box, "accuracy": info.accuracy}
 
 
-def default_folder() -> Path:
-    """``reports/<run-id>``, the run id being the UTC date and time."""
-    return Path("reports") / datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
+def run_meta(specs: list[MethodSpec], repeats: int, parallel: str) -> dict:
+    """What run.json says of every benchmark run (``run`` and ``sweep``): the date, the CPU,
+    the versions, the timed calls, where the chunks ran, the methods and their promises, the
+    reference."""
+    return {
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
+        "cpu": cpu_name(),
+        "versions": versions(),
+        "cores": os.cpu_count(),
+        "repeats": repeats,
+        "parallel": parallel,
+        "methods": [s.label for s in specs],
+        "promises": {s.label: promises(s.method) for s in specs},
+        "repeat_budget_s": REPEAT_BUDGET,
+        "reference": {"method": REFERENCE.method, "options": REFERENCE.options},
+    }
+
+
+def default_folder(prefix: str = "") -> Path:
+    """``reports/<prefix><run-id>``, the run id being the UTC date and time."""
+    return Path("reports") / (prefix + datetime.now(UTC).strftime("%Y%m%d-%H%M%S"))
 
 
 def save_sets(sets: list[ProblemSet], folder: Path) -> None:
@@ -138,11 +110,12 @@ def main_run(settings: RunSettings) -> Path:
     folder holds and does only what is missing. Returns the folder."""
     start = time.perf_counter()
     folder = settings.out or default_folder()
-    phases = {}
+    phases: dict[str, float] = {}
     sets = [make_set(name) if name == "paper-4r" else make_set(name, settings.problems_per_set, SEED)
             for name in settings.sets]
     specs = default_specs(settings.methods)
-    identity = {**run_identity(sets, specs, settings.timed_repeats), "closed_loop": settings.with_closed_loop}
+    identity = {**run_identity(sets, specs, settings.timed_repeats), "closed_loop": settings.with_closed_loop,
+                "sweep": settings.sweep}
     run = RunFolder.open(folder, identity, settings.resume, list(COLUMNS))
     try:
         save_sets(sets, folder)
@@ -166,32 +139,23 @@ def _run_in(run: RunFolder, settings: RunSettings, sets: list[ProblemSet], specs
         if closed_loop is None:
             closed_loop = write_table_one(folder, jobs=max(2, settings.jobs))
         phases["closed_loop_s"] = round(time.perf_counter() - start - sum(phases.values()), 1)
-    if settings.dask:
-        executor, parallel = with_dask(settings.dask), f"Dask cluster at {settings.dask}"
-    elif settings.jobs > 1:
-        executor, parallel = with_joblib(settings.jobs), f"{settings.jobs} joblib processes"
-    else:
-        executor, parallel = sequential, ""
+    executor, parallel = settings.executor()
     run_benchmark(sets, specs, run, repeats=settings.timed_repeats, executor=executor,
                   resume=settings.resume, progress=settings.progress)
     phases["benchmark_s"] = round(time.perf_counter() - start - sum(phases.values()), 1)
-    meta = {
-        "date": datetime.now(UTC).isoformat(timespec="seconds"),
-        "cpu": cpu_name(),
-        "versions": versions(),
-        "cores": os.cpu_count(),
-        "repeats": settings.timed_repeats,
-        "parallel": parallel,
-        "sets": {s.name: {"count": len(s), "generator": s.generator} for s in sets},
-        "methods": [s.label for s in specs],
-        "promises": {s.label: promises(s.method) for s in specs},
-        "repeat_budget_s": REPEAT_BUDGET,
-        "reference": {"method": REFERENCE.method, "options": REFERENCE.options},
-        "settings_text": (
-            f"sets {', '.join(f'{s.name} ({len(s)})' for s in sets)}; {len(specs)} methods; "
-            f"{settings.timed_repeats} timed calls per problem and method"
-        ),
-    }
+    meta = run_meta(specs, settings.timed_repeats, parallel)
+    meta["sets"] = {s.name: {"count": len(s), "generator": s.generator} for s in sets}
+    meta["settings_text"] = (f"sets {', '.join(f'{s.name} ({len(s)})' for s in sets)}; {len(specs)} methods; "
+                             f"{settings.timed_repeats} timed calls per problem and method")
+    if settings.sweep:
+        from .sweep import SweepSettings, run_sweep
+
+        sweep = folder / SWEEP_FOLDER
+        run_sweep(SweepSettings(out=sweep, quick=True, methods=settings.methods, repeats=settings.repeats,
+                                jobs=settings.jobs, dask=settings.dask, progress=settings.progress,
+                                resume=settings.resume and (sweep / SETTINGS_FILE).exists()))
+        meta["sweep_folder"] = SWEEP_FOLDER
+        phases["sweep_s"] = round(time.perf_counter() - start - sum(phases.values()), 1)
     if closed_loop is not None:
         meta["closed_loop"] = closed_loop
     meta["duration_s"] = round(time.perf_counter() - start, 1)

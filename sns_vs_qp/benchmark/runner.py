@@ -61,7 +61,7 @@ from ..problem import Problem
 from ..problem_sets import ProblemSet
 from ..solution import Solution
 from ..tolerances import CALL_TIME_LIMIT, REPEAT_BUDGET
-from .environment import versions
+from .environment import host_name, pinv_yardstick, versions
 from .executors import Executor, sequential
 from .isolation import Isolation, WorkerLost
 from .store import RunFolder, contiguous_chunks
@@ -107,6 +107,9 @@ COLUMNS = {
     "iterations": "method iterations (NaN when the method does not count them)",
     "repeats": "number of timed calls (fewer than asked when a call failed or timed out, or the whole calls "
     "took REPEAT_BUDGET; 0 for a call lost with its worker)",
+    "host": "the machine that solved the problem (socket.gethostname)",
+    "yardstick_time": "that machine's pinv yardstick [s] (environment.pinv_yardstick), measured once per executor "
+    "process: times divided by it compare across the machines of a cluster",
     "qdd": "the applied command (list of n floats)",
 }
 
@@ -381,7 +384,8 @@ def isolated_chunk(set_name: str, items: Items, specs: list[MethodSpec], repeats
 class ChunkJob:
     """The unit of work of every executor: ``job(set_name, items)`` gives the rows of a
     chunk, isolated (:func:`isolated_chunk`) or, when ``isolated`` is False, in the
-    calling process (:func:`chunk_rows`: a crash or a hang there is the run's)."""
+    calling process (:func:`chunk_rows`: a crash or a hang there is the run's), each with
+    the host that solved it and the host's yardstick."""
 
     specs: list[MethodSpec]
     repeats: int
@@ -389,9 +393,12 @@ class ChunkJob:
     call_time_limit: float = CALL_TIME_LIMIT
 
     def __call__(self, set_name: str, items: Items) -> list[dict]:
+        host = {"host": host_name(), "yardstick_time": pinv_yardstick()}  # before the chunk's calls load the host
         if self.isolated:
-            return isolated_chunk(set_name, items, self.specs, self.repeats, self.call_time_limit)
-        return chunk_rows(set_name, items, self.specs, self.repeats)
+            rows = isolated_chunk(set_name, items, self.specs, self.repeats, self.call_time_limit)
+        else:
+            rows = chunk_rows(set_name, items, self.specs, self.repeats)
+        return [{**row, **host} for row in rows]
 
 
 def to_frame(rows: list[dict]) -> pd.DataFrame:

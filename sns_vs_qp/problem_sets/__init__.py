@@ -9,12 +9,14 @@ from .io import ProblemSet, load_set, save_set
 from .lwr import LWRSetParameters, lwr_set
 from .paper_4r import paper_4r_set
 from .random import RandomSetParameters, random_set
+from .sweep import SweepSetParameters, sweep_set
 
 #: The seeded generators by set name, with their parameter classes.
 GENERATORS = {
     "random": (random_set, RandomSetParameters),
     "lwr": (lwr_set, LWRSetParameters),
     "hard": (hard_set, HardSetParameters),
+    "sweep": (sweep_set, SweepSetParameters),
 }
 #: Every set :func:`make_set` can build.
 SET_NAMES = (*GENERATORS, "paper-4r")
@@ -24,7 +26,8 @@ def make_set(name: str, count: int | None = None, seed: int | None = None, **par
     """The set ``name`` (one of :data:`SET_NAMES`) with ``count`` problems from ``seed``.
 
     ``params`` set the other fields of the generator's parameters
-    (:class:`RandomSetParameters`, :class:`LWRSetParameters`, :class:`HardSetParameters`);
+    (:class:`RandomSetParameters`, :class:`LWRSetParameters`, :class:`HardSetParameters`,
+    :class:`SweepSetParameters`);
     what is not given keeps its default. ProblemError names an unknown parameter or one whose
     value is wrong. ``paper-4r`` is one fixed problem and takes no count, seed or parameters.
     """
@@ -56,4 +59,6 @@ __all__ = [
     "paper_4r_set",
     "random_set",
     "save_set",
+    "SweepSetParameters",
+    "sweep_set",
 ]

@@ -70,7 +70,18 @@ def random_problem(params: RandomSetParameters, index: int) -> Problem:
     task_levels = levels - 1 if cs_last else levels
     m_max = max(1, (n - 1) // task_levels)
     sizes = [int(rng.integers(1, m_max + 1)) for _ in range(task_levels)]
+    return random_stack(rng, params, n, sizes, cs_last, {"set": "random", "seed": params.seed, "index": index},
+                        f"random-{params.seed}-{index}")
 
+
+def random_stack(rng: np.random.Generator, params, n: int, sizes: list[int], cs_last: bool, meta: dict,
+                 name: str) -> Problem:
+    """A stack of Gaussian Jacobians of rows ``sizes`` on ``n`` joints (and a last
+    configuration-space level when ``cs_last``), drawn from ``rng`` as the module docstring
+    says: the box, the drift, then the desired accelerations, feasible at a known scale or
+    conflicting. ``params`` gives ``box_width_min``, ``box_width_max``, ``share_offset_box``,
+    ``share_drift``, ``share_feasible``, ``share_exact`` and ``conflict_factor``; ``meta``
+    gets ``drift``, ``kind`` (and ``s_min``)."""
     width = rng.uniform(params.box_width_min, params.box_width_max)
     lower = -width * rng.uniform(0.5, 1.5, n)
     upper = width * rng.uniform(0.5, 1.5, n)
@@ -86,7 +97,7 @@ def random_problem(params: RandomSetParameters, index: int) -> Problem:
     if cs_last:
         drifts[-1] = np.zeros(n)
 
-    meta = {"set": "random", "seed": params.seed, "index": index, "drift": with_drift}
+    meta = {**meta, "drift": with_drift}
     if rng.random() < params.share_feasible:
         s_min = 1.0 if rng.random() < params.share_exact else float(rng.uniform(0.2, 1.0))
         qdd_star = rng.uniform(lower, upper)
@@ -95,9 +106,9 @@ def random_problem(params: RandomSetParameters, index: int) -> Problem:
     else:
         xdds = [params.conflict_factor * width * (J @ rng.standard_normal(n)) for J in Js]
         meta.update(kind="conflicting")
-    names = [f"task{k + 1}" for k in range(task_levels)] + (["configuration"] if cs_last else [])
+    names = [f"task{k + 1}" for k in range(len(sizes))] + (["configuration"] if cs_last else [])
     tasks = tuple(Task(J=J, xdd=x, drift=d, name=nm) for J, x, d, nm in zip(Js, xdds, drifts, names))
-    return Problem(tasks=tasks, lower=lower, upper=upper, name=f"random-{params.seed}-{index}", meta=meta)
+    return Problem(tasks=tasks, lower=lower, upper=upper, name=name, meta=meta)
 
 
 def random_set(params: RandomSetParameters | None = None, **overrides) -> ProblemSet:

@@ -1,8 +1,9 @@
 """The HTML report: one self-contained file (jinja2 template, pandas tables, matplotlib
 figures embedded as SVG data URIs), built from a run folder alone: ``results.parquet``,
 ``run.json`` (what ran where: settings, versions, CPU) and, when the run had them, the
-closed-loop files under ``closed_loop/``. The same folder copied to another machine gives
-the same tables and figures."""
+closed-loop files under ``closed_loop/`` and the sweep's folder (``sweep/``). It opens with
+the verdict, "which method for my loop". A sweep's folder alone gives the verdict and the
+sweep's section. The same folder copied to another machine gives the same tables and figures."""
 
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from . import summary
 from .closed_loop import closed_loop_sections
 from .figures import figures
 from .shgeom import TIME_SHIFT
+from .sweep import Sweep, is_sweep, read_sweep, sweep_section, verdict_rows
 from .tables import Section, html_table
 
 #: What the report says of a results file whose run.json is missing or lacks a field.
@@ -129,9 +131,59 @@ def optimal_shortfalls(results: pd.DataFrame) -> list[Section]:
     return [Section("Where sns-optimal falls short of the reference", text + html_table(short))]
 
 
+def verdict_context(results: pd.DataFrame, parallel: str, sweep: bool) -> dict:
+    """What templates/_verdict.html.j2 shows: the picks and every method's row of
+    :func:`summary.verdict` over ``results`` (a column ``group`` names the groups)."""
+    table = summary.verdict(results)
+    return {
+        "picks": summary.verdict_picks(table).to_dict("records"),
+        "rows": table.to_dict("records"),
+        "period_ms": f"{summary.PERIOD * 1e3:g}",
+        "rate_hz": f"{1.0 / summary.PERIOD:g}",
+        "percentile": summary.VERDICT_PERCENTILE,
+        "sweep": sweep,
+        "where": parallel or "one process",
+    }
+
+
+def _environment() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.PackageLoader("sns_vs_qp.report", "templates"), autoescape=jinja2.select_autoescape(["html"])
+    )
+
+
+def _versions_table(meta: dict) -> Markup:
+    versions = meta.get("versions", {})
+    return Markup(html_table(pd.DataFrame({"package": list(versions), "version": versions.values()})))
+
+
+def _sweep_context(sweep: Sweep) -> dict:
+    """The sweep's section for the template, its tables marked safe (already escaped)."""
+    context = sweep_section(sweep)
+    return {k: Markup(v) if isinstance(v, str) and k != "settings_text" else v for k, v in context.items()}
+
+
+def build_sweep_report(sweep: Sweep, out: Path) -> Path:
+    """The report of a sweep folder alone: the verdict over its sizes, then its section."""
+    meta = sweep.meta
+    html = _environment().get_template("sweep.html.j2").render(
+        run_id=sweep.folder.resolve().name,
+        date=meta.get("date", UNKNOWN),
+        duration_s=meta.get("duration_s", UNKNOWN),
+        cpu=meta.get("cpu", UNKNOWN),
+        parallel=meta.get("parallel", ""),
+        verdict=verdict_context(verdict_rows(sweep), meta.get("parallel", ""), True),
+        sweep=_sweep_context(sweep),
+        versions_table=_versions_table(meta),
+    )
+    out.write_text(html)
+    return out
+
+
 def build_report(folder: str | Path, out: str | Path | None = None) -> Path:
     """Write the HTML report of the run folder ``folder`` (or of the folder of a
-    ``results.parquet`` given instead) to ``out``, by default ``report.html`` in the folder."""
+    ``results.parquet`` given instead) to ``out``, by default ``report.html`` in the folder;
+    for a sweep's folder, :func:`build_sweep_report`."""
     folder = Path(folder)
     if folder.suffix == ".parquet":
         results_path, folder = folder, folder.parent
@@ -139,6 +191,13 @@ def build_report(folder: str | Path, out: str | Path | None = None) -> Path:
         results_path = folder / "results.parquet"
     results = pd.read_parquet(results_path)
     meta = read_meta(folder)
+    out = Path(out) if out else folder / "report.html"
+    if is_sweep(meta):
+        return build_sweep_report(Sweep(folder, results, meta), out)
+    sweep = read_sweep(folder / meta["sweep_folder"]) if meta.get("sweep_folder") else None
+    verdict = results.assign(group=results["set"])
+    if sweep is not None:
+        verdict = pd.concat([verdict, verdict_rows(sweep)], ignore_index=True)
     reference = meta.get("reference", {}).get("method", "qp-cascade")
     table = summary.method_summary(results)
     ratios = summary.speed_ratios(table)
@@ -151,11 +210,7 @@ def build_report(folder: str | Path, out: str | Path | None = None) -> Path:
         (name, html_table(summary.method_summary(group), formatters=_rate_formats(table)))
         for name, group in results.groupby("set", sort=False)
     ]
-    versions = meta.get("versions", {})
-    env = jinja2.Environment(
-        loader=jinja2.PackageLoader("sns_vs_qp.report", "templates"), autoescape=jinja2.select_autoescape(["html"])
-    )
-    html = env.get_template("report.html.j2").render(
+    html = _environment().get_template("report.html.j2").render(
         run_id=folder.resolve().name,
         date=meta.get("date", UNKNOWN),
         duration_s=meta.get("duration_s", UNKNOWN),
@@ -163,7 +218,9 @@ def build_report(folder: str | Path, out: str | Path | None = None) -> Path:
         repeats=meta.get("repeats", int(results["repeats"].max()) if len(results) else 0),
         parallel=meta.get("parallel", ""),
         settings_text=meta.get("settings_text", ""),
-        versions_table=Markup(html_table(pd.DataFrame({"package": list(versions), "version": versions.values()}))),
+        versions_table=_versions_table(meta),
+        verdict=verdict_context(verdict, meta.get("parallel", ""), sweep is not None),
+        sweep=_sweep_context(sweep) if sweep is not None else None,
         reference=f"{reference} {meta.get('reference', {}).get('options', '')}".strip(),
         agree_tol=AGREE_TOL,
         shift_us=TIME_SHIFT * 1e6,
@@ -176,6 +233,5 @@ def build_report(folder: str | Path, out: str | Path | None = None) -> Path:
         sections=[Section(s.title, Markup(s.html)) for s in sections],
         worst=Markup(worst_cases(results, reference)),
     )
-    out = Path(out) if out else folder / "report.html"
     out.write_text(html)
     return out

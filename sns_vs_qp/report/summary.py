@@ -161,3 +161,73 @@ def errors_by_level(results: pd.DataFrame) -> pd.DataFrame:
     }).reset_index()
     table["level"] += 1
     return table
+
+
+#: The verdict's control period [s]: a 1 kHz loop; a method fits it when the 99th percentile
+#: (:data:`VERDICT_PERCENTILE`) of its whole calls is within it (docs/sweep.md).
+PERIOD = 1e-3
+VERDICT_PERCENTILE = 99
+
+
+def size_text(n: pd.Series) -> str:
+    """The size of a group of problems: ``n = 7``, or ``n 3-12`` when they differ."""
+    low, high = int(n.min()), int(n.max())
+    return f"n = {low}" if low == high else f"n {low}-{high}"
+
+
+def verdict(results: pd.DataFrame, period: float = PERIOD) -> pd.DataFrame:
+    """"Which method for my loop": per group (the column ``group`` when the results have it,
+    else the set) and method, whether the whole call (``call_time``) fits ``period`` at the
+    99th percentile over the group's problems, with the rates the rule ranks by.
+
+    Columns: ``group``, ``size`` (:func:`size_text`), ``method``, ``problems``, ``failed``
+    (calls failed or timed out), ``call_p99_us`` (over the answered calls), ``fits`` (no call
+    failed and ``call_p99_us`` within the period), ``honest_rate``, ``agree_rate``,
+    ``priority_kept_rate``, and ``rank``: the order of the rule among the methods that fit
+    (1 = the pick; 0 for a method that does not fit). The rule: the most honest, then the
+    most agreeing with the reference, then the fastest (smallest ``call_p99_us``). Rows are in
+    the groups' order, each group's fitting methods first in the rule's order.
+    """
+    problems = per_problem(results)
+    problems = problems.assign(group=problems["group"] if "group" in problems.columns else problems["set"])
+    rows = []
+    for group, members in problems.groupby("group", sort=False):
+        size = size_text(members["n"])
+        for method, calls in members.groupby("method", sort=False):
+            answered = ~calls["status"].isin(FAILED)
+            times = calls.loc[answered, "call_time"].to_numpy(dtype=float)
+            p99 = float(np.percentile(times, VERDICT_PERCENTILE)) if times.size else np.nan
+            rows.append({
+                "group": group, "size": size, "method": method, "problems": len(calls),
+                "failed": int((~answered).sum()), "call_p99_us": p99 * 1e6,
+                "fits": bool(answered.all() and p99 <= period),
+                "honest_rate": calls["honest"].mean(), "agree_rate": calls["agree"].mean(),
+                "priority_kept_rate": calls["priority_kept"].mean(),
+            })
+    table = pd.DataFrame(rows, columns=["group", "size", "method", "problems", "failed", "call_p99_us", "fits",
+                                        "honest_rate", "agree_rate", "priority_kept_rate"])
+    order = {g: i for i, g in enumerate(dict.fromkeys(table["group"]))}
+    table = table.assign(order=table["group"].map(order), late=~table["fits"], honest=-table["honest_rate"],
+                         agreeing=-table["agree_rate"])
+    table = table.sort_values(["order", "late", "honest", "agreeing", "call_p99_us"], kind="stable")
+    table["rank"] = np.where(table["fits"], table.groupby("order")["fits"].cumsum(), 0)
+    return table.drop(columns=["order", "late", "honest", "agreeing"]).reset_index(drop=True)
+
+
+def verdict_picks(table: pd.DataFrame) -> pd.DataFrame:
+    """One row per group of :func:`verdict`: its pick (rank 1; '' when no method fits) and
+    the other methods that fit, in the rule's order."""
+    rows = []
+    for group, members in table.groupby("group", sort=False):
+        fitting = members[members["fits"]]
+        pick = fitting.iloc[0] if len(fitting) else None
+        rows.append({
+            "group": group, "size": members["size"].iloc[0],
+            "pick": "" if pick is None else pick["method"],
+            "call_p99_us": np.nan if pick is None else pick["call_p99_us"],
+            "honest_rate": np.nan if pick is None else pick["honest_rate"],
+            "agree_rate": np.nan if pick is None else pick["agree_rate"],
+            "priority_kept_rate": np.nan if pick is None else pick["priority_kept_rate"],
+            "also_fit": ", ".join(fitting["method"].iloc[1:]),
+        })
+    return pd.DataFrame(rows)

@@ -22,9 +22,9 @@ def html_table(frame: pd.DataFrame, **kw) -> str:
     return frame.to_html(index=False, border=0, na_rep="-", **kw)
 
 
-def svg_data_uri(fig) -> str:
-    """A matplotlib figure as an SVG data URI for an ``<img>``; the figure is closed. The SVG
-    is the same for the same figure on any machine (no date, a fixed salt for its ids)."""
+def svg_bytes(fig) -> bytes:
+    """A matplotlib figure as SVG; the figure is closed. The SVG is the same for the same
+    figure on any machine (no date, a fixed salt for its ids)."""
     import matplotlib
     import matplotlib.pyplot as plt
 
@@ -33,4 +33,14 @@ def svg_data_uri(fig) -> str:
         # dpi: of the rasterized scatter points
         fig.savefig(buffer, format="svg", bbox_inches="tight", dpi=150, metadata={"Date": None})
     plt.close(fig)
-    return "data:image/svg+xml;base64," + base64.b64encode(buffer.getvalue()).decode()
+    return buffer.getvalue()
+
+
+def svg_uri(svg: bytes) -> str:
+    """SVG as a data URI for an ``<img>``."""
+    return "data:image/svg+xml;base64," + base64.b64encode(svg).decode()
+
+
+def svg_data_uri(fig) -> str:
+    """A matplotlib figure as an SVG data URI for an ``<img>`` (:func:`svg_bytes`)."""
+    return svg_uri(svg_bytes(fig))

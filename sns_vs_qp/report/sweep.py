@@ -1,0 +1,180 @@
+"""The sweep's part of the report (docs/sweep.md): the rows the verdict reads, and the
+section: time against n per method (log-log, fitted exponents, crossovers), scale gap and
+agreement against n, priority kept against the number of levels, the other axes, the hosts.
+Read from a sweep folder alone (its ``results.parquet`` and ``run.json``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import sweep_summary
+from .read import read_meta, read_results
+from .tables import html_table, svg_bytes, svg_uri
+
+#: The two methods whose crossover the section gives.
+CROSSING = ("sns-fast", "daqp-hier")
+#: The file the time-against-n figure is also written to, in the sweep folder.
+TIME_FIGURE_FILE = "time-against-n.svg"
+#: The smallest mean |lexicographic gap| drawn (a gap of 0 is drawn there, on the log axis).
+GAP_FLOOR = 1e-12
+
+
+@dataclass
+class Sweep:
+    """A sweep folder read: its results, its run.json and its grid's points."""
+
+    folder: Path
+    results: pd.DataFrame
+    meta: dict
+
+    @property
+    def points(self) -> list[dict]:
+        return self.meta["sweep"]["points"]
+
+
+def is_sweep(meta: dict) -> bool:
+    """Whether run.json ``meta`` is a sweep's."""
+    return isinstance(meta.get("sweep"), dict)
+
+
+def read_sweep(folder: Path) -> Sweep | None:
+    """The sweep folder ``folder`` (checked: report/read.py), or None when it holds no sweep."""
+    if not (folder / "results.parquet").exists():
+        return None
+    meta = read_meta(folder)
+    if not is_sweep(meta):
+        return None
+    return Sweep(folder, read_results(folder / "results.parquet"), meta)
+
+
+def verdict_rows(sweep: Sweep) -> pd.DataFrame:
+    """The sweep's rows the verdict reads, each with its ``group``: the points on the n axis
+    (``<source>, n = <n>``) and those of a source of their own (``<source>``)."""
+    groups = {}
+    for p in sweep.points:
+        if p["axis"] == "n":
+            groups[p["label"]] = f"{p['source']}, n = {p['value']:g}"
+        elif p["axis"] == "source":
+            groups[p["label"]] = p["source"]
+    rows = sweep.results[sweep.results["set"].isin(groups)]
+    return rows.assign(group=rows["set"].map(groups))
+
+
+def _time_figure(table: pd.DataFrame, fits: pd.DataFrame):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    along = table[table["axis"] == "n"]
+    sources = list(dict.fromkeys(along["source"]))
+    fig, axes = plt.subplots(1, max(1, len(sources)), figsize=(7.5 * max(1, len(sources)), 5.0), squeeze=False)
+    exponent = {(r["source"], r["method"]): r["exponent"] for _, r in fits.iterrows()}
+    for ax, source in zip(axes[0], sources):
+        curves = along[along["source"] == source]
+        for k, (method, curve) in enumerate(curves.groupby("method", sort=False)):
+            curve = curve.sort_values("n")
+            color = f"C{k % 10}"
+            p = exponent.get((source, method), np.nan)
+            label = f"{method} (n^{p:.2f})" if np.isfinite(p) else method
+            kept = curve[~curve["cut"]]
+            ax.plot(kept["n"], kept["median_us"], "o-", color=color, label=label, ms=4, lw=1.2)
+            cut = curve[curve["cut"]]
+            if len(cut):
+                ax.plot(cut["n"], cut["median_us"], "o", mfc="none", color=color, ms=7)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("joints n")
+        ax.set_ylabel("median own solve time [us]")
+        ax.set_title(f"{source} (hollow: cut by the time limit, not fitted)", fontsize=9)
+        ax.grid(True, which="both", lw=0.3, alpha=0.5)
+        ax.legend(fontsize=7, ncol=2)
+    return fig
+
+
+def _quality_figure(table: pd.DataFrame):
+    import matplotlib.pyplot as plt
+
+    along = table[table["axis"] == "n"]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+    for k, (key, curve) in enumerate(along.groupby(["source", "method"], sort=False)):
+        curve = curve.sort_values("n")
+        label = key[1] if along["source"].nunique() == 1 else f"{key[1]} ({key[0]})"
+        style = dict(marker="o", ms=3, lw=1.0, color=f"C{k % 10}", ls="-" if k < 10 else "--")
+        axes[0].plot(curve["n"], curve["agree_rate"], label=label, **style)
+        axes[1].plot(curve["n"], np.maximum(curve["mean_abs_lex_gap"].fillna(np.nan), GAP_FLOOR), **style)
+    axes[0].set_ylabel("share agreeing with the reference")
+    axes[0].set_ylim(-0.02, 1.02)
+    axes[1].set_ylabel(f"mean |lexicographic scale gap| (0 drawn at {GAP_FLOOR:g})")
+    axes[1].set_yscale("log")
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.set_xlabel("joints n")
+        ax.grid(True, which="both", lw=0.3, alpha=0.5)
+    axes[0].legend(fontsize=7, ncol=2)
+    return fig
+
+
+def _levels_figure(levels: pd.DataFrame):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 0.35 * len(levels) + 1.2))
+    levels.set_index("method").plot.barh(ax=ax, width=0.8)
+    ax.set_xlim(0, 1.0)
+    ax.set_xlabel("share of problems where every level kept its priority")
+    ax.legend(fontsize=7, loc="lower left")
+    return fig
+
+
+def _fmt(value) -> str:
+    return "-" if value is None or (isinstance(value, float) and not np.isfinite(value)) else f"{value:.3g}"
+
+
+def sweep_section(sweep: Sweep) -> dict:
+    """What the template shows of the sweep (templates/_sweep.html.j2): the figures (SVG),
+    the tables (HTML), the crossovers and the settings; the time-against-n figure is also
+    written to :data:`TIME_FIGURE_FILE` in the sweep folder."""
+    table = sweep_summary.curves(sweep.results, sweep.points)
+    fits = sweep_summary.exponents(table)
+    first, second = CROSSING
+    ratios = sweep_summary.ratio_table(table, first, second)
+    crossings = sweep_summary.crossover_table(table, first, second)
+    levels = sweep_summary.priority_by_levels(sweep.results, sweep.points)
+    time_svg = svg_bytes(_time_figure(table, fits))
+    (sweep.folder / TIME_FIGURE_FILE).write_bytes(time_svg)
+    figures = [{"title": "Median own solve time against n, per method (log-log; exponent fitted over the points "
+                         "not cut)", "src": svg_uri(time_svg)},
+               {"title": "Agreement with the reference and scale gap against n",
+                "src": svg_uri(svg_bytes(_quality_figure(table)))}]
+    if len(levels):
+        figures.append({"title": "Priority kept against the number of levels (random stacks, every point)",
+                        "src": svg_uri(svg_bytes(_levels_figure(levels)))})
+    others = table[~table["axis"].isin(["n"])]
+    wide = others.pivot_table(index=["axis", "value", "source"], columns="method", values="median_us", sort=False)
+    agree = others.pivot_table(index=["axis", "value", "source"], columns="method", values="agree_rate", sort=False)
+    hosts = sweep.results.groupby("host", sort=False).agg(rows=("host", "size"), yardstick_us=(
+        "yardstick_time", lambda t: np.median(t) * 1e6)).reset_index()
+    cut = table[table["cut"]]
+    crossing_text = [{"source": r["source"], "n_range": r["n_range"],
+                      "text": ", ".join(f"n = {x:.0f}" for x in r["crossovers"]) or "none"}
+                     for _, r in crossings.iterrows()]
+    return {
+        "settings_text": sweep.meta.get("settings_text", ""),
+        "slow": sweep.meta["sweep"].get("slow", []),
+        "subset": [p for p in sweep.points if p["methods"] == "slow"],
+        "figures": figures,
+        "crossing": CROSSING,
+        "crossings": crossing_text,
+        "exponents": html_table(fits, float_format="{:.2f}".format),
+        "ratios": html_table(ratios, formatters={c: _fmt for c in ratios.columns if c not in ("source",)}),
+        "levels": html_table(levels, float_format="{:.3f}".format) if len(levels) else "",
+        "others": html_table(wide.reset_index(), float_format="{:.1f}".format) if len(wide) else "",
+        "others_agree": html_table(agree.reset_index(), float_format="{:.3f}".format) if len(agree) else "",
+        "cut": html_table(cut[["source", "axis", "value", "method", "problems"]]) if len(cut) else "",
+        "hosts": html_table(hosts, float_format="{:.2f}".format),
+        "curves": html_table(table[table["axis"] == "n"].drop(columns=["axis"]), float_format="{:.3g}".format),
+    }
