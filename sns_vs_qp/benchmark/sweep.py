@@ -47,9 +47,9 @@ FULL_COUNT, QUICK_COUNT = 40, 10
 #: The other axes of the full grid, at n = AXIS_N with AXIS_COUNT problems per point.
 AXIS_N, AXIS_COUNT = 28, 20
 LEVELS, TASK_SIZES, BOX_WIDTHS = (2, 3, 4), (1, 2, 4), (0.5, 1.5, 5.0)
-#: Sources of their own, on both grids: ``(label, generator, parameters)``; the LWR [3, 1]
-#: problems of ``bench`` (docs/speed.md).
-SOURCES = (("lwr-3-1", "lwr", {"share_damping": 0.0}),)
+#: Sources of their own, on both grids: ``(label, source, generator, parameters)``; the LWR
+#: [3, 1] problems of ``bench`` (docs/speed.md).
+SOURCES = (("lwr-3-1", "lwr [3, 1]", "lwr", {"share_damping": 0.0}),)
 #: Problems per chunk (a chunk is the unit of work of an executor and of ``--resume``).
 CHUNK_SIZE = 10
 
@@ -117,7 +117,8 @@ def random_point(n: int, count: int, axis: str = "n", value: float | None = None
 def grid(quick: bool) -> list[SweepPoint]:
     """The points of ``sweep --quick`` or of the full sweep (docs/sweep.md)."""
     count = QUICK_COUNT if quick else FULL_COUNT
-    sources = [SweepPoint(generator, params, count, label=label) for label, generator, params in SOURCES]
+    sources = [SweepPoint(generator, params, count, source=source, label=label)
+               for label, source, generator, params in SOURCES]
     if quick:
         return [random_point(n, count) for n in QUICK_N] + sources
     points = [random_point(n, count, methods="fast" if n >= SUBSET_N else "all") for n in FULL_N]

@@ -176,23 +176,27 @@ def size_text(n: pd.Series) -> str:
 
 
 def verdict(results: pd.DataFrame, period: float = PERIOD) -> pd.DataFrame:
-    """"Which method for my loop": per group (the column ``group`` when the results have it,
-    else the set) and method, whether the whole call (``call_time``) fits ``period`` at the
-    99th percentile over the group's problems, with the rates the rule ranks by.
+    """"Which method for my loop": per group and method, whether the whole call
+    (``call_time``) fits ``period`` at the 99th percentile over the group's problems, with
+    the rates the rule ranks by (docs/sweep.md).
 
-    Columns: ``group``, ``size`` (:func:`size_text`), ``method``, ``problems``, ``failed``
-    (calls failed or timed out), ``call_p99_us`` (over the answered calls), ``fits`` (no call
-    failed and ``call_p99_us`` within the period), ``honest_rate``, ``agree_rate``,
+    A group is a ``group`` and a ``size`` (columns the results may have: a sweep's point is
+    its source and its n); where they are missing, the set and :func:`size_text` of its n.
+    Columns: ``group``, ``size``, ``method``, ``problems``, ``failed`` (calls failed or timed
+    out), ``call_p99_us`` (over the answered calls), ``fits`` (no call failed and
+    ``call_p99_us`` within the period), ``honest_rate``, ``agree_rate``,
     ``priority_kept_rate``, and ``rank``: the order of the rule among the methods that fit
     (1 = the pick; 0 for a method that does not fit). The rule: the most honest, then the
-    most agreeing with the reference, then the fastest (smallest ``call_p99_us``). Rows are in
-    the groups' order, each group's fitting methods first in the rule's order.
+    most agreeing with the reference, then the fastest (smallest ``call_p99_us``). Groups
+    are in the order of the results, each group's fitting methods first in the rule's order.
     """
     problems = per_problem(results)
-    problems = problems.assign(group=problems["group"] if "group" in problems.columns else problems["set"])
+    sizes = problems.groupby("set", sort=False)["n"].agg(size_text)
+    fallback = {"group": problems["set"], "size": problems["set"].map(sizes)}
+    problems = problems.assign(**{key: problems[key].astype(object).where(problems[key].notna(), value)
+                                  if key in problems.columns else value for key, value in fallback.items()})
     rows = []
-    for group, members in problems.groupby("group", sort=False):
-        size = size_text(members["n"])
+    for (group, size), members in problems.groupby(["group", "size"], sort=False):
         for method, calls in members.groupby("method", sort=False):
             answered = ~calls["status"].isin(FAILED)
             times = calls.loc[answered, "call_time"].to_numpy(dtype=float)
@@ -206,8 +210,9 @@ def verdict(results: pd.DataFrame, period: float = PERIOD) -> pd.DataFrame:
             })
     table = pd.DataFrame(rows, columns=["group", "size", "method", "problems", "failed", "call_p99_us", "fits",
                                         "honest_rate", "agree_rate", "priority_kept_rate"])
-    order = {g: i for i, g in enumerate(dict.fromkeys(table["group"]))}
-    table = table.assign(order=table["group"].map(order), late=~table["fits"], honest=-table["honest_rate"],
+    keys = list(zip(table["group"], table["size"]))
+    order = {key: i for i, key in enumerate(dict.fromkeys(keys))}
+    table = table.assign(order=[order[key] for key in keys], late=~table["fits"], honest=-table["honest_rate"],
                          agreeing=-table["agree_rate"])
     table = table.sort_values(["order", "late", "honest", "agreeing", "call_p99_us"], kind="stable")
     table["rank"] = np.where(table["fits"], table.groupby("order")["fits"].cumsum(), 0)
@@ -218,7 +223,7 @@ def verdict_picks(table: pd.DataFrame) -> pd.DataFrame:
     """One row per group of :func:`verdict`: its pick (rank 1; '' when no method fits) and
     the other methods that fit, in the rule's order."""
     rows = []
-    for group, members in table.groupby("group", sort=False):
+    for (group, _), members in table.groupby(["group", "size"], sort=False):
         fitting = members[members["fits"]]
         pick = fitting.iloc[0] if len(fitting) else None
         rows.append({

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import sweep_summary
+from . import summary, sweep_summary
 from .read import read_meta, read_results
 from .tables import html_table, svg_bytes, svg_uri
 
@@ -52,16 +52,15 @@ def read_sweep(folder: Path) -> Sweep | None:
 
 
 def verdict_rows(sweep: Sweep) -> pd.DataFrame:
-    """The sweep's rows the verdict reads, each with its ``group``: the points on the n axis
-    (``<source>, n = <n>``) and those of a source of their own (``<source>``)."""
-    groups = {}
-    for p in sweep.points:
-        if p["axis"] == "n":
-            groups[p["label"]] = f"{p['source']}, n = {p['value']:g}"
-        elif p["axis"] == "source":
-            groups[p["label"]] = p["source"]
-    rows = sweep.results[sweep.results["set"].isin(groups)]
-    return rows.assign(group=rows["set"].map(groups))
+    """The sweep's rows the verdict reads, in the grid's order: the points on the n axis and
+    those of a source of their own, each with its ``group`` (the source) and ``size``."""
+    order = [p for p in sweep.points if p["axis"] in ("n", "source")]
+    frames = []
+    for point in order:
+        rows = sweep.results[sweep.results["set"] == point["label"]]
+        size = f"n = {point['value']:g}" if point["axis"] == "n" else summary.size_text(rows["n"])
+        frames.append(rows.assign(group=point["source"], size=size))
+    return pd.concat(frames, ignore_index=True) if frames else sweep.results.iloc[:0].assign(group="", size="")
 
 
 def _time_figure(table: pd.DataFrame, fits: pd.DataFrame):
