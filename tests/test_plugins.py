@@ -107,7 +107,7 @@ sys.exit(main(sys.argv[1:]))
 def test_a_run_gives_a_crash_and_a_hang_their_rows_and_every_other_row(plugin, tmp_path):
     """Two joblib processes (the default), each solving its chunks in a worker of its own."""
     _cli(plugin, "run", "--sets", "paper-4r", "--sets", "random", "--count", "4", "--repeats", "1",
-         "--no-closed-loop", "--no-progress", "--out", str(tmp_path), *textwrap.dedent("""
+         "--no-closed-loop", "--no-sweep", "--no-progress", "--out", str(tmp_path), *textwrap.dedent("""
          --methods plugin-sns --methods plugin-crash --methods plugin-hang""").split(), code=RUN)
     frame = pd.read_parquet(tmp_path / "results.parquet")
     calls = frame.drop_duplicates(["set", "problem_id", "method"]).set_index(["set", "problem_id", "method"])

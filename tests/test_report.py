@@ -45,7 +45,7 @@ class Tables(HTMLParser):
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
-    args = ["run", "--quick", "--count", "8", "--out", str(out), "--no-progress"]
+    args = ["run", "--quick", "--count", "8", "--out", str(out), "--no-progress", "--no-sweep"]  # test_sweep.py
     for m in METHODS:
         args += ["--methods", m]
     assert main(args) == 0

@@ -97,7 +97,7 @@ def test_a_live_run_keeps_a_second_one_off_its_folder(sets, tmp_path):
 def test_the_cli_refuses_in_one_line(tmp_path, capsys):
     out = tmp_path / "run"
     args = ["run", "--quick", "--count", "3", "--sets", "random", "--methods", "sns", "--no-closed-loop",
-            "--no-progress", "--jobs", "1", "--out", str(out)]
+            "--no-sweep", "--no-progress", "--jobs", "1", "--out", str(out)]
     assert main(args) == 0
     capsys.readouterr()
     assert main(args) == 2

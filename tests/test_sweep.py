@@ -11,6 +11,7 @@ import pytest
 from sns_vs_qp import solve
 from sns_vs_qp.benchmark.runner import COLUMNS
 from sns_vs_qp.benchmark.settings import ExecutionSettings
+from sns_vs_qp.benchmark.store import FolderError
 from sns_vs_qp.benchmark.sweep import SLOW, SweepPoint, grid, random_point, run_sweep
 from sns_vs_qp.cli import main
 from sns_vs_qp.errors import ProblemError, RunFolderError
@@ -89,12 +90,14 @@ def test_the_grids_fit_the_documented_shape():
 
 
 def _frame(calls: dict[str, list[tuple]], set_name="s", n=7) -> pd.DataFrame:
-    """Results of one level per problem: ``method -> [(call_time, honest, agree, status), ...]``."""
+    """Results of one level per problem: ``method -> [(call_time, honest, agree, status), ...]``;
+    a ``timeout`` is the runner's (no timed call), a ``late`` the solver's own time limit."""
     rows = []
     for method, values in calls.items():
         for i, (call, honest, agree, status) in enumerate(values):
             rows.append({"set": set_name, "problem_id": i, "method": method, "level": 0, "n": n, "levels": 1,
-                         "status": status, "call_time": call, "solve_time": call / 2, "honest": honest,
+                         "status": "timeout" if status == "late" else status, "repeats": int(status != "timeout"),
+                         "call_time": call, "solve_time": call / 2, "honest": honest,
                          "honesty_clause": "" if honest else "box", "agree": agree, "priority_kept": True,
                          "lex_gap": 0.0})
     return pd.DataFrame(rows)
@@ -145,15 +148,18 @@ def test_two_curves_cross_where_their_ratio_changes_sign():
 
 def test_a_point_cut_by_a_time_limit_is_marked_and_left_out_of_the_fit():
     frames = []
-    for n in (7, 14, 28, 56):
-        calls = {"cubic": [(1e-9 * n ** 3, True, True, "optimal")] * 3,
+    for n in (56, 7, 28, 14):  # in no order
+        calls = {"cubic": [(1e-9 * n ** 3, True, True, "late" if n == 14 and i == 0 else "optimal")
+                           for i in range(3)],
                  "cut": [(1e-9 * n ** 3, True, True, "timeout" if n == 56 and i == 0 else "optimal")
                          for i in range(3)]}
         frames.append(_frame(calls, f"sweep-n{n}", n))
     results = pd.concat(frames, ignore_index=True)
     points = [{"label": f"sweep-n{n}", "source": "random stacks", "axis": "n", "value": n} for n in (7, 14, 28, 56)]
+    points.append({"label": "lwr", "source": "lwr", "axis": "source", "value": None})
     table = sweep_summary.curves(results, points)
-    assert table.loc[table["cut"], ["method", "n"]].values.tolist() == [["cut", 56.0]]
+    assert table.loc[table["cut"], ["method", "n"]].values.tolist() == [["cut", 56.0]]  # not the solver's own limit
+    assert table.loc[table["method"] == "cubic", "n"].tolist() == [7.0, 14.0, 28.0, 56.0]
     fits = sweep_summary.exponents(table).set_index("method")
     assert fits.loc["cubic", "exponent"] == pytest.approx(3.0) and fits.loc["cut", "exponent"] == pytest.approx(3.0)
     assert fits.loc["cut", "n_fitted"] == "7, 14, 28" and fits.loc["cut", "cut"] == "56"
@@ -226,7 +232,7 @@ def test_a_resumed_sweep_solves_only_what_is_missing(joblib_sweep, tmp_path):
     assert set(after) == set(before) and after[lost.name] != before[lost.name]
     assert {k: v for k, v in after.items() if k != lost.name} == {k: v for k, v in before.items() if k != lost.name}
     pd.testing.assert_frame_equal(_rows(folder), _rows(joblib_sweep))
-    with pytest.raises(RunFolderError, match="other settings"):
+    with pytest.raises(FolderError, match="other settings"):
         run_sweep(ExecutionSettings(**settings), _points()[:2])
 
 

@@ -342,11 +342,14 @@ _PER_THREAD = threading.local()
 
 
 def _isolation(methods: tuple[str, ...]) -> Isolation:
-    """The chunk worker of the calling thread for ``methods`` (each thread of a Dask worker
-    has its own)."""
+    """The chunk worker of the calling thread for ``methods``: one warmed up for them all, or
+    for more (a sweep's points run subsets of its methods), else a new one (each thread of a
+    Dask worker has its own)."""
     workers = _PER_THREAD.__dict__.setdefault("workers", {})
-    if methods not in workers:
-        workers[methods] = Isolation(warm_up=(prepare_worker, (methods,)))
+    for warmed, worker in workers.items():
+        if set(methods) <= set(warmed):
+            return worker
+    workers[methods] = Isolation(warm_up=(prepare_worker, (methods,)))
     return workers[methods]
 
 

@@ -63,6 +63,11 @@ def verdict_rows(sweep: Sweep) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True) if frames else sweep.results.iloc[:0].assign(group="", size="")
 
 
+def _style(k: int) -> dict:
+    """The line of the k-th curve: ten colours, then the same with dashes and squares."""
+    return {"color": f"C{k % 10}", "ls": "-" if k < 10 else "--", "marker": "o" if k < 10 else "s"}
+
+
 def _time_figure(table: pd.DataFrame, fits: pd.DataFrame):
     import matplotlib
 
@@ -77,14 +82,15 @@ def _time_figure(table: pd.DataFrame, fits: pd.DataFrame):
         curves = along[along["source"] == source]
         for k, (method, curve) in enumerate(curves.groupby("method", sort=False)):
             curve = curve.sort_values("n")
-            color = f"C{k % 10}"
+            style = _style(k)
             p = exponent.get((source, method), np.nan)
             label = f"{method} (n^{p:.2f})" if np.isfinite(p) else method
             kept = curve[~curve["cut"]]
-            ax.plot(kept["n"], kept["median_us"], "o-", color=color, label=label, ms=4, lw=1.2)
+            ax.plot(kept["n"], kept["median_us"], label=label, ms=4, lw=1.2, **style)
             cut = curve[curve["cut"]]
             if len(cut):
-                ax.plot(cut["n"], cut["median_us"], "o", mfc="none", color=color, ms=7)
+                ax.plot(cut["n"], cut["median_us"], ls="none", mfc="none", ms=8,
+                        **{k: v for k, v in style.items() if k != "ls"})
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("joints n")
@@ -103,7 +109,7 @@ def _quality_figure(table: pd.DataFrame):
     for k, (key, curve) in enumerate(along.groupby(["source", "method"], sort=False)):
         curve = curve.sort_values("n")
         label = key[1] if along["source"].nunique() == 1 else f"{key[1]} ({key[0]})"
-        style = dict(marker="o", ms=3, lw=1.0, color=f"C{k % 10}", ls="-" if k < 10 else "--")
+        style = {**_style(k), "ms": 3, "lw": 1.0}
         axes[0].plot(curve["n"], curve["agree_rate"], label=label, **style)
         axes[1].plot(curve["n"], np.maximum(curve["mean_abs_lex_gap"].fillna(np.nan), GAP_FLOOR), **style)
     axes[0].set_ylabel("share agreeing with the reference")

@@ -22,11 +22,13 @@ def points_frame(points: list[dict]) -> pd.DataFrame:
 
 def curves(results: pd.DataFrame, points: list[dict]) -> pd.DataFrame:
     """One row per source, axis, value and method (the points of one value pooled: the
-    subset of the slow methods is a point of its own on the same problems). Columns: ``n``
-    (the median number of joints), ``problems``, ``median_us`` (own solve time), ``call_median_us``,
-    ``call_p99_us`` (whole call), ``cut`` (a call timed out: the medians are of the others,
-    not fitted), ``agree_rate``, ``priority_kept_rate``, ``honest_rate``, ``mean_abs_lex_gap``
-    (over the comparable problems), ``suboptimal_rate`` (lexicographic gap below -AGREE_TOL)."""
+    subset of the slow methods is a point of its own on the same problems), sorted by source,
+    axis, value and method. Columns: ``n`` (the median number of joints), ``problems``,
+    ``median_us`` (own solve time), ``call_median_us``, ``call_p99_us`` (whole call), ``cut``
+    (a call lost to the runner's time limit, :func:`cut_calls`: the medians are of the other
+    problems, not fitted), ``agree_rate``, ``priority_kept_rate``, ``honest_rate``,
+    ``mean_abs_lex_gap`` (over the comparable problems), ``suboptimal_rate`` (lexicographic gap
+    below -AGREE_TOL)."""
     problems = per_problem(results).merge(points_frame(points), on="set", how="inner")
     rows = []
     for key, group in problems.groupby(CURVE_KEYS, sort=False, dropna=False):
@@ -39,14 +41,22 @@ def curves(results: pd.DataFrame, points: list[dict]) -> pd.DataFrame:
             "median_us": np.median(times) * 1e6 if times.size else np.nan,
             "call_median_us": np.median(calls) * 1e6 if calls.size else np.nan,
             "call_p99_us": np.percentile(calls, 99) * 1e6 if calls.size else np.nan,
-            "cut": bool((group["status"] == "timeout").any()),
+            "cut": bool(cut_calls(group).any()),
             "agree_rate": group["agree"].mean(),
             "priority_kept_rate": group["priority_kept"].mean(),
             "honest_rate": group["honest"].mean(),
             "mean_abs_lex_gap": group["lex_gap"].abs().mean(),
             "suboptimal_rate": (group["lex_gap"] < -AGREE_TOL).mean(),
         })
-    return pd.DataFrame(rows)
+    table = pd.DataFrame(rows)
+    return table.sort_values(["source", "axis", "value", "method"], kind="stable").reset_index(drop=True)
+
+
+def cut_calls(problems: pd.DataFrame) -> pd.Series:
+    """Which calls were cut by the runner's time limit: status ``timeout`` and no timed call
+    (``repeats`` 0: the call was lost with its worker). A solver's own time limit is its
+    answer (status ``timeout`` with its time measured), not a cut."""
+    return (problems["status"] == "timeout") & (problems["repeats"] == 0)
 
 
 def fitted_exponent(n, times) -> float:
@@ -99,7 +109,7 @@ def ratio_table(table: pd.DataFrame, first: str, second: str) -> pd.DataFrame:
     wide = along.pivot_table(index=["source", "n"], columns="method", values="median_us", sort=False)
     if first not in wide.columns or second not in wide.columns:
         return pd.DataFrame(columns=["source", "n", f"{first}_us", f"{second}_us", "ratio"])
-    out = wide[[first, second]].dropna().reset_index()
+    out = wide[[first, second]].dropna().reset_index().sort_values(["source", "n"], kind="stable")
     out.columns = ["source", "n", f"{first}_us", f"{second}_us"]
     out["ratio"] = out[f"{first}_us"] / out[f"{second}_us"]
     return out
@@ -121,5 +131,6 @@ def priority_by_levels(results: pd.DataFrame, points: list[dict], source: str = 
     problems = problems.assign(priority_kept=problems["priority_kept"].astype(float))
     table = problems.pivot_table(index="method", columns="levels", values="priority_kept", aggfunc="mean",
                                  sort=False)
+    table = table[sorted(table.columns)]
     table.columns = [f"{c} levels" for c in table.columns]
     return table.reset_index()
