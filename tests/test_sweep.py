@@ -74,7 +74,8 @@ def test_wrong_sweep_parameters_are_named(params, words):
 
 def test_the_grids_fit_the_documented_shape():
     quick, full = grid(True), grid(False)
-    assert sorted(p.value for p in quick if p.axis == "n") == [7, 14, 28]
+    assert sorted(p.value for p in quick if p.axis == "n" and p.methods == "fast") == [7, 14, 28]
+    assert sorted(p.value for p in quick if p.axis == "n" and p.methods == "slow") == [7, 14, 28]
     along = [p for p in full if p.axis == "n"]
     assert sorted({p.value for p in along}) == [7, 14, 28, 56, 100]
     assert [p.label for p in along if p.methods == "slow"] == ["sweep-n100-subset"]

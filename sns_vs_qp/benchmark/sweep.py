@@ -12,7 +12,8 @@ robot, a generated chain) is one more point, ``SweepPoint("robot", {"robot": "ch
 
 The slowest methods (:data:`SLOW`) run on every problem up to n = 56 and on the first
 :data:`SUBSET_COUNT` problems of the points from :data:`SUBSET_N` joints on (a point of its
-own, ``methods="slow"``, on the same problems: a problem depends only on its seed and index).
+own, ``methods="slow"``, on the same problems: a problem depends only on its seed and index);
+in ``--quick``, on the first :data:`QUICK_SUBSET_COUNT` problems at every n.
 """
 
 from __future__ import annotations
@@ -39,11 +40,12 @@ METHOD_GROUPS = ("all", "fast", "slow")
 #: The slowest methods at large n (labels): the numpy ``sns`` and ``sns-optimal``, and the
 #: cascades on the interior-point and ADMM backends proxqp and osqp (0.3 to 1 s a call at n = 56).
 SLOW = ("sns", "sns-optimal", "qp-cascade[proxqp]", "qp-cascade[osqp]")
-#: From this n on, :data:`SLOW` runs on the first :data:`SUBSET_COUNT` problems of a point only.
-SUBSET_N, SUBSET_COUNT = 100, 8
+#: From this n on, :data:`SLOW` runs on the first :data:`SUBSET_COUNT` problems of a point only;
+#: in ``--quick``, on the first :data:`QUICK_SUBSET_COUNT` at every n.
+SUBSET_N, SUBSET_COUNT, QUICK_SUBSET_COUNT = 100, 8, 3
 #: The n of the full grid and of ``--quick``, and their problems per point.
 FULL_N, QUICK_N = (7, 14, 28, 56, 100), (7, 14, 28)
-FULL_COUNT, QUICK_COUNT = 40, 10
+FULL_COUNT, QUICK_COUNT = 40, 8
 #: The other axes of the full grid, at n = AXIS_N with AXIS_COUNT problems per point.
 AXIS_N, AXIS_COUNT = 28, 20
 LEVELS, TASK_SIZES, BOX_WIDTHS = (2, 3, 4), (1, 2, 4), (0.5, 1.5, 5.0)
@@ -117,16 +119,16 @@ def random_point(n: int, count: int, axis: str = "n", value: float | None = None
 def grid(quick: bool) -> list[SweepPoint]:
     """The points of ``sweep --quick`` or of the full sweep (docs/sweep.md)."""
     count = QUICK_COUNT if quick else FULL_COUNT
-    sources = [SweepPoint(generator, params, count, source=source, label=label)
-               for label, source, generator, params in SOURCES]
-    if quick:
-        return [random_point(n, count) for n in QUICK_N] + sources
-    points = [random_point(n, count, methods="fast" if n >= SUBSET_N else "all") for n in FULL_N]
-    points += [random_point(n, SUBSET_COUNT, methods="slow") for n in FULL_N if n >= SUBSET_N]
-    for axis, values in (("levels", LEVELS), ("task size", TASK_SIZES), ("box width", BOX_WIDTHS)):
-        low, high = AXES[axis]
-        points += [random_point(AXIS_N, AXIS_COUNT, axis, v, **{low: v, high: v}) for v in values]
-    return points + sources
+    ns, subset_n, subset_count = (QUICK_N, QUICK_N[0], QUICK_SUBSET_COUNT) if quick else (FULL_N, SUBSET_N,
+                                                                                           SUBSET_COUNT)
+    points = [random_point(n, count, methods="fast" if n >= subset_n else "all") for n in ns]
+    points += [random_point(n, subset_count, methods="slow") for n in ns if n >= subset_n]
+    if not quick:
+        for axis, values in (("levels", LEVELS), ("task size", TASK_SIZES), ("box width", BOX_WIDTHS)):
+            low, high = AXES[axis]
+            points += [random_point(AXIS_N, AXIS_COUNT, axis, v, **{low: v, high: v}) for v in values]
+    return points + [SweepPoint(generator, params, count, source=source, label=label)
+                     for label, source, generator, params in SOURCES]
 
 
 def point_dict(point: SweepPoint) -> dict:
