@@ -263,3 +263,12 @@ def test_the_main_run_holds_the_quick_sweep_and_its_report_the_section(tmp_path)
     assert html.index('id="verdict"') < html.index("<h2>Versions") < html.index('id="sweep"')
     assert "random stacks" in html and "n = 28" in html
     assert main([*argv, "--resume"]) == 0  # the sweep's folder is resumed with the run
+
+
+def test_the_sweep_command_refuses_in_one_line(tmp_path, capsys):
+    assert main(["sweep", "--resume"]) == 2
+    assert "sweep --resume: give the folder" in capsys.readouterr().err
+    assert main(["sweep", "--quick", "--resume", "--out", str(tmp_path / "none"), "--no-progress"]) == 2
+    assert "no run to resume" in capsys.readouterr().err
+    assert main(["sweep", "--jobs", "0"]) == 2
+    assert "--jobs" in capsys.readouterr().err

@@ -148,10 +148,10 @@ def _run_in(run: RunFolder, settings: RunSettings, sets: list[ProblemSet], specs
     meta["settings_text"] = (f"sets {', '.join(f'{s.name} ({len(s)})' for s in sets)}; {len(specs)} methods; "
                              f"{settings.timed_repeats} timed calls per problem and method")
     if settings.sweep:
-        from .sweep import SweepSettings, run_sweep
+        from .sweep import run_sweep
 
         sweep = folder / SWEEP_FOLDER
-        run_sweep(SweepSettings(out=sweep, quick=True, methods=settings.methods, repeats=settings.repeats,
+        run_sweep(ExecutionSettings(out=sweep, quick=True, methods=settings.methods, repeats=settings.repeats,
                                 jobs=settings.jobs, dask=settings.dask, progress=settings.progress,
                                 resume=settings.resume and (sweep / SETTINGS_FILE).exists()))
         meta["sweep_folder"] = SWEEP_FOLDER
