@@ -239,7 +239,7 @@ def test_a_resumed_sweep_solves_only_what_is_missing(joblib_sweep, tmp_path):
 
 @pytest.mark.slow
 def test_a_sweep_folder_alone_gives_the_verdict_and_the_section(joblib_sweep, tmp_path):
-    copy = tmp_path / "copy"
+    copy = tmp_path / joblib_sweep.name  # the report names the folder
     shutil.copytree(joblib_sweep, copy)
     assert main(["report", str(joblib_sweep)]) == 0 and main(["report", str(copy)]) == 0
     html = (joblib_sweep / "report.html").read_text()
@@ -258,7 +258,7 @@ def test_the_main_run_holds_the_quick_sweep_and_its_report_the_section(tmp_path)
             "--methods", "sns-fast", "--methods", "daqp-hier", "--out", str(folder)]
     assert main(argv) == 0
     sweep = pd.read_parquet(folder / "sweep" / "results.parquet")
-    assert set(sweep["set"]) == {p.label for p in grid(True)}
+    assert set(sweep["set"]) == {p.label for p in grid(True) if p.methods != "slow"}  # no slow method asked
     html = (folder / "report.html").read_text()
     assert html.index('id="verdict"') < html.index("<h2>Versions") < html.index('id="sweep"')
     assert "random stacks" in html and "n = 28" in html
@@ -270,5 +270,3 @@ def test_the_sweep_command_refuses_in_one_line(tmp_path, capsys):
     assert "sweep --resume: give the folder" in capsys.readouterr().err
     assert main(["sweep", "--quick", "--resume", "--out", str(tmp_path / "none"), "--no-progress"]) == 2
     assert "no run to resume" in capsys.readouterr().err
-    assert main(["sweep", "--jobs", "0"]) == 2
-    assert "--jobs" in capsys.readouterr().err

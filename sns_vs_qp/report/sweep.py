@@ -76,7 +76,7 @@ def _time_figure(table: pd.DataFrame, fits: pd.DataFrame):
 
     along = table[table["axis"] == "n"]
     sources = list(dict.fromkeys(along["source"]))
-    fig, axes = plt.subplots(1, max(1, len(sources)), figsize=(7.5 * max(1, len(sources)), 5.0), squeeze=False)
+    fig, axes = plt.subplots(1, max(1, len(sources)), figsize=(9.5 * max(1, len(sources)), 5.0), squeeze=False)
     exponent = {(r["source"], r["method"]): r["exponent"] for _, r in fits.iterrows()}
     for ax, source in zip(axes[0], sources):
         curves = along[along["source"] == source]
@@ -97,7 +97,7 @@ def _time_figure(table: pd.DataFrame, fits: pd.DataFrame):
         ax.set_ylabel("median own solve time [us]")
         ax.set_title(f"{source} (hollow: cut by the time limit, not fitted)", fontsize=9)
         ax.grid(True, which="both", lw=0.3, alpha=0.5)
-        ax.legend(fontsize=7, ncol=2)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
 
 
