@@ -322,7 +322,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("sweep", parents=[debug],
                        help="the sweep: every method over n, levels, task sizes and box widths (docs/sweep.md)")
-    p.add_argument("--quick", action="store_true", help="n in 7, 14, 28 and few problems (about 20 s)")
+    p.add_argument("--quick", action="store_true",
+                   help="n in 7, 14, 28, 8 problems a point, the slow methods on 3 (docs/sweep.md)")
     p.add_argument("--out", help="output folder (default reports/sweep-<run-id>)")
     p.add_argument("--methods", action="append", choices=method_names(),
                    help="method to run (repeatable); default: all")
