@@ -11,6 +11,7 @@ from .lwr import LWRSetParameters, lwr_set
 from .paper_4r import paper_4r_set
 from .random import RandomSetParameters, random_set
 from .robot import RobotSetParameters, robot_set
+from .sweep import SweepSetParameters, sweep_set
 
 #: The seeded generators by set name, with their parameter classes.
 GENERATORS = {
@@ -18,6 +19,7 @@ GENERATORS = {
     "lwr": (lwr_set, LWRSetParameters),
     "hard": (hard_set, HardSetParameters),
     "robot": (robot_set, RobotSetParameters),
+    "sweep": (sweep_set, SweepSetParameters),
 }
 #: Named sets of the robot generator: the parameters they fix (the humanoid with its kind's
 #: default stack, docs/robots.md); count, seed and the other parameters as for ``robot``.
@@ -31,10 +33,10 @@ def make_set(name: str, count: int | None = None, seed: int | None = None, **par
 
     ``params`` set the other fields of the generator's parameters
     (:class:`RandomSetParameters`, :class:`LWRSetParameters`, :class:`HardSetParameters`,
-    :class:`RobotSetParameters`); what is not given keeps its default. A set of
-    :data:`ROBOT_SETS` is the robot generator with its parameters fixed. ProblemError names an
-    unknown parameter or one whose value is wrong. ``paper-4r`` is one fixed problem and takes
-    no count, seed or parameters.
+    :class:`RobotSetParameters`, :class:`SweepSetParameters`); what is not given keeps its
+    default. A set of :data:`ROBOT_SETS` is the robot generator with its parameters fixed.
+    ProblemError names an unknown parameter or one whose value is wrong. ``paper-4r`` is one
+    fixed problem and takes no count, seed or parameters.
     """
     if not isinstance(name, str):
         raise ProblemError(f"set: expected a set name (a string), got {describe(name)}")
@@ -72,4 +74,6 @@ __all__ = [
     "random_set",
     "robot_set",
     "save_set",
+    "SweepSetParameters",
+    "sweep_set",
 ]
