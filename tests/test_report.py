@@ -104,3 +104,49 @@ def test_every_figure_loads_in_chromium(quick_run, tmp_path):
     loaded = dom.split('data-loaded="')[1].split('"')[0]
     assert int(total) == len(parser.images) >= 4
     assert loaded == total
+
+
+HOSTILE_SET = "<script>alert(1)</script>$(touch pwned); rm -rf ~ '"
+HOSTILE_PROBLEM = "<img src=x onerror=alert(1)>lwr-7"
+
+
+class Page(HTMLParser):
+    """The elements and the text of a page, as a browser would read them."""
+
+    def __init__(self):
+        super().__init__()
+        self.tags, self.text = [], []
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append((tag, dict(attrs)))
+
+    def handle_data(self, data):
+        self.text.append(data)
+
+
+def test_names_in_the_results_are_text_and_printed_commands_quote_them(quick_run, tmp_path):
+    """A results file is data: a set or problem name holding HTML is shown as text, never as
+    elements, and the commands the report prints pass it to the shell as one word."""
+    import shlex
+
+    copy = tmp_path / "hostile"
+    shutil.copytree(quick_run, copy)
+    frame = pd.read_parquet(copy / "results.parquet")
+    sets = set(frame["set"])
+    frame["set"] = frame["set"] + HOSTILE_SET
+    frame["problem"] = HOSTILE_PROBLEM
+    frame.to_parquet(copy / "results.parquet", index=False)
+    (copy / "report.html").unlink()
+    assert main(["report", str(copy)]) == 0
+    hostile, clean = Page(), Page()
+    hostile.feed((copy / "report.html").read_text())
+    clean.feed((quick_run / "report.html").read_text())
+    assert [t for t, _ in hostile.tags].count("script") == [t for t, _ in clean.tags].count("script")
+    assert not any(name.startswith("on") for _, attrs in hostile.tags for name in attrs)
+    text = "".join(hostile.text)
+    assert HOSTILE_SET in text
+    commands = [line.strip() for chunk in hostile.text for line in chunk.splitlines()
+                if line.strip().startswith("python -m sns_vs_qp solve")]
+    assert commands, "the report prints no command that opens a problem"
+    for command in commands:
+        assert shlex.split(command)[4] in {f"sets/{name}{HOSTILE_SET}.jsonl" for name in sets}
