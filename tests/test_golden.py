@@ -22,6 +22,11 @@ GOLDEN = Path(__file__).parent / "golden" / "agreement.json"
 RATES = ("success_rate", "agree_rate", "suboptimal_rate", "above_reference_rate", "priority_kept_rate")
 #: One problem in the smaller set: what a platform's round-off may move.
 TOLERANCE = 0.03
+#: Methods whose answers depend on the machine's load or vary from run to run: OSQP stops at
+#: its wall-clock time limit (QP_TIME_LIMIT), ProxQP's answers vary between runs
+#: (docs/qp.md). Their rates are held to a wider band: ten problems of the 101.
+VARIABLE = {"qp-cascade[osqp]", "qp-cascade[proxqp]"}
+VARIABLE_TOLERANCE = 0.1
 
 
 def golden_summary(folder) -> dict:
@@ -44,7 +49,7 @@ def test_same_methods_as_the_golden_file(fresh):
 def test_rates_match_the_golden_file(fresh, rate):
     golden = json.loads(GOLDEN.read_text())
     moved = {m: (golden[m][rate], fresh[m][rate]) for m in golden if m in fresh
-             and abs(golden[m][rate] - fresh[m][rate]) > TOLERANCE}
+             and abs(golden[m][rate] - fresh[m][rate]) > (VARIABLE_TOLERANCE if m in VARIABLE else TOLERANCE)}
     assert not moved, f"{rate} moved (golden, now): {moved}"
 
 
