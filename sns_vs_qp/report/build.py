@@ -148,7 +148,7 @@ def verdict_context(results: pd.DataFrame, parallel: str, sweep: bool) -> dict:
 
 def _environment() -> jinja2.Environment:
     return jinja2.Environment(
-        loader=jinja2.PackageLoader("sns_vs_qp.report", "templates"), autoescape=jinja2.select_autoescape(["html"])
+        loader=jinja2.PackageLoader("sns_vs_qp.report", "templates"), autoescape=jinja2.select_autoescape(["html", "html.j2"])
     )
 
 
