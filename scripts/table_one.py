@@ -1,12 +1,12 @@
 """docs/closed_loop.md's Table I, ours beside the paper's, as Markdown: S1-S4 (and S2-damp) in closed
 loop with the paper's method of each scenario and the other controllers docs/closed_loop.md lists.
 
-    python scripts/table_one.py [--max-time 8] [--a-max-factor 1] [--runs S2:sns,S4:sns-fast]
+    python scripts/table_one.py [--preset paper|paper-calibrated] [--max-time 8] [--a-max-factor 1]
+        [--runs S2:sns,S4:sns-fast]
 
 Runs one after the other in this process (``sns`` takes ~10 s per run, ``sns-fast`` ~3 s,
-``qp-cascade`` on DAQP ~10 s). ``--a-max-factor`` multiplies the LWR's acceleration
-limits (A_max = 300 deg/s^2 times the factor) for the question how strong an arm Table I
-needs (docs/closed_loop.md, "What keeps Table I out of reach").
+``qp-cascade`` ~10 s). ``--a-max-factor`` replaces the preset's (the LWR's acceleration
+limits, A_max = 300 deg/s^2, times the factor; docs/closed_loop.md).
 """
 
 from __future__ import annotations
@@ -16,25 +16,14 @@ import math
 import time
 from dataclasses import replace
 
-from sns_vs_qp.bounds import JointLimits
-from sns_vs_qp.closed_loop.scenarios import SCENARIOS, SETTINGS
+from sns_vs_qp.closed_loop.scenarios import PRESETS, SCENARIOS
 from sns_vs_qp.closed_loop.simulation import run_scenario
 from sns_vs_qp.closed_loop.table_one import QP_CONTROLLER
-from sns_vs_qp.robots import LWR4
 
 #: The rows of docs/closed_loop.md: (scenario, method).
 RUNS = (("S1", "tp-scaled"), ("S1", "qp-cascade"), ("S2", "sns"), ("S2", "sns-fast"), ("S2", "qp-cascade"),
         ("S2-damp", "sns"), ("S2-damp", "sns-fast"), ("S2-damp", "qp-cascade"), ("S3", "tp-scaled"),
         ("S3", "qp-cascade"), ("S4", "sns"), ("S4", "sns-fast"), ("S4", "qp-cascade"))
-
-
-def stronger_robot(factor: float) -> LWR4:
-    """The LWR IV with its acceleration limits multiplied by ``factor``."""
-    robot = LWR4()
-    if factor != 1.0:
-        lim = robot.limits
-        robot.limits = JointLimits(lim.q_min, lim.q_max, lim.v_max, factor * lim.a_min, factor * lim.a_max)
-    return robot
 
 
 def _cell(ours: float, paper: float) -> str:
@@ -44,12 +33,14 @@ def _cell(ours: float, paper: float) -> str:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--max-time", type=float, default=SETTINGS.max_time)
-    parser.add_argument("--a-max-factor", type=float, default=1.0)
+    parser.add_argument("--preset", choices=list(PRESETS), default="paper")
+    parser.add_argument("--max-time", type=float)
+    parser.add_argument("--a-max-factor", type=float)
     parser.add_argument("--runs", default="", help="scenario:method,... (default: the rows of docs/closed_loop.md)")
     args = parser.parse_args(argv)
     runs = [tuple(item.split(":")) for item in args.runs.split(",")] if args.runs else RUNS
-    settings = replace(SETTINGS, max_time=args.max_time)
+    given = {"max_time": args.max_time, "a_max_factor": args.a_max_factor}
+    settings = replace(PRESETS[args.preset], **{key: value for key, value in given.items() if value is not None})
     print("| scenario | method | T_tot [s] ours / paper | mean e_d [rad] ours / paper | "
           "mean \\|xdot_el\\| [m/s] ours / paper | mean \\|x2\\| [m] ours / paper | max violation | "
           "clipped / stopped / failed samples |")
@@ -57,7 +48,7 @@ def main(argv=None) -> None:
     for name, method in runs:
         options = QP_CONTROLLER[1] if method == QP_CONTROLLER[0] else {}
         start = time.perf_counter()
-        s = run_scenario(name, method, settings=settings, robot=stronger_robot(args.a_max_factor), **options).summary
+        s = run_scenario(name, method, settings=settings, **options).summary
         paper = SCENARIOS[name].paper
         cells = [_cell(s[key], paper[k]) for k, key in
                  enumerate(("T_tot", "mean_direction_error", "mean_elbow_speed", "mean_abs_x2"))]

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .benchmark.main_job import DEFAULT_JOBS, DEFAULT_SETS, RunSettings, default_folder, main_run
-from .closed_loop.scenarios import SCENARIOS, SETTINGS, TABLE_I_COLUMNS
+from .closed_loop.scenarios import PRESETS, SCENARIOS, SETTINGS, TABLE_I_COLUMNS, Settings, describe_differences, preset
 from .closed_loop.simulation import TORQUE_BOXES, run_scenario
 from .errors import ProblemError, SnsVsQpError
 from .jsonfile import as_path, check_output
@@ -238,26 +238,48 @@ def cmd_problems_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def simulate_settings(args: argparse.Namespace) -> Settings:
+    """The preset of ``simulate --preset``, with the fields the options give replaced."""
+    given = {"max_time": args.max_time, "a_max_factor": args.a_max_factor, "epsilon": args.epsilon,
+             "hexagon_shift": None if args.hexagon_shift is None else tuple(args.hexagon_shift)}
+    return replace(preset(args.preset), **{key: value for key, value in given.items() if value is not None})
+
+
+def _json_value(value):
+    """A summary value as JSON: numpy scalars as Python numbers, NaN as null."""
+    value = value.item() if isinstance(value, np.generic) else value
+    return None if isinstance(value, float) and not np.isfinite(value) else value
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
-    settings = SETTINGS if args.max_time is None else replace(SETTINGS, max_time=args.max_time)
+    settings = simulate_settings(args)
     path = _output_file(args.trajectory, "--trajectory") if args.trajectory else None
     if path is not None:
         args.kept = f"{path} was not written"
     result = run_scenario(args.scenario, args.method, settings=settings, torque_box=args.torque_box,
                           **dict(args.option or []))
-    spec = result.scenario
-    print(f"{spec.name}: {spec.title}; controller {result.method} {result.options or ''}".rstrip())
-    for key, value in result.summary.items():
-        print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
-    if spec.paper:
-        print("  paper (Table I): " + ", ".join(f"{k} {v:g}" for k, v in zip(TABLE_I_COLUMNS, spec.paper)))
+    if args.json:
+        print(json.dumps({key: _json_value(value) for key, value in result.summary.items()}))
+    else:
+        _print_summary(result, settings)
     if path is not None:
         if path.suffix == ".parquet":
             result.trajectory.to_parquet(path)
         else:
             result.trajectory.to_csv(path, index=False)
-        print(f"trajectory: {path}")
+        if not args.json:
+            print(f"trajectory: {path}")
     return 0
+
+
+def _print_summary(result, settings: Settings) -> None:
+    spec = result.scenario
+    print(f"{spec.name}: {spec.title}; controller {result.method} {result.options or ''}".rstrip())
+    for key, value in result.summary.items():
+        print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
+    print(f"  settings: {describe_differences(settings)} (the rest the paper's)")
+    if spec.paper:
+        print("  paper (Table I): " + ", ".join(f"{k} {v:g}" for k, v in zip(TABLE_I_COLUMNS, spec.paper)))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -324,7 +346,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--option", action="append", type=_param, metavar="KEY=VALUE",
                    help="method option, e.g. backend=daqp (repeatable)")
     p.add_argument("--torque-box", choices=TORQUE_BOXES, help="torque-limited robot, this box for the method")
-    p.add_argument("--max-time", type=float, help=f"stop the run at this time [s] (default {SETTINGS.max_time:g})")
+    p.add_argument("--preset", choices=list(PRESETS), default="paper",
+                   help="the settings: paper (as stated, the default) or paper-calibrated (docs/closed_loop.md); "
+                        "the options below replace its fields")
+    p.add_argument("--max-time", type=float, help=f"stop the run at this time [s] (paper: {SETTINGS.max_time:g})")
+    p.add_argument("--a-max-factor", type=float, metavar="F",
+                   help="multiply the robot's acceleration limits by F (paper: 1)")
+    p.add_argument("--hexagon-shift", type=float, nargs=2, metavar=("DY", "DZ"),
+                   help="move the hexagon's centre by (0, DY, DZ) [m] (paper: 0 0)")
+    p.add_argument("--epsilon", type=float, metavar="E", help=f"vertex tolerance [m] (paper: {SETTINGS.epsilon:g})")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object (NaN as null)")
     p.add_argument("--trajectory", help="write the trajectory to this file (.parquet, else CSV)")
     p.set_defaults(func=cmd_simulate)
     return parser

@@ -9,7 +9,7 @@ Every constant of the paper and every choice it leaves open is a field of
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -31,6 +31,8 @@ class Settings:
     k_d : self-motion damping gain, eq. (14).
     k_e : elbow gain, eq. (18).
     hexagon_centre, hexagon_radius : the circle the hexagon is inscribed in, (Y, Z) plane [m].
+    A_max : the acceleration limits of the robot, ``robot.limits`` of
+        :class:`~sns_vs_qp.robots.LWR4` (300 deg/s^2 for every joint), are the paper's.
     hexagon_laps : the hexagon is cycled twice.
     circle_centre, circle_radius, circle_points : Experiment 1's 20 points [m].
     triangle_points : Experiment 2's 3 points, on the same circle.
@@ -55,6 +57,12 @@ class Settings:
         first: False, "to go twice through the six desired Cartesian points") or back at
         the first point (one more target: True).
     experiment_laps : the experiments go once through their points.
+    hexagon_shift : ``(DY, DZ)`` added to ``hexagon_centre`` [m]; (0, 0) is the paper's
+        placement, a shift brings the vertex the model cannot reach into its workspace
+        (docs/closed_loop.md, the study).
+    a_max_factor : the robot's acceleration limits ``A_min, A_max`` are multiplied by this
+        in the run (1: the paper's 300 deg/s^2; ``180 / pi``: 300 *rad*/s^2), a stronger arm
+        for a controller that follows eq. (15) (docs/closed_loop.md, the study).
     max_time : stopping rule: a run ends when its last point is reached or at this time,
         1.5 times the longest T_tot of Table I (5.286 s), whichever comes first; a run stopped by it is not finished
         (T_tot NaN, ``finished = False``) [s].
@@ -91,16 +99,18 @@ class Settings:
     epsilon: float = 0.03
     closing: bool = False
     experiment_laps: int = 1
+    hexagon_shift: tuple[float, float] = (0.0, 0.0)
+    a_max_factor: float = 1.0
     max_time: float = 8.0
 
     def __post_init__(self) -> None:
         check_kinds(self, "Settings")  # each field of its default's kind, numbers finite and at most 1e12
-        for name in ("hexagon_centre", "circle_centre", "q_preferred"):
+        for name in ("hexagon_centre", "hexagon_shift", "circle_centre", "q_preferred"):
             value, default = getattr(self, name), getattr(Settings, name)
             if len(value) != len(default):
                 raise ProblemError(f"Settings.{name}: expected {len(default)} numbers, got {len(value)}")
         for name in ("T", "k_P", "k_d", "k_e", "hexagon_radius", "circle_radius", "V",
-                     "alpha_beta", "alpha_plus_beta", "epsilon", "max_time"):
+                     "alpha_beta", "alpha_plus_beta", "epsilon", "a_max_factor", "max_time"):
             value = getattr(self, name)
             if not value > 0:
                 raise ProblemError(f"Settings.{name}: must be positive, got {value}")
@@ -115,8 +125,42 @@ class Settings:
             raise ProblemError(f"Settings.turn: -1 (clockwise) or +1, got {self.turn}")
 
 
-#: The settings of every run unless told otherwise.
+#: The settings of every run unless told otherwise: the paper's, as stated (preset ``paper``).
 SETTINGS = Settings()
+
+#: The nearest setting the model can follow (preset ``paper-calibrated``), found by
+#: ``scripts/table_one_study.py`` (docs/closed_loop.md, "The study"): the smallest shift of the
+#: hexagon that puts every vertex in reach with every joint 5 deg inside its range, then,
+#: among the vertex tolerances and arm strengths where every scenario but S2 finishes, the
+#: least-squares fit of log T_tot to Table I's.
+CALIBRATED = Settings(hexagon_shift=(0.02, 0.06), epsilon=0.01, a_max_factor=180.0 / np.pi)
+
+#: The presets of ``simulate --preset``, by name.
+PRESETS: dict[str, Settings] = {"paper": SETTINGS, "paper-calibrated": CALIBRATED}
+
+
+def preset(name: str) -> Settings:
+    """The preset called ``name``, or a :class:`~sns_vs_qp.errors.ProblemError` listing them."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise ProblemError(f"preset: unknown preset {name!r}; one of {', '.join(PRESETS)}") from None
+
+
+def differences(settings: Settings, reference: Settings = SETTINGS) -> dict:
+    """The fields of ``settings`` that differ from ``reference`` (the paper's), by name."""
+    return {f.name: getattr(settings, f.name) for f in fields(Settings)
+            if getattr(settings, f.name) != getattr(reference, f.name)}
+
+
+def describe_differences(settings: Settings, reference: Settings = SETTINGS) -> str:
+    """:func:`differences` as one line, e.g. ``"hexagon_shift 0.04 0.04, epsilon 0.01,
+    a_max_factor 57.3"``; ``"as stated"`` when there are none."""
+    def text(value) -> str:
+        return " ".join(f"{v:.4g}" for v in value) if isinstance(value, tuple) else f"{value:.4g}"
+
+    changed = differences(settings, reference)
+    return ", ".join(f"{key} {text(value)}" for key, value in changed.items()) if changed else "as stated"
 
 
 @dataclass(frozen=True)
@@ -184,10 +228,12 @@ def waypoints(path: str, settings: Settings = SETTINGS) -> np.ndarray:
 
     The points lie on a circle in the (Y, Z) plane, ``centre + radius (0, cos a, sin a)``,
     from ``settings.first_angle`` in steps of ``settings.turn * 2 pi / points``, repeated
-    for each lap (:class:`Settings`: ``closing`` adds the first point at the end).
+    for each lap (:class:`Settings`: ``closing`` adds the first point at the end); the
+    hexagon's centre is ``hexagon_centre`` moved by ``hexagon_shift``.
     """
     if path == "hexagon":
-        centre, radius, points, laps = settings.hexagon_centre, settings.hexagon_radius, 6, settings.hexagon_laps
+        centre = np.asarray(settings.hexagon_centre) + np.array([0.0, *settings.hexagon_shift])
+        radius, points, laps = settings.hexagon_radius, 6, settings.hexagon_laps
     elif path in ("circle", "triangle"):
         points = settings.circle_points if path == "circle" else settings.triangle_points
         centre, radius, laps = settings.circle_centre, settings.circle_radius, settings.experiment_laps

@@ -21,9 +21,10 @@ The choices the paper leaves open are the fields of :class:`~sns_vs_qp.scenarios
 
 from __future__ import annotations
 
+import copy
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -119,6 +120,17 @@ class RobotAtSample:
     def nonlinear_effects(self, q, qdot) -> np.ndarray:
         """``n(q, qdot)`` of the robot (for the torque boxes)."""
         return self.robot.nonlinear_effects(q, qdot)
+
+
+def stronger_robot(robot: LWR4, factor: float) -> LWR4:
+    """``robot`` with its acceleration limits ``A_min, A_max`` multiplied by ``factor``
+    (:class:`~sns_vs_qp.scenarios.Settings`' ``a_max_factor``); ``robot`` itself when 1."""
+    if factor == 1.0:
+        return robot
+    stronger = copy.copy(robot)
+    limits = robot.limits
+    stronger.limits = replace(limits, a_min=factor * limits.a_min, a_max=factor * limits.a_max)
+    return stronger
 
 
 def _norm(x: np.ndarray) -> float:
@@ -240,7 +252,8 @@ def run_scenario(
         ``"torque-guaranteed"`` for the torque-limited variant: the robot saturates
         ``|M(q) qdd + n(q, qdot)| <= T_max`` and a full-box scenario gives the method that
         box (Sect. IV-A, through :func:`~sns_vs_qp.robots.state_box`).
-    robot : the LWR IV model (a new one when None).
+    robot : the LWR IV model (a new one when None); its acceleration limits are multiplied
+        by ``settings.a_max_factor`` for the run.
     **options : passed to the method (e.g. ``backend="daqp"``). A method that takes
         ``warm_start`` gets the previous sample's solution unless given one.
 
@@ -265,7 +278,7 @@ def run_scenario(
     if torque_box is not None and torque_box not in TORQUE_BOXES:
         raise ProblemError(f"torque_box: {torque_box!r} is not one of {', '.join(TORQUE_BOXES)} (or None)")
     warm = "warm_start" in method_options(method) and "warm_start" not in options
-    robot = robot or LWR4()
+    robot = stronger_robot(robot or LWR4(), settings.a_max_factor)
     at = RobotAtSample(robot)
     limits, T, n = robot.limits, settings.T, robot.n
     targets = waypoints(spec.path, settings)

@@ -1,13 +1,15 @@
 """Table I of Sect. VII: the closed-loop runs of S1-S4 under the paper's method of each
-scenario (and the QP cascade), as numbers in the run folder.
+scenario, the QP cascade and ``sns-optimal``, at the paper's settings as stated and at the
+preset ``paper-calibrated`` (docs/closed_loop.md), as numbers in the run folder.
 
 :func:`write_table_one` runs them and writes, under ``<run folder>/closed_loop/``,
 
 - ``table_one.parquet``: one row per run, the columns of :data:`TABLE_COLUMNS`;
-- ``trajectories.parquet``: every sample of every run (the columns of
+- ``trajectories.parquet``: every sample of every run of the preset the figures are drawn
+  from (:data:`FIGURE_PRESET`; the columns of
   :class:`~sns_vs_qp.closed_loop.simulation.SimulationResult.trajectory`, with the run's
   ``scenario`` and ``method``);
-- ``targets.parquet``: the points of each run's path in the order visited.
+- ``targets.parquet``: the points of each scenario's path at that preset, in the order visited.
 
 The report draws Table I and Figs. 1-4 from these files alone (``report/closed_loop.py``).
 """
@@ -16,28 +18,42 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from ..methods import method_names, warm_up
-from .scenarios import SCENARIOS, SETTINGS, TABLE_I_COLUMNS, Settings
+from .scenarios import PRESETS, SCENARIOS, TABLE_I_COLUMNS, Settings, describe_differences
 from .simulation import SimulationResult, run_scenario
 
 #: The scenarios of Table I, in its order.
 TABLE_I_SCENARIOS = ("S1", "S2", "S2-damp", "S3", "S4")
-#: The QP controller of the table: the cascade on DAQP (the fastest backend on these problems).
-QP_CONTROLLER = ("qp-cascade", {"backend": "daqp"})
+#: The QP controller of the table: the cascade on ProxQP. DAQP, the fastest backend per problem,
+#: fails in closed loop (docs/closed_loop.md: on S4 as stated 59 % of the first 1000 samples,
+#: at 16 x A_max and more nearly all, each in ~30 ms), ProxQP on 3 % and 0.2 %.
+QP_CONTROLLER = ("qp-cascade", {"backend": "proxqp"})
+#: The other SNS controller of the table: the optimal-scale SNS (docs/methods.md).
+OPTIMAL_CONTROLLER = ("sns-optimal", {})
+#: The presets of the table, in the order printed: as stated, then the calibrated one.
+TABLE_PRESETS = ("paper", "paper-calibrated")
+#: The preset Figs. 1-4 are drawn from.
+FIGURE_PRESET = "paper-calibrated"
+#: Horizon of the as-stated runs of the QP cascade and sns-optimal [s]: at the paper's settings
+#: no run of any controller reaches its last point in 8 s (docs/closed_loop.md), and these two
+#: controllers are the slow ones; their means are over the first 2 s.
+AS_STATED_HORIZON = 2.0
 #: The folder of the run folder that holds the closed-loop files.
 FOLDER = "closed_loop"
 
 #: The columns of ``table_one.parquet``, and what each holds.
 TABLE_COLUMNS = {
     "scenario": "S1 ... S4 (Table I)",
+    "preset": "the settings' preset: paper (as stated) or paper-calibrated",
+    "settings": "the settings that differ from the paper's (scenarios.describe_differences)",
     "method": "the controller (registered method)",
-    "role": "'paper' for the paper's method of the scenario, 'qp' for the QP controller",
+    "role": "'paper' for the paper's method of the scenario, 'qp' for the QP controller, 'optimal' for sns-optimal",
     **{key: f"{key} of the run (closed_loop.simulation.summarise)" for key in TABLE_I_COLUMNS},
     **{f"{key}_paper": f"Table I's {key}" for key in TABLE_I_COLUMNS},
     "finished": "the run reached its last point before max_time",
@@ -50,61 +66,86 @@ TABLE_COLUMNS = {
 
 
 def paper_controller(name: str) -> tuple[str, dict]:
-    """The paper's method for scenario ``name``; ``sns-fast`` (the same answers, compiled)
-    stands for ``sns`` when it is registered."""
+    """The paper's method for scenario ``name``; ``sns-fast`` (the same answers per sample,
+    compiled) stands for ``sns`` when it is registered."""
     method = SCENARIOS[name].method
     if method == "sns" and "sns-fast" in method_names():
         method = "sns-fast"
     return method, {}
 
 
-def controllers(name: str) -> list[tuple[str, dict]]:
-    """The controllers Table I runs on scenario ``name``: the paper's, then
-    :data:`QP_CONTROLLER` when ``qp-cascade`` is registered."""
-    chosen = [paper_controller(name)]
-    if QP_CONTROLLER[0] in method_names():
-        chosen.append(QP_CONTROLLER)
+def controllers(name: str) -> list[tuple[str, str, dict]]:
+    """The controllers Table I runs on scenario ``name``, as ``(role, method, options)``: the
+    paper's, then :data:`QP_CONTROLLER` and :data:`OPTIMAL_CONTROLLER` when registered."""
+    chosen = [("paper", *paper_controller(name))]
+    for role, (method, options) in (("qp", QP_CONTROLLER), ("optimal", OPTIMAL_CONTROLLER)):
+        if method in method_names():
+            chosen.append((role, method, options))
     return chosen
 
 
+def table_one_plan(presets: dict[str, Settings] | None = None) -> list[tuple[str, str, str, str, dict, Settings]]:
+    """The runs of the table, ``(preset, scenario, role, method, options, settings)``, in the
+    order printed: for each scenario, each preset of :data:`TABLE_PRESETS` (``presets``
+    replaces their settings), each of its :func:`controllers`; the as-stated runs of the
+    controllers other than the paper's stop at :data:`AS_STATED_HORIZON`."""
+    presets = {name: PRESETS[name] for name in TABLE_PRESETS} if presets is None else presets
+    plan = []
+    for name in TABLE_I_SCENARIOS:
+        for preset, settings in presets.items():
+            for role, method, options in controllers(name):
+                if preset == "paper" and role != "paper":
+                    settings_run = replace(settings, max_time=min(settings.max_time, AS_STATED_HORIZON))
+                else:
+                    settings_run = settings
+                plan.append((preset, name, role, method, options, settings_run))
+    return plan
 
 
-def table_one_runs(settings: Settings = SETTINGS, jobs: int = 2) -> list[SimulationResult]:
-    """Every scenario of Table I under each of its :func:`controllers`, on ``jobs`` processes
-    (joblib; 1: in this process).
+def table_one_runs(presets: dict[str, Settings] | None = None, jobs: int = 2) -> list[SimulationResult]:
+    """Every run of :func:`table_one_plan`, on ``jobs`` processes (joblib; 1: in this process).
 
-    On processes, the first task compiles ``sns-fast`` and the runs it drives come last: on
-    a machine without numba's cache one process compiles it (about 20 s, once) while the
+    On processes, the slowest runs start first (``sns-optimal``'s, the longest horizon
+    first) so that the processes end together, and the first task compiles ``sns-fast``:
+    on a machine without numba's cache one process compiles it (about 20 s, once) while the
     others run the controllers that do not need it, and every later process (the main
     job's benchmark runs after this) loads it from the cache."""
-    runs = [(name, method, options) for name in TABLE_I_SCENARIOS for method, options in controllers(name)]
+    plan = table_one_plan(presets)
     if jobs == 1:
-        return [run_scenario(name, method, settings=settings, **options) for name, method, options in runs]
+        return [run_scenario(name, method, settings=settings, **options)
+                for _, name, _, method, options, settings in plan]
     from joblib import Parallel, delayed
 
-    order = sorted(range(len(runs)), key=lambda i: runs[i][1] == "sns-fast")
-    tasks = [delayed(run_scenario)(runs[i][0], runs[i][1], settings=settings, **runs[i][2]) for i in order]
-    if any(method == "sns-fast" for _, method, _ in runs):
+    order = sorted(range(len(plan)), key=lambda i: (plan[i][3] == "sns-fast", plan[i][3] != "sns-optimal",
+                                                    -plan[i][5].max_time))
+    tasks = [delayed(run_scenario)(plan[i][1], plan[i][3], settings=plan[i][5], **plan[i][4]) for i in order]
+    if any(run[3] == "sns-fast" for run in plan):
         tasks.insert(0, delayed(warm_up)("sns-fast"))
-    done = Parallel(n_jobs=jobs)(tasks)[len(tasks) - len(runs):]
-    results = [None] * len(runs)
+    done = Parallel(n_jobs=jobs)(tasks)[len(tasks) - len(plan):]
+    results = [None] * len(plan)
     for i, result in zip(order, done):
         results[i] = result
     return results
 
 
-def table_one(results: list[SimulationResult]) -> pd.DataFrame:
-    """Table I side by side: one row per run, the columns of :data:`TABLE_COLUMNS`."""
+def table_one(results: list[SimulationResult], presets: dict[str, Settings] | None = None) -> pd.DataFrame:
+    """Table I: one row per run of :func:`table_one_plan` (``results`` in its order), the
+    columns of :data:`TABLE_COLUMNS`."""
     rows = []
-    for result in results:
+    for (preset, name, role, _, _, settings), result in zip(table_one_plan(presets), results):
         summary, paper = result.summary, result.scenario.paper
-        role = "paper" if (result.method, result.options) == paper_controller(result.scenario.name) else "qp"
-        row = {"scenario": result.scenario.name, "method": result.method, "role": role}
+        row = {"scenario": name, "preset": preset, "settings": describe_differences(settings),
+               "method": result.method, "role": role}
         row.update({key: summary[key] for key in TABLE_I_COLUMNS})
         row.update({f"{key}_paper": paper[k] if paper else np.nan for k, key in enumerate(TABLE_I_COLUMNS)})
-        row.update({key: summary[key] for key in list(TABLE_COLUMNS)[3 + 2 * len(TABLE_I_COLUMNS):]})
+        row.update({key: summary[key] for key in list(TABLE_COLUMNS)[5 + 2 * len(TABLE_I_COLUMNS):]})
         rows.append(row)
     return pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
+
+
+def _drawn(results: list[SimulationResult], presets: dict[str, Settings] | None) -> list[SimulationResult]:
+    """The runs of :data:`FIGURE_PRESET`."""
+    return [result for (preset, *_), result in zip(table_one_plan(presets), results) if preset == FIGURE_PRESET]
 
 
 def trajectories(results: list[SimulationResult]) -> pd.DataFrame:
@@ -131,17 +172,22 @@ FILES = ("table_one.parquet", "trajectories.parquet", "targets.parquet")
 META_FILE = "meta.json"
 
 
-def write_table_one(folder: str | Path, settings: Settings = SETTINGS, jobs: int = 2) -> dict:
-    """Run Table I (:func:`table_one_runs`) and write its files under ``folder/closed_loop``
-    (module docstring), each atomically, the metadata last. Returns the metadata for
-    ``run.json``: the settings of the runs and the QP controller."""
-    results = table_one_runs(settings, jobs)
+def write_table_one(folder: str | Path, presets: dict[str, Settings] | None = None, jobs: int = 2) -> dict:
+    """Run Table I (:func:`table_one_runs`; ``presets`` replaces the settings of
+    :data:`TABLE_PRESETS`) and write its files under ``folder/closed_loop`` (module
+    docstring), each atomically, the metadata last. Returns the metadata for ``run.json``:
+    the settings of each preset, the QP controller, the as-stated horizon of the others."""
+    presets = {name: PRESETS[name] for name in TABLE_PRESETS} if presets is None else presets
+    results = table_one_runs(presets, jobs)
+    drawn = _drawn(results, presets)
     out = Path(folder) / FOLDER
     out.mkdir(parents=True, exist_ok=True)
-    for name, frame in zip(FILES, (table_one(results), trajectories(results), targets(results))):
+    for name, frame in zip(FILES, (table_one(results, presets), trajectories(drawn), targets(drawn))):
         frame.to_parquet(out / f".{name}.tmp", index=False)
         os.replace(out / f".{name}.tmp", out / name)
-    meta = {"settings": asdict(settings), "qp_controller": {"method": QP_CONTROLLER[0], **QP_CONTROLLER[1]},
+    meta = {"presets": {name: asdict(settings) for name, settings in presets.items()},
+            "figure_preset": FIGURE_PRESET, "as_stated_horizon": AS_STATED_HORIZON,
+            "qp_controller": {"method": QP_CONTROLLER[0], **QP_CONTROLLER[1]},
             "qp_registered": QP_CONTROLLER[0] in method_names()}
     (out / f".{META_FILE}.tmp").write_text(json.dumps(meta, indent=1))
     os.replace(out / f".{META_FILE}.tmp", out / META_FILE)

@@ -42,14 +42,21 @@ def read_closed_loop(folder: Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataF
 
 
 def side_by_side(table: pd.DataFrame) -> pd.DataFrame:
-    """Table I as printed: each of the paper's columns beside ours, then the run's other numbers."""
-    out = table[["scenario", "method"]].copy()
-    for key, label in TABLE_I_LABELS.items():
-        out[label] = table[key]
-        out[f"{label} (paper)"] = table[f"{key}_paper"]
-    for key, label in OTHER_LABELS.items():
-        out[label] = table[key]
-    return out
+    """Table I as printed: for each scenario, the paper's row (Table I), then its runs, each
+    labelled with its preset and the settings that differ from the paper's, then the run's
+    other numbers."""
+    rows = []
+    for name, runs in table.groupby("scenario", sort=False):
+        first = runs.iloc[0]
+        rows.append({"scenario": name, "preset": "Table I", "settings": "the paper's",
+                     "method": first["method"] if first["role"] == "paper" else "",
+                     **{label: first[f"{key}_paper"] for key, label in TABLE_I_LABELS.items()}})
+        for _, run in runs.iterrows():
+            rows.append({"scenario": name, **{key: run[key] for key in ("preset", "settings", "method")},
+                         **{label: run[key] for key, label in TABLE_I_LABELS.items()},
+                         **{label: run[key] for key, label in OTHER_LABELS.items()}})
+    columns = ["scenario", "preset", "settings", "method", *TABLE_I_LABELS.values(), *OTHER_LABELS.values()]
+    return pd.DataFrame(rows, columns=columns)
 
 
 def _formats(frame: pd.DataFrame) -> dict:
@@ -64,20 +71,35 @@ def _formats(frame: pd.DataFrame) -> dict:
     return fmt
 
 
-def choices(settings: dict) -> str:
+def choices(meta: dict) -> str:
     """The settings of the runs (from ``run.json``), as the paragraph above the table."""
-    s = settings
-    return html.escape(
+    s, presets = meta["presets"]["paper"], meta["presets"]
+    calibrated = presets.get("paper-calibrated")
+    text = (
         f"T = {s['T'] * 1e3:g} ms, k_P = {s['k_P']:g}, k_D = {s['k_D']:g}, k_d = {s['k_d']:g}, k_e = {s['k_e']:g} "
-        f"(the paper's). Open choices (sns_vs_qp.closed_loop.scenarios.Settings, docs/closed_loop.md): vertices "
-        f"from the top one, clockwise seen from +X; vertex tolerance epsilon = {s['epsilon'] * 100:g} cm (the "
-        f"lower-left vertex is 2.3 cm out of the model's reach); the first leg from q(0) is driven by the same law "
-        f"and counted in T_tot; the velocity of the current sample in eqs. (15)-(16); a run ends at its last point "
-        f"or at {s['max_time']:g} s (then not finished, T_tot empty). The hardware clips every command to the box "
-        f"of eq. (7); max violation is the largest excess of the joint range [rad], velocity [rad/s] or "
-        f"acceleration [rad/s^2] limits the method's own commands ask for. Real-time factor: simulated time over "
-        f"the wall time of the whole loop (model, box, problem, solve)."
+        f"(the paper's). Preset paper (as stated): the paper's placement and limits, with the choices it leaves "
+        f"open (sns_vs_qp.closed_loop.scenarios.Settings, docs/closed_loop.md): vertices from the top one, "
+        f"clockwise seen from +X; vertex tolerance epsilon = {s['epsilon'] * 100:g} cm (the lower-left vertex is "
+        f"2.3 cm out of the model's reach); the first leg from q(0) is driven by the same law and counted in "
+        f"T_tot; the velocity of the current sample in eqs. (15)-(16); a run ends at its last point or at "
+        f"{s['max_time']:g} s (then not finished, T_tot empty); no as-stated run finishes, and those of the QP "
+        f"cascade and sns-optimal stop at {meta['as_stated_horizon']:g} s (their means are over that). "
     )
+    if calibrated is not None:
+        dy, dz = calibrated["hexagon_shift"]
+        text += (
+            f"Preset paper-calibrated, the nearest setting the model can follow (docs/closed_loop.md, the study): "
+            f"the hexagon moved by (0, {dy * 100:g}, {dz * 100:g}) cm, epsilon = {calibrated['epsilon'] * 100:g} cm, "
+            f"A_max times {calibrated['a_max_factor']:.4g}; Figs. 1-4 are drawn from it. "
+        )
+    text += (
+        "sns-fast stands for sns (the same answers per sample; the closed loop amplifies their round-off into "
+        "other trajectories, docs/closed_loop.md). The hardware clips every command to the box of eq. (7); max "
+        "violation is the largest excess of the joint range [rad], velocity [rad/s] or acceleration [rad/s^2] "
+        "limits the method's own commands ask for. Real-time factor: simulated time over the wall time of the "
+        "whole loop (model, box, problem, solve)."
+    )
+    return html.escape(text)
 
 
 def table_one_html(table: pd.DataFrame, meta: dict) -> str:
@@ -85,7 +107,7 @@ def table_one_html(table: pd.DataFrame, meta: dict) -> str:
     printed = side_by_side(table)
     missing = "" if meta.get("qp_registered", True) else (
         "<p class='warning'>qp-cascade is not registered: the table has the paper's methods only.</p>")
-    text = f"<p>{choices(meta['settings'])}</p>" if "settings" in meta else ""
+    text = f"<p>{choices(meta)}</p>" if "presets" in meta else ""
     return missing + text + html_table(printed, formatters=_formats(printed))
 
 
@@ -109,8 +131,10 @@ def _plot_time(ax, runs: list[tuple[str, str, pd.DataFrame]], column: str, ylabe
     ax.legend(fontsize=7)
 
 
-def figures(table: pd.DataFrame, trajectories: pd.DataFrame, targets: pd.DataFrame) -> list[tuple[str, str]]:
-    """Figs. 1-4 of the paper from the runs, as ``(caption, SVG data URI)``.
+def figures(table: pd.DataFrame, trajectories: pd.DataFrame, targets: pd.DataFrame,
+            preset: str = "paper-calibrated") -> list[tuple[str, str]]:
+    """Figs. 1-4 of the paper from the runs of ``preset`` (those ``trajectories`` holds), as
+    ``(caption, SVG data URI)``.
 
     Left, the 3D paths of the end effector (black) and the elbow (blue; Fig. 2: red without
     damping) under the paper's method; right, over time for every controller of the
@@ -123,6 +147,7 @@ def figures(table: pd.DataFrame, trajectories: pd.DataFrame, targets: pd.DataFra
     import matplotlib.pyplot as plt
 
     by_run = {key: run for key, run in trajectories.groupby(["scenario", "method"], sort=False)}
+    table = table[table["preset"] == preset]
     out = []
     for caption, names, column, ylabel in LAYOUT:
         rows = table[table["scenario"].isin(names)]
@@ -140,7 +165,7 @@ def figures(table: pd.DataFrame, trajectories: pd.DataFrame, targets: pd.DataFra
         _plot_time(top, group, "e_d", "e_d [rad]", len(names) > 1)
         _plot_time(bottom, group, column, ylabel, len(names) > 1)
         bottom.set_xlabel("t [s]")
-        out.append((caption, svg_data_uri(fig)))
+        out.append((f"{caption} (preset {preset})", svg_data_uri(fig)))
     return out
 
 
@@ -153,7 +178,8 @@ def closed_loop_sections(folder: Path, meta: dict) -> list[Section]:
     pictures = "".join(
         f"<figure><img src='{src}' alt='{html.escape(caption)}'><figcaption>{html.escape(caption)}</figcaption>"
         f"</figure>"
-        for caption, src in figures(table, runs, points)
+        for caption, src in figures(table, runs, points, meta.get("figure_preset", "paper-calibrated"))
     )
-    return [Section("Closed loop: Table I of Sect. VII, ours beside the paper's", table_one_html(table, meta)),
+    return [Section("Closed loop: Table I of Sect. VII, the paper's rows, ours as stated and calibrated",
+                    table_one_html(table, meta)),
             Section("Closed loop: Figs. 1-4", pictures)]
