@@ -1,5 +1,6 @@
 """Closed-loop runs of Sect. VII-VIII: the loop's mechanics, and the paper's claims on them."""
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -7,14 +8,25 @@ import pandas as pd
 import pytest
 
 from sns_vs_qp import MethodError, ProblemError, shape_bounds
-from sns_vs_qp.cli import main
-from sns_vs_qp.closed_loop.scenarios import SCENARIOS, SETTINGS, scenario, waypoints
+from sns_vs_qp.cli import build_parser, main, simulate_settings
+from sns_vs_qp.closed_loop.reach import RANGE_MARGIN, first_unreachable_vertex, reach_configuration
+from sns_vs_qp.closed_loop.scenarios import (
+    CALIBRATED,
+    SCENARIOS,
+    SETTINGS,
+    describe_differences,
+    differences,
+    preset,
+    scenario,
+    waypoints,
+)
 from sns_vs_qp.closed_loop.simulation import (
     RobotAtSample,
     direction_error,
     gradient_task,
     limit_violation,
     run_scenario,
+    stronger_robot,
 )
 from sns_vs_qp.closed_loop.table_one import QP_CONTROLLER, TABLE_I_SCENARIOS
 from sns_vs_qp.methods import method_names
@@ -185,25 +197,81 @@ def test_cli_simulate_prints_the_summary_and_the_paper_row(capsys, tmp_path):
     assert "has no option 'backend'" in capsys.readouterr().err
 
 
+def test_cli_simulate_takes_a_preset_options_over_it_and_prints_json(capsys):
+    args = ["simulate", "S4", "--method", "tp-scaled", "--max-time", "0.02", "--json"]
+    assert main(args + ["--preset", "paper-calibrated", "--epsilon", "0.02", "--hexagon-shift", "0", "0.01"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert list(summary) == ["scenario", "method", "steps", "finished", "T_tot", *list(summary)[5:]]
+    assert summary["T_tot"] is None and summary["steps"] == 20 and summary["finished"] is False
+    settings = simulate_settings(build_parser().parse_args(
+        args + ["--preset", "paper-calibrated", "--epsilon", "0.02", "--hexagon-shift", "0", "0.01"]))
+    assert settings == replace(CALIBRATED, max_time=0.02, epsilon=0.02, hexagon_shift=(0.0, 0.01))
+    assert simulate_settings(build_parser().parse_args(args)) == replace(SETTINGS, max_time=0.02)
+    assert main(["simulate", "S4", "--method", "tp-scaled", "--max-time", "0.02", "--a-max-factor", "2"]) == 0
+    assert "settings: a_max_factor 2, max_time 0.02 (the rest the paper's)" in capsys.readouterr().out
+
+
+def test_presets_differ_from_the_paper_only_where_said():
+    assert preset("paper") == SETTINGS and preset("paper-calibrated") == CALIBRATED
+    assert set(differences(CALIBRATED)) == {"hexagon_shift", "epsilon", "a_max_factor"}
+    assert describe_differences(SETTINGS) == "as stated"
+    with pytest.raises(ProblemError, match="unknown preset 'calibrated'"):
+        preset("calibrated")
+    with pytest.raises(ProblemError, match="Settings.a_max_factor"):
+        replace(SETTINGS, a_max_factor=0.0)
+
+
+def test_a_stronger_arm_has_its_acceleration_limits_times_the_factor():
+    stronger = stronger_robot(ROBOT, 4.0)
+    np.testing.assert_array_equal(stronger.limits.a_max, 4.0 * ROBOT.limits.a_max)
+    np.testing.assert_array_equal(stronger.limits.v_max, ROBOT.limits.v_max)
+    assert ROBOT.limits.a_max[0] == pytest.approx(np.radians(300.0)) and stronger_robot(ROBOT, 1.0) is ROBOT
+    fast = run_scenario("S1", "tp-scaled", settings=replace(SETTINGS, a_max_factor=4.0, max_time=0.05))
+    assert fast.trajectory[[f"qdd{i}" for i in range(1, 8)]].abs().to_numpy().max() > ROBOT.limits.a_max[0]
+
+
+@pytest.mark.slow
+def test_the_paper_placement_has_a_vertex_out_of_reach_and_the_calibrated_none():
+    """The lower-left vertex (the fifth visited) has no configuration with every joint 5 deg
+    inside its range at the paper's placement (docs/closed_loop.md); the preset's shift
+    brings every vertex in reach (each found configuration checked here)."""
+    assert first_unreachable_vertex(SETTINGS) == 4
+    assert first_unreachable_vertex(CALIBRATED) is None
+    rng = np.random.default_rng(0)
+    for point in waypoints("hexagon", CALIBRATED)[:6]:
+        q = reach_configuration(ROBOT, point, rng)
+        assert np.linalg.norm(ROBOT.position(q) - point) < 1e-6
+        assert np.all(q >= ROBOT.limits.q_min + RANGE_MARGIN - 1e-12)
+        assert np.all(q <= ROBOT.limits.q_max - RANGE_MARGIN + 1e-12)
+
+
 # --------------------------------------------------------------------------- the paper's claims
 NOT_REPRODUCED = (
-    "Table I is not reproduced with the LWR model and the paper's limits (docs/closed_loop.md): "
-    "with k_P = 10 and A_max = 300 deg/s^2 the arm cannot brake in time (every controller, the "
-    "largest-scale LP included, loses the primary task); one hexagon vertex is out of reach, so "
-    "epsilon = 3 cm, with which an ideal follower of eq. (15) finishes in ~2.7 s "
-    "(scripts/hexagon_capability.py)"
+    "Table I is not reproduced with the LWR model and the paper's settings as stated (docs/closed_loop.md): "
+    "with k_P = 10 and A_max = 300 deg/s^2 the arm cannot brake into a vertex (every controller loses the "
+    "primary task, no run finishes in 8 s); one hexagon vertex is out of reach. The claims are tested at "
+    "the preset paper-calibrated below"
 )
+#: The paper's method of each scenario: sns is the paper's SNS (sns-fast gives the same answer
+#: per sample, but the closed loop amplifies round-off into other trajectories).
+PAPER_METHODS = {name: SCENARIOS[name].method for name in TABLE_I_SCENARIOS}
 
 
 @pytest.fixture(scope="module")
 def paper_runs():
-    """The paper's runs, once per module: sns for S2 and S4 (the paper's claims), its compiled
-    twin for S2-damp, tp-scaled (standard task scaling) for S1 and S3."""
-    methods_used = {"S1": "tp-scaled", "S2": "sns", "S2-damp": "sns-fast" if "sns-fast" in method_names() else "sns",
-                    "S3": "tp-scaled", "S4": "sns"}
+    """The paper's runs at its settings as stated, once per module: sns for S2 and S4, its
+    compiled twin for S2-damp, tp-scaled (standard task scaling) for S1 and S3."""
+    methods_used = {**PAPER_METHODS, "S2-damp": "sns-fast" if "sns-fast" in method_names() else "sns"}
     return {name: run_scenario(name, method).summary for name, method in methods_used.items()}
 
 
+@pytest.fixture(scope="module")
+def calibrated_runs():
+    """The paper's runs at the preset paper-calibrated, each scenario driven by its paper's method."""
+    return {name: run_scenario(name, method, settings=CALIBRATED).summary for name, method in PAPER_METHODS.items()}
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["S2", "S4"])
 def test_sns_holds_every_joint_limit(paper_runs, name):
     """With sns itself (not sns-fast: the closed loop amplifies their 1e-12 differences into
@@ -212,23 +280,77 @@ def test_sns_holds_every_joint_limit(paper_runs, name):
     assert paper_runs[name]["clipped_steps"] == 0 and paper_runs[name]["stopped_steps"] == 0
 
 
+@pytest.mark.slow
+def test_as_stated_no_run_reaches_its_last_point(paper_runs):
+    """The shortfall as stated (docs/closed_loop.md): no scenario finishes in 8 s, and the
+    primary task is lost (mean e_d above 1 rad for every scenario; Table I: 0.007-0.14 rad)."""
+    for name, summary in paper_runs.items():
+        assert not summary["finished"] and summary["steps"] == round(SETTINGS.max_time / SETTINGS.T), name
+        assert summary["mean_direction_error"] > 1.0, name
+
+
+@pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=NOT_REPRODUCED)
-def test_sns_direction_error_is_below_standard_scaling(paper_runs):
+def test_as_stated_sns_direction_error_is_below_standard_scaling(paper_runs):
     sns = max(paper_runs["S2"]["mean_direction_error"], paper_runs["S4"]["mean_direction_error"])
     standard = min(paper_runs["S1"]["mean_direction_error"], paper_runs["S3"]["mean_direction_error"])
     assert sns < standard
 
 
-@pytest.mark.xfail(strict=True, reason=NOT_REPRODUCED)
-def test_s4_keeps_the_elbow_in_the_plane(paper_runs):
-    assert paper_runs["S4"]["mean_abs_x2"] < ELBOW_PLANE_TOL
-
-
-@pytest.mark.xfail(strict=True, reason=NOT_REPRODUCED)
-@pytest.mark.parametrize("name", TABLE_I_SCENARIOS)
-def test_t_tot_is_within_20_percent_of_the_paper(paper_runs, name):
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["S1", "S2-damp", "S3", "S4"])
+def test_calibrated_runs_reach_their_last_point_near_table_one(calibrated_runs, name):
+    """Sect. VII at the calibrated preset: the hexagon is cycled twice in Table I's time, within 20 %."""
     paper = SCENARIOS[name].paper[0]
-    assert abs(paper_runs[name]["T_tot"] - paper) <= T_TOT_RTOL * paper  # NaN (not finished) fails
+    assert calibrated_runs[name]["finished"]
+    assert abs(calibrated_runs[name]["T_tot"] - paper) <= T_TOT_RTOL * paper
+
+
+@pytest.mark.slow
+def test_calibrated_sns_follows_the_primary_task_better_than_standard_scaling(calibrated_runs):
+    """SNS follows the primary task better than standard scaling, alone (S2 and S2-damp
+    against S1) and with a second task (S4 against S3)."""
+    e_d = {name: summary["mean_direction_error"] for name, summary in calibrated_runs.items()}
+    assert e_d["S2"] < e_d["S1"] and e_d["S2-damp"] < e_d["S1"]
+    assert e_d["S4"] < e_d["S3"]
+
+
+@pytest.mark.slow
+def test_calibrated_sns_executes_the_second_task(calibrated_runs):
+    """With SNS the second task is executed: S4's elbow y below S3's."""
+    assert calibrated_runs["S4"]["mean_abs_x2"] < calibrated_runs["S3"]["mean_abs_x2"]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="Table I's S4 keeps |x2| at 2.6e-5 m; at the calibrated preset ours is "
+                                       "some 3 cm (docs/closed_loop.md): reported, not a claim we reproduce")
+def test_calibrated_s4_keeps_the_elbow_in_the_plane(calibrated_runs):
+    assert calibrated_runs["S4"]["mean_abs_x2"] < ELBOW_PLANE_TOL
+
+
+@pytest.mark.slow
+def test_calibrated_damping_lowers_the_elbow_speed(calibrated_runs):
+    """Damping the self-motion (eq. 14) lowers the elbow speed: S2-damp's below S2's."""
+    assert calibrated_runs["S2-damp"]["mean_elbow_speed"] < calibrated_runs["S2"]["mean_elbow_speed"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["S2", "S2-damp", "S4"])
+def test_calibrated_sns_holds_every_joint_limit(calibrated_runs, name):
+    assert calibrated_runs[name]["max_bound_violation"] <= LIMIT_VIOLATION_TOL
+    assert calibrated_runs[name]["clipped_steps"] == 0 and calibrated_runs[name]["stopped_steps"] == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, method", [("S2-damp", "sns-fast"), ("S4", "sns-fast"), ("S4", "sns-optimal")])
+def test_calibrated_sns_family_holds_every_joint_limit(name, method):
+    """sns-fast and sns-optimal, the other SNS controllers, at the calibrated preset."""
+    if method not in method_names():
+        pytest.skip(f"{method} is not registered")
+    summary = run_scenario(name, method, settings=CALIBRATED).summary
+    assert summary["finished"]
+    assert summary["max_bound_violation"] <= LIMIT_VIOLATION_TOL
+    assert summary["clipped_steps"] == 0 and summary["stopped_steps"] == 0
 
 
 @pytest.mark.skipif(QP_CONTROLLER[0] not in method_names(), reason=f"{QP_CONTROLLER[0]} is not registered yet")
