@@ -132,8 +132,9 @@ SETTINGS = Settings()
 #: ``scripts/table_one_study.py`` (docs/closed_loop.md, "The study"): the smallest shift of the
 #: hexagon that puts every vertex in reach with every joint 5 deg inside its range, then,
 #: among the vertex tolerances and arm strengths where every scenario but S2 finishes, the
-#: least-squares fit of log T_tot to Table I's.
-CALIBRATED = Settings(hexagon_shift=(0.02, 0.06), epsilon=0.01, a_max_factor=180.0 / np.pi)
+#: least-squares fit of log T_tot to Table I's: the hexagon 4 cm further along +Y and +Z,
+#: epsilon = 1 cm, A_max = 300 rad/s^2 (the paper's 300 read in rad/s^2, 57.3 x).
+CALIBRATED = Settings(hexagon_shift=(0.04, 0.04), epsilon=0.01, a_max_factor=180.0 / np.pi)
 
 #: The presets of ``simulate --preset``, by name.
 PRESETS: dict[str, Settings] = {"paper": SETTINGS, "paper-calibrated": CALIBRATED}
