@@ -22,8 +22,9 @@ from sns_vs_qp.closed_loop.table_one import QP_CONTROLLER
 
 #: The rows of docs/closed_loop.md: (scenario, method).
 RUNS = (("S1", "tp-scaled"), ("S1", "qp-cascade"), ("S2", "sns"), ("S2", "sns-fast"), ("S2", "qp-cascade"),
-        ("S2-damp", "sns"), ("S2-damp", "sns-fast"), ("S2-damp", "qp-cascade"), ("S3", "tp-scaled"),
-        ("S3", "qp-cascade"), ("S4", "sns"), ("S4", "sns-fast"), ("S4", "qp-cascade"))
+        ("S2", "sns-optimal"), ("S2-damp", "sns"), ("S2-damp", "sns-fast"), ("S2-damp", "qp-cascade"),
+        ("S2-damp", "sns-optimal"), ("S3", "tp-scaled"), ("S3", "qp-cascade"), ("S4", "sns"), ("S4", "sns-fast"),
+        ("S4", "qp-cascade"), ("S4", "sns-optimal"))
 
 
 def _cell(ours: float, paper: float) -> str:

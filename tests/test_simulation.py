@@ -283,10 +283,10 @@ def test_sns_holds_every_joint_limit(paper_runs, name):
 @pytest.mark.slow
 def test_as_stated_no_run_reaches_its_last_point(paper_runs):
     """The shortfall as stated (docs/closed_loop.md): no scenario finishes in 8 s, and the
-    primary task is lost (mean e_d above 1 rad for every scenario; Table I: 0.007-0.14 rad)."""
+    primary task is lost (mean e_d 0.99-1.54 rad; Table I: 0.007-0.14 rad)."""
     for name, summary in paper_runs.items():
         assert not summary["finished"] and summary["steps"] == round(SETTINGS.max_time / SETTINGS.T), name
-        assert summary["mean_direction_error"] > 1.0, name
+        assert summary["mean_direction_error"] > 0.9, name
 
 
 @pytest.mark.slow

@@ -39,10 +39,11 @@ def test_the_plan_has_both_presets_and_every_controller():
     methods = {method for *_, method, _, _ in plan}
     assert (QP_CONTROLLER[0] in methods) == (QP_CONTROLLER[0] in method_names())
     assert (OPTIMAL_CONTROLLER[0] in methods) == (OPTIMAL_CONTROLLER[0] in method_names())
-    for preset, _, role, _, _, settings in plan:
-        base = SETTINGS if preset == "paper" else CALIBRATED
-        horizon = AS_STATED_HORIZON if (preset, role) != ("paper", "paper") and preset == "paper" else base.max_time
-        assert settings == replace(base, max_time=horizon)
+    optimal = {"S2", "S2-damp", "S4"} if OPTIMAL_CONTROLLER[0] in method_names() else set()
+    assert {name for _, name, role, *_ in plan if role == "optimal"} == optimal  # the paper's SNS scenarios
+    for preset, *_, settings in plan:
+        expected = replace(SETTINGS, max_time=AS_STATED_HORIZON) if preset == "paper" else CALIBRATED
+        assert settings == expected
 
 
 def test_table_one_has_every_run_beside_the_paper():
@@ -52,7 +53,7 @@ def test_table_one_has_every_run_beside_the_paper():
     assert list(zip(table["scenario"], table["preset"], table["method"])) == [
         (name, preset, method) for preset, name, _, method, _, _ in table_one_plan(SHORT)]
     assert table.loc[table["scenario"] == "S4", "T_tot_paper"].iloc[0] == 5.018
-    assert set(table.loc[table["preset"] == "paper", "settings"]) <= {"max_time 0.02"}
+    assert set(table.loc[table["preset"] == "paper", "settings"]) == {"max_time 0.02"}
     calibrated = table.loc[table["preset"] == "paper-calibrated", "settings"].iloc[0]
     assert "hexagon_shift" in calibrated and "epsilon" in calibrated and "a_max_factor" in calibrated
     on_processes = table_one(table_one_runs(SHORT, jobs=2), SHORT)  # the slow runs first, back in their places

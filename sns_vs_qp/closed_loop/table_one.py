@@ -34,16 +34,18 @@ TABLE_I_SCENARIOS = ("S1", "S2", "S2-damp", "S3", "S4")
 #: fails in closed loop (docs/closed_loop.md: on S4 as stated 59 % of the first 1000 samples,
 #: at 16 x A_max and more nearly all, each in ~30 ms), ProxQP on 3 % and 0.2 %.
 QP_CONTROLLER = ("qp-cascade", {"backend": "proxqp"})
-#: The other SNS controller of the table: the optimal-scale SNS (docs/methods.md).
+#: The other SNS controller of the table, on the scenarios the paper drives with SNS (S2,
+#: S2-damp, S4; S1 and S3 give their controller only +-A_max): the optimal-scale SNS
+#: (docs/methods.md), the slowest controller (~10 x sns-fast per sample).
 OPTIMAL_CONTROLLER = ("sns-optimal", {})
 #: The presets of the table, in the order printed: as stated, then the calibrated one.
 TABLE_PRESETS = ("paper", "paper-calibrated")
 #: The preset Figs. 1-4 are drawn from.
 FIGURE_PRESET = "paper-calibrated"
-#: Horizon of the as-stated runs of the QP cascade and sns-optimal [s]: at the paper's settings
-#: no run of any controller reaches its last point in 8 s (docs/closed_loop.md), and these two
-#: controllers are the slow ones; their means are over the first 2 s.
-AS_STATED_HORIZON = 2.0
+#: Horizon of the as-stated runs [s]: at the paper's settings no run of any controller reaches
+#: its last point in 8 s (docs/closed_loop.md, with the 8-s numbers), and the default run must
+#: stay short; the as-stated means are over the first second (the first leg and its overshoot).
+AS_STATED_HORIZON = 1.0
 #: The folder of the run folder that holds the closed-loop files.
 FOLDER = "closed_loop"
 
@@ -76,29 +78,28 @@ def paper_controller(name: str) -> tuple[str, dict]:
 
 def controllers(name: str) -> list[tuple[str, str, dict]]:
     """The controllers Table I runs on scenario ``name``, as ``(role, method, options)``: the
-    paper's, then :data:`QP_CONTROLLER` and :data:`OPTIMAL_CONTROLLER` when registered."""
+    paper's, then :data:`QP_CONTROLLER` when registered and :data:`OPTIMAL_CONTROLLER` when
+    registered and the paper's method is SNS."""
     chosen = [("paper", *paper_controller(name))]
-    for role, (method, options) in (("qp", QP_CONTROLLER), ("optimal", OPTIMAL_CONTROLLER)):
-        if method in method_names():
-            chosen.append((role, method, options))
+    if QP_CONTROLLER[0] in method_names():
+        chosen.append(("qp", *QP_CONTROLLER))
+    if OPTIMAL_CONTROLLER[0] in method_names() and SCENARIOS[name].method == "sns":
+        chosen.append(("optimal", *OPTIMAL_CONTROLLER))
     return chosen
 
 
 def table_one_plan(presets: dict[str, Settings] | None = None) -> list[tuple[str, str, str, str, dict, Settings]]:
     """The runs of the table, ``(preset, scenario, role, method, options, settings)``, in the
     order printed: for each scenario, each preset of :data:`TABLE_PRESETS` (``presets``
-    replaces their settings), each of its :func:`controllers`; the as-stated runs of the
-    controllers other than the paper's stop at :data:`AS_STATED_HORIZON`."""
+    replaces their settings), each of its :func:`controllers`; the as-stated runs stop at
+    :data:`AS_STATED_HORIZON`."""
     presets = {name: PRESETS[name] for name in TABLE_PRESETS} if presets is None else presets
     plan = []
     for name in TABLE_I_SCENARIOS:
         for preset, settings in presets.items():
-            for role, method, options in controllers(name):
-                if preset == "paper" and role != "paper":
-                    settings_run = replace(settings, max_time=min(settings.max_time, AS_STATED_HORIZON))
-                else:
-                    settings_run = settings
-                plan.append((preset, name, role, method, options, settings_run))
+            if preset == "paper":
+                settings = replace(settings, max_time=min(settings.max_time, AS_STATED_HORIZON))
+            plan += [(preset, name, role, method, options, settings) for role, method, options in controllers(name)]
     return plan
 
 

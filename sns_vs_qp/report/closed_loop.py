@@ -82,8 +82,9 @@ def choices(meta: dict) -> str:
         f"clockwise seen from +X; vertex tolerance epsilon = {s['epsilon'] * 100:g} cm (the lower-left vertex is "
         f"2.3 cm out of the model's reach); the first leg from q(0) is driven by the same law and counted in "
         f"T_tot; the velocity of the current sample in eqs. (15)-(16); a run ends at its last point or at "
-        f"{s['max_time']:g} s (then not finished, T_tot empty); no as-stated run finishes, and those of the QP "
-        f"cascade and sns-optimal stop at {meta['as_stated_horizon']:g} s (their means are over that). "
+        f"{s['max_time']:g} s (then not finished, T_tot empty); no as-stated run finishes in 8 s "
+        f"(docs/closed_loop.md), and here they stop at {meta['as_stated_horizon']:g} s (their means are over "
+        f"that). sns-optimal runs the scenarios the paper drives with SNS. "
     )
     if calibrated is not None:
         dy, dz = calibrated["hexagon_shift"]
