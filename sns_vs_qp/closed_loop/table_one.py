@@ -197,11 +197,13 @@ def write_table_one(folder: str | Path, presets: dict[str, Settings] | None = No
 
 def read_table_one_meta(folder: str | Path) -> dict | None:
     """The metadata of the Table I files a run wrote in ``folder`` (a resumed run keeps them),
-    or None when they are not all there."""
+    or None when they are not all there or are of the layout before the presets (no
+    ``presets`` in the metadata: the run makes them again)."""
     out = Path(folder) / FOLDER
     if not all((out / name).exists() for name in (*FILES, META_FILE)):
         return None
     try:
-        return json.loads((out / META_FILE).read_text())
+        meta = json.loads((out / META_FILE).read_text())
     except ValueError:
         return None
+    return meta if isinstance(meta, dict) and "presets" in meta else None
