@@ -46,7 +46,8 @@ FACTORS = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 180.0 / math.pi, 64.0)
 #: The grid screened, (placement, epsilon, factors). Cut, as dominated: at the paper's
 #: placement a vertex is out of reach, so a tolerance under its distance (2.3 cm) finishes
 #: nothing and only 3 cm is run, at four strengths; at the reachable placement the tolerances
-#: 5 mm and 1 cm are not run below 8 x (at 3 cm, the easiest, nothing but S1 finishes there).
+#: 5 mm and 1 cm are not run below 8 x (at 1 cm the T_tot fit worsens steadily as the arm
+#: weakens, 0.0044 at 32 x, 0.0135 at 16 x, 0.034 at 8 x; at 3 cm, 2 x no longer qualifies).
 GRID = (("paper", 0.03, (1.0, 4.0, 16.0, 180.0 / math.pi)),
         ("shifted", 0.03, FACTORS),
         ("shifted", 0.01, FACTORS[3:]),
