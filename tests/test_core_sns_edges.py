@@ -1,4 +1,4 @@
-"""The edge cases SNS must handle (issue 2), each with its numbers."""
+"""The edge cases SNS must handle, each with its numbers."""
 
 from pathlib import Path
 

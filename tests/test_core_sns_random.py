@@ -1,4 +1,4 @@
-"""SNS invariants on 5,000 seeded random problems (issue 2)."""
+"""SNS invariants on 5,000 seeded random problems."""
 
 from collections import Counter
 

@@ -1,4 +1,4 @@
-"""qp-cascade (issue 3): the paper's example on every backend, agreement of every backend
+"""qp-cascade: the paper's example on every backend, agreement of every backend
 with the exact reference on 1,000 seeded random problems, and SNS never above it."""
 
 import numpy as np

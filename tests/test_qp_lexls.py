@@ -1,4 +1,4 @@
-"""qp-lexls and daqp-hier (issue 3): the same hierarchical least squares, by a QP backend
+"""qp-lexls and daqp-hier: the same hierarchical least squares, by a QP backend
 level by level and by DAQP's own hierarchy in one call."""
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""sns-optimal reaches the largest scales (issue 7): on seeded random problems against the
+"""sns-optimal reaches the largest scales: on seeded random problems against the
 exact QP cascade, in the box, never below sns.
 
 The reference is :func:`~sns_vs_qp.methods.qp.cascade.reference_solution` (``qp-cascade``
@@ -20,7 +20,7 @@ from sns_vs_qp.problem_sets.random import RandomSetParameters, random_problem, r
 from sns_vs_qp.tolerances import AGREE_TOL
 
 COUNT = 1000
-RATE = 0.995  # issue 7: the exact reference scales on at least 99.5 % of the problems
+RATE = 0.995  # the exact reference's scales reached on at least 99.5 % of the problems
 
 
 def reference_scales(problem) -> np.ndarray:
