@@ -49,6 +49,7 @@ def test_paper_4r_is_executed_exactly_on_every_backend(paper, backend, exact):
     assert sol.extras["build_time"] > 0.0
 
 
+@pytest.mark.slow
 def test_the_reference_certifies_every_level(problems, references):
     statuses = [level["status"] for ref in references for level in ref.extras["levels"]]
     assert set(statuses) <= {"optimal", "infeasible"}
@@ -62,6 +63,7 @@ def test_the_reference_certifies_every_level(problems, references):
         assert bound_violation(p, ref.qdd) <= CERTIFIED_FEASIBILITY * max(1.0, np.max(np.abs(p.upper)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", list(BACKENDS))
 def test_every_backend_agrees_with_the_exact_reference(problems, references, backend):
     differ, worst_box = [], 0.0
@@ -79,6 +81,7 @@ def test_every_backend_agrees_with_the_exact_reference(problems, references, bac
     assert worst_box <= BOX_TOL
 
 
+@pytest.mark.slow
 def test_sns_is_never_lexicographically_better_than_the_reference(problems, references):
     above = []
     for p, ref in zip(problems, references):
