@@ -52,6 +52,12 @@ LEVELS, TASK_SIZES, BOX_WIDTHS = (2, 3, 4), (1, 2, 4), (0.5, 1.5, 5.0)
 #: Sources of their own, on both grids: ``(label, source, generator, parameters)``; the LWR
 #: [3, 1] problems of ``bench`` (docs/speed.md).
 SOURCES = (("lwr-3-1", "lwr [3, 1]", "lwr", {"share_damping": 0.0}),)
+#: Generated serial chains (docs/robots.md) on the n axis, with their default stack: the n of
+#: the full grid and of ``--quick``. Every method runs up to CHAIN_ALL_N; above it the slow
+#: methods are left out (they take seconds a call there).
+CHAIN_N, QUICK_CHAIN_N, CHAIN_ALL_N, CHAIN_COUNT = (14, 28, 56, 100), (14,), 28, 20
+#: The humanoid (Talos, its default stack) as a source of its own in the full grid.
+HUMANOID_COUNT = 20
 #: Problems per chunk (a chunk is the unit of work of an executor and of ``--resume``).
 CHUNK_SIZE = 10
 
@@ -127,6 +133,11 @@ def grid(quick: bool) -> list[SweepPoint]:
         for axis, values in (("levels", LEVELS), ("task size", TASK_SIZES), ("box width", BOX_WIDTHS)):
             low, high = AXES[axis]
             points += [random_point(AXIS_N, AXIS_COUNT, axis, v, **{low: v, high: v}) for v in values]
+    points += [SweepPoint("robot", {"robot": f"chain-{n}"}, QUICK_COUNT if quick else CHAIN_COUNT, "n", n,
+                          "generated chain", "all" if n <= CHAIN_ALL_N else "fast", f"chain-n{n}")
+               for n in (QUICK_CHAIN_N if quick else CHAIN_N)]
+    if not quick:
+        points.append(SweepPoint("robot", {"robot": "talos"}, HUMANOID_COUNT, source="humanoid (talos)", label="talos"))
     return points + [SweepPoint(generator, params, count, source=source, label=label)
                      for label, source, generator, params in SOURCES]
 
