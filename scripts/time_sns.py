@@ -16,7 +16,7 @@ import argparse
 import numpy as np
 
 from sns_vs_qp import solve
-from sns_vs_qp.methods.sns.fast import compile_kernel
+from sns_vs_qp.methods.sns.fast import load_kernel
 from sns_vs_qp.problem_sets.random import random_set
 
 METHODS = ("sns", "sns-fast")
@@ -55,7 +55,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
 
-    compile_kernel()
+    load_kernel()
     problem_list = problems(args.set, args.count, args.seed)
     for problem in problem_list[:20]:  # warm caches of both methods
         for method in METHODS:
