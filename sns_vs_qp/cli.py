@@ -123,6 +123,19 @@ def _resume_command(args: argparse.Namespace, folder: Path) -> str:
     return shlex.join([*words, "--resume", "--out", str(folder)])
 
 
+def _run_and_report(args: argparse.Namespace, settings, run, start: float) -> int:
+    """``run(settings)`` into ``settings.out`` (Ctrl-C names the command that resumes), then
+    its report; prints where they are and the time since ``start``."""
+    args.kept = (f"what was finished is kept in {settings.out}; resume with: "
+                 f"{_resume_command(args, settings.out)}")
+    folder = run(settings)
+    report = build_report(folder)
+    print(f"results: {folder / 'results.parquet'}")
+    print(f"report:  {report}")
+    print(f"took {time.perf_counter() - start:.1f} s")
+    return 0
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     if args.resume and args.out is None:
@@ -141,14 +154,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         closed_loop=False if args.no_closed_loop else None,
         sweep=not args.no_sweep,
     )
-    args.kept = (f"what was finished is kept in {settings.out}; resume with: "
-                 f"{_resume_command(args, settings.out)}")
-    folder = main_run(settings)
-    report = build_report(folder)
-    print(f"results: {folder / 'results.parquet'}")
-    print(f"report:  {report}")
-    print(f"took {time.perf_counter() - start:.1f} s")
-    return 0
+    return _run_and_report(args, settings, main_run, start)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -167,14 +173,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         resume=args.resume,
         progress=not args.no_progress,
     )
-    args.kept = (f"what was finished is kept in {settings.out}; resume with: "
-                 f"{_resume_command(args, settings.out)}")
-    folder = run_sweep(settings)
-    report = build_report(folder)
-    print(f"results: {folder / 'results.parquet'}")
-    print(f"report:  {report}")
-    print(f"took {time.perf_counter() - start:.1f} s")
-    return 0
+    return _run_and_report(args, settings, run_sweep, start)
 
 
 def cmd_report(args: argparse.Namespace) -> int:

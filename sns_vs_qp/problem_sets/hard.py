@@ -53,22 +53,15 @@ class HardSetParameters:
     share_feasible: float = 0.5
 
     def __post_init__(self) -> None:
-        check_parameters(self, "hard")
-        if self.count < 0:
-            raise ProblemError(f"hard set: count must be >= 0, got {self.count}")
+        check_parameters(self, "hard", ("share_feasible",))
         if not 2 <= self.n_min <= self.n_max:
             raise ProblemError(f"hard set: need 2 <= n_min <= n_max, got {self.n_min}, {self.n_max}")
         if self.levels_max < 2:
             raise ProblemError(f"hard set: levels_max must be >= 2, got {self.levels_max}")
-        if not 0.0 < self.box_width_min <= self.box_width_max:
-            raise ProblemError(f"hard set: need 0 < box_width_min <= box_width_max, got {self.box_width_min}, "
-                               f"{self.box_width_max}")
         if not 0.0 < self.sigma_min < 1.0:
             raise ProblemError(f"hard set: sigma_min must be in (0, 1), got {self.sigma_min}")
         if not self.xdd_max >= 1e3:
             raise ProblemError(f"hard set: xdd_max must be >= 1e3, got {self.xdd_max}")
-        if not 0.0 <= self.share_feasible <= 1.0:
-            raise ProblemError(f"hard set: share_feasible must be in [0, 1], got {self.share_feasible}")
 
 
 def _orthonormal(rng: np.random.Generator, size: int) -> np.ndarray:

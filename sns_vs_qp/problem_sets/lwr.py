@@ -53,14 +53,8 @@ class LWRSetParameters:
     T: float = 1e-3
 
     def __post_init__(self) -> None:
-        check_parameters(self, "lwr")
+        check_parameters(self, "lwr", ("share_near_limit", "share_fast", "share_damping", "speed"))
         object.__setattr__(self, "magnitudes", tuple(float(a) for a in self.magnitudes))
-        if self.count < 0:
-            raise ProblemError(f"lwr set: count must be >= 0, got {self.count}")
-        for name in ("share_near_limit", "share_fast", "share_damping", "speed"):
-            value = getattr(self, name)
-            if not 0.0 <= value <= 1.0:
-                raise ProblemError(f"lwr set: {name} must be in [0, 1], got {value}")
         for name in ("near_limit_margin", "k_d"):
             value = getattr(self, name)
             if not value > 0:

@@ -23,15 +23,27 @@ MAX_JOINTS = 1000
 P = TypeVar("P")
 
 
-def check_parameters(params: Any, set_name: str) -> None:
+def check_parameters(params: Any, set_name: str, fractions: tuple[str, ...] = ()) -> None:
     """ProblemError naming the first field of the generator's parameters ``params`` whose value
-    is not of its default's kind (:func:`~sns_vs_qp.values.check_kinds`), a negative seed,
-    or more than :data:`MAX_JOINTS` joints."""
+    is not of its default's kind (:func:`~sns_vs_qp.values.check_kinds`), a negative seed or
+    count, more than :data:`MAX_JOINTS` joints, box widths that are not ``0 < box_width_min <=
+    box_width_max``, a conflict factor that is not positive, or one of the fields named in
+    ``fractions`` outside [0, 1]; the checks of a field the parameters do not have are skipped."""
     check_kinds(params, f"{set_name} set")
-    if getattr(params, "seed", 0) < 0:
-        raise ProblemError(f"{set_name} set: seed must be >= 0, got {params.seed}")
+    for name in ("seed", "count"):
+        if getattr(params, name, 0) < 0:
+            raise ProblemError(f"{set_name} set: {name} must be >= 0, got {getattr(params, name)}")
     if getattr(params, "n_max", 0) > MAX_JOINTS:
         raise ProblemError(f"{set_name} set: n_max must be at most {MAX_JOINTS}, got {params.n_max}")
+    if hasattr(params, "box_width_min") and not 0.0 < params.box_width_min <= params.box_width_max:
+        raise ProblemError(f"{set_name} set: need 0 < box_width_min <= box_width_max, got {params.box_width_min}, "
+                           f"{params.box_width_max}")
+    if not getattr(params, "conflict_factor", 1.0) > 0.0:
+        raise ProblemError(f"{set_name} set: conflict_factor must be positive, got {params.conflict_factor}")
+    for name in fractions:
+        value = getattr(params, name)
+        if not 0.0 <= value <= 1.0:
+            raise ProblemError(f"{set_name} set: {name} must be in [0, 1], got {value}")
 
 
 def with_overrides(cls: type[P], params: P | None, overrides: dict, set_name: str) -> P:

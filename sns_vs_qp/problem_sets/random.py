@@ -43,22 +43,12 @@ class RandomSetParameters:
     conflict_factor: float = 4.0
 
     def __post_init__(self) -> None:
-        check_parameters(self, "random")
-        if self.count < 0:
-            raise ProblemError(f"random set: count must be >= 0, got {self.count}")
+        check_parameters(self, "random", ("share_feasible", "share_exact", "share_drift", "share_configuration_space",
+                                          "share_offset_box"))
         if not 1 <= self.n_min <= self.n_max:
             raise ProblemError(f"random set: need 1 <= n_min <= n_max, got {self.n_min}, {self.n_max}")
         if self.levels_max < 1:
             raise ProblemError(f"random set: levels_max must be >= 1, got {self.levels_max}")
-        if not 0.0 < self.box_width_min <= self.box_width_max:
-            raise ProblemError(f"random set: need 0 < box_width_min <= box_width_max, got {self.box_width_min}, "
-                               f"{self.box_width_max}")
-        if not self.conflict_factor > 0.0:
-            raise ProblemError(f"random set: conflict_factor must be positive, got {self.conflict_factor}")
-        for name in ("share_feasible", "share_exact", "share_drift", "share_configuration_space", "share_offset_box"):
-            value = getattr(self, name)
-            if not 0.0 <= value <= 1.0:
-                raise ProblemError(f"random set: {name} must be in [0, 1], got {value}")
 
 
 def random_problem(params: RandomSetParameters, index: int) -> Problem:

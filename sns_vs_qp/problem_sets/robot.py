@@ -55,14 +55,8 @@ class RobotSetParameters:
     T: float = 1e-3
 
     def __post_init__(self) -> None:
-        check_parameters(self, "robot")
+        check_parameters(self, "robot", ("share_near_limit", "share_fast", "speed"))
         object.__setattr__(self, "magnitudes", tuple(float(a) for a in self.magnitudes))
-        if self.count < 0:
-            raise ProblemError(f"robot set: count must be >= 0, got {self.count}")
-        for name in ("share_near_limit", "share_fast", "speed"):
-            value = getattr(self, name)
-            if not 0.0 <= value <= 1.0:
-                raise ProblemError(f"robot set: {name} must be in [0, 1], got {value}")
         for name in ("near_limit_margin", "k_p", "k_d"):
             value = getattr(self, name)
             if not 0 < value <= VALUE_LIMIT:

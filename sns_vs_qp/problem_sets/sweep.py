@@ -44,9 +44,7 @@ class SweepSetParameters:
     conflict_factor: float = 4.0
 
     def __post_init__(self) -> None:
-        check_parameters(self, "sweep")
-        if self.count < 0:
-            raise ProblemError(f"sweep set: count must be >= 0, got {self.count}")
+        check_parameters(self, "sweep", ("share_feasible", "share_exact", "share_drift", "share_offset_box"))
         if not 1 <= self.n <= MAX_JOINTS:
             raise ProblemError(f"sweep set: n must be in [1, {MAX_JOINTS}], got {self.n}")
         if not 1 <= self.levels_min <= self.levels_max:
@@ -58,15 +56,6 @@ class SweepSetParameters:
         if self.levels_max * self.sizes_max > 10 * self.n:
             raise ProblemError(f"sweep set: levels_max * task_size_max = {self.levels_max * self.sizes_max} rows, "
                                f"more than 10 n = {10 * self.n}")
-        if not 0.0 < self.box_width_min <= self.box_width_max:
-            raise ProblemError(f"sweep set: need 0 < box_width_min <= box_width_max, got {self.box_width_min}, "
-                               f"{self.box_width_max}")
-        if not self.conflict_factor > 0.0:
-            raise ProblemError(f"sweep set: conflict_factor must be positive, got {self.conflict_factor}")
-        for name in ("share_feasible", "share_exact", "share_drift", "share_offset_box"):
-            value = getattr(self, name)
-            if not 0.0 <= value <= 1.0:
-                raise ProblemError(f"sweep set: {name} must be in [0, 1], got {value}")
 
     @property
     def sizes_max(self) -> int:
