@@ -7,7 +7,6 @@ sweep's section. The same folder copied to another machine gives the same tables
 
 from __future__ import annotations
 
-import json
 import shlex
 from pathlib import Path
 
@@ -21,18 +20,13 @@ from ..tolerances import AGREE_TOL
 from . import summary
 from .closed_loop import closed_loop_sections
 from .figures import figures
+from .read import read_meta
 from .shgeom import TIME_SHIFT
 from .sweep import Sweep, is_sweep, read_sweep, sweep_section, verdict_rows
 from .tables import Section, html_table
 
 #: What the report says of a results file whose run.json is missing or lacks a field.
 UNKNOWN = "unknown"
-
-
-def read_meta(folder: Path) -> dict:
-    """``run.json`` of the run folder, or an empty dict when there is none."""
-    path = folder / "run.json"
-    return json.loads(path.read_text()) if path.exists() else {}
 
 
 def paper_table(results: pd.DataFrame) -> str:
