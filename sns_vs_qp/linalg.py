@@ -29,13 +29,33 @@ def pinv_rank(A: np.ndarray, reference_norm: float = 1.0) -> Pseudoinverse:
     """
     if A.size == 0:
         return Pseudoinverse(np.zeros(A.T.shape), 0, 0.0, np.zeros((A.shape[0], 0)))
-    U, sigma, Vt = np.linalg.svd(A, full_matrices=False)
+    U, sigma, Vt = svd(A, full_matrices=False)
     keep = sigma > SNS_RANK_RTOL * max(1.0, reference_norm)
     rank = int(np.count_nonzero(keep))
     A_pinv = (Vt[:rank].T / sigma[:rank]) @ U[:, :rank].T
     return Pseudoinverse(A_pinv, rank, float(sigma[rank]) if rank < len(sigma) else 0.0, U[:, :rank])
 
 
+def spectral_norm(A: np.ndarray) -> float:
+    """``|A|_2``, the largest singular value (:func:`svd`'s, without the vectors)."""
+    if A.size == 0:
+        return 0.0
+    return float(svd(A, compute_uv=False)[1][0])
+
+
 def null_space_update(P: np.ndarray, JP: np.ndarray, JP_pinv: np.ndarray) -> np.ndarray:
     """Eq. (3): ``P_k = P_{k-1} - (J_k P_{k-1})^# J_k P_{k-1}``."""
     return P - JP_pinv @ JP
+
+
+def svd(A: np.ndarray, full_matrices: bool = True, compute_uv: bool = True) -> tuple[np.ndarray, ...]:
+    """``U, sigma, Vt`` with ``A = U diag(sigma) Vt``: LAPACK's ``gesdd`` called through
+    ``scipy.linalg.lapack``, which numpy's ``svd`` also calls, without numpy's wrapper (half
+    the time of a small SVD, the same numbers). ``U`` and ``Vt`` are empty without
+    ``compute_uv``. Raises ``np.linalg.LinAlgError`` when it does not converge, as numpy's does."""
+    from scipy.linalg.lapack import dgesdd
+
+    U, sigma, Vt, info = dgesdd(A, compute_uv=int(compute_uv), full_matrices=int(full_matrices))
+    if info != 0:
+        raise np.linalg.LinAlgError(f"SVD did not converge (gesdd info {info})")
+    return U, sigma, Vt

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..linalg import null_space_update, pinv_rank
+from ..linalg import null_space_update, pinv_rank, spectral_norm
 from ..problem import Problem
 from ..solution import Solution, status_from_scales
 from ..tolerances import SNS_ACCURACY
@@ -38,7 +38,7 @@ def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndar
     level_qdd = np.empty((problem.levels, n))
     for k, task in enumerate(problem.tasks):
         JP = task.J @ P
-        JP_split = pinv_rank(JP, np.linalg.norm(task.J, 2))
+        JP_split = pinv_rank(JP, spectral_norm(task.J))
         JP_pinv = JP_split.pinv
         a = JP_pinv @ task.xdd
         b = qdd + JP_pinv @ (-task.drift - task.J @ qdd)

@@ -17,10 +17,11 @@ def per_problem(results: pd.DataFrame) -> pd.DataFrame:
     clause ('' when honest)."""
     keys = ["set", "problem_id", "method"]
     grouped = results.groupby(keys, sort=False)
-    first = grouped.first().reset_index()
+    first = results.drop_duplicates(keys).reset_index(drop=True)
     first["priority_kept"] = grouped["priority_kept"].all().to_numpy()
     first["honest"] = grouped["honest"].all().to_numpy()
-    first["honesty_clause"] = grouped["honesty_clause"].agg(lambda c: next((x for x in c if x), "")).to_numpy()
+    failed = results[results["honesty_clause"] != ""].drop_duplicates(keys).set_index(keys)["honesty_clause"]
+    first["honesty_clause"] = failed.reindex(pd.MultiIndex.from_frame(first[keys]), fill_value="").to_numpy()
     return first
 
 

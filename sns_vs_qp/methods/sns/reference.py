@@ -68,7 +68,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...linalg import null_space_update, pinv_rank
+from ...linalg import Pseudoinverse, null_space_update, pinv_rank, spectral_norm
 from ...problem import Problem, Task
 from ...solution import Solution, status_from_scales
 from ...tolerances import BOX_ATOL, SCALE_ATOL, SNS_ACCURACY, box_slack
@@ -142,6 +142,8 @@ def sns_task_level(
     P_prev: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
+    JP: Pseudoinverse,
+    J_norm: float,
     vertex_step: VertexStep | None = None,
     max_passes: int | None = None,
 ) -> LevelResult:
@@ -158,6 +160,8 @@ def sns_task_level(
     task, qdd_prev, P_prev : the level, and the command ``qdd_{k-1}`` and projector
         ``P_{k-1}`` of the levels above.
     lower, upper : the box of eq. (7).
+    JP, J_norm : ``pinv_rank(J_k P_{k-1}, |J_k|)`` and ``|J_k|`` (the stack loop computes
+        them once for the level and for eq. (3)).
     vertex_step : None for ``sns`` (stop where the rank is lost); the optimality check of
         ``sns-optimal`` otherwise (module docstring, *Vertex step*).
     max_passes : cap on the passes; default ``n + 1``, which the loop without a vertex step
@@ -165,9 +169,6 @@ def sns_task_level(
     """
     n = len(lower)
     J = task.J
-    J_norm = np.linalg.norm(J, 2)
-    JP_bar = J @ P_prev
-    JP = pinv_rank(JP_bar, J_norm)
     JP_bar_pinv, rank0 = JP.pinv, JP.rank
     within = followed_scales(task, qdd_prev, JP, np.linalg.norm(upper - lower))  # the direction rule
     cap = n + 1 if max_passes is None else max_passes
@@ -284,10 +285,13 @@ def sns_solve(
     iterations = releases = 0
     free = n  # rank P_{k-1}
     for k, task in enumerate(problem.tasks):
+        J_norm = spectral_norm(task.J)
+        JP = task.J @ P
+        JP_split = pinv_rank(JP, J_norm)  # the level's, and eq. (3)'s
         if task.is_configuration_space:
             level = sns_configuration_space_level(task, qdd, P, lower, upper, free)
         else:
-            level = sns_task_level(task, qdd, P, lower, upper, vertex_step, max_passes)
+            level = sns_task_level(task, qdd, P, lower, upper, JP_split, J_norm, vertex_step, max_passes)
         scales[k] = level.scale
         iterations += level.passes
         releases += level.releases
@@ -298,8 +302,6 @@ def sns_solve(
         elif k == 0:
             qdd = np.clip(qdd, lower, upper)  # the point of the box nearest to 0
         level_qdd[k] = qdd
-        JP = task.J @ P
-        JP_split = pinv_rank(JP, np.linalg.norm(task.J, 2))
         P = null_space_update(P, JP, JP_split.pinv)  # eq. (3)
         free -= JP_split.rank
     return StackResult(qdd, scales, iterations, releases, level_qdd)
