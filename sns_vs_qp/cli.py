@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .benchmark.main_job import DEFAULT_SETS, RunSettings, default_folder, main_run
-from .benchmark.settings import DEFAULT_JOBS, ExecutionSettings
+from .benchmark.main_job import DEFAULT_SETS, FULL_COUNT, QUICK_COUNT, RunSettings, default_folder, main_run
+from .benchmark.settings import DEFAULT_JOBS, TIMED_REPEATS, ExecutionSettings
 from .closed_loop.scenarios import PRESETS, SCENARIOS, SETTINGS, TABLE_I_COLUMNS, Settings, describe_differences, preset
 from .closed_loop.simulation import TORQUE_BOXES, run_scenario
 from .errors import ProblemError, SnsVsQpError
@@ -324,13 +324,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_solve)
     p = sub.add_parser("run", parents=[debug],
                        help="the default benchmark: every method on every set, results and HTML report")
-    p.add_argument("--quick", action="store_true", help="small sets and 3 timed calls (under 20 s)")
+    p.add_argument("--quick", action="store_true", help=f"sets of {QUICK_COUNT} problems, no closed loop")
     p.add_argument("--out", help="output folder (default reports/<run-id>)")
-    p.add_argument("--sets", action="append", choices=SET_NAMES, help="set to run (repeatable); default: all")
+    p.add_argument("--sets", action="append", choices=SET_NAMES,
+                   help=f"set to run (repeatable); default: {', '.join(DEFAULT_SETS)}")
     p.add_argument("--methods", action="append", choices=method_names(),
                    help="method to run (repeatable); default: all")
-    p.add_argument("--count", type=_count, help="problems per generated set (default 1000, --quick 60)")
-    p.add_argument("--repeats", type=_count, help="timed calls per problem and method (default 5, --quick 3)")
+    p.add_argument("--count", type=_count,
+                   help=f"problems per generated set (default {FULL_COUNT}, --quick {QUICK_COUNT})")
+    p.add_argument("--repeats", type=_count, help=f"timed calls per problem and method (default {TIMED_REPEATS})")
     p.add_argument("--jobs", type=_jobs, default=DEFAULT_JOBS,
                    help=f"local processes (joblib: -1 every core, -2 all but one; default {DEFAULT_JOBS}, one per "
                         "core); 1: quieter timings")
@@ -347,7 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default reports/sweep-<run-id>)")
     p.add_argument("--methods", action="append", choices=method_names(),
                    help="method to run (repeatable); default: all")
-    p.add_argument("--repeats", type=_count, help="timed calls per problem and method (default 5, --quick 3)")
+    p.add_argument("--repeats", type=_count, help=f"timed calls per problem and method (default {TIMED_REPEATS})")
     p.add_argument("--jobs", type=_jobs, default=DEFAULT_JOBS,
                    help=f"local processes (joblib: -1 every core; default {DEFAULT_JOBS})")
     p.add_argument("--dask", metavar="ADDRESS", help="run on the Dask scheduler at ADDRESS (README: a cluster)")

@@ -16,6 +16,8 @@ from .executors import Executor, sequential, with_dask, with_joblib
 
 #: Local processes by default: one per core.
 DEFAULT_JOBS = os.cpu_count() or 1
+#: Timed calls per problem and method unless ``repeats`` says otherwise (docs/benchmark.md).
+TIMED_REPEATS = 3
 
 
 def check_names(value, name: str, known, error: type[Exception]) -> tuple[str, ...]:
@@ -75,7 +77,7 @@ class ExecutionSettings:
 
     @property
     def timed_repeats(self) -> int:
-        return self.repeats if self.repeats is not None else 3 if self.quick else 5
+        return self.repeats if self.repeats is not None else TIMED_REPEATS
 
     def executor(self) -> tuple[Executor, str]:
         """Where the chunks run, and how the report names it ('' when sequential)."""
