@@ -76,6 +76,9 @@ def test_the_grids_fit_the_documented_shape():
     quick, full = grid(True), grid(False)
     assert sorted(p.value for p in quick if p.axis == "n" and p.methods == "fast") == [7, 14, 28]
     assert sorted(p.value for p in quick if p.axis == "n" and p.methods == "slow") == [7, 14, 28]
+    assert {(p.label, p.methods, p.count) for p in quick if p.params.get("robot") == "talos"} == {
+        ("talos", "fast", 8), ("talos-subset", "slow", 3)}  # the default run's humanoid
+    assert len({p.label for p in quick}) == len(quick)
     along = [p for p in full if p.axis == "n"]
     assert sorted({p.value for p in along}) == [7, 14, 28, 56, 100]
     assert [p.label for p in along if p.methods == "slow"] == ["sweep-n100-subset"]

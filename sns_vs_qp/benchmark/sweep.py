@@ -56,7 +56,8 @@ SOURCES = (("lwr-3-1", "lwr [3, 1]", "lwr", {"share_damping": 0.0}),)
 #: the full grid and of ``--quick``. Every method runs up to CHAIN_ALL_N; above it the slow
 #: methods are left out (they take seconds a call there).
 CHAIN_N, QUICK_CHAIN_N, CHAIN_ALL_N, CHAIN_COUNT = (14, 28, 56, 100), (14,), 28, 20
-#: The humanoid (Talos, its default stack) as a source of its own in the full grid.
+#: The humanoid (Talos, its default stack) as a source of its own: its problems in the full grid
+#: (in ``--quick`` QUICK_COUNT, the slow methods on the first QUICK_SUBSET_COUNT).
 HUMANOID_COUNT = 20
 #: Problems per chunk (a chunk is the unit of work of an executor and of ``--resume``).
 CHUNK_SIZE = 10
@@ -136,8 +137,12 @@ def grid(quick: bool) -> list[SweepPoint]:
     points += [SweepPoint("robot", {"robot": f"chain-{n}"}, QUICK_COUNT if quick else CHAIN_COUNT, "n", n,
                           "generated chain", "all" if n <= CHAIN_ALL_N else "fast", f"chain-n{n}")
                for n in (QUICK_CHAIN_N if quick else CHAIN_N)]
-    if not quick:
-        points.append(SweepPoint("robot", {"robot": "talos"}, HUMANOID_COUNT, source="humanoid (talos)", label="talos"))
+    humanoid = {"generator": "robot", "params": {"robot": "talos"}, "source": "humanoid (talos)"}
+    if quick:
+        points += [SweepPoint(**humanoid, count=QUICK_COUNT, methods="fast", label="talos"),
+                   SweepPoint(**humanoid, count=QUICK_SUBSET_COUNT, methods="slow", label="talos-subset")]
+    else:
+        points.append(SweepPoint(**humanoid, count=HUMANOID_COUNT, label="talos"))
     return points + [SweepPoint(generator, params, count, source=source, label=label)
                      for label, source, generator, params in SOURCES]
 
