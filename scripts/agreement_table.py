@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sns_vs_qp.methods import method_options, method_names, solve
+from sns_vs_qp.methods import method_names, method_options, solve
 from sns_vs_qp.methods.qp.backends import BACKENDS, installed_backends
 from sns_vs_qp.methods.qp.cascade import REFERENCE_BACKEND, comparable_levels, reference_solution
 from sns_vs_qp.metrics import agrees, lexicographic_gap, task_errors

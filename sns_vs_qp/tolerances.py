@@ -109,26 +109,36 @@ WORKER_STARTUP_LIMIT = 300.0
 #: otherwise cost the run minutes (benchmark/runner.py, timed_solve).
 REPEAT_BUDGET = 0.005
 
-#: qp-cascade freezing: a level whose scale ``s`` is within the back-off of 1 is frozen at
-#: 1, a level limited by the box at ``s - back-off`` (so that the levels below keep a
-#: feasible set of that size instead of the LP's single vertex; qp_cascade.py).
-#: QP_FREEZE_BACKOFF for the cascade (above its scale bias and the backends' accuracy).
-#: The exact form backs off by the first of EXACT_FREEZE_BACKOFFS with which every level
-#: is certified (its answer tends to the exact lexicographic one as the back-off goes to 0).
-QP_FREEZE_BACKOFF = 5e-7
-EXACT_FREEZE_BACKOFFS = (0.0, 1e-9, 1e-8, 1e-7)
+#: A joint whose box is at most QP_FIXED_WIDTH times the largest |bound| of the problem
+#: wide is fixed at the middle of its box and leaves the level QPs (methods/qp/hierarchy.py,
+#: UnitProblem): a box of width 0 makes some backends stall, and the backends, asked for
+#: QP_EPS_ABS in the unit size, could not place the joint inside a box this narrow anyway.
+QP_FIXED_WIDTH = QP_EPS_ABS
 
-#: Half-width of the two-sided inequality that freezes a level above,
-#: ``|J_i qdd - target_i| <= QP_FREEZE_WIDTH * max(1, |target_i|_inf)`` row by row.
-QP_FREEZE_WIDTH = 1e-9
+#: The box rows of the level QPs below the first are widened by QP_BOX_MARGIN on each side
+#: (unit size, methods/qp/hierarchy.py): the command after a level limited by the box lies
+#: on some bounds, and rows through the starting point with no slack at all make an exact
+#: active set (quadprog) call a feasible level inconsistent. A thousandth of QP_EPS_ABS: what
+#: the levels below can gain from it is below the backends' own accuracy; the command is
+#: projected back into the box.
+QP_BOX_MARGIN = 1e-12
 
-#: qp-cascade weight: ``alpha = sqrt(CASCADE_SCALE_BIAS) / max(1, |box|)`` in the cost
-#: ``1/2 (alpha |qdd|^2 + t^2 / alpha)``, so that the scale given away to shorten a
-#: command inside the box is at most about CASCADE_SCALE_BIAS (qp_cascade.py).
-CASCADE_SCALE_BIAS = 3e-7
+#: A level pins a joint at a bound when the bound's multiplier in the level's QP exceeds
+#: this (unit size, where the cascade's scale has cost 1; methods/qp/hierarchy.py,
+#: pinned_joints). A hundred times CASCADE_ALPHA: the shortest-command term alone moves the
+#: multipliers by about CASCADE_ALPHA.
+QP_PINNED_MULTIPLIER = 1e-3
 
-#: Regularisation of the exact cascade's first stage, ``min t + eps/2 |(qdd, t)|^2`` (a QP
-#: every backend accepts, quadprog included), and of ``t`` in its second stage.
+#: qp-cascade: the regularisation ``alpha`` of the cost ``t + alpha/2 (|x|^2 + t^2)`` in unit
+#: size (methods/qp/cascade.py). The linear ``t`` is an exact penalty: the level's largest
+#: scale is kept exactly while ``alpha (|phi'| + 1) < 1``, ``phi`` half the squared length of
+#: the shortest command as a function of ``t``; ``alpha`` is large enough for the backends,
+#: asked for a duality gap of QP_EPS_ABS, to choose the shortest command to about
+#: ``sqrt(QP_EPS_ABS / alpha)`` of the box.
+CASCADE_ALPHA = 1e-5
+
+#: Regularisation of the exact cascade's first stage, ``min t + eps/2 |(x, t)|^2`` in unit
+#: size (a QP every backend accepts, quadprog included), and of ``t`` in its second stage.
 EXACT_REGULARIZATION = 1e-10
 
 #: The exact cascade's certificate: a level's scale is certified when the largest scale
@@ -139,8 +149,8 @@ EXACT_REGULARIZATION = 1e-10
 CERTIFIED_SCALE_GAP = 1e-7
 CERTIFIED_FEASIBILITY = 1e-8
 
-#: qp-lexls: ``min 1/2 (|w_k|^2 + LEXLS_REGULARIZATION |qdd|^2)``, the damping that makes
-#: each level's QP strictly convex and picks the smallest command on the last one.
+#: qp-lexls: ``min 1/2 (|w_k|^2 + LEXLS_REGULARIZATION |x|^2)`` in unit size, the damping
+#: that makes each level's QP strictly convex and picks the smallest command on the last one.
 LEXLS_REGULARIZATION = 1e-9
 
 

@@ -17,7 +17,14 @@ from proxsuite import proxqp
 
 from sns_vs_qp import MethodError, solve
 from sns_vs_qp.methods.qp import hierarchy
-from sns_vs_qp.methods.qp.backends import BACKENDS, LevelQP, check_backend, installed_backends, solve_level_qp
+from sns_vs_qp.methods.qp.backends import (
+    BACKENDS,
+    DAQP_INFEASIBLE,
+    LevelQP,
+    check_backend,
+    installed_backends,
+    solve_level_qp,
+)
 from sns_vs_qp.problem_sets import make_set
 from sns_vs_qp.tolerances import QP_EPS_ABS, QP_TIME_LIMIT
 
@@ -27,30 +34,45 @@ BACKEND_NAMES = list(BACKENDS)
 QP_METHODS = ("qp-cascade", "qp-lexls")
 
 
-def _qp(rhs: float) -> LevelQP:
-    """min |x|^2 / 2 s.t. x1 + x2 = rhs, |x| <= 1: optimal for rhs = 1, infeasible for rhs = 5."""
+def _qp(rhs: float, rows: bool = False) -> LevelQP:
+    """min |x|^2 / 2 s.t. x1 + x2 = rhs, |x| <= 1: optimal for rhs = 1, infeasible for rhs = 5;
+    with ``rows``, ``-1 <= x1 - x2 <= 1`` too (inactive at the optimum, its multiplier 0)."""
+    C = np.array([[1.0, -1.0]]) if rows else None
+    side = np.ones(1) if rows else None
     return LevelQP(P=np.eye(2), q=np.zeros(2), A=np.array([[1.0, 1.0]]), b=np.array([rhs]),
-                   G=None, h=None, lb=-np.ones(2), ub=np.ones(2))
+                   C=C, c_lower=None if side is None else -side, c_upper=side, lb=-np.ones(2), ub=np.ones(2))
 
 
 def test_every_backend_of_the_table_is_installed():
     assert installed_backends() == BACKEND_NAMES == ["proxqp", "osqp", "clarabel", "daqp", "quadprog", "piqp"]
 
 
+@pytest.mark.parametrize("rows", [False, True])
 @pytest.mark.parametrize("backend", BACKEND_NAMES)
-def test_each_backend_solves_at_its_stated_accuracy_without_warnings(backend):
-    result = solve_level_qp(_qp(1.0), backend, QP_TIME_LIMIT)
+def test_each_backend_solves_at_its_stated_accuracy_without_warnings(backend, rows):
+    result = solve_level_qp(_qp(1.0, rows), backend, QP_TIME_LIMIT)
     assert result.status == "optimal", result.raw_status
     assert np.allclose(result.x, [0.5, 0.5], atol=1e-7)
     assert result.solve_time > 0.0 and result.build_time > 0.0
+    # the multipliers in one convention: P x + q + A^T y + C^T z + z_box = 0, the box inactive
+    assert result.y == pytest.approx([-0.5], abs=1e-6)
+    if rows:
+        assert result.z == pytest.approx([0.0], abs=1e-6)
 
 
 @pytest.mark.parametrize("backend", BACKEND_NAMES)
 def test_an_infeasible_qp_is_a_status_not_an_exception(backend):
     result = solve_level_qp(_qp(5.0), backend, QP_TIME_LIMIT)
-    # DAQP through qpsolvers says only "not found": an infeasible QP reads as failed
-    assert result.status == ("failed" if backend == "daqp" else "infeasible"), result.raw_status
+    assert result.status == "infeasible", result.raw_status
     assert result.x is None
+
+
+def test_daqp_s_exit_flags_are_statuses():
+    """DAQP called directly: its exit flag -1 is infeasible (through qpsolvers it was only
+    "not found"), its time limit a timeout."""
+    assert solve_level_qp(_qp(5.0), "daqp", QP_TIME_LIMIT).raw_status.startswith(f"exitflag {DAQP_INFEASIBLE}")
+    p = make_set("random", 1, 5, n_min=60, n_max=60)[0]
+    assert solve(p, "qp-cascade", backend="daqp", time_limit=1e-9).extras["levels"][0]["status"] == "timeout"
 
 
 def test_the_accuracy_options_are_real_option_names():
@@ -113,16 +135,21 @@ def level_qps():
 
 
 def test_quadprog_called_directly_gives_what_qpsolvers_gives(level_qps):
-    """The same matrices as qpsolvers' conversion: the same answer, to the last bit."""
+    """The same matrices as qpsolvers' conversion: the same answer, to the last bit where
+    every bound is finite (the direct call leaves infinite bounds out)."""
     compared = 0
     for qp in level_qps:
         mine = solve_level_qp(qp, "quadprog", QP_TIME_LIMIT)
         theirs = qpsolvers.solve_problem(qp.to_qpsolvers(False), solver="quadprog")
         assert (mine.status == "optimal") == theirs.found
         if theirs.found:
-            for name in ("x", "y", "z"):
-                np.testing.assert_array_equal(getattr(mine, name), getattr(theirs, name))
-            compared += 1
+            exact = np.isfinite(qp.lb).all() and np.isfinite(qp.ub).all()
+            for mine_, theirs_ in ((mine.x, theirs.x), (mine.y, theirs.y), (mine.z, qp.split_rows(theirs.z))):
+                if exact:
+                    np.testing.assert_array_equal(mine_, theirs_)
+                elif mine_ is not None:
+                    np.testing.assert_allclose(mine_, theirs_, rtol=1e-9, atol=1e-12)
+            compared += exact
     assert compared > 100
 
 
@@ -142,8 +169,10 @@ def test_proxqp_called_directly_gives_what_qpsolvers_gives(level_qps):
 
 def test_proxqp_stops_at_its_iteration_caps(monkeypatch):
     p = make_set("lwr", 1, 3)[0]
-    qp = hierarchy.level_qp(p.tasks[0], hierarchy.Frozen(p.n), p.tasks[0].xdd[:, None],
-                            hierarchy.extended_bounds(p, np.zeros(1), np.ones(1)), np.eye(p.n + 1), np.zeros(p.n + 1))
+    unit = hierarchy.UnitProblem(p)
+    level = unit.level(p.tasks[0])
+    qp = hierarchy.level_qp(level, hierarchy.Frozen(unit), 1.0, level.xdd[:, None], np.eye(1), np.zeros(1),
+                            np.zeros(1), np.ones(1))
     assert solve_level_qp(qp, "proxqp", QP_TIME_LIMIT).status == "optimal"
     monkeypatch.setitem(BACKENDS, "proxqp", replace(BACKENDS["proxqp"], fixed={"max_iter": 1, "max_iter_in": 1}))
     capped = solve_level_qp(qp, "proxqp", QP_TIME_LIMIT)

@@ -1,9 +1,9 @@
 """The QP backends behind ``qp-cascade``, ``qp-lexls`` and ``daqp-hier``: one table, one call.
 
-Every level of a QP hierarchy is one QP in the form of qpsolvers,
+Every level of a QP hierarchy is one QP (:class:`LevelQP`),
 
     minimize    1/2 x^T P x + q^T x
-    subject to  A x = b,   G x <= h,   lb <= x <= ub,
+    subject to  A x = b,   c_lower <= C x <= c_upper,   lb <= x <= ub,
 
 solved by one backend in the caller's process. This module is the only place that knows
 the backends:
@@ -17,11 +17,13 @@ the backends:
   ``optimal``, ``infeasible``, ``failed`` or ``timeout``: a backend that raises, returns
   NaN or stops early never raises here.
 
-A backend goes through ``qpsolvers.solve_problem``, except two called through their own
-API with the matrices stacked as qpsolvers stacks them (the same QP, the same answer):
-quadprog's ``solve_qp``, because on the small level QPs of a hierarchy qpsolvers' checks
-and conversions cost more than quadprog's solve (docs/speed.md), and proxqp's dense
-``QP``, because qpsolvers' call of it cannot cap its inner iterations.
+A backend goes through ``qpsolvers.solve_problem``, the two-sided rows as ``G = [C; -C]``,
+except three called through their own API: quadprog's ``solve_qp``, because on the small
+level QPs of a hierarchy qpsolvers' checks and conversions cost more than quadprog's solve
+(docs/speed.md); proxqp's dense ``QP``, because qpsolvers' call of it cannot cap its inner
+iterations; and ``daqp.solve``, because qpsolvers keeps none of DAQP's exit flag (an
+infeasible QP would read as a failure) and ignores a warm start. proxqp and DAQP take the
+two-sided rows as they are.
 
 Time limits are the backends' own: a backend with a time-limit option gets the method's
 ``time_limit`` through it, and a solve that stops there is a ``timeout`` level. The
@@ -35,7 +37,6 @@ qpsolvers and the backends are imported at the first solve, not with ``sns_vs_qp
 
 from __future__ import annotations
 
-import functools
 import time
 import warnings
 from collections.abc import Callable
@@ -52,6 +53,17 @@ if TYPE_CHECKING:
 
 #: The message with which quadprog refuses a QP whose constraints it finds inconsistent.
 QUADPROG_INFEASIBLE = "constraints are inconsistent, no solution"
+
+#: DAQP's exit flags (https://darnstrom.github.io/daqp/parameters, ``DAQP_EXIT_*``): 1
+#: optimal, 2 soft optimal (a hierarchy's usual answer), -1 infeasible, -7 time limit;
+#: the other negatives (cycling, unbounded, iteration limit, non-convex, overdetermined
+#: initial set, unsupported) are failures.
+DAQP_SOLVED = (1, 2)
+DAQP_INFEASIBLE = -1
+DAQP_TIME_LIMIT = -7
+
+#: DAQP's infinity: a bound beyond it is no bound.
+DAQP_INF = 1e30
 
 
 @dataclass(frozen=True)
@@ -70,7 +82,7 @@ class Backend:
     infeasible : the raw statuses that mean "primal infeasible".
     fixed : other options passed on every call (not accuracy): iteration caps, errors.
     direct : ``direct(backend, qp, time_limit, initvals) -> BackendResult``, the backend's
-        own API called instead of qpsolvers (quadprog, proxqp: module docstring), or None.
+        own API called instead of qpsolvers (quadprog, proxqp, daqp: module docstring), or None.
     """
 
     name: str
@@ -90,36 +102,134 @@ def _info_status(solution: qpsolvers.Solution) -> str:
     return getattr(status, "name", str(status))
 
 
-def _found(solution: qpsolvers.Solution) -> str:
-    """DAQP keeps no status in the qpsolvers solution: found or not."""
-    return "found" if solution.found else "not found"
+@dataclass
+class LevelQP:
+    """One level QP (module docstring), dense numpy; absent constraints are None.
+
+    ``C x`` in ``[c_lower, c_upper]`` are two-sided rows with finite sides; the bounds
+    ``lb``, ``ub`` may be infinite. ``infeasible`` is set when the equality rows were proved
+    inconsistent before any backend is called (hierarchy.independent_equalities);
+    :func:`solve_level_qp` then calls none.
+    """
+
+    P: np.ndarray
+    q: np.ndarray
+    A: np.ndarray | None
+    b: np.ndarray | None
+    C: np.ndarray | None
+    c_lower: np.ndarray | None
+    c_upper: np.ndarray | None
+    lb: np.ndarray
+    ub: np.ndarray
+    infeasible: bool = False
+
+    @property
+    def equalities(self) -> int:
+        """Number of rows of ``A``."""
+        return 0 if self.A is None else len(self.A)
+
+    @property
+    def rows(self) -> int:
+        """Number of two-sided rows ``C``."""
+        return 0 if self.C is None else len(self.C)
+
+    def one_sided(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """``G x <= h`` for the two-sided rows: ``G = [C; -C]``, ``h = [c_upper; -c_lower]``."""
+        if self.C is None:
+            return None, None
+        return np.vstack([self.C, -self.C]), np.concatenate([self.c_upper, -self.c_lower])
+
+    def to_qpsolvers(self, sparse: bool) -> qpsolvers.Problem:
+        """The qpsolvers problem, with CSC matrices when ``sparse``.
+
+        The sparse backends (OSQP, Clarabel) take no box: the finite bounds are stacked
+        under ``G`` here, densely, as the rows ``-x <= -lb``, ``x <= ub`` that qpsolvers would
+        add in sparse form at several times the cost; their ``z`` then ends with the
+        multipliers of those rows (:func:`split_rows` keeps C's).
+        """
+        import qpsolvers
+
+        G, h = self.one_sided()
+        if not sparse:
+            return qpsolvers.Problem(self.P, self.q, G, h, self.A, self.b, self.lb, self.ub)
+        import scipy.sparse as spa
+
+        eye = np.eye(self.q.size)
+        low, up = np.isfinite(self.lb), np.isfinite(self.ub)
+        G = np.vstack([M for M in (G, -eye[low], eye[up]) if M is not None])
+        h = np.concatenate([v for v in (h, -self.lb[low], self.ub[up]) if v is not None])
+        P, A = (None if M is None else spa.csc_matrix(M) for M in (self.P, self.A))
+        return qpsolvers.Problem(P, self.q, spa.csc_matrix(G), h, A, self.b)
+
+    def bound_multipliers(self, z: np.ndarray | None) -> np.ndarray | None:
+        """The multipliers of the bounds, from those of the sparse backends' ``G`` of
+        :meth:`to_qpsolvers` (the rows ``-x <= -lb`` and ``x <= ub`` after ``C``'s)."""
+        if z is None:
+            return None
+        low, up = np.isfinite(self.lb), np.isfinite(self.ub)
+        at, n_low = 2 * self.rows, int(np.count_nonzero(low))
+        z_box = np.zeros(len(self.q))
+        z_box[low] -= z[at : at + n_low]
+        z_box[up] += z[at + n_low :]
+        return z_box
+
+    def split_rows(self, z: np.ndarray | None) -> np.ndarray | None:
+        """The multipliers of the two-sided rows, ``z_upper - z_lower``, from those of
+        :meth:`one_sided`'s ``G`` (and whatever follows it)."""
+        if z is None or self.C is None:
+            return None
+        m = self.rows
+        return z[:m] - z[m : 2 * m]
 
 
-@functools.cache
-def _box_rows(n: int) -> np.ndarray:
-    """The rows of quadprog's ``C^T`` for the box of ``n`` variables, ``-[-I; I]``, with the
-    very entries (signed zeros included) of qpsolvers' conversion."""
-    rows = -np.vstack([-1.0 * np.eye(n), 1.0 * np.eye(n)])
-    rows.setflags(write=False)
-    return rows
+@dataclass
+class BackendResult:
+    """What one backend solve gave, whatever happened.
+
+    ``x`` is None unless ``status == "optimal"``; ``y``, ``z``, ``z_box`` are the
+    multipliers of ``A x = b``, of the two-sided rows ``C x`` and of the bounds (positive
+    where the upper side holds, negative where the lower side does), stationarity
+    ``P x + q + A^T y + C^T z + z_box = 0``, and for an infeasible QP whatever the backend
+    returned (a Farkas certificate for some). ``solve_time`` is the backend call itself,
+    ``build_time`` the conversion to its format; ``raw_status`` is the backend's own word.
+    """
+
+    status: str
+    x: np.ndarray | None = None
+    y: np.ndarray | None = None
+    z: np.ndarray | None = None
+    z_box: np.ndarray | None = None
+    solve_time: float = 0.0
+    build_time: float = 0.0
+    raw_status: str = ""
 
 
 def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
-    """``quadprog.solve_qp`` of ``qp``: ``min 1/2 x^T P x - a^T x`` s.t. ``C^T x >= c``, the
-    first ``meq`` rows equalities, with ``C = -[A; G; -I; I]^T``, ``c = -[b; h; -lb; ub]``
-    as qpsolvers builds them, and its multipliers split back into ``y`` and ``z``. quadprog
-    says "infeasible" (and "not positive definite") only by raising a ValueError."""
+    """``quadprog.solve_qp`` of ``qp``: ``min 1/2 x^T P x - a^T x`` s.t. ``R x >= r``, the
+    first ``meq`` rows equalities, with ``R = [-A; -G; I; -I]``, ``r = -[b; h; -lb; ub]``
+    (``G``, ``h`` of :meth:`LevelQP.one_sided`) as qpsolvers builds them, the infinite
+    bounds left out, and its multipliers split back into ``y`` and ``z``. quadprog says
+    "infeasible" (and "not positive definite") only by raising a ValueError."""
     from quadprog import solve_qp
 
     start = time.perf_counter()
-    n, meq, m_in = len(qp.q), 0 if qp.A is None else len(qp.A), qp.inequalities
-    rows = np.empty((meq + m_in + 2 * n, n))  # C^T
+    n, meq, m2 = len(qp.q), qp.equalities, 2 * qp.rows
+    low, up = np.isfinite(qp.lb), np.isfinite(qp.ub)
+    n_low, n_up = int(np.count_nonzero(low)), int(np.count_nonzero(up))
+    rows = np.empty((meq + m2 + n_low + n_up, n))  # R, row by row
+    c = np.empty(len(rows))
     if meq:
         np.negative(qp.A, out=rows[:meq])
-    if m_in:
-        np.negative(qp.G, out=rows[meq : meq + m_in])
-    rows[meq + m_in :] = _box_rows(n)
-    c = -np.concatenate([v for v in (qp.b, qp.h) if v is not None] + [-qp.lb, qp.ub])
+        np.negative(qp.b, out=c[:meq])
+    if m2:
+        G, h = qp.one_sided()
+        np.negative(G, out=rows[meq : meq + m2])
+        np.negative(h, out=c[meq : meq + m2])
+    at = meq + m2
+    rows[at : at + n_low] = np.eye(n)[low]
+    c[at : at + n_low] = qp.lb[low]
+    rows[at + n_low :] = -np.eye(n)[up]
+    c[at + n_low :] = -qp.ub[up]
     solve_start = time.perf_counter()
     try:
         x, _, _, _, multipliers, _ = solve_qp(qp.P, -qp.q, rows.T, c, meq)
@@ -130,26 +240,29 @@ def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nda
                              raw_status=raw)
     end = time.perf_counter()
     found = bool(np.isfinite(x).all())
+    z_box = np.zeros(n)
+    z_box[low] -= multipliers[at : at + n_low]
+    z_box[up] += multipliers[at + n_low :]
     return BackendResult(status="optimal" if found else "failed", x=x if found else None, y=multipliers[:meq],
-                         z=multipliers[meq : meq + m_in], solve_time=end - solve_start,
+                         z=qp.split_rows(multipliers[meq:]), z_box=z_box, solve_time=end - solve_start,
                          build_time=solve_start - start, raw_status="found" if found else "found, not finite")
 
 
 def _proxqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
-    """proxqp's dense ``QP`` object on ``qp``, ``l <= C x <= u`` with ``C = [G; I]``,
-    ``l = [-inf; lb]``, ``u = [h; ub]`` as qpsolvers builds them, its settings from the
-    table (accuracy, and both iteration caps: qpsolvers' one-call ``dense.solve`` takes
-    no inner cap, PROXQP_MAX_ITER_IN), warm-started at ``initvals``."""
+    """proxqp's dense ``QP`` object on ``qp``, ``l <= C' x <= u`` with ``C' = [C; I]``,
+    ``l = [c_lower; lb]``, ``u = [c_upper; ub]``, its settings from the table (accuracy, and
+    both iteration caps: qpsolvers' one-call ``dense.solve`` takes no inner cap,
+    PROXQP_MAX_ITER_IN), warm-started at ``initvals``."""
     from proxsuite import proxqp
 
     start = time.perf_counter()
-    n, m_in = len(qp.q), qp.inequalities
+    n, m = len(qp.q), qp.rows
     C, lower, upper = np.eye(n), qp.lb, qp.ub
-    if m_in:
-        C = np.vstack([qp.G, C])
-        lower, upper = np.concatenate([np.full(m_in, -np.inf), qp.lb]), np.concatenate([qp.h, qp.ub])
+    if m:
+        C = np.vstack([qp.C, C])
+        lower, upper = np.concatenate([qp.c_lower, qp.lb]), np.concatenate([qp.c_upper, qp.ub])
     solve_start = time.perf_counter()
-    solver = proxqp.dense.QP(n, 0 if qp.A is None else len(qp.A), len(C))
+    solver = proxqp.dense.QP(n, qp.equalities, len(C))
     for option, value in {**backend.accuracy, **backend.fixed}.items():
         setattr(solver.settings, option, value)
     solver.init(qp.P, qp.q, qp.A, qp.b, C, lower, upper)
@@ -162,150 +275,88 @@ def _proxqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarr
     raw = results.info.status.name
     found = raw == "PROXQP_SOLVED" and bool(np.isfinite(results.x).all())
     status = "optimal" if found else "infeasible" if raw in backend.infeasible else "failed"
-    return BackendResult(status=status, x=results.x if found else None, y=results.y, z=results.z[:m_in],
-                         solve_time=end - solve_start, build_time=solve_start - start, raw_status=raw)
+    return BackendResult(status=status, x=results.x if found else None, y=results.y, z=results.z[:m],
+                         z_box=results.z[m:], solve_time=end - solve_start, build_time=solve_start - start,
+                         raw_status=raw)
 
 
-#: proxqp and piqp name their residual and duality-gap tolerances alike.
-_RESIDUALS_AND_GAP = {"eps_abs": QP_EPS_ABS, "eps_rel": 0.0, "check_duality_gap": True,
-                      "eps_duality_gap_abs": QP_EPS_ABS, "eps_duality_gap_rel": 0.0}
+def daqp_call(H, f, A, bupper, blower, sense, time_limit: float, primal_start, **options) -> BackendResult:
+    """One ``daqp.solve`` with the table's accuracy and ``time_limit``, its exit flag mapped
+    to a status (:data:`DAQP_SOLVED`, :data:`DAQP_INFEASIBLE`, :data:`DAQP_TIME_LIMIT`, else
+    failed); never raises. ``y`` holds all of DAQP's multipliers (simple bounds first) when
+    solved: on other exits DAQP leaves them unset."""
+    import daqp
 
-#: One row per backend; the docs' accuracy table is this table
-#: (scripts/agreement_table.py prints it). quadprog (Goldfarb-Idnani, exact active set) has
-#: no tolerance to set; OSQP's iteration cap is raised from its default 4000, too few for
-#: 1e-9 with first-order steps, so that its time limit stops it instead; proxqp's caps
-#: (tolerances.PROXQP_MAX_ITER) stand in for the time limit it does not have.
-BACKENDS: dict[str, Backend] = {
-    b.name: b
-    for b in (
-        Backend(
-            "proxqp",
-            accuracy=_RESIDUALS_AND_GAP,
-            sparse=False, time_limit_option=None, warm_start=True, raw_status=None,
-            infeasible=frozenset({"PROXQP_PRIMAL_INFEASIBLE"}),
-            fixed={"max_iter": PROXQP_MAX_ITER, "max_iter_in": PROXQP_MAX_ITER_IN}, direct=_proxqp,
-        ),
-        Backend(
-            "osqp",
-            accuracy={"eps_abs": QP_EPS_ABS, "eps_rel": 0.0, "polishing": True},
-            sparse=True, time_limit_option="time_limit", warm_start=True, raw_status=_info_status,
-            infeasible=frozenset({"primal infeasible", "primal infeasible inaccurate"}),
-            fixed={"raise_error": False, "max_iter": 100_000},
-        ),
-        Backend(
-            "clarabel",
-            accuracy={"tol_feas": QP_EPS_ABS, "tol_gap_abs": QP_EPS_ABS, "tol_gap_rel": 0.0},
-            sparse=True, time_limit_option="time_limit", warm_start=False,
-            raw_status=lambda solution: str(solution.extras["status"]),
-            infeasible=frozenset({"PrimalInfeasible", "AlmostPrimalInfeasible"}),
-        ),
-        Backend(
-            "daqp",
-            accuracy={"primal_tol": QP_EPS_ABS, "dual_tol": QP_EPS_ABS},
-            sparse=False, time_limit_option="time_limit", warm_start=True, raw_status=_found,
-            infeasible=frozenset(),
-        ),
-        Backend(
-            "quadprog",
-            accuracy={},
-            sparse=False, time_limit_option=None, warm_start=False, raw_status=None,
-            infeasible=frozenset({QUADPROG_INFEASIBLE}), direct=_quadprog,
-        ),
-        Backend(
-            "piqp",
-            accuracy=_RESIDUALS_AND_GAP,
-            sparse=False, time_limit_option=None, warm_start=False, raw_status=_info_status,
-            infeasible=frozenset({"PIQP_PRIMAL_INFEASIBLE"}),
-        ),
-    )
-}
-
-def installed_backends() -> list[str]:
-    """The backends of :data:`BACKENDS` that qpsolvers finds installed, in table order."""
-    import qpsolvers
-
-    return [name for name in BACKENDS if name in qpsolvers.available_solvers]
+    start = time.perf_counter()
+    try:
+        x, _, exitflag, info = daqp.solve(H, f, A, bupper, blower, sense, primal_start=primal_start,
+                                          time_limit=time_limit, **BACKENDS["daqp"].accuracy,
+                                          **BACKENDS["daqp"].fixed, **options)
+    except Exception as exc:  # a backend that raises is a failed solve, with its message
+        return BackendResult(status="failed", raw_status=f"{type(exc).__name__}: {exc}",
+                             solve_time=time.perf_counter() - start)
+    solve_time = time.perf_counter() - start
+    solved = exitflag in DAQP_SOLVED and bool(np.isfinite(x).all())
+    status = "optimal" if solved else {DAQP_INFEASIBLE: "infeasible", DAQP_TIME_LIMIT: "timeout"}.get(
+        exitflag, "failed")
+    return BackendResult(status=status, x=np.array(x) if solved else None, y=info["lam"] if solved else None,
+                         solve_time=solve_time, raw_status=f"exitflag {exitflag}, {info['iterations']} iterations")
 
 
-def check_backend(name: str) -> Backend:
-    """The table row of backend ``name``; MethodError if it is unknown or not installed."""
-    import qpsolvers
-
-    backend = BACKENDS.get(name) if isinstance(name, str) else None
-    if backend is not None and name in qpsolvers.available_solvers:
-        return backend
-    installed = ", ".join(installed_backends()) or "none"
-    if backend is None:
-        raise MethodError(f"unknown QP backend {name!r}; installed backends: {installed}")
-    raise MethodError(f"QP backend {name!r} is not installed; installed backends: {installed}")
-
-
-def check_time_limit(time_limit: float) -> None:
-    """MethodError unless the per-solve time limit is a positive number of seconds."""
-    if not time_limit > 0.0:
-        raise MethodError(f"time_limit: must be > 0 seconds, got {time_limit}")
-
-
-@dataclass
-class LevelQP:
-    """One QP in qpsolvers' form, dense numpy; absent constraints are None. ``infeasible``
-    is set when the equality rows were proved inconsistent before any backend is called
-    (hierarchy.independent_equalities); :func:`solve_level_qp` then calls none."""
-
-    P: np.ndarray
-    q: np.ndarray
-    A: np.ndarray | None
-    b: np.ndarray | None
-    G: np.ndarray | None
-    h: np.ndarray | None
-    lb: np.ndarray
-    ub: np.ndarray
-    infeasible: bool = False
-
-    def to_qpsolvers(self, sparse: bool) -> qpsolvers.Problem:
-        """The qpsolvers problem, with CSC matrices when ``sparse``.
-
-        The sparse backends (OSQP, Clarabel) take no box: the box is stacked under ``G``
-        here, densely, as the rows ``-x <= -lb``, ``x <= ub`` that qpsolvers would add in
-        sparse form at several times the cost; their ``z`` then ends with the multipliers
-        of those rows (:func:`solve_level_qp` keeps G's).
-        """
-        import qpsolvers
-
-        if not sparse:
-            return qpsolvers.Problem(self.P, self.q, self.G, self.h, self.A, self.b, self.lb, self.ub)
-        import scipy.sparse as spa
-
-        eye = np.eye(self.q.size)
-        G = np.vstack([M for M in (self.G, -eye, eye) if M is not None])
-        h = np.concatenate([v for v in (self.h, -self.lb, self.ub) if v is not None])
-        P, A = (None if M is None else spa.csc_matrix(M) for M in (self.P, self.A))
-        return qpsolvers.Problem(P, self.q, spa.csc_matrix(G), h, A, self.b)
-
-    @property
-    def inequalities(self) -> int:
-        """Number of rows of ``G``."""
-        return 0 if self.G is None else self.G.shape[0]
+def _daqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
+    """``daqp.solve`` of ``qp``: the bounds as DAQP's simple bounds (infinite ones at
+    :data:`DAQP_INF`), then the two-sided rows, then the equalities (sense 5, active and
+    immutable), warm-started at ``initvals``."""
+    start = time.perf_counter()
+    n, m, meq = len(qp.q), qp.rows, qp.equalities
+    A = np.empty((m + meq, n))
+    upper, lower = np.empty(n + m + meq), np.empty(n + m + meq)
+    np.clip(qp.ub, -DAQP_INF, DAQP_INF, out=upper[:n])
+    np.clip(qp.lb, -DAQP_INF, DAQP_INF, out=lower[:n])
+    if m:
+        A[:m], upper[n : n + m], lower[n : n + m] = qp.C, qp.c_upper, qp.c_lower
+    if meq:
+        A[m:], upper[n + m :], lower[n + m :] = qp.A, qp.b, qp.b
+    sense = np.zeros(n + m + meq, dtype=np.intc)
+    sense[n + m :] = 5
+    build_time = time.perf_counter() - start
+    result = daqp_call(qp.P, qp.q, A, upper, lower, sense, time_limit, initvals)
+    result.build_time = build_time
+    if result.y is not None:
+        lam = result.y
+        result.y, result.z, result.z_box = lam[n + m :], lam[n : n + m] if m else None, lam[:n]
+    return result
 
 
-@dataclass
-class BackendResult:
-    """What one backend solve gave, whatever happened.
+def _osqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
+    """OSQP's own ``OSQP`` object on ``qp``, ``l <= A' x <= u`` with ``A' = [A; C; I]``,
+    ``l = [b; c_lower; lb]``, ``u = [b; c_upper; ub]`` (CSC, the upper triangle of ``P``),
+    its settings from the table, warm-started at ``initvals``; for an infeasible QP its
+    certificate is returned as the multipliers."""
+    import osqp
+    import scipy.sparse as spa
 
-    ``x`` is None unless ``status == "optimal"``; ``y``, ``z`` are the multipliers of
-    ``A x = b`` and ``G x <= h`` in qpsolvers' sign convention (stationarity
-    ``P x + q + A^T y + G^T z + z_box = 0``), and for an infeasible QP whatever the backend
-    returned (a Farkas certificate for some). ``solve_time`` is the backend call itself,
-    ``build_time`` the conversion to its format; ``raw_status`` is the backend's own word.
-    """
-
-    status: str
-    x: np.ndarray | None = None
-    y: np.ndarray | None = None
-    z: np.ndarray | None = None
-    solve_time: float = 0.0
-    build_time: float = 0.0
-    raw_status: str = ""
+    start = time.perf_counter()
+    n, m, meq = len(qp.q), qp.rows, qp.equalities
+    rows = np.vstack([M for M in (qp.A, qp.C, np.eye(n)) if M is not None])
+    lower = np.concatenate([v for v in (qp.b, qp.c_lower, qp.lb) if v is not None])
+    upper = np.concatenate([v for v in (qp.b, qp.c_upper, qp.ub) if v is not None])
+    solver = osqp.OSQP()
+    solver.setup(P=spa.triu(qp.P, format="csc"), q=qp.q, A=spa.csc_matrix(rows), l=lower, u=upper, verbose=False,
+                 time_limit=time_limit, **backend.accuracy, **backend.fixed)
+    if initvals is not None:
+        solver.warm_start(x=initvals)
+    solve_start = time.perf_counter()
+    results = solver.solve()
+    end = time.perf_counter()
+    raw = results.info.status
+    found = raw == "solved" and bool(np.isfinite(results.x).all())
+    status = ("optimal" if found else "infeasible" if raw in backend.infeasible
+              else "timeout" if raw == "run time limit reached" else "failed")
+    y = results.prim_inf_cert if status == "infeasible" else results.y
+    return BackendResult(status=status, x=results.x if found else None, y=y[:meq], z=y[meq : meq + m] if m else None,
+                         z_box=y[meq + m :], solve_time=end - solve_start, build_time=solve_start - start,
+                         raw_status=raw)
 
 
 def _through_qpsolvers(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
@@ -353,11 +404,96 @@ def _through_qpsolvers(backend: Backend, qp: LevelQP, time_limit: float, initval
         status=status,
         x=solution.x if status == "optimal" else None,
         y=solution.y,
-        z=solution.z if not backend.sparse or solution.z is None else solution.z[: qp.inequalities],
+        z=qp.split_rows(solution.z),
+        z_box=qp.bound_multipliers(solution.z) if backend.sparse else solution.z_box,
         solve_time=solve_time,
         build_time=build_time,
         raw_status=raw,
     )
+
+
+#: proxqp and piqp name their residual, duality-gap and infeasibility tolerances alike.
+_RESIDUALS_AND_GAP = {"eps_abs": QP_EPS_ABS, "eps_rel": 0.0, "check_duality_gap": True,
+                      "eps_duality_gap_abs": QP_EPS_ABS, "eps_duality_gap_rel": 0.0,
+                      "eps_primal_inf": QP_EPS_ABS, "eps_dual_inf": QP_EPS_ABS}
+
+#: One row per backend; the docs' accuracy table is this table
+#: (scripts/agreement_table.py prints it). quadprog (Goldfarb-Idnani, exact active set) has
+#: no tolerance to set; OSQP's iteration cap is raised from its default 4000, too few for
+#: 1e-9 with first-order steps, so that its time limit stops it instead; proxqp's caps
+#: (tolerances.PROXQP_MAX_ITER) stand in for the time limit it does not have.
+BACKENDS: dict[str, Backend] = {
+    b.name: b
+    for b in (
+        Backend(
+            "proxqp",
+            accuracy=_RESIDUALS_AND_GAP,
+            sparse=False, time_limit_option=None, warm_start=True, raw_status=None,
+            infeasible=frozenset({"PROXQP_PRIMAL_INFEASIBLE"}),
+            fixed={"max_iter": PROXQP_MAX_ITER, "max_iter_in": PROXQP_MAX_ITER_IN}, direct=_proxqp,
+        ),
+        Backend(
+            "osqp",
+            accuracy={"eps_abs": QP_EPS_ABS, "eps_rel": 0.0, "eps_prim_inf": QP_EPS_ABS, "eps_dual_inf": QP_EPS_ABS,
+                      "polishing": True},
+            sparse=True, time_limit_option="time_limit", warm_start=True, raw_status=None,
+            infeasible=frozenset({"primal infeasible", "primal infeasible inaccurate"}),
+            fixed={"max_iter": 100_000}, direct=_osqp,
+        ),
+        Backend(
+            "clarabel",
+            accuracy={"tol_feas": QP_EPS_ABS, "tol_gap_abs": QP_EPS_ABS, "tol_gap_rel": 0.0,
+                      "tol_infeas_abs": QP_EPS_ABS, "tol_infeas_rel": QP_EPS_ABS},
+            sparse=True, time_limit_option="time_limit", warm_start=False,
+            raw_status=lambda solution: str(solution.extras["status"]),
+            infeasible=frozenset({"PrimalInfeasible", "AlmostPrimalInfeasible"}),
+        ),
+        Backend(
+            "daqp",
+            accuracy={"primal_tol": QP_EPS_ABS, "dual_tol": QP_EPS_ABS},
+            sparse=False, time_limit_option="time_limit", warm_start=True, raw_status=None,
+            infeasible=frozenset(), direct=_daqp,  # its exit flag says it (daqp_call)
+        ),
+        Backend(
+            "quadprog",
+            accuracy={},
+            sparse=False, time_limit_option=None, warm_start=False, raw_status=None,
+            infeasible=frozenset({QUADPROG_INFEASIBLE}), direct=_quadprog,
+        ),
+        Backend(
+            "piqp",
+            accuracy=_RESIDUALS_AND_GAP,
+            sparse=False, time_limit_option=None, warm_start=False, raw_status=_info_status,
+            infeasible=frozenset({"PIQP_PRIMAL_INFEASIBLE"}),
+        ),
+    )
+}
+
+
+def installed_backends() -> list[str]:
+    """The backends of :data:`BACKENDS` that qpsolvers finds installed, in table order."""
+    import qpsolvers
+
+    return [name for name in BACKENDS if name in qpsolvers.available_solvers]
+
+
+def check_backend(name: str) -> Backend:
+    """The table row of backend ``name``; MethodError if it is unknown or not installed."""
+    import qpsolvers
+
+    backend = BACKENDS.get(name) if isinstance(name, str) else None
+    if backend is not None and name in qpsolvers.available_solvers:
+        return backend
+    installed = ", ".join(installed_backends()) or "none"
+    if backend is None:
+        raise MethodError(f"unknown QP backend {name!r}; installed backends: {installed}")
+    raise MethodError(f"QP backend {name!r} is not installed; installed backends: {installed}")
+
+
+def check_time_limit(time_limit: float) -> None:
+    """MethodError unless the per-solve time limit is a positive number of seconds."""
+    if not time_limit > 0.0:
+        raise MethodError(f"time_limit: must be > 0 seconds, got {time_limit}")
 
 
 def solve_level_qp(qp: LevelQP, backend: str, time_limit: float, initvals: np.ndarray | None = None) -> BackendResult:

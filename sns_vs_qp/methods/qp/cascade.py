@@ -1,48 +1,39 @@
 """``qp-cascade``: the lexicographic cascade of QPs with slack-based scaling, and its exact
-form, the reference answer of the metrics.
+form, the reference answer of the metrics (docs/qp.md).
 
-Level k, variables ``(qdd, t)``, scale ``s_k = 1 - t``:
+Level k, in the unit size and the null space of the levels above of hierarchy.py,
+variables ``(u, t)``, scale ``s_k = 1 - t``:
 
-    minimize    1/2 (alpha |qdd|^2 + t^2 / alpha)
-    subject to  J_k qdd + t xdd_k = xdd_k - drift_k     i.e. J_k qdd + drift_k = s_k xdd_k (eq. 1)
-                J_i qdd = s_i' xdd_i - drift_i           every level i < k solved, frozen
-                lower <= qdd <= upper,  0 <= t <= 1      the box (eq. 7)
+    minimize    t + alpha/2 (|x|^2 + t^2),   x = x_{k-1} + Z u
+    subject to  J_k x + t xdd_k = r_k        i.e. J_k qdd + drift_k = s_k xdd_k (eq. 1)
+                the box (eq. 7),  0 <= t <= 1
 
 The scale multiplies ``xdd_k`` only, so the direction of the task is kept and the drift is
 always compensated, as in SNS.
 
-*The weight.* ``alpha`` trades the scale for a short command: where the level is
-executable at scale 1 with ``qdd = (1 - t) q0``, the optimum is
-``t = alpha^2 |q0|^2 / (1 + alpha^2 |q0|^2)``. The default
-``alpha = sqrt(CASCADE_SCALE_BIAS) / B``, ``B = max(1, |box|)`` with ``|box|`` the norm of the
-largest command the box holds, gives away at most ``CASCADE_SCALE_BIAS`` (3e-7) of scale for
-a command inside the box, whatever the units of the problem. It is not smaller because the
-Hessian ``diag(alpha I, 1/alpha)`` has the condition number ``1/alpha^2`` (about 1e8 here),
-beyond which the first-order and interior-point backends stop early or call feasible
-levels infeasible (measured on the random set by scripts/agreement_table.py).
+*The cost.* ``t`` enters linearly: an exact penalty. With ``phi(t)``, half the smallest
+``|x|^2`` at scale ``1 - t``, the optimum is the largest scale ``t*`` itself whenever
+``alpha (|phi'(t*)| + 1) < 1``, and ``x`` is then the shortest command at that scale: no
+scale is given away for a shorter command, as a quadratic penalty of ``t`` would. The
+regularisation ``alpha`` (``CASCADE_ALPHA``, 1e-3) makes the Hessian ``alpha I`` (condition
+number 1, which every backend takes), picks the shortest command, and leaves the cost of
+size 1 so that the backends' absolute duality-gap tolerance means the same at every level.
 
-*Freezing.* Level i is frozen at ``s_i' = 1`` when ``s_i >= 1 - QP_FREEZE_BACKOFF``, else
-at ``s_i' = s_i - QP_FREEZE_BACKOFF``, as an exact equality by default
-(``freeze="inequality"``: the two-sided inequality of hierarchy.py). At its largest
-scale a level limited by the box is an LP vertex: the command is unique, and whether a
-level below is then feasible would be decided by each backend's round-off. Backing off by
-``QP_FREEZE_BACKOFF`` (5e-7, above the scale bias and the backends' accuracy) leaves the
-levels below a feasible set of that size, so that every backend decides as the exact
-answer does; a level executable at scale 1 (one whose scale is within the back-off of 1)
-is held at 1, where its feasible set has an interior. ``Solution.scales`` are read from the
-final command (hierarchy.fitted_scale): a frozen level reports the scale it is executed
-at.
+*Freezing* is hierarchy.py's: the levels below move in the null space of the levels above,
+at the value the command after each of them gives it (no back-off); a level not executed
+keeps its value at the command before it. ``Solution.scales`` are read from the final
+command (hierarchy.fitted_scale): a level reports the scale it is executed at.
 
 *Exact form* (``exact=True``), per level: first the largest scale,
-``min t + eps/2 |(qdd, t)|^2`` (``eps = EXACT_REGULARIZATION``: an LP made strictly convex so
-that every backend takes it), then the smallest command at that scale,
-``min 1/2 (|qdd|^2 / B^2 + eps t^2)`` with ``t`` held in the certified interval. The scale is
+``min t + eps/2 |(u, t)|^2`` (``eps = EXACT_REGULARIZATION``: an LP made strictly convex so
+that every backend takes it), then the shortest command at that scale,
+``min 1/2 (|x|^2 + eps t^2)`` with ``t`` held in the certified interval. The scale is
 *certified*, not trusted (certificates.py):
 
-- from above, by LP weak duality: for any multipliers ``y`` of the equalities and
-  ``z >= 0`` of the inequalities, ``t >= -b^T y - h^T z + sum_j min(r_j lb_j, r_j ub_j)``,
-  ``r = e_t + A^T y + G^T z`` (every variable is boxed), evaluated with the multipliers the
-  backend returned (both sign conventions tried);
+- from above, by LP weak duality: for any multipliers ``y`` of the equalities and ``z`` of
+  the box rows, ``t >= -b^T y - c_upper^T z_up + c_lower^T z_lo + sum_j min(r_j lb_j, r_j ub_j)``,
+  ``r = e_t + A^T y + C^T z`` (every variable is bounded), evaluated with the multipliers
+  the backend returned (both sign conventions tried);
 - from below, by a command that satisfies the level's constraints to
   ``CERTIFIED_FEASIBILITY``;
 - an infeasible level by the same bound without ``e_t`` (a Farkas certificate) being
@@ -52,51 +43,43 @@ that every backend takes it), then the smallest command at that scale,
 
 A level is accepted when the two bounds are within ``CERTIFIED_SCALE_GAP``; otherwise the
 next backend is tried, the one asked for first, then :data:`CERTIFYING_BACKENDS` in order.
-The exact form freezes with the first back-off of ``EXACT_FREEZE_BACKOFFS`` (0 first) with
-which every level is certified: its answer tends to the exact lexicographic one as the
-back-off goes to 0 (with a back-off of 5e-7, SNS came out above it by up to 2e-6 on lower
-levels, the sensitivity of a lower level's scale to a higher level's being large near
-vertices). A level no backend certifies with any back-off is ``failed``.
+A level no backend certifies is ``failed`` (and frozen as any level not executed).
 ``extras["levels"][k]`` says which backend certified the level, its scale interval and every
-attempt; ``extras["backoff"]`` the back-off used. :func:`reference_solution` is this exact
-cascade on :data:`REFERENCE_BACKEND`, the "best certified answer" every method of the
-benchmark is compared with.
+attempt. :func:`reference_solution` is this exact cascade on :data:`REFERENCE_BACKEND`, the
+"best certified answer" every method of the benchmark is compared with.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ...errors import MethodError
-from ...problem import Problem, Task
+from ...problem import Problem
 from ...solution import Solution
 from ...tolerances import (
-    CASCADE_SCALE_BIAS,
+    CASCADE_ALPHA,
     CERTIFIED_FEASIBILITY,
     CERTIFIED_SCALE_GAP,
-    EXACT_FREEZE_BACKOFFS,
     EXACT_REGULARIZATION,
     QP_ACCURACY,
-    QP_FREEZE_BACKOFF,
-    QP_FREEZE_WIDTH,
     QP_TIME_LIMIT,
 )
 from ..registry import Stopwatch, register
 from .backends import check_backend, check_time_limit, installed_backends, solve_level_qp
 from .certificates import dual_bound, farkas_margin, violation
 from .hierarchy import (
-    Freezing,
     Frozen,
+    Level,
     LevelForm,
     LevelOutcome,
-    extended_bounds,
+    UnitProblem,
     level_info,
     level_qp,
+    pinned_joints,
     previous_solution,
     solve_hierarchy,
     solve_one_qp_per_level,
+    warm_guess,
 )
 
 #: The backend of :func:`reference_solution`, and the order in which the exact cascade
@@ -104,56 +87,40 @@ from .hierarchy import (
 REFERENCE_BACKEND = "clarabel"
 CERTIFYING_BACKENDS = ("clarabel", "piqp", "proxqp", "daqp", "quadprog", "osqp")
 
-
-def box_size(problem: Problem) -> float:
-    """``B = max(1, |box|)``, ``|box|`` the norm of the largest command the box holds."""
-    largest = np.maximum(-problem.lower, problem.upper)  # max(|lower|, |upper|), as lower <= upper
-    return max(1.0, math.sqrt(float(largest @ largest)))
+def _scale_bounds(level: Level, low: float = 0.0, high: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The bounds of ``sigma = s / kappa``: ``[low, high]``, by default ``[0, 1 / kappa]``."""
+    return np.array([low]), np.array([1.0 / level.kappa if high is None else high])
 
 
-def cascade_alpha(problem: Problem) -> float:
-    """The default weight, ``sqrt(CASCADE_SCALE_BIAS) / B`` (module docstring)."""
-    return math.sqrt(CASCADE_SCALE_BIAS) / box_size(problem)
+def _sigma_guess(level: Level, x: np.ndarray, scale: float) -> np.ndarray:
+    """The warm start of ``sigma`` from a previous scale."""
+    return np.array([scale / level.kappa])
 
 
-def frozen_target(task: Task, t: float, backoff: float) -> np.ndarray:
-    """The value ``J_k qdd`` is frozen at for the levels below: ``s' xdd_k - drift_k``, with
-    ``s = 1 - t`` and ``s' = 1`` when ``s >= 1 - backoff``, else ``max(0, s - backoff)``
-    (module docstring, "Freezing")."""
-    s = 1.0 - t
-    frozen = 1.0 if s >= 1.0 - backoff else max(0.0, s - backoff)
-    return frozen * task.xdd - task.drift
+def _scale_column(level: Level) -> np.ndarray:
+    """``E = -kappa xdd``: the rows ``J x - kappa sigma xdd = g``."""
+    return -level.kappa * level.xdd[:, None]
 
 
-def _guess(task: Task, qdd: np.ndarray, scale: float) -> np.ndarray:
-    """The warm start ``(qdd, t)`` from a previous command and scale."""
-    return np.append(qdd, 1.0 - scale)
+def cascade_form(alpha: float) -> LevelForm:
+    """The level QP of the (non-exact) cascade with regularisation ``alpha`` (module docstring)."""
+    q_sigma = -np.ones(1)
+
+    def build(level: Level):
+        return level.g, alpha, _scale_column(level), np.array([[alpha]]), q_sigma, *_scale_bounds(level)
+
+    return LevelForm(build=build, guess=_sigma_guess)
 
 
-def _t_bounds(problem: Problem, lo: float = 0.0, hi: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """The bounds of ``(qdd, t)``: the box, ``lo <= t <= hi``."""
-    return extended_bounds(problem, np.array([lo]), np.array([hi]))
-
-
-def cascade_form(problem: Problem, alpha: float) -> LevelForm:
-    """The level QP of the (non-exact) cascade with weight ``alpha`` (its cost and bounds are
-    the same at every level of ``problem``)."""
-    bounds, P, q = _t_bounds(problem), np.diag([alpha] * problem.n + [1.0 / alpha]), np.zeros(problem.n + 1)
-
-    def build(problem: Problem, task: Task):
-        return task.xdd[:, None], bounds, P, q
-
-    return LevelForm(build=build, target=lambda task, x: frozen_target(task, x[-1], QP_FREEZE_BACKOFF), guess=_guess)
-
-
-def _exact_attempt(problem: Problem, task: Task, frozen: Frozen, backend: str, guess, backoff, time_limit):
+def _exact_attempt(level: Level, frozen: Frozen, backend: str, guess, time_limit):
     """Both stages of one exact level with one backend; returns ``(outcome, reason)`` where
     ``reason`` is None when the outcome is certified."""
-    n = problem.n
-    e_t = np.append(np.zeros(n), 1.0)
-    E = task.xdd[:, None]
+    d, kappa = frozen.dimension, level.kappa
+    minus_sigma = np.zeros(d + 1)
+    minus_sigma[d] = -1.0
+    E, eps = _scale_column(level), np.array([[EXACT_REGULARIZATION]])
     with Stopwatch() as sw:
-        first = level_qp(task, frozen, E, _t_bounds(problem), EXACT_REGULARIZATION * np.eye(n + 1), e_t)
+        first = level_qp(level, frozen, level.g, EXACT_REGULARIZATION, E, eps, minus_sigma[d:], *_scale_bounds(level))
     r1 = solve_level_qp(first, backend, time_limit, guess)
     outcome = LevelOutcome(r1.status, solve_time=r1.solve_time, build_time=sw.seconds + r1.build_time,
                            info=level_info(r1, backend))
@@ -166,61 +133,44 @@ def _exact_attempt(problem: Problem, task: Task, frozen: Frozen, backend: str, g
     bad = violation(first, r1.x)
     if bad > CERTIFIED_FEASIBILITY:
         return outcome, f"largest scale: the command violates the constraints by {bad:.3g}"
-    t_hi = float(np.clip(r1.x[n], 0.0, 1.0))
-    t_lo = float(np.clip(dual_bound(first, e_t, r1.y, r1.z), 0.0, t_hi))
-    if t_hi - t_lo > CERTIFIED_SCALE_GAP:
-        return outcome, f"largest scale: duality gap {t_hi - t_lo:.3g} on the scale"
+    sigma_lo = float(np.clip(r1.x[d], 0.0, 1.0 / kappa))
+    sigma_hi = float(np.clip(-dual_bound(first, minus_sigma, r1.y, r1.z), sigma_lo, 1.0 / kappa))
+    if kappa * (sigma_hi - sigma_lo) > CERTIFIED_SCALE_GAP:
+        return outcome, f"largest scale: duality gap {kappa * (sigma_hi - sigma_lo):.3g} on the scale"
     with Stopwatch() as sw:
-        P = np.diag(np.append(np.full(n, 1.0 / box_size(problem) ** 2), EXACT_REGULARIZATION))
-        second = level_qp(task, frozen, E, _t_bounds(problem, t_lo, t_hi), P, np.zeros(n + 1))
+        second = level_qp(level, frozen, level.g, 1.0, E, eps, np.zeros(1), *_scale_bounds(level, sigma_lo, sigma_hi))
     r2 = solve_level_qp(second, backend, time_limit, r1.x)
     outcome.solve_time += r2.solve_time
     outcome.build_time += sw.seconds + r2.build_time
     outcome.status = r2.status
-    outcome.info.update(raw_status=r2.raw_status, solve_time=outcome.solve_time, scale_interval=(1 - t_hi, 1 - t_lo))
+    outcome.info.update(raw_status=r2.raw_status, solve_time=outcome.solve_time,
+                        scale_interval=(kappa * sigma_lo, kappa * sigma_hi))
     if r2.status != "optimal":
         return outcome, f"smallest command: {r2.status} ({r2.raw_status})"
     bad = violation(second, r2.x)
     if bad > CERTIFIED_FEASIBILITY:
         return outcome, f"smallest command: violates the constraints by {bad:.3g}"
-    outcome.qdd, outcome.target = r2.x[:n], frozen_target(task, r2.x[n], backoff)
+    outcome.x = frozen.to_x(r2.x[:d])
+    outcome.pinned = pinned_joints(r1, frozen)  # of the largest scale, an LP's
     return outcome, None
 
 
-def solve_exact(
-    problem: Problem,
-    backend: str,
-    freezing: Freezing,
-    time_limit: float,
-    warm_start: Solution | None,
-) -> Solution:
-    """The exact cascade with certificates, fallback and back-off (module docstring)."""
+def solve_exact(problem: Problem, backend: str, time_limit: float, warm_start: Solution | None) -> Solution:
+    """The exact cascade with certificates and fallback (module docstring): each level
+    certified by the first backend of the order that can, or ``failed``."""
     check_backend(backend)
     check_time_limit(time_limit)
     previous = previous_solution(problem, warm_start)
     order = [backend] + [b for b in CERTIFYING_BACKENDS if b != backend and b in installed_backends()]
-    tried, solve_time, build_time = [], 0.0, 0.0
-    for backoff in EXACT_FREEZE_BACKOFFS:
-        solution = _exact_hierarchy(problem, order, backoff, freezing, time_limit, previous)
-        tried.append(backoff)
-        solve_time += solution.solve_time
-        build_time += solution.extras["build_time"]
-        if solution.status != "failed":
-            break
-    solution.solve_time = solve_time  # every back-off tried counts
-    solution.extras.update(backend=backend, exact=True, backoffs_tried=tried, build_time=build_time)
-    return solution
+    unit = UnitProblem(problem)
+    x_previous = None if previous is None else unit.unit(previous.qdd)
 
-
-def _exact_hierarchy(problem, order, backoff, freezing, time_limit, previous) -> Solution:
-    """The exact cascade with one back-off: each level certified by the first backend of
-    ``order`` that can, or ``failed``."""
-
-    def solve_level(k: int, task: Task, frozen: Frozen) -> LevelOutcome:
-        guess = None if previous is None else _guess(task, previous.qdd, previous.scales[k])
+    def solve_level(k: int, level: Level, frozen: Frozen) -> LevelOutcome:
+        guess = None if x_previous is None else warm_guess(frozen, x_previous,
+                                                            _sigma_guess(level, x_previous, previous.scales[k]))
         attempts, solve_time, build_time = [], 0.0, 0.0
         for name in order:
-            outcome, reason = _exact_attempt(problem, task, frozen, name, guess, backoff, time_limit)
+            outcome, reason = _exact_attempt(level, frozen, name, guess, time_limit)
             solve_time += outcome.solve_time
             build_time += outcome.build_time
             attempts.append({"backend": name, "status": outcome.status, "reason": reason})
@@ -231,8 +181,8 @@ def _exact_hierarchy(problem, order, backoff, freezing, time_limit, previous) ->
         return LevelOutcome("failed", solve_time=solve_time, build_time=build_time,
                             info={"backend": None, "certified": False, "attempts": attempts})
 
-    extras = {"warm_start": previous is not None, "backoff": backoff}
-    return solve_hierarchy(problem, solve_level, freezing, f"qp-cascade[{order[0]},exact]", extras)
+    extras = {"backend": backend, "exact": True, "warm_start": previous is not None}
+    return solve_hierarchy(unit, solve_level, f"qp-cascade[{backend},exact]", extras)
 
 
 @register("qp-cascade", aim="direction", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends)
@@ -241,8 +191,6 @@ def solve_qp_cascade(
     backend: str = "proxqp",
     exact: bool = False,
     alpha: float | None = None,
-    freeze: str = "equality",
-    freeze_width: float = QP_FREEZE_WIDTH,
     time_limit: float = QP_TIME_LIMIT,
     warm_start: Solution | None = None,
 ) -> Solution:
@@ -251,27 +199,23 @@ def solve_qp_cascade(
     Parameters
     ----------
     backend : one of :data:`~sns_vs_qp.methods.qp.backends.BACKENDS` (qpsolvers name).
-    exact : the certified two-stage form (largest scale, then smallest command).
-    alpha : the weight of the cost; default :func:`cascade_alpha`; not with ``exact``.
-    freeze : ``"inequality"`` (two-sided, relative half-width ``freeze_width``) or
-        ``"equality"``: how the levels above are held.
+    exact : the certified two-stage form (largest scale, then shortest command).
+    alpha : the regularisation of the cost, in (0, 1); default ``CASCADE_ALPHA``; not with ``exact``.
     time_limit : seconds per backend solve, passed to the backends that have a time limit
         (osqp, clarabel, daqp); a solve stopped there is a ``timeout`` level. No hard limit:
         see ``sns_vs_qp.benchmark.isolation.isolated_call``.
     warm_start : a previous :class:`Solution` of a problem of the same shape; its command
         and scales start the backends that take a warm start (proxqp, osqp, daqp).
     """
-    freezing = Freezing(freeze, freeze_width)
     if exact:
         if alpha is not None:
             raise MethodError("alpha: the exact cascade has no weight (it maximises the scale first)")
-        return solve_exact(problem, backend, freezing, time_limit, warm_start)
-    alpha = cascade_alpha(problem) if alpha is None else alpha
-    if not alpha > 0.0:
-        raise MethodError(f"alpha: must be > 0, got {alpha}")
-    solution = solve_one_qp_per_level(
-        problem, cascade_form(problem, alpha), backend, freezing, time_limit, warm_start, f"qp-cascade[{backend}]"
-    )
+        return solve_exact(problem, backend, time_limit, warm_start)
+    alpha = CASCADE_ALPHA if alpha is None else alpha
+    if not 0.0 < alpha < 1.0:
+        raise MethodError(f"alpha: must be in (0, 1), got {alpha}")
+    solution = solve_one_qp_per_level(problem, cascade_form(alpha), backend, time_limit, warm_start,
+                                      f"qp-cascade[{backend}]")
     solution.extras["alpha"] = alpha
     return solution
 
@@ -281,9 +225,9 @@ def reference_solution(problem: Problem) -> Solution:
     back through :data:`CERTIFYING_BACKENDS` level by level (module docstring).
 
     The same as ``solve(problem, "qp-cascade", backend=REFERENCE_BACKEND, exact=True)``.
-    Its status is ``failed`` only if some level could not be certified with any backend and
-    back-off; ``extras["levels"][k]["certified"]`` and ``["scale_interval"]`` say how sure
-    each level is, :func:`comparable_levels` on which levels other methods compare with it.
+    Its status is ``failed`` only if some level could not be certified with any backend;
+    ``extras["levels"][k]["certified"]`` and ``["scale_interval"]`` say how sure each level
+    is, :func:`comparable_levels` on which levels other methods compare with it.
     """
     return solve_qp_cascade(problem, backend=REFERENCE_BACKEND, exact=True)
 
@@ -298,4 +242,3 @@ def comparable_levels(problem: Problem) -> int:
     level unless the stack happens to be consistent.
     """
     return next((k for k, t in enumerate(problem.tasks) if k > 0 and t.is_configuration_space), problem.levels)
-

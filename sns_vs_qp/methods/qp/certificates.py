@@ -1,9 +1,9 @@
 """Certificates for one level QP: feasibility of a point, LP weak duality, Farkas.
 
 Pure numpy on a :class:`~sns_vs_qp.methods.qp.backends.LevelQP`
-(``A x = b``, ``G x <= h``, ``lb <= x <= ub``), whatever backend produced the numbers: a
-backend's answer is checked, never trusted. Used by the exact cascade (cascade.py) and
-by the presolve of the equality rows (hierarchy.py).
+(``A x = b``, ``c_lower <= C x <= c_upper``, ``lb <= x <= ub``), whatever backend produced
+the numbers: a backend's answer is checked, never trusted. Used by the exact cascade
+(cascade.py) and by the presolve of the equality rows (hierarchy.py).
 """
 
 from __future__ import annotations
@@ -13,15 +13,21 @@ import numpy as np
 from .backends import LevelQP
 
 
+def _scale(*arrays) -> float:
+    """``max(1, largest finite |entry|)`` of the arrays (None skipped)."""
+    finite = [np.abs(a[np.isfinite(a)]) for a in arrays if a is not None]
+    return max(1.0, *(float(np.max(a, initial=0.0)) for a in finite))
+
+
 def violation(qp: LevelQP, x: np.ndarray) -> float:
     """Largest constraint violation of ``x`` in ``qp``, each kind relative to max(1, |its data|)."""
-    bounds = np.abs(np.concatenate([qp.lb, qp.ub]))
-    parts = [np.max(np.maximum(qp.lb - x, x - qp.ub)) / max(1.0, np.max(bounds[np.isfinite(bounds)], initial=0.0))]
+    parts = [float(np.max(np.maximum(qp.lb - x, x - qp.ub))) / _scale(qp.lb, qp.ub)]
     if qp.A is not None:
-        parts.append(np.max(np.abs(qp.A @ x - qp.b), initial=0.0) / max(1.0, np.max(np.abs(qp.b), initial=0.0)))
-    if qp.G is not None:
-        parts.append(np.max(qp.G @ x - qp.h) / max(1.0, np.max(np.abs(qp.h))))
-    return float(max(0.0, *parts))
+        parts.append(float(np.max(np.abs(qp.A @ x - qp.b), initial=0.0)) / _scale(qp.b))
+    if qp.C is not None:
+        Cx = qp.C @ x
+        parts.append(float(np.max(np.maximum(qp.c_lower - Cx, Cx - qp.c_upper))) / _scale(qp.c_lower, qp.c_upper))
+    return max(0.0, *parts)
 
 
 def _box_minimum(r: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
@@ -34,29 +40,30 @@ def _lagrangian_bounds(qp: LevelQP, c: np.ndarray, y, z) -> list[tuple[float, fl
     """LP weak duality for ``min c^T x`` over the constraints of ``qp``, for the multipliers
     ``(y, z)`` and ``(-y, -z)``: pairs ``(bound, size)``.
 
-    ``bound = -b^T y - h^T z + sum_j min(r_j lb_j, r_j ub_j)``, ``r = c + A^T y + G^T z``, is a
-    lower bound on ``c^T x`` over the feasible set for any ``y`` and any ``z >= 0`` (negative
-    ``z`` are dropped, missing or misshapen multipliers count as 0); ``size`` is the sum of the
+    With ``z = z_up - z_lo`` split by sign (``z_up, z_lo >= 0`` the multipliers of
+    ``C x <= c_upper`` and ``-C x <= -c_lower``),
+    ``bound = -b^T y - c_upper^T z_up + c_lower^T z_lo + sum_j min(r_j lb_j, r_j ub_j)``,
+    ``r = c + A^T y + C^T z``, is a lower bound on ``c^T x`` over the feasible set for any
+    ``y`` and ``z`` (missing or misshapen multipliers count as 0); ``size`` is the sum of the
     magnitudes of its terms, the scale of its round-off. Both signs are tried so that no
     backend's sign convention matters.
     """
-    m_eq = 0 if qp.A is None else len(qp.A)
-    m_in = 0 if qp.G is None else len(qp.G)
+    m_eq, m = qp.equalities, qp.rows
     y = np.zeros(m_eq) if y is None or len(y) != m_eq else np.nan_to_num(np.asarray(y, float))
-    z = np.zeros(m_in) if z is None or len(z) != m_in else np.nan_to_num(np.asarray(z, float))
+    z = np.zeros(m) if z is None or len(z) != m else np.nan_to_num(np.asarray(z, float))
     pairs = []
     # a backend's huge or infinite multipliers give a non-finite bound, which certifies nothing
     with np.errstate(over="ignore", invalid="ignore"):
         for sign in (1.0, -1.0):
-            ys, zs = sign * y, np.maximum(sign * z, 0.0)
+            ys, zs = sign * y, sign * z
             r = np.array(c, dtype=float)
             parts = []
             if m_eq:
                 r += qp.A.T @ ys
                 parts.append(-qp.b * ys)
-            if m_in:
-                r += qp.G.T @ zs
-                parts.append(-qp.h * zs)
+            if m:
+                r += qp.C.T @ zs
+                parts.append(-qp.c_upper * np.maximum(zs, 0.0) + qp.c_lower * np.maximum(-zs, 0.0))
             terms = np.concatenate([*parts, _box_minimum(r, qp.lb, qp.ub)])
             bound = float(np.sum(terms))
             pairs.append((bound, float(np.sum(np.abs(terms))) if np.isfinite(bound) else np.inf))

@@ -23,17 +23,24 @@ What makes the comparison with ``qp-lexls`` fair:
   squares do not depend on ``H`` (it is the metric of its final minimal-norm choice), so
   ``H = I`` picks the smallest command among the least-squares ones, which is what
   qp-lexls' ``LEXLS_REGULARIZATION |qdd|^2`` does.
+- *Units.* The problem is put in the unit size of hierarchy.py (fixed joints out, the
+  free ones scaled to a box within ``[-1, 1]``, each level's rows divided by its size), so
+  that DAQP's absolute tolerances mean the same at every magnitude of the data; the row
+  weighting above is applied to the unit-size rows (a common factor per level changes no
+  level's least squares).
 - *Accuracy and limits.* DAQP's row of the backend table (``primal_tol``, ``dual_tol``,
-  ``time_limit``), the same per-solve time limit as every backend.
+  ``time_limit``), the same per-solve time limit as every backend. The command is
+  projected into the box (a move of DAQP's accuracy at most, ``extras["projection"]``).
 
-``Solution.scales`` are the executed scales (hierarchy.fitted_scale), ``solve_time`` the
-wall time of the ``daqp.solve`` call, ``extras["build_time"]`` the time to stack the rows.
+``Solution.scales`` are the executed scales (hierarchy.fitted_scale), the status is
+``optimal`` only when every task is met to ``QP_ACCURACY``
+(hierarchy.least_squares_status); ``solve_time`` is the wall time of the ``daqp.solve``
+call, ``extras["build_time"]`` the time to stack the rows.
 """
 
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
@@ -41,15 +48,8 @@ from ...problem import Problem
 from ...solution import Solution
 from ...tolerances import QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import Stopwatch, register
-from .backends import BACKENDS, BackendResult, check_backend, check_time_limit, installed_backends
-from .hierarchy import fitted_scale, nearest_to_zero, previous_solution, snapped_status
-
-#: DAQP's exit flags (https://darnstrom.github.io/daqp/parameters): 1 optimal, 2 soft
-#: optimal (the hierarchy's usual answer), -1 infeasible, -7 time limit, other negatives
-#: failures.
-DAQP_SOLVED = (1, 2)
-DAQP_INFEASIBLE = -1
-DAQP_TIME_LIMIT = -7
+from .backends import check_backend, check_time_limit, daqp_call, installed_backends
+from .hierarchy import Frozen, UnitProblem, fitted_scale, least_squares_status, previous_solution
 
 
 def equal_row_norms(J: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -92,32 +92,6 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return rotation @ J, rotation @ b
 
 
-def run_daqp_hierarchy(H, A, bupper, blower, break_points, time_limit, primal_start) -> BackendResult:
-    """One ``daqp.solve`` of the hierarchy; never raises."""
-    import daqp
-
-    sense = np.zeros(len(bupper), dtype=np.intc)
-    options = {**BACKENDS["daqp"].accuracy, "time_limit": time_limit}
-    start = time.perf_counter()
-    try:
-        x, _, exitflag, info = daqp.solve(
-            H, np.zeros(len(H)), A, bupper, blower, sense, break_points=break_points, primal_start=primal_start,
-            **options,
-        )
-    except Exception as exc:  # a backend that raises is a failed solve, with its message
-        return BackendResult(status="failed", raw_status=f"{type(exc).__name__}: {exc}",
-                             solve_time=time.perf_counter() - start)
-    solve_time = time.perf_counter() - start
-    if exitflag in DAQP_SOLVED and np.isfinite(x).all():
-        status = "optimal"
-    else:
-        status = {DAQP_INFEASIBLE: "infeasible", DAQP_TIME_LIMIT: "timeout"}.get(exitflag, "failed")
-    return BackendResult(
-        status=status, x=np.array(x) if status == "optimal" else None, solve_time=solve_time,
-        raw_status=f"exitflag {exitflag}, {info['iterations']} iterations",
-    )
-
-
 @register("daqp-hier", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends)
 def solve_daqp_hier(
     problem: Problem,
@@ -136,31 +110,38 @@ def solve_daqp_hier(
     check_backend("daqp")
     check_time_limit(time_limit)
     previous = previous_solution(problem, warm_start)
-    n, sizes = problem.n, problem.sizes
+    unit = UnitProblem(problem)
+    n, sizes = unit.size, problem.sizes
     with Stopwatch() as sw:
         A = np.empty((sum(sizes), n))
         bupper = np.empty(n + len(A))
-        bupper[:n] = problem.upper
+        bupper[:n] = unit.upper
         row = 0
         for task in problem.tasks:
-            A[row : row + task.m], bupper[n + row : n + row + task.m] = equal_row_norms(task.J, task.xdd - task.drift)
+            level = unit.level(task, least_squares=True)
+            A[row : row + task.m], bupper[n + row : n + row + task.m] = equal_row_norms(level.J, level.xdd + level.g)
             row += task.m
         blower = bupper.copy()
-        blower[:n] = problem.lower
+        blower[:n] = unit.lower
         break_points = np.array([n + sum(sizes[:k]) for k in range(len(sizes) + 1)], dtype=np.intc)
-    result = run_daqp_hierarchy(np.eye(n), A, bupper, blower, break_points, time_limit,
-                                None if previous is None else previous.qdd)
+        sense = np.zeros(len(bupper), dtype=np.intc)
+    result = daqp_call(np.eye(n), np.zeros(n), A, bupper, blower, sense, time_limit,
+                       None if previous is None else unit.unit(previous.qdd), break_points=break_points)
     solved = result.status == "optimal"
-    qdd = result.x if solved else nearest_to_zero(problem)
+    frozen = Frozen(unit)
+    if solved:
+        frozen.move(result.x)
+    qdd = unit.command(frozen.x)
     scales = np.array([fitted_scale(task, qdd) if solved else 0.0 for task in problem.tasks])
     level = {"status": result.status, "backend": "daqp", "raw_status": result.raw_status,
              "solve_time": result.solve_time}
     return Solution(
         qdd=qdd,
         scales=scales,
-        status=snapped_status(scales, [result.status]),
+        status=least_squares_status(problem, qdd, scales, [result.status]),
         method="daqp-hier",
         solve_time=result.solve_time,
         extras={"build_time": sw.seconds, "levels": [dict(level) for _ in problem.tasks],
-                "warm_start": previous is not None},
+                "warm_start": previous is not None, "projection": unit.B * frozen.projection,
+                "fixed_joints": int(np.count_nonzero(~unit.free))},
     )

@@ -1,24 +1,39 @@
-"""The lexicographic level loop shared by ``qp-cascade`` and ``qp-lexls``.
+"""The lexicographic level loop shared by ``qp-cascade`` and ``qp-lexls`` (docs/qp.md).
 
-Level k is one QP (or, for the exact cascade, two) over ``x = (qdd, v)``: ``qdd`` the
-command, ``v`` the level's own variables (the cascade's ``t``, the least-squares slack
-``w``), with
+*Unit size.* The problem is first put in units where its data has size 1
+(:class:`UnitProblem`), so that the backends' absolute tolerances and the conditioning of
+every level QP are the same whatever the units of the problem: a joint whose box is
+narrower than ``QP_FIXED_WIDTH`` times the largest bound is fixed at the middle of its box
+and leaves the QP; the other joints are scaled, ``x = qdd / B`` with ``B`` their largest
+``|bound|``, so that their box lies in ``[-1, 1]``; and the rows of each level are divided
+by their size (largest entries of ``xdd_k`` and of ``g_k = -drift_k - J_k qdd_fixed``, the
+part of the task the free joints must make; :class:`Level` for a task asked more than the
+box can give).
 
-    J_k qdd + E_k v = xdd_k - drift_k                 the level's task (eq. 1)
-    J_i qdd = target_i              for every i < k   the levels above, frozen
-    lower <= qdd <= upper                             the box (eq. 7)
+*Levels.* Level k is one QP (two for the exact cascade) over ``(u, v)``: the command
+moves from ``x_{k-1}``, the command after the levels above, only in the null space of their
+Jacobians, ``x = x_{k-1} + Z_{k-1} u`` with ``Z_{k-1}`` an orthonormal basis of it; ``v`` are
+the level's own variables (the cascade's ``t``, the least-squares slack ``w``):
 
-A level that is solved is frozen at its ``target`` for the levels below; a level that is
-infeasible, fails or times out gets scale 0 and freezes nothing. Freezing is an exact
-equality (the default) or, with ``freeze="inequality"``, the two-sided inequality
-``|J_i qdd - target_i| <= width_i``, ``width_i = freeze_width * max(1, |target_i|_inf)``,
-recorded in ``Solution.extras["freeze"]``. Exact equalities stack into a rank-deficient
-system on degenerate levels (a configuration-space level under a task level: ``I`` under
-``J_i``), which some backends refuse even when it is consistent; every level QP is
-therefore presolved (:func:`independent_equalities`) to independent equality rows, or to
-a proof that they are inconsistent. The two-sided inequality avoids the dependent rows
-too, but its thin slab of parallel rows costs the iterative backends more than it gives
-(measured on the random set by scripts/agreement_table.py).
+    J_k Z u + E_k v = rhs_k - J_k x_{k-1}                   the level's task (eq. 1), unit size
+    lower - x_{k-1} <= Z u <= upper - x_{k-1}               the box (eq. 7), unit size
+    |u_j| <= sum_i |Z_ij| (upper_i - lower_i)               implied by the box: every variable bounded
+
+(at the first level ``Z = I`` and the box is simple bounds on ``u``; below it, the box
+rows are widened by QP_BOX_MARGIN, and a joint the null space does not move, ``|Z_i| <=
+RANK_RTOL``, has no row). The levels above are
+not constraints of the QP: every value ``J_i qdd`` they reached is kept by construction, to
+round-off, and no frozen equality rows make the QP degenerate. The level's own rows are
+presolved (:func:`independent_equalities`) to independent ones, or to a proof that they
+are inconsistent.
+
+*Freezing.* After level k its Jacobian joins those above, whether it was executed or not:
+an executed level keeps the value its command gives it; a level that its backend reports
+infeasible, fails or times out keeps ``J_k qdd`` at its value at the command after level
+``k - 1`` and gets scale 0, so that no level below changes it (priority holds, as eq. (3)
+does for SNS). The command after level k, ``level_qdd[k]``, is the level's solution
+projected into the box (a move of the backend's accuracy, at most; its largest size is
+``extras["projection"]``).
 """
 
 from __future__ import annotations
@@ -31,94 +46,174 @@ import numpy as np
 from ...errors import MethodError
 from ...problem import Problem, Task
 from ...solution import Solution, status_from_scales
-from ...tolerances import AGREE_TOL, CERTIFIED_FEASIBILITY, FULL_RANK_MARGIN, QP_EPS_ABS, RANK_RTOL
+from ...tolerances import (
+    AGREE_TOL,
+    CERTIFIED_FEASIBILITY,
+    FULL_RANK_MARGIN,
+    QP_ACCURACY,
+    QP_BOX_MARGIN,
+    QP_EPS_ABS,
+    QP_FIXED_WIDTH,
+    QP_PINNED_MULTIPLIER,
+    RANK_RTOL,
+)
 from ..registry import Stopwatch
 from .backends import BackendResult, LevelQP, check_backend, check_time_limit, solve_level_qp
 from .certificates import farkas_margin
 
-FREEZE_MODES = ("inequality", "equality")
+
+class UnitProblem:
+    """The problem in unit size (module docstring).
+
+    Attributes
+    ----------
+    free : (n,) bool, the joints of the QP; the others are fixed at ``qdd_fixed``.
+    B : the unit of the free joints' accelerations (their largest ``|bound|``; 1 with none).
+    lower, upper : the free joints' box in units of ``B``, within ``[-1, 1]``.
+    qdd_fixed : (n,) the fixed joints' command (the middle of their box), 0 elsewhere.
+    width : (n_free,) ``upper - lower``.
+    """
+
+    def __init__(self, problem: Problem) -> None:
+        lower, upper = problem.lower, problem.upper
+        largest = float(np.max(np.maximum(-lower, upper)))  # max |bound|, as lower <= upper
+        fixed = (upper - lower) <= QP_FIXED_WIDTH * largest
+        self.problem = problem
+        self.all_free = not fixed.any()
+        self.free = ~fixed
+        self.qdd_fixed = np.where(fixed, 0.5 * (lower + upper), 0.0)
+        if not self.all_free:
+            lower, upper = lower[self.free], upper[self.free]
+        self.B = float(np.max(np.maximum(-lower, upper))) if len(lower) else 1.0
+        self.lower, self.upper = lower / self.B, upper / self.B
+        self.width = self.upper - self.lower
+
+    @property
+    def size(self) -> int:
+        """Number of free joints."""
+        return len(self.lower)
+
+    def level(self, task: Task, least_squares: bool) -> Level:
+        """Task ``task`` in unit size (module docstring), its rows divided by
+        ``c = max(|xdd|, |g|)`` for the least squares, whose slack is the task error, and by
+        ``c = max(kappa |xdd|, |g|)`` for the cascade, whose scale is measured in units of
+        ``kappa`` (:class:`Level`)."""
+        J = (task.J if self.all_free else task.J[:, self.free]) * self.B
+        g = -task.drift if self.all_free else -task.drift - task.J @ self.qdd_fixed
+        size, rest = float(np.max(np.abs(task.xdd))), float(np.max(np.abs(g)))
+        reach = float(np.max(np.sum(np.abs(J), axis=1))) if J.size else 0.0
+        kappa = 1.0 if least_squares or reach >= size else max(reach / size, QP_ACCURACY)
+        c = max(kappa * size, rest)
+        c = c if c > 0.0 else 1.0
+        return Level(J=J / c, xdd=task.xdd / c, g=g / c, kappa=kappa)
+
+    def command(self, x: np.ndarray) -> np.ndarray:
+        """``qdd`` (n,) of a unit-size command of the free joints."""
+        if self.all_free:
+            return self.B * x
+        qdd = self.qdd_fixed.copy()
+        qdd[self.free] = self.B * x
+        return qdd
+
+    def unit(self, qdd: np.ndarray) -> np.ndarray:
+        """The unit-size command of the free joints of ``qdd`` (n,)."""
+        return (qdd if self.all_free else qdd[self.free]) / self.B
 
 
 @dataclass(frozen=True)
-class Freezing:
-    """How the levels above are held: ``mode`` one of :data:`FREEZE_MODES`, ``width`` the
-    relative half-width of the inequality (unused for ``equality``)."""
+class Level:
+    """One task in unit size: ``J x = s xdd + g`` is ``J_k qdd + drift_k = s xdd_k`` over the
+    free joints, ``g = -drift_k - J_k qdd_fixed``, every side divided by the level's row
+    scale (module docstring). ``kappa = min(1, max(reach / |xdd|, QP_ACCURACY))`` (a smaller
+    scale is 0 to the method's accuracy), ``reach`` the largest row
+    sum of ``|J|`` (how far the box can move the task), is the unit of the cascade's scale:
+    a task asked far more than the box can give (``|xdd| = 1e6`` on a box of 1) is executed
+    at scales of order ``kappa``, and its QP is posed in ``s / kappa`` so that every
+    variable and row has size 1."""
 
-    mode: str
-    width: float
-
-    def __post_init__(self) -> None:
-        if self.mode not in FREEZE_MODES:
-            raise MethodError(f"freeze: {self.mode!r} is not one of {FREEZE_MODES}")
-        if not self.width >= 0.0:
-            raise MethodError(f"freeze_width: must be >= 0, got {self.width}")
-
-    def half_width(self, target: np.ndarray) -> float:
-        """The absolute half-width for a level frozen at ``target``."""
-        return 0.0 if self.mode == "equality" else self.width * max(1.0, float(np.max(np.abs(target))))
+    J: np.ndarray
+    xdd: np.ndarray
+    g: np.ndarray
+    kappa: float
 
 
 class Frozen:
-    """The levels solved so far: their Jacobians, targets and half-widths, in order."""
+    """The levels done so far: the command after them ``x`` (in the box), ``Z``, an
+    orthonormal basis of the null space of their Jacobians (None while it is the identity),
+    and ``moves``, the free joints that null space moves (``|Z_i| > RANK_RTOL``)."""
 
-    def __init__(self, n: int) -> None:
-        self.n = n
-        self.J: list[np.ndarray] = []
-        self.target: list[np.ndarray] = []
-        self.width: list[float] = []
-
-    def add(self, J: np.ndarray, target: np.ndarray, half_width: float) -> None:
-        self.J.append(J)
-        self.target.append(target)
-        self.width.append(half_width)
+    def __init__(self, unit: UnitProblem) -> None:
+        self.unit = unit
+        self.x = np.clip(0.0, unit.lower, unit.upper)  # the point of the box nearest to 0
+        self.Z: np.ndarray | None = None
+        self.projection = 0.0
 
     @property
-    def half_widths(self) -> list[float]:
-        """The half-width of every frozen row, in order."""
-        return [w for J, w in zip(self.J, self.width) for _ in range(len(J))]
+    def dimension(self) -> int:
+        """Number of free directions left."""
+        return self.unit.size if self.Z is None else self.Z.shape[1]
+
+    def move(self, x: np.ndarray) -> None:
+        """The command after a level: ``x`` projected into the box, the move recorded."""
+        inside = np.clip(x, self.unit.lower, self.unit.upper)
+        self.projection = max(self.projection, float(np.max(np.abs(x - inside), initial=0.0)))
+        self.x = inside
+
+    def freeze(self, J: np.ndarray) -> None:
+        """Keep ``J x`` at its value: the null space loses the directions ``J`` sees (rank
+        with RANK_RTOL, unit size)."""
+        JZ = J if self.Z is None else J @ self.Z
+        if JZ.size == 0:
+            return
+        _, sigma, Vt = np.linalg.svd(JZ, full_matrices=True)
+        rank = int(np.count_nonzero(sigma > RANK_RTOL * max(1.0, float(sigma[0]))))
+        null = Vt[rank:].T
+        self.Z = null if self.Z is None else self.Z @ null
+        self.moves = np.einsum("ij,ij->i", self.Z, self.Z) > RANK_RTOL**2
+
+    def to_u(self, x: np.ndarray) -> np.ndarray:
+        """The step ``u`` with ``x_{k-1} + Z u`` nearest to ``x``."""
+        step = x - self.x
+        return step if self.Z is None else self.Z.T @ step
+
+    def to_x(self, u: np.ndarray) -> np.ndarray:
+        return self.x + (u if self.Z is None else self.Z @ u)
 
 
-def extended_bounds(problem: Problem, v_lower: np.ndarray, v_upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The bounds of ``x = (qdd, v)``: the box (eq. 7), then those of the level's own variables."""
-    return np.concatenate([problem.lower, v_lower]), np.concatenate([problem.upper, v_upper])
-
-
-def level_qp(
-    task: Task,
-    frozen: Frozen,
-    E: np.ndarray,
-    bounds: tuple[np.ndarray, np.ndarray],
-    P: np.ndarray,
-    q: np.ndarray,
-) -> LevelQP:
-    """The QP of one level over ``x = (qdd, v)`` (module docstring), cost ``1/2 x^T P x + q^T x``,
-    ``bounds`` of :func:`extended_bounds`.
-
-    The rows of ``A x = b`` are the level's task, then the frozen levels of width 0 in
-    order; the frozen levels of positive width are the two-sided inequality
-    ``target - width <= J_i qdd <= target + width``, rows ``G = [J_i; -J_i]`` of each in turn.
-    """
-    n, m = frozen.n, len(task.J)
-    exact = [k for k, w in enumerate(frozen.width) if w == 0.0]
-    A = np.zeros((m + sum(len(frozen.J[k]) for k in exact), n + E.shape[1]))
-    A[:m, :n] = task.J
-    A[:m, n:] = E
-    row = m
-    for k in exact:
-        A[row : row + len(frozen.J[k]), :n] = frozen.J[k]
-        row += len(frozen.J[k])
-    b = np.concatenate([task.xdd - task.drift, *(frozen.target[k] for k in exact)])
-    G = h = None
-    if len(exact) < len(frozen.width):
-        slabs = [k for k, w in enumerate(frozen.width) if w != 0.0]
-        Jf = np.vstack([frozen.J[k] for k in slabs])
-        target = np.concatenate([frozen.target[k] for k in slabs])
-        width = np.concatenate([np.full(len(frozen.J[k]), frozen.width[k]) for k in slabs])
-        G = np.zeros((2 * len(Jf), len(A[0])))
-        G[: len(Jf), :n] = Jf
-        G[len(Jf) :, :n] = -Jf
-        h = np.concatenate([target + width, width - target])
-    return independent_equalities(LevelQP(P=P, q=q, A=A, b=b, G=G, h=h, lb=bounds[0], ub=bounds[1]))
+def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np.ndarray, P_v: np.ndarray,
+             q_v: np.ndarray, v_lower: np.ndarray, v_upper: np.ndarray) -> LevelQP:
+    """The QP of one level over ``(u, v)`` (module docstring): the rows
+    ``J x + E v = rhs``, cost ``weight/2 |x_{k-1} + Z u|^2 + 1/2 v^T P_v v + q_v^T v``
+    (constant dropped)."""
+    unit, Z, d, nv = frozen.unit, frozen.Z, frozen.dimension, len(q_v)
+    P = np.zeros((d + nv, d + nv))
+    P[:d, :d] = weight * np.eye(d)
+    P[d:, d:] = P_v
+    q = np.empty(d + nv)
+    q[:d] = weight * (frozen.x if Z is None else Z.T @ frozen.x)
+    q[d:] = q_v
+    A = np.empty((len(rhs), d + nv))
+    A[:, :d] = level.J if Z is None else level.J @ Z
+    A[:, d:] = E
+    b = rhs - level.J @ frozen.x
+    lo, hi = unit.lower - frozen.x, unit.upper - frozen.x
+    if Z is not None:
+        lo -= QP_BOX_MARGIN
+        hi += QP_BOX_MARGIN
+    C = c_lower = c_upper = None
+    if Z is None:
+        u_lower, u_upper = lo, hi
+    else:
+        moves = frozen.moves
+        if moves.any():
+            C = np.zeros((int(np.count_nonzero(moves)), d + nv))
+            C[:, :d] = Z[moves]
+            c_lower, c_upper = lo[moves], hi[moves]
+        u_upper = np.abs(Z).T @ unit.width
+        u_lower = -u_upper
+    return independent_equalities(LevelQP(P=P, q=q, A=A, b=b, C=C, c_lower=c_lower, c_upper=c_upper,
+                                          lb=np.concatenate([u_lower, v_lower]),
+                                          ub=np.concatenate([u_upper, v_upper])))
 
 
 def independent_equalities(qp: LevelQP) -> LevelQP:
@@ -126,8 +221,8 @@ def independent_equalities(qp: LevelQP) -> LevelQP:
     the SVD ``A = U S V^T`` (rank with RANK_RTOL). Rows proved independent by the
     determinant of ``A A^T`` (FULL_RANK_MARGIN, the usual case) are kept without the SVD.
 
-    Dependent rows come from a level whose task repeats the levels above (a
-    configuration-space level under a task level: ``I`` and ``J_i`` stacked), which some
+    Dependent rows come from a task whose rows repeat one another, or whose rows the
+    levels above already see (a configuration-space level under a task level), which some
     backends refuse even when they are consistent. When the dropped part of ``b``,
     ``u = U_0 U_0^T b``, exceeds QP_EPS_ABS * max(1, |b|) and ``-u`` is a Farkas
     certificate (certificates.farkas_margin), the rows are inconsistent: the QP is
@@ -138,27 +233,45 @@ def independent_equalities(qp: LevelQP) -> LevelQP:
     if np.linalg.det(gram) > FULL_RANK_MARGIN * max(1.0, trace) * trace ** (len(gram) - 1):
         return qp
     U, sigma, Vt = np.linalg.svd(qp.A)
-    rank = int(np.count_nonzero(sigma > RANK_RTOL * max(1.0, sigma[0])))
+    rank = int(np.count_nonzero(sigma > RANK_RTOL * max(1.0, sigma[0] if len(sigma) else 0.0)))
     if rank == len(qp.A):
         return qp
     u = U[:, rank:] @ (U[:, rank:].T @ qp.b)
     inconsistent = np.max(np.abs(u)) > QP_EPS_ABS * max(1.0, np.max(np.abs(qp.b)))
     infeasible = bool(inconsistent and farkas_margin(qp, u, None) > CERTIFIED_FEASIBILITY)
-    return LevelQP(P=qp.P, q=qp.q, A=sigma[:rank, None] * Vt[:rank], b=U[:, :rank].T @ qp.b, G=qp.G, h=qp.h,
-                   lb=qp.lb, ub=qp.ub, infeasible=infeasible)
+    return LevelQP(P=qp.P, q=qp.q, A=sigma[:rank, None] * Vt[:rank], b=U[:, :rank].T @ qp.b, C=qp.C,
+                   c_lower=qp.c_lower, c_upper=qp.c_upper, lb=qp.lb, ub=qp.ub, infeasible=infeasible)
 
 
 @dataclass
 class LevelOutcome:
-    """One level's result: ``qdd`` and ``target`` are meaningful when ``status == "optimal"``;
-    ``info`` goes to ``Solution.extras["levels"][k]``."""
+    """One level's result: ``x``, the unit-size command of the level's solution, is
+    meaningful when ``status == "optimal"``, and ``pinned`` (free joints, or None) marks the
+    joints it holds at a bound (:func:`pinned_joints`); ``info`` goes to
+    ``Solution.extras["levels"][k]``."""
 
     status: str
-    qdd: np.ndarray | None = None
-    target: np.ndarray | None = None
+    x: np.ndarray | None = None
+    pinned: np.ndarray | None = None
     solve_time: float = 0.0
     build_time: float = 0.0
     info: dict = field(default_factory=dict)
+
+
+def pinned_joints(result: BackendResult, frozen: Frozen) -> np.ndarray | None:
+    """The free joints a level's solution pins at a bound: those whose bound has a
+    multiplier above QP_PINNED_MULTIPLIER (unit size). By complementary slackness such a
+    joint is at that bound in every optimal command of the level, so freezing it changes
+    no level below; it takes from them the box rows that meet at the command with no room
+    between them, on which backends decide feasibility by round-off. None when the backend
+    gave no multipliers."""
+    if frozen.Z is None:
+        return None if result.z_box is None else np.abs(result.z_box[: frozen.unit.size]) > QP_PINNED_MULTIPLIER
+    if result.z is None or not frozen.moves.any():
+        return None
+    pinned = np.zeros(frozen.unit.size, dtype=bool)
+    pinned[frozen.moves] = np.abs(result.z) > QP_PINNED_MULTIPLIER
+    return pinned
 
 
 def fitted_scale(task: Task, qdd: np.ndarray) -> float:
@@ -186,42 +299,74 @@ def snapped_status(scales: np.ndarray, level_statuses: list[str]) -> str:
     return status_from_scales([1.0 if s >= 1.0 - AGREE_TOL else s for s in np.asarray(scales).tolist()])
 
 
+def least_squares_status(problem: Problem, qdd: np.ndarray, scales: np.ndarray, level_statuses: list[str]) -> str:
+    """The status of a least-squares answer: ``timeout`` or ``failed`` when a level was;
+    ``optimal`` only when every task error is within ``QP_ACCURACY (1 + |xdd_k|)`` (every
+    task met, to the methods' accuracy); else ``infeasible`` when no scale is positive,
+    ``scaled`` otherwise."""
+    for status in ("timeout", "failed"):
+        if status in level_statuses:
+            return status
+    met = all(float(np.linalg.norm(t.J @ qdd + t.drift - t.xdd)) <= QP_ACCURACY * (1.0 + float(np.linalg.norm(t.xdd)))
+              for t in problem.tasks)
+    if met:
+        return "optimal"
+    return "infeasible" if not any(s > 0.0 for s in np.asarray(scales).tolist()) else "scaled"
+
+
 def solve_hierarchy(
-    problem: Problem,
-    solve_level: Callable[[int, Task, Frozen], LevelOutcome],
-    freezing: Freezing,
+    unit: UnitProblem,
+    solve_level: Callable[[int, Level, Frozen], LevelOutcome],
     method: str,
     extras: dict,
+    least_squares: bool = False,
 ) -> Solution:
-    """Run ``solve_level(k, task, frozen)`` level by level, freezing each solved level (module docstring).
+    """Run ``solve_level(k, level, frozen)`` level by level, freezing each level (module docstring).
 
-    The command is the one of the last level solved; with none solved, the point of the
-    box nearest to 0 (as ``sns`` does). The scale of a solved level is read from that
-    command by :func:`fitted_scale` (what is executed, the levels below included); a level
-    not solved has scale 0. ``Solution.solve_time`` is the sum of the backends'
-    own times, ``extras["build_time"]`` the sum of the time spent building their matrices;
-    the status is :func:`snapped_status`. ``level_qdd[k]`` is the command after
-    level k, the answer to the stack cut after k (the levels below never change it).
+    A level is executed when its backend solved it and, for the cascade (not
+    ``least_squares``), its command executes it at a scale above ``QP_ACCURACY``: a
+    smaller scale is 0 to the method's accuracy (``|s xdd_k|`` within the tolerance of the
+    direction, ``QP_ACCURACY (1 + |xdd_k|)``), and moving the command for it would take
+    freedom from the levels below for nothing. The scale of a level executed is read from
+    the final command by :func:`fitted_scale` (what is executed, the levels below
+    included); a level not executed has scale 0.
+    ``Solution.solve_time`` is the sum of the backends' own times, ``extras["build_time"]``
+    the sum of the time spent building their matrices and the null spaces; the status is
+    :func:`snapped_status` (:func:`least_squares_status` when ``least_squares``).
+    ``level_qdd[k]`` is the command after level k, the answer to the stack cut after k.
     """
-    frozen = Frozen(problem.n)
-    qdd = nearest_to_zero(problem)
+    problem = unit.problem
+    frozen = Frozen(unit)
     solved, levels, solve_time, build_time = [], [], 0.0, 0.0
     level_qdd = np.empty((problem.levels, problem.n))
     for k, task in enumerate(problem.tasks):
-        outcome = solve_level(k, task, frozen)
-        solved.append(outcome.status == "optimal")
-        if solved[-1]:
-            qdd = outcome.qdd
-            frozen.add(task.J, outcome.target, freezing.half_width(outcome.target))
-        level_qdd[k] = qdd
+        with Stopwatch() as sw:
+            level = unit.level(task, least_squares)
+        outcome = solve_level(k, level, frozen)
+        executed = outcome.status == "optimal"
+        if executed and not least_squares:
+            executed = fitted_scale(task, unit.command(outcome.x)) > QP_ACCURACY
+        solved.append(executed)
+        with Stopwatch() as freeze:
+            rows = level.J
+            if solved[-1]:
+                frozen.move(outcome.x)
+                if outcome.pinned is not None and outcome.pinned.any():
+                    rows = np.vstack([rows, np.eye(unit.size)[outcome.pinned]])
+            if k + 1 < problem.levels:
+                frozen.freeze(rows)
+            level_qdd[k] = unit.command(frozen.x)
         solve_time += outcome.solve_time
-        build_time += outcome.build_time
+        build_time += outcome.build_time + sw.seconds + freeze.seconds
         levels.append({"status": outcome.status, **outcome.info})
+    qdd = level_qdd[-1]
     scales = np.array([fitted_scale(task, qdd) if ok else 0.0 for task, ok in zip(problem.tasks, solved)])
+    statuses = [level["status"] for level in levels]
+    status = least_squares_status(problem, qdd, scales, statuses) if least_squares else snapped_status(scales, statuses)
     return Solution(
         qdd=qdd,
         scales=scales,
-        status=snapped_status(scales, [level["status"] for level in levels]),
+        status=status,
         method=method,
         solve_time=solve_time,
         level_qdd=level_qdd,
@@ -229,7 +374,8 @@ def solve_hierarchy(
             **extras,
             "build_time": build_time,
             "levels": levels,
-            "freeze": {"mode": freezing.mode, "width": freezing.width, "half_widths": frozen.half_widths},
+            "projection": unit.B * frozen.projection,
+            "fixed_joints": int(np.count_nonzero(~unit.free)),
         },
     )
 
@@ -238,14 +384,13 @@ def solve_hierarchy(
 class LevelForm:
     """A one-QP-per-level formulation: what the cascade and the least squares differ in.
 
-    ``build(problem, task)`` gives ``(E, bounds, P, q)`` for :func:`level_qp`;
-    ``target(task, x)`` the value ``J_k qdd`` is frozen at, from a solution ``x = (qdd, v)``;
-    ``guess(task, qdd, scale)`` the warm start ``x`` from a previous command and scale.
+    ``build(level) -> (rhs, weight, E, P_v, q_v, v_lower, v_upper)`` for :func:`level_qp`;
+    ``guess(level, x, scale) -> v`` the warm start of the level's own variables from a
+    previous unit-size command ``x`` and scale.
     """
 
-    build: Callable[[Problem, Task], tuple]
-    target: Callable[[Task, np.ndarray], np.ndarray]
-    guess: Callable[[Task, np.ndarray, float], np.ndarray]
+    build: Callable[[Level], tuple]
+    guess: Callable[[Level, np.ndarray, float], np.ndarray]
 
 
 def previous_solution(problem: Problem, warm_start: Solution | None) -> Solution | None:
@@ -267,32 +412,40 @@ def level_info(result: BackendResult, backend: str) -> dict:
     return {"backend": backend, "raw_status": result.raw_status, "solve_time": result.solve_time}
 
 
+def warm_guess(frozen: Frozen, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The warm start ``(u, v)`` of a level from a previous unit-size command ``x``."""
+    return np.concatenate([frozen.to_u(x), v])
+
+
 def solve_one_qp_per_level(
     problem: Problem,
     form: LevelForm,
     backend: str,
-    freezing: Freezing,
     time_limit: float,
     warm_start: Solution | None,
     method: str,
+    least_squares: bool = False,
 ) -> Solution:
     """The hierarchy where each level is one QP of ``form``, solved by ``backend``."""
     spec = check_backend(backend)
     check_time_limit(time_limit)
     previous = previous_solution(problem, warm_start)
+    unit = UnitProblem(problem)
+    x_previous = None if previous is None or not spec.warm_start else unit.unit(previous.qdd)
 
-    def solve_level(k: int, task: Task, frozen: Frozen) -> LevelOutcome:
+    def solve_level(k: int, level: Level, frozen: Frozen) -> LevelOutcome:
         with Stopwatch() as sw:
-            qp = level_qp(task, frozen, *form.build(problem, task))
+            qp = level_qp(level, frozen, *form.build(level))
             guess = None
-            if previous is not None and spec.warm_start:
-                guess = form.guess(task, previous.qdd, previous.scales[k])
+            if x_previous is not None:
+                guess = warm_guess(frozen, x_previous, form.guess(level, x_previous, previous.scales[k]))
         result = solve_level_qp(qp, backend, time_limit, guess)
         outcome = LevelOutcome(result.status, solve_time=result.solve_time, build_time=sw.seconds + result.build_time,
                                info=level_info(result, backend))
         if result.status == "optimal":
-            outcome.qdd, outcome.target = result.x[: problem.n], form.target(task, result.x)
+            outcome.x = frozen.to_x(result.x[: frozen.dimension])
+            outcome.pinned = pinned_joints(result, frozen)
         return outcome
 
-    extras = {"backend": backend, "warm_start": previous is not None and spec.warm_start}
-    return solve_hierarchy(problem, solve_level, freezing, method, extras)
+    extras = {"backend": backend, "warm_start": x_previous is not None}
+    return solve_hierarchy(unit, solve_level, method, extras, least_squares)
