@@ -30,21 +30,24 @@ method costs only that (problem, method) call, never the run.
 
 from __future__ import annotations
 
+import json
 import statistics
 import threading
 import time
 import traceback
 import warnings
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from ..methods import method_names, method_options, solve, warm_up
+from ..honesty import check
+from ..methods import method_info, method_names, method_options, solve, warm_up
 from ..methods.qp.backends import installed_backends
 from ..methods.qp.cascade import REFERENCE_BACKEND, comparable_levels
+from ..methods.registry import MethodInfo
 from ..metrics import (
     agrees,
     bound_violation,
@@ -58,11 +61,14 @@ from ..problem import Problem
 from ..problem_sets import ProblemSet
 from ..solution import Solution
 from ..tolerances import CALL_TIME_LIMIT, REPEAT_BUDGET
+from .environment import versions
+from .executors import Executor, sequential
 from .isolation import Isolation, WorkerLost
+from .store import RunFolder, contiguous_chunks
 
 #: The columns of the results, and what each holds.
 COLUMNS = {
-    "set": "problem set name (paper-4r, random, lwr)",
+    "set": "problem set name (paper-4r, random, lwr, hard)",
     "problem_id": "index of the problem in its set",
     "problem": "problem name",
     "n": "number of joints",
@@ -87,6 +93,11 @@ COLUMNS = {
     "direction_error": "angle [rad] between achieved and desired task acceleration",
     "priority_kept": "the levels below k did not worsen level k's task error (same method, stack cut after k)",
     "agree": "every compared level's scale and task error equal the reference's (AGREE_TOL)",
+    "honest": "the level achieves what the method reports (honesty.check with the method's declared promises: "
+    "docs/honesty.md)",
+    "honesty_clause": "the clause that failed ('' when honest): box, scale, direction, optimal or first level",
+    "honesty_value": "what the failed clause measured (NaN when honest)",
+    "honesty_bound": "what it had to stay within (NaN when honest)",
     "box_violation": "max(0, lower - qdd, qdd - upper), infinity norm, of the problem",
     "solve_time": "median over the timed calls of the method's own solve time, Solution.solve_time [s]",
     "call_time": "median over the timed calls of the wall time of the whole solve() call [s] (the method's "
@@ -94,8 +105,8 @@ COLUMNS = {
     "build_time": "median over the timed calls of the time to build the method's matrices [s] (NaN when the "
     "method has none)",
     "iterations": "method iterations (NaN when the method does not count them)",
-    "repeats": "number of timed calls (fewer than asked when a call failed or timed out, or the calls' solve "
-    "calls took REPEAT_BUDGET; 0 for a call lost with its worker)",
+    "repeats": "number of timed calls (fewer than asked when a call failed or timed out, or the whole calls "
+    "took REPEAT_BUDGET; 0 for a call lost with its worker)",
     "qdd": "the applied command (list of n floats)",
 }
 
@@ -219,9 +230,10 @@ def comparable_with_reference(solution: Solution, reference: Solution) -> bool:
 
 
 def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: Solution,
-                 measured: dict[str, Measured]) -> list[dict]:
+                 measured: dict[str, Measured], promises: dict[str, MethodInfo]) -> list[dict]:
     """The tidy rows of :data:`COLUMNS` of one problem: each method's call (by label)
-    held against the reference's answer."""
+    held against the reference's answer, and checked against what the method promises
+    (``promises``, by label: honesty.check)."""
     ref_errors = [task_error(t, reference.qdd) for t in problem.tasks]
     compared = np.arange(comparable_levels(problem))
     sizes = [np.linalg.norm(t.xdd) + np.linalg.norm(t.drift) for t in problem.tasks]
@@ -231,6 +243,9 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
         errors = [task_error(t, sol.qdd) for t in problem.tasks]
         # error of level k when the stack ends at k (the last level: the full stack itself)
         alone = [task_error(problem.tasks[k], call.cut[k]) for k in range(problem.levels - 1)] + errors[-1:]
+        info = promises[label]
+        verdicts = check(problem, sol, info.aim, info.keeps_box, info.accuracy, call.cut,
+                         ref_errors[0] if np.isfinite(ref_errors[0]) else None)
         if comparable_with_reference(sol, reference):
             lex_gap, lex_level = lexicographic_gap(sol.scales[compared], reference.scales[compared])
             lex_level = int(compared[lex_level]) if lex_level >= 0 else -1
@@ -271,6 +286,10 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
                     "scaled_residual": scaled_residual(task, sol.qdd, sol.scales[k]),
                     "direction_error": direction_error(task, sol.qdd),
                     "priority_kept": priority_kept(errors[k], alone[k], sizes[k]),
+                    "honest": verdicts[k].honest,
+                    "honesty_clause": verdicts[k].clause,
+                    "honesty_value": verdicts[k].value,
+                    "honesty_bound": verdicts[k].bound,
                 }
             )
     return rows
@@ -285,6 +304,7 @@ def chunk_messages(set_name: str, items: Items, specs: list[MethodSpec], repeats
     (the reference's first), ``("rows", problem_id, rows)`` after each problem. A call in
     ``lost`` (``(problem_id, label) -> (status, error)``) is not run: it is recorded as
     :func:`lost_call` says (the reference's answer then has NaN command and scales 0)."""
+    promises = {spec.label: method_info(spec.method) for spec in specs}
     for problem_id, problem in items:
         calls = {}
         for spec in (REFERENCE, *specs):
@@ -296,7 +316,7 @@ def chunk_messages(set_name: str, items: Items, specs: list[MethodSpec], repeats
             else:
                 calls[spec.label] = measure(spec, problem, repeats)
         reference = calls.pop(REFERENCE.label).solution
-        yield ("rows", problem_id, problem_rows(set_name, problem_id, problem, reference, calls))
+        yield ("rows", problem_id, problem_rows(set_name, problem_id, problem, reference, calls, promises))
 
 
 def chunk_rows(set_name: str, items: Items, specs: list[MethodSpec], repeats: int) -> list[dict]:
@@ -379,93 +399,24 @@ def to_frame(rows: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
-class ChunkStore:
-    """Results written chunk by chunk under ``folder/parts``; gathered by :meth:`finalize`."""
-
-    def __init__(self, folder: str | Path):
-        self.folder = Path(folder)
-        self.parts = self.folder / "parts"
-        self.parts.mkdir(parents=True, exist_ok=True)
-
-    def done(self) -> set[tuple[str, int]]:
-        """(set, problem_id) pairs already stored."""
-        frame = self.read()
-        return set(zip(frame["set"], frame["problem_id"])) if len(frame) else set()
-
-    def write(self, rows: list[dict]) -> None:
-        if not rows:
-            return
-        number = len(list(self.parts.glob("part-*.parquet")))
-        path = self.parts / f"part-{number:06d}.parquet"
-        to_frame(rows).to_parquet(path.with_suffix(".tmp"), index=False)
-        path.with_suffix(".tmp").rename(path)  # a chunk is either whole or absent
-
-    def read(self) -> pd.DataFrame:
-        files = sorted(self.parts.glob("part-*.parquet"))
-        if not files:
-            return to_frame([])
-        return pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
-
-    def finalize(self) -> Path:
-        """Write ``results.parquet`` (sorted by set, problem, method, level) and return its path."""
-        frame = self.read().sort_values(["set", "problem_id", "method", "level"], kind="stable")
-        path = self.folder / "results.parquet"
-        frame.reset_index(drop=True).to_parquet(path, index=False)
-        return path
-
-
-def _chunks(sets: list[ProblemSet], done: set, size: int) -> Iterator[tuple[str, list[tuple[int, Problem]]]]:
-    for problem_set in sets:
-        todo = [(i, p) for i, p in enumerate(problem_set) if (problem_set.name, i) not in done]
-        for start in range(0, len(todo), size):
-            yield problem_set.name, todo[start : start + size]
-
-
-def _chunks(sets: list[ProblemSet], done: set, size: int) -> Iterator[tuple[str, list[tuple[int, Problem]]]]:
-    for problem_set in sets:
-        todo = [(i, p) for i, p in enumerate(problem_set) if (problem_set.name, i) not in done]
-        for start in range(0, len(todo), size):
-            yield problem_set.name, todo[start : start + size]
-
-
-Chunks = list[tuple[str, Items]]
-Executor = Callable[[Chunks, ChunkJob], Iterator[list[dict]]]
-
-
-def sequential(chunks: Chunks, job: ChunkJob) -> Iterator[list[dict]]:
-    """Chunks one after the other from this process."""
-    for set_name, items in chunks:
-        yield job(set_name, items)
-
-
-def with_joblib(jobs: int) -> Executor:
-    """Chunks on ``jobs`` local processes (joblib), yielded as they finish."""
-    from joblib import Parallel, delayed
-
-    def run(chunks: Chunks, job: ChunkJob) -> Iterator[list[dict]]:
-        parallel = Parallel(n_jobs=jobs, return_as="generator_unordered")
-        yield from parallel(delayed(job)(name, items) for name, items in chunks)
-
-    return run
-
-
-def with_dask(address) -> Executor:
-    """Chunks on a Dask cluster (``address`` of its scheduler, or a ``distributed.Client``)."""
-    from dask.distributed import Client, as_completed
-
-    def run(chunks: Chunks, job: ChunkJob) -> Iterator[list[dict]]:
-        client = address if isinstance(address, Client) else Client(address)
-        futures = [client.submit(job, name, items, pure=False) for name, items in chunks]
-        for future in as_completed(futures):
-            yield future.result()
-
-    return run
+def run_identity(sets: list[ProblemSet], specs: list[MethodSpec], repeats: int) -> dict:
+    """What a run is, for its folder (``store.SETTINGS_FILE``): everything that changes which
+    rows exist or their values (the sets with their counts and generator parameters, the
+    methods with their options, the timing repeats, the reference, the versions of the
+    package and of the solvers); not how it is run (processes, Dask, progress bar)."""
+    return json.loads(json.dumps({
+        "sets": {s.name: {"count": len(s), "generator": s.generator} for s in sets},
+        "methods": {spec.label: {"method": spec.method, "options": spec.options} for spec in specs},
+        "repeats": repeats,
+        "reference": {"method": REFERENCE.method, "options": REFERENCE.options},
+        "versions": versions(),
+    }, default=repr))
 
 
 def run_benchmark(
     sets: list[ProblemSet],
     specs: list[MethodSpec],
-    folder: str | Path,
+    folder: str | Path | RunFolder,
     repeats: int = 5,
     executor: Executor = sequential,
     resume: bool = False,
@@ -474,14 +425,15 @@ def run_benchmark(
     isolated: bool = True,
     call_time_limit: float | None = None,
 ) -> pd.DataFrame:
-    """Run ``specs`` on every problem of ``sets``; rows stored in ``folder`` as they come.
+    """Run ``specs`` on every problem of ``sets``; rows stored in the run folder ``folder``
+    (``store.RunFolder``: claimed here unless given open) chunk by chunk as they come.
 
-    Each chunk of ``chunk_size`` problems is a :class:`ChunkJob`: in a worker process with
-    a hard limit of ``call_time_limit`` seconds a call (default
+    Each chunk of at most ``chunk_size`` consecutive problems is a :class:`ChunkJob`: in a
+    worker process with a hard limit of ``call_time_limit`` seconds a call (default
     :data:`~sns_vs_qp.tolerances.CALL_TIME_LIMIT`), or in the executor's own process when
-    ``isolated`` is False. Returns the full results (previous chunks included when
-    ``resume``). On KeyboardInterrupt the chunks finished so far are kept and gathered into
-    ``results.parquet`` before the interrupt goes on.
+    ``isolated`` is False. With ``resume``, only the problems that no readable chunk holds
+    are solved. Returns the full results. On KeyboardInterrupt the chunks finished so far
+    are kept and gathered into ``results.parquet`` before the interrupt goes on.
     """
     from tqdm import tqdm
 
@@ -490,19 +442,23 @@ def run_benchmark(
     limit = CALL_TIME_LIMIT if call_time_limit is None else call_time_limit
     if not limit > 0.0:
         raise ValueError(f"call_time_limit must be > 0 seconds, got {limit}")
-    store = ChunkStore(folder)
-    if not resume:
-        for old in store.parts.glob("part-*"):
-            old.unlink()
-    done = store.done() if resume else set()
-    chunks = list(_chunks(sets, done, chunk_size))
-    total = sum(len(items) for _, items in chunks)
-    job = ChunkJob(specs, repeats, isolated, limit)
-    with tqdm(total=total, disable=not progress, unit="problem", desc="benchmark", mininterval=1.0) as bar:
-        try:
-            for rows in executor(chunks, job):
-                store.write(rows)
-                bar.update(len({(r["set"], r["problem_id"]) for r in rows}))
-        finally:
-            store.finalize()
-    return store.read()
+    owned = not isinstance(folder, RunFolder)
+    run = RunFolder.open(folder, run_identity(sets, specs, repeats), resume, list(COLUMNS)) if owned else folder
+    try:
+        done = run.done()
+        chunks = [(s.name, [(i, s[i]) for i in ids]) for s in sets
+                  for ids in contiguous_chunks([i for i in range(len(s)) if (s.name, i) not in done], chunk_size)]
+        job = ChunkJob(specs, repeats, isolated, limit)
+        total = sum(len(items) for _, items in chunks)
+        with tqdm(total=total, disable=not progress, unit="problem", desc="benchmark", mininterval=1.0) as bar:
+            try:
+                for rows in executor(chunks, job):
+                    ids = sorted({r["problem_id"] for r in rows})
+                    run.write(rows[0]["set"], ids, to_frame(rows))
+                    bar.update(len(ids))
+            finally:
+                run.finalize(["set", "problem_id", "method", "level"])
+        return run.read()
+    finally:
+        if owned:
+            run.close()
