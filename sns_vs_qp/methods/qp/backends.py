@@ -347,7 +347,7 @@ def _osqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray
     if initvals is not None:
         solver.warm_start(x=initvals)
     solve_start = time.perf_counter()
-    results = solver.solve()
+    results = solver.solve(raise_error=False)
     end = time.perf_counter()
     raw = results.info.status
     found = raw == "solved" and bool(np.isfinite(results.x).all())

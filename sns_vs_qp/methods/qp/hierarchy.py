@@ -102,7 +102,7 @@ class UnitProblem:
         g = -task.drift if self.all_free else -task.drift - task.J @ self.qdd_fixed
         size, rest = float(np.max(np.abs(task.xdd))), float(np.max(np.abs(g)))
         reach = float(np.max(np.sum(np.abs(J), axis=1))) if J.size else 0.0
-        kappa = 1.0 if least_squares or reach >= size else max(reach / size, QP_ACCURACY)
+        kappa = 1.0 if least_squares or reach + rest >= size else max((reach + rest) / size, QP_ACCURACY)
         c = max(kappa * size, rest)
         c = c if c > 0.0 else 1.0
         return Level(J=J / c, xdd=task.xdd / c, g=g / c, kappa=kappa)
@@ -124,9 +124,10 @@ class UnitProblem:
 class Level:
     """One task in unit size: ``J x = s xdd + g`` is ``J_k qdd + drift_k = s xdd_k`` over the
     free joints, ``g = -drift_k - J_k qdd_fixed``, every side divided by the level's row
-    scale (module docstring). ``kappa = min(1, max(reach / |xdd|, QP_ACCURACY))`` (a smaller
-    scale is 0 to the method's accuracy), ``reach`` the largest row
-    sum of ``|J|`` (how far the box can move the task), is the unit of the cascade's scale:
+    scale (module docstring). ``kappa = min(1, max((reach + |g|) / |xdd|, QP_ACCURACY))`` (a
+    smaller scale is 0 to the method's accuracy), ``reach`` the largest row sum of ``|J|``
+    (how far the box can move the task; ``|s xdd| <= reach + |g|`` row by row, largest
+    entries), is the unit of the cascade's scale:
     a task asked far more than the box can give (``|xdd| = 1e6`` on a box of 1) is executed
     at scales of order ``kappa``, and its QP is posed in ``s / kappa`` so that every
     variable and row has size 1."""
