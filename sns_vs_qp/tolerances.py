@@ -32,6 +32,15 @@ RANK_RTOL = 1e-10
 #: of its determinant there.
 FULL_RANK_MARGIN = 1e-12
 
+#: The QP presolve's rank cut (methods/qp/hierarchy.independent_equalities), relative to
+#: ``max(1, sigma_max)`` of a level's equality rows in unit size: a singular value at or
+#: below it is a dependent direction. Looser than RANK_RTOL because a level QP's variables
+#: are bounded by a few units, so that such a direction moves the rows by about 1e-7, a
+#: tenth of QP_ACCURACY, while the backends stall on equality rows that nearly depend on
+#: one another. FULL_RANK_MARGIN's shortcut (sigma_min >= 1e-6 max(1, sigma_max)) stays
+#: above this cut.
+QP_RANK_RTOL = 1e-7
+
 #: A joint is "at" or "inside" its bound when it is within
 #: ``BOX_ATOL + BOX_RTOL * |bound|`` of it. Used by the "limit exceeded" test of
 #: Algorithms 1 and 3 and the "saturated" test of Algorithm 4.

@@ -55,6 +55,7 @@ from ...tolerances import (
     QP_EPS_ABS,
     QP_FIXED_WIDTH,
     QP_PINNED_MULTIPLIER,
+    QP_RANK_RTOL,
     RANK_RTOL,
 )
 from ..registry import Stopwatch
@@ -219,12 +220,16 @@ def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np
 
 def independent_equalities(qp: LevelQP) -> LevelQP:
     """The presolve: ``A x = b`` reduced to independent rows, ``S_r V_r^T x = U_r^T b`` from
-    the SVD ``A = U S V^T`` (rank with RANK_RTOL). Rows proved independent by the
-    determinant of ``A A^T`` (FULL_RANK_MARGIN, the usual case) are kept without the SVD.
+    the SVD ``A = U S V^T`` (rank with QP_RANK_RTOL, unit size). Rows proved independent by
+    the determinant of ``A A^T`` (FULL_RANK_MARGIN, the usual case) are kept without the SVD.
 
     Dependent rows come from a task whose rows repeat one another, or whose rows the
-    levels above already see (a configuration-space level under a task level), which some
-    backends refuse even when they are consistent. When the dropped part of ``b``,
+    levels above already see (a configuration-space level under a task level), and nearly
+    dependent ones from an ill-conditioned task: some backends refuse both even when they
+    are consistent (DAQP's exit flag -6, an overdetermined working set; proxqp and piqp
+    stall). A direction of singular value below the cut moves its row by less than
+    ``QP_RANK_RTOL`` times the size of the variables (a few units, every one is bounded),
+    within the backends' accuracy. When the dropped part of ``b``,
     ``u = U_0 U_0^T b``, exceeds QP_EPS_ABS * max(1, |b|) and ``-u`` is a Farkas
     certificate (certificates.farkas_margin), the rows are inconsistent: the QP is
     marked ``infeasible`` and no backend is called.
@@ -234,7 +239,7 @@ def independent_equalities(qp: LevelQP) -> LevelQP:
     if np.linalg.det(gram) > FULL_RANK_MARGIN * max(1.0, trace) * trace ** (len(gram) - 1):
         return qp
     U, sigma, Vt = np.linalg.svd(qp.A)
-    rank = int(np.count_nonzero(sigma > RANK_RTOL * max(1.0, sigma[0] if len(sigma) else 0.0)))
+    rank = int(np.count_nonzero(sigma > QP_RANK_RTOL * max(1.0, sigma[0] if len(sigma) else 0.0)))
     if rank == len(qp.A):
         return qp
     u = U[:, rank:] @ (U[:, rank:].T @ qp.b)
