@@ -155,8 +155,10 @@ def test_quadprog_called_directly_gives_what_qpsolvers_gives(level_qps):
 
 def test_proxqp_called_directly_gives_what_qpsolvers_gives(level_qps):
     """The same QP and settings as qpsolvers' ``dense.solve``: the same status and command
-    (proxqp is not deterministic to the last bit from one call to the next)."""
-    options = {**BACKENDS["proxqp"].accuracy, "max_iter": BACKENDS["proxqp"].fixed["max_iter"]}
+    (proxqp is not deterministic to the last bit from one call to the next). Its one-call
+    ``dense.solve`` takes no infeasibility tolerances: those stay at their defaults there."""
+    options = {k: v for k, v in BACKENDS["proxqp"].accuracy.items() if k not in ("eps_primal_inf", "eps_dual_inf")}
+    options["max_iter"] = BACKENDS["proxqp"].fixed["max_iter"]
     compared = 0
     for qp in level_qps:
         mine = solve_level_qp(qp, "proxqp", QP_TIME_LIMIT)
@@ -170,8 +172,8 @@ def test_proxqp_called_directly_gives_what_qpsolvers_gives(level_qps):
 def test_proxqp_stops_at_its_iteration_caps(monkeypatch):
     p = make_set("lwr", 1, 3)[0]
     unit = hierarchy.UnitProblem(p)
-    level = unit.level(p.tasks[0])
-    qp = hierarchy.level_qp(level, hierarchy.Frozen(unit), 1.0, level.xdd[:, None], np.eye(1), np.zeros(1),
+    level = unit.level(p.tasks[0], least_squares=False)
+    qp = hierarchy.level_qp(level, hierarchy.Frozen(unit), level.g, 1.0, -level.xdd[:, None], np.eye(1), np.zeros(1),
                             np.zeros(1), np.ones(1))
     assert solve_level_qp(qp, "proxqp", QP_TIME_LIMIT).status == "optimal"
     monkeypatch.setitem(BACKENDS, "proxqp", replace(BACKENDS["proxqp"], fixed={"max_iter": 1, "max_iter_in": 1}))

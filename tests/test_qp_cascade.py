@@ -9,6 +9,7 @@ from sns_vs_qp import MethodError, solve
 from sns_vs_qp.methods.qp.backends import BACKENDS
 from sns_vs_qp.methods.qp.cascade import comparable_levels, reference_solution
 from sns_vs_qp.metrics import bound_violation, lexicographic_gap, task_errors
+from sns_vs_qp.problem import Problem
 from sns_vs_qp.problem_sets.paper_4r import paper_4r_set
 from sns_vs_qp.problem_sets.random import random_set
 from sns_vs_qp.tolerances import AGREE_TOL, CERTIFIED_FEASIBILITY, CERTIFIED_SCALE_GAP
@@ -92,30 +93,33 @@ def test_sns_is_never_lexicographically_better_than_the_reference(problems, refe
     assert not above
 
 
-def test_a_level_that_cannot_be_executed_is_scale_0_and_freezes_nothing():
-    # level 1: q1 + 5 = s with |q1| <= 1 has no s in [0, 1]; level 2 is then free
+def test_a_level_that_cannot_be_executed_is_scale_0_and_keeps_its_value():
+    # level 1: q1 + 5 = s with |q1| <= 1 has no s in [0, 1]: not executed, q1 stays at 0,
+    # and level 2, q1 + q2 = 1.5, is then executed at q2 = 1.5 s <= 1, s = 2/3
     p = make_problem([([1.0, 0.0], 1.0, [5.0]), ([1.0, 1.0], 1.5)], -np.ones(2), np.ones(2))
     for backend in BACKENDS:
         for exact in (False, True):
             sol = solve(p, "qp-cascade", backend=backend, exact=exact)
-            first = sol.extras["levels"][0]["status"]
-            assert first in ("infeasible", "failed") and (first == "infeasible" or backend == "daqp" and not exact)
+            assert sol.extras["levels"][0]["status"] == "infeasible", (backend, exact)
             assert sol.scales[0] == 0.0
-            assert sol.scales[1] == pytest.approx(1.0, abs=AGREE_TOL)
-            assert sol.qdd[0] + sol.qdd[1] == pytest.approx(1.5, abs=1e-6)
+            assert sol.scales[1] == pytest.approx(2.0 / 3.0, abs=AGREE_TOL)
+            assert sol.qdd == pytest.approx([0.0, 1.0], abs=1e-6)
+            assert sol.level_qdd[0] == pytest.approx([0.0, 0.0], abs=1e-6)
 
 
-def test_freezing_is_recorded_and_both_modes_work(paper):
-    eq = solve(paper, "qp-cascade", backend="clarabel")
-    assert eq.extras["freeze"]["mode"] == "equality" and eq.extras["freeze"]["half_widths"] == [0.0, 0.0, 0.0]
-    ineq = solve(paper, "qp-cascade", backend="clarabel", freeze="inequality", freeze_width=1e-8)
-    assert ineq.extras["freeze"]["mode"] == "inequality" and ineq.extras["freeze"]["width"] == 1e-8
-    assert ineq.extras["freeze"]["half_widths"][0] == pytest.approx(1e-8 * 3.0)
-    assert np.allclose(ineq.scales, eq.scales, atol=1e-6)
-    with pytest.raises(MethodError, match="freeze"):
-        solve(paper, "qp-cascade", freeze="loose")
+def test_fixed_joints_and_the_projection_are_reported(paper):
+    sol = solve(paper, "qp-cascade", backend="clarabel")
+    assert sol.extras["fixed_joints"] == 0 and 0.0 <= sol.extras["projection"] <= 1e-6
+    lower, upper = paper.lower.copy(), paper.upper.copy()
+    lower[0] = upper[0] = 0.25  # a box of width 0: the joint leaves the QPs, fixed in it
+    pinned = Problem(paper.tasks, lower, upper)
+    for backend in BACKENDS:
+        sol = solve(pinned, "qp-cascade", backend=backend)
+        assert sol.extras["fixed_joints"] == 1 and sol.qdd[0] == 0.25
     with pytest.raises(MethodError, match="alpha"):
         solve(paper, "qp-cascade", exact=True, alpha=1e-3)
+    with pytest.raises(MethodError, match="alpha"):
+        solve(paper, "qp-cascade", alpha=0.0)
 
 
 def test_a_warm_start_gives_the_same_answer(paper):
