@@ -27,3 +27,16 @@ def pinv_rank(A: np.ndarray, reference_norm: float = 1.0) -> tuple[np.ndarray, i
 def null_space_update(P: np.ndarray, JP: np.ndarray, JP_pinv: np.ndarray) -> np.ndarray:
     """Eq. (3): ``P_k = P_{k-1} - (J_k P_{k-1})^# J_k P_{k-1}``."""
     return P - JP_pinv @ JP
+
+
+def svd(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``U, sigma, Vt`` with ``A = U diag(sigma) Vt`` (full matrices): LAPACK's ``gesdd``
+    called through ``scipy.linalg.lapack``, which numpy's ``svd`` also calls, without
+    numpy's wrapper (half the time of a small SVD, the same numbers). Raises
+    ``np.linalg.LinAlgError`` when it does not converge, as numpy's does."""
+    from scipy.linalg.lapack import dgesdd
+
+    U, sigma, Vt, info = dgesdd(A, full_matrices=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"SVD did not converge (gesdd info {info})")
+    return U, sigma, Vt

@@ -37,6 +37,8 @@ qpsolvers and the backends are imported at the first solve, not with ``sns_vs_qp
 
 from __future__ import annotations
 
+import functools
+import math
 import time
 import warnings
 from collections.abc import Callable
@@ -204,6 +206,14 @@ class BackendResult:
     raw_status: str = ""
 
 
+@functools.lru_cache(maxsize=32)
+def _box_rows(n: int) -> np.ndarray:
+    """``[I; -I]``, quadprog's rows of a box of n variables (read only, copied into R)."""
+    rows = np.vstack([np.eye(n), -np.eye(n)])
+    rows.flags.writeable = False
+    return rows
+
+
 def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
     """``quadprog.solve_qp`` of ``qp``: ``min 1/2 x^T P x - a^T x`` s.t. ``R x >= r``, the
     first ``meq`` rows equalities, with ``R = [-A; -G; I; -I]``, ``r = -[b; h; -lb; ub]``
@@ -213,23 +223,34 @@ def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nda
     from quadprog import solve_qp
 
     start = time.perf_counter()
-    n, meq, m2 = len(qp.q), qp.equalities, 2 * qp.rows
-    low, up = np.isfinite(qp.lb), np.isfinite(qp.ub)
-    n_low, n_up = int(np.count_nonzero(low)), int(np.count_nonzero(up))
-    rows = np.empty((meq + m2 + n_low + n_up, n))  # R, row by row
+    n, meq, m = len(qp.q), qp.equalities, qp.rows
+    # the usual case, every bound finite (ub - lb sums to +inf otherwise): the rows [I; -I] cached per size
+    bounded = math.isfinite(float(qp.ub.sum()) - float(qp.lb.sum()))
+    if bounded:
+        n_low = n_up = n
+    else:
+        low, up = np.isfinite(qp.lb), np.isfinite(qp.ub)
+        n_low, n_up = int(np.count_nonzero(low)), int(np.count_nonzero(up))
+    at = meq + 2 * m
+    rows = np.empty((at + n_low + n_up, n))  # R, row by row
     c = np.empty(len(rows))
     if meq:
         np.negative(qp.A, out=rows[:meq])
         np.negative(qp.b, out=c[:meq])
-    if m2:
-        G, h = qp.one_sided()
-        np.negative(G, out=rows[meq : meq + m2])
-        np.negative(h, out=c[meq : meq + m2])
-    at = meq + m2
-    rows[at : at + n_low] = np.eye(n)[low]
-    c[at : at + n_low] = qp.lb[low]
-    rows[at + n_low :] = -np.eye(n)[up]
-    c[at + n_low :] = -qp.ub[up]
+    if m:  # -G x >= -h with G = [C; -C], h = [c_upper; -c_lower] (LevelQP.one_sided)
+        np.negative(qp.C, out=rows[meq : meq + m])
+        rows[meq + m : at] = qp.C
+        np.negative(qp.c_upper, out=c[meq : meq + m])
+        c[meq + m : at] = qp.c_lower
+    if bounded:
+        rows[at:] = _box_rows(n)
+        c[at : at + n] = qp.lb
+        np.negative(qp.ub, out=c[at + n :])
+    else:
+        rows[at : at + n_low] = np.eye(n)[low]
+        c[at : at + n_low] = qp.lb[low]
+        rows[at + n_low :] = -np.eye(n)[up]
+        c[at + n_low :] = -qp.ub[up]
     solve_start = time.perf_counter()
     try:
         x, _, _, _, multipliers, _ = solve_qp(qp.P, -qp.q, rows.T, c, meq)
@@ -240,9 +261,12 @@ def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nda
                              raw_status=raw)
     end = time.perf_counter()
     found = bool(np.isfinite(x).all())
-    z_box = np.zeros(n)
-    z_box[low] -= multipliers[at : at + n_low]
-    z_box[up] += multipliers[at + n_low :]
+    if bounded:
+        z_box = multipliers[at + n :] - multipliers[at : at + n]
+    else:
+        z_box = np.zeros(n)
+        z_box[low] -= multipliers[at : at + n_low]
+        z_box[up] += multipliers[at + n_low :]
     return BackendResult(status="optimal" if found else "failed", x=x if found else None, y=multipliers[:meq],
                          z=qp.split_rows(multipliers[meq:]), z_box=z_box, solve_time=end - solve_start,
                          build_time=solve_start - start, raw_status="found" if found else "found, not finite")

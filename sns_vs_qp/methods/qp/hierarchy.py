@@ -38,12 +38,15 @@ projected into the box (a move of the backend's accuracy, at most; its largest s
 
 from __future__ import annotations
 
+import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ...errors import MethodError
+from ...linalg import svd
 from ...problem import Problem, Task
 from ...solution import Solution, status_from_scales
 from ...tolerances import (
@@ -71,21 +74,25 @@ class UnitProblem:
     free : (n,) bool, the joints of the QP; the others are fixed at ``qdd_fixed``.
     B : the unit of the free joints' accelerations (their largest ``|bound|``; 1 with none).
     lower, upper : the free joints' box in units of ``B``, within ``[-1, 1]``.
-    qdd_fixed : (n,) the fixed joints' command (the middle of their box), 0 elsewhere.
+    qdd_fixed : (n,) the fixed joints' command (the middle of their box), 0 elsewhere; None
+        when every joint is free.
     width : (n_free,) ``upper - lower``.
     """
 
     def __init__(self, problem: Problem) -> None:
         lower, upper = problem.lower, problem.upper
-        largest = float(np.max(np.maximum(-lower, upper)))  # max |bound|, as lower <= upper
+        largest = float(np.maximum(-lower, upper).max())  # max |bound|, as lower <= upper
         fixed = (upper - lower) <= QP_FIXED_WIDTH * largest
         self.problem = problem
         self.all_free = not fixed.any()
         self.free = ~fixed
-        self.qdd_fixed = np.where(fixed, 0.5 * (lower + upper), 0.0)
-        if not self.all_free:
+        if self.all_free:  # the usual case: B is the largest |bound| already
+            self.qdd_fixed = None
+            self.B = largest
+        else:
+            self.qdd_fixed = np.where(fixed, 0.5 * (lower + upper), 0.0)
             lower, upper = lower[self.free], upper[self.free]
-        self.B = float(np.max(np.maximum(-lower, upper))) if len(lower) else 1.0
+            self.B = float(np.maximum(-lower, upper).max()) if len(lower) else 1.0
         self.lower, self.upper = lower / self.B, upper / self.B
         self.width = self.upper - self.lower
 
@@ -101,9 +108,11 @@ class UnitProblem:
         ``kappa`` (:class:`Level`)."""
         J = (task.J if self.all_free else task.J[:, self.free]) * self.B
         g = -task.drift if self.all_free else -task.drift - task.J @ self.qdd_fixed
-        size, rest = float(np.max(np.abs(task.xdd))), float(np.max(np.abs(g)))
-        reach = float(np.max(np.sum(np.abs(J), axis=1))) if J.size else 0.0
-        kappa = 1.0 if least_squares or reach + rest >= size else max((reach + rest) / size, QP_ACCURACY)
+        size, rest = float(np.abs(task.xdd).max()), float(np.abs(g).max())
+        kappa = 1.0
+        if not least_squares and size > rest:
+            reach = float(np.abs(J).sum(axis=1).max()) if J.size else 0.0
+            kappa = 1.0 if reach + rest >= size else max((reach + rest) / size, QP_ACCURACY)
         c = max(kappa * size, rest)
         c = c if c > 0.0 else 1.0
         return Level(J=J / c, xdd=task.xdd / c, g=g / c, kappa=kappa)
@@ -146,7 +155,7 @@ class Frozen:
 
     def __init__(self, unit: UnitProblem) -> None:
         self.unit = unit
-        self.x = np.clip(0.0, unit.lower, unit.upper)  # the point of the box nearest to 0
+        self.x = np.minimum(np.maximum(unit.lower, 0.0), unit.upper)  # the point of the box nearest to 0
         self.Z: np.ndarray | None = None
         self.projection = 0.0
 
@@ -157,7 +166,7 @@ class Frozen:
 
     def move(self, x: np.ndarray) -> None:
         """The command after a level: ``x`` projected into the box, the move recorded."""
-        inside = np.clip(x, self.unit.lower, self.unit.upper)
+        inside = np.minimum(np.maximum(x, self.unit.lower), self.unit.upper)
         self.projection = max(self.projection, float(np.max(np.abs(x - inside), initial=0.0)))
         self.x = inside
 
@@ -167,8 +176,9 @@ class Frozen:
         JZ = J if self.Z is None else J @ self.Z
         if JZ.size == 0:
             return
-        _, sigma, Vt = np.linalg.svd(JZ, full_matrices=True)
-        rank = int(np.count_nonzero(sigma > RANK_RTOL * max(1.0, float(sigma[0]))))
+        _, sigma, Vt = svd(JZ)
+        cut = RANK_RTOL * max(1.0, float(sigma[0]))
+        rank = sum(1 for value in sigma.tolist() if value > cut)
         null = Vt[rank:].T
         self.Z = null if self.Z is None else self.Z @ null
         self.moves = np.einsum("ij,ij->i", self.Z, self.Z) > RANK_RTOL**2
@@ -182,46 +192,71 @@ class Frozen:
         return self.x + (u if self.Z is None else self.Z @ u)
 
 
+@functools.lru_cache(maxsize=64)
+def _hessian(d: int, weight: float, P_v: tuple) -> np.ndarray:
+    """``diag(weight I_d, P_v)``, the Hessian of :func:`level_qp` (a template, copied at each use)."""
+    nv = int(round(len(P_v) ** 0.5))
+    P = np.zeros((d + nv, d + nv))
+    P[:d, :d] = weight * np.eye(d)
+    P[d:, d:] = np.reshape(P_v, (nv, nv))
+    return P
+
+
 def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np.ndarray, P_v: np.ndarray,
              q_v: np.ndarray, v_lower: np.ndarray, v_upper: np.ndarray) -> LevelQP:
     """The QP of one level over ``(u, v)`` (module docstring): the rows
     ``J x + E v = rhs``, cost ``weight/2 |x_{k-1} + Z u|^2 + 1/2 v^T P_v v + q_v^T v``
     (constant dropped)."""
     unit, Z, d, nv = frozen.unit, frozen.Z, frozen.dimension, len(q_v)
-    P = np.zeros((d + nv, d + nv))
-    P[:d, :d] = weight * np.eye(d)
-    P[d:, d:] = P_v
+    P = _hessian(d, weight, tuple(P_v.ravel().tolist())).copy()
     q = np.empty(d + nv)
-    q[:d] = weight * (frozen.x if Z is None else Z.T @ frozen.x)
     q[d:] = q_v
     A = np.empty((len(rhs), d + nv))
-    A[:, :d] = level.J if Z is None else level.J @ Z
     A[:, d:] = E
     b = rhs - level.J @ frozen.x
-    lo, hi = unit.lower - frozen.x, unit.upper - frozen.x
-    if Z is not None:
-        lo -= QP_BOX_MARGIN
-        hi += QP_BOX_MARGIN
+    lb, ub = np.empty(d + nv), np.empty(d + nv)
+    lb[d:], ub[d:] = v_lower, v_upper
     C = c_lower = c_upper = None
     if Z is None:
-        u_lower, u_upper = lo, hi
+        np.multiply(weight, frozen.x, out=q[:d])
+        A[:, :d] = level.J
+        np.subtract(unit.lower, frozen.x, out=lb[:d])
+        np.subtract(unit.upper, frozen.x, out=ub[:d])
     else:
+        np.multiply(weight, Z.T @ frozen.x, out=q[:d])
+        np.matmul(level.J, Z, out=A[:, :d])
         moves = frozen.moves
         if moves.any():
             C = np.zeros((int(np.count_nonzero(moves)), d + nv))
             C[:, :d] = Z[moves]
-            c_lower, c_upper = lo[moves], hi[moves]
-        u_upper = np.abs(Z).T @ unit.width
-        u_lower = -u_upper
-    return independent_equalities(LevelQP(P=P, q=q, A=A, b=b, C=C, c_lower=c_lower, c_upper=c_upper,
-                                          lb=np.concatenate([u_lower, v_lower]),
-                                          ub=np.concatenate([u_upper, v_upper])))
+            x = frozen.x[moves]
+            c_lower = unit.lower[moves] - x - QP_BOX_MARGIN
+            c_upper = unit.upper[moves] - x + QP_BOX_MARGIN
+        np.matmul(unit.width, np.abs(Z), out=ub[:d])
+        np.negative(ub[:d], out=lb[:d])
+    return independent_equalities(LevelQP(P=P, q=q, A=A, b=b, C=C, c_lower=c_lower, c_upper=c_upper, lb=lb, ub=ub))
+
+
+def _proved_independent(gram: list[list[float]]) -> bool:
+    """FULL_RANK_MARGIN's determinant test on the Gram matrix ``A A^T`` of at most three
+    rows, in Python floats (:func:`independent_equalities`)."""
+    m = len(gram)
+    trace = sum(gram[i][i] for i in range(m))
+    if m == 1:
+        det = trace
+    elif m == 2:
+        det = gram[0][0] * gram[1][1] - gram[0][1] * gram[1][0]
+    else:
+        (a, b, c), (d, e, f), (g, h, i) = gram
+        det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    return det > FULL_RANK_MARGIN * max(1.0, trace) * trace ** (m - 1)
 
 
 def independent_equalities(qp: LevelQP) -> LevelQP:
     """The presolve: ``A x = b`` reduced to independent rows, ``S_r V_r^T x = U_r^T b`` from
     the SVD ``A = U S V^T`` (rank with QP_RANK_RTOL, unit size). Rows proved independent by
-    the determinant of ``A A^T`` (FULL_RANK_MARGIN, the usual case) are kept without the SVD.
+    the determinant of ``A A^T`` (FULL_RANK_MARGIN, the usual case; in Python floats for up
+    to three rows) are kept without the SVD.
 
     Dependent rows come from a task whose rows repeat one another, or whose rows the
     levels above already see (a configuration-space level under a task level), and nearly
@@ -235,10 +270,14 @@ def independent_equalities(qp: LevelQP) -> LevelQP:
     marked ``infeasible`` and no backend is called.
     """
     gram = qp.A @ qp.A.T
-    trace = float(gram.trace())
-    if np.linalg.det(gram) > FULL_RANK_MARGIN * max(1.0, trace) * trace ** (len(gram) - 1):
-        return qp
-    U, sigma, Vt = np.linalg.svd(qp.A)
+    if len(gram) <= 3:
+        if _proved_independent(gram.tolist()):
+            return qp
+    else:
+        trace = float(gram.trace())
+        if np.linalg.det(gram) > FULL_RANK_MARGIN * max(1.0, trace) * trace ** (len(gram) - 1):
+            return qp
+    U, sigma, Vt = svd(qp.A)
     rank = int(np.count_nonzero(sigma > QP_RANK_RTOL * max(1.0, sigma[0] if len(sigma) else 0.0)))
     if rank == len(qp.A):
         return qp
@@ -313,8 +352,12 @@ def least_squares_status(problem: Problem, qdd: np.ndarray, scales: np.ndarray, 
     for status in ("timeout", "failed"):
         if status in level_statuses:
             return status
-    met = all(float(np.linalg.norm(t.J @ qdd + t.drift - t.xdd)) <= QP_ACCURACY * (1.0 + float(np.linalg.norm(t.xdd)))
-              for t in problem.tasks)
+    met = True
+    for t in problem.tasks:
+        error = t.J @ qdd + t.drift - t.xdd
+        if math.sqrt(float(error @ error)) > QP_ACCURACY * (1.0 + math.sqrt(float(t.xdd @ t.xdd))):
+            met = False
+            break
     if met:
         return "optimal"
     return "infeasible" if not any(s > 0.0 for s in np.asarray(scales).tolist()) else "scaled"
