@@ -7,8 +7,8 @@ The sets are solved once, in a module fixture, by two worker processes (the CI m
 two cores), the reference once per problem and shared by every method: the exact cascade
 started on DAQP (``REFERENCE_START``), whose every level is certified by the same bounds as
 cascade.reference_solution's (certificates.py) and falls back to Clarabel and the others
-where DAQP's is not, in a fifth of Clarabel's time on the random set. The default backend (proxqp), ``daqp-hier`` and ``qp-lexls`` run on COUNT
-problems of each set, the other backends on the first BACKEND_COUNT of them (400: the
+where DAQP's is not, in a fifth of Clarabel's time on the random set. The default backend (proxqp), ``daqp-hier``
+and ``qp-lexls`` run on COUNT problems of each set, the other backends on the first BACKEND_COUNT of them (400: the
 thousand for every backend take about three times as long, docs/tests.md);
 ``SNS_VS_QP_BACKEND_COUNT=1000`` runs them on all.
 """
