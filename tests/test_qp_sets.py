@@ -4,11 +4,8 @@
 the certified reference, and every answer of qp-cascade, qp-lexls and daqp-hier is honest.
 
 The sets are solved once, in a module fixture, by two worker processes (the CI machine's
-two cores), the reference once per problem and shared by every method: the exact cascade
-started on DAQP (``REFERENCE_START``), whose every level is certified by the same bounds as
-cascade.reference_solution's (certificates.py) and falls back to Clarabel and the others
-where DAQP's is not, in a fifth of Clarabel's time on the random set. The default backend (proxqp), ``daqp-hier``
-and ``qp-lexls`` run on COUNT problems of each set, the other backends on the first BACKEND_COUNT of them (400: the
+two cores). The default backend (proxqp), ``daqp-hier`` and ``qp-lexls`` run on COUNT
+problems of each set, the other backends on the first BACKEND_COUNT of them (400: the
 thousand for every backend take about three times as long, docs/tests.md);
 ``SNS_VS_QP_BACKEND_COUNT=1000`` runs them on all.
 """
@@ -23,7 +20,7 @@ import pytest
 from sns_vs_qp import solve
 from sns_vs_qp.honesty import check
 from sns_vs_qp.methods.qp.backends import BACKENDS
-from sns_vs_qp.methods.qp.cascade import comparable_levels
+from sns_vs_qp.methods.qp.cascade import comparable_levels, reference_solution
 from sns_vs_qp.methods.registry import method_info
 from sns_vs_qp.metrics import lexicographic_gap, priority_kept, task_error
 from sns_vs_qp.problem import Problem
@@ -35,8 +32,6 @@ SETS = ("random", "lwr", "hard")
 COUNT = 1000
 BACKEND_COUNT = int(os.environ.get("SNS_VS_QP_BACKEND_COUNT", "400"))
 DEFAULT_BACKEND = "proxqp"
-#: The backend the certified reference starts each level on (module docstring).
-REFERENCE_START = "daqp"
 #: (label, method, options); the first three run on COUNT problems, the others on BACKEND_COUNT.
 EVERY_PROBLEM = [("qp-cascade[proxqp]", "qp-cascade", {"backend": DEFAULT_BACKEND}),
                  ("qp-lexls[quadprog]", "qp-lexls", {"backend": "quadprog"}),
@@ -86,7 +81,7 @@ def _solve_chunk(job):
     set_name, first, problems = job
     out = []
     for i, problem in enumerate(problems, start=first):
-        reference = solve(problem, "qp-cascade", backend=REFERENCE_START, exact=True)
+        reference = reference_solution(problem)
         runs = EVERY_PROBLEM + (FIRST_PROBLEMS if i < BACKEND_COUNT else [])
         out.append({label: _answer(problem, reference, method, options) for label, method, options in runs})
     return set_name, out
