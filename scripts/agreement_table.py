@@ -88,7 +88,7 @@ def row(label: str, backend: str, problems, references, solutions) -> str:
         agree_strict += all(agrees(s, r) for s, r in zip(sol.scales, ref.scales)) and all(
             agrees(e, r, r) for e, r in zip(errors, ref_errors)
         )
-        k = comparable_levels(p)
+        k = comparable_levels(p, ref)
         gap, _ = lexicographic_gap(sol.scales[:k], ref.scales[:k])
         suboptimal += gap < 0.0
         above += gap > 0.0

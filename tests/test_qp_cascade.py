@@ -83,7 +83,7 @@ def test_every_backend_agrees_with_the_exact_reference(problems, references, bac
 def test_sns_is_never_lexicographically_better_than_the_reference(problems, references):
     above = []
     for p, ref in zip(problems, references):
-        k = comparable_levels(p)
+        k = comparable_levels(p, ref)
         sol = solve(p, "sns")
         gap, level = lexicographic_gap(sol.scales[:k], ref.scales[:k])
         if gap > 0.0:

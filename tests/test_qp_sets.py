@@ -67,7 +67,7 @@ def _answer(problem: Problem, reference, method: str, options: dict) -> Answer:
         priority_kept(errors[k], task_error(problem.tasks[k], cut[k]), sizes[k]) for k in range(problem.levels))
     gap = np.nan
     if sol.status not in ("failed", "timeout") and reference.status not in ("failed", "timeout"):
-        compared = np.arange(comparable_levels(problem))
+        compared = np.arange(comparable_levels(problem, reference))
         gap, _ = lexicographic_gap(sol.scales[compared], reference.scales[compared])
     info = method_info(method)
     ref_error = task_error(problem.tasks[0], reference.qdd)

@@ -2,11 +2,11 @@
 exact QP cascade, in the box, never below sns.
 
 The reference is :func:`~sns_vs_qp.methods.qp.cascade.reference_solution` (``qp-cascade``
-with ``exact=True``: per level the largest certified scale, the levels above frozen; a level
-without a feasible point gets 0 and freezes nothing, as in sns-optimal), compared on
+with ``exact=True``: per level the largest certified scale, the levels above frozen), compared on
 :func:`~sns_vs_qp.methods.qp.cascade.comparable_levels` (up to the first configuration-space
 level under a task level, where Algorithm 4 executes the projection of ``xdd_CS``, not
-eq. (1) with ``J = I``).
+eq. (1) with ``J = I``, and up to the reference's first level not executed: below it the
+largest scales depend on the value that level keeps).
 """
 
 import numpy as np
@@ -26,8 +26,9 @@ RATE = 0.995  # issue 7: the exact reference scales on at least 99.5 % of the pr
 def reference_scales(problem) -> np.ndarray:
     """The exact cascade's scales on the comparable levels (NaN below them)."""
     scales = np.full(problem.levels, np.nan)
-    k = comparable_levels(problem)
-    scales[:k] = reference_solution(problem).scales[:k]
+    reference = reference_solution(problem)
+    k = comparable_levels(problem, reference)
+    scales[:k] = reference.scales[:k]
     return scales
 
 

@@ -235,7 +235,7 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
     held against the reference's answer, and checked against what the method promises
     (``promises``, by label: honesty.check)."""
     ref_errors = [task_error(t, reference.qdd) for t in problem.tasks]
-    compared = np.arange(comparable_levels(problem))
+    compared = np.arange(comparable_levels(problem, reference))
     sizes = [np.linalg.norm(t.xdd) + np.linalg.norm(t.drift) for t in problem.tasks]
     rows = []
     for label, call in measured.items():

@@ -232,13 +232,24 @@ def reference_solution(problem: Problem) -> Solution:
     return solve_qp_cascade(problem, backend=REFERENCE_BACKEND, exact=True)
 
 
-def comparable_levels(problem: Problem) -> int:
+def comparable_levels(problem: Problem, reference: Solution | None = None) -> int:
     """How many levels, from the top, compare with :func:`reference_solution` for any method:
-    up to the first configuration-space level (``J = I``, eq. 11) under a task level.
+    up to the first configuration-space level (``J = I``, eq. 11) under a task level and,
+    given the ``reference``, up to its first level not executed (scale 0), that level included.
 
-    There the methods answer different questions: SNS executes the part of ``qdd_CS`` left
-    in the null space of the levels above (Algorithm 4), least squares the nearest command,
-    while the cascade asks ``qdd + drift = s xdd_CS`` exactly, infeasible under any task
-    level unless the stack happens to be consistent.
+    At a configuration-space level the methods answer different questions: SNS executes the
+    part of ``qdd_CS`` left in the null space of the levels above (Algorithm 4), least
+    squares the nearest command, while the cascade asks ``qdd + drift = s xdd_CS`` exactly,
+    infeasible under any task level unless the stack happens to be consistent.
+
+    Below a level not executed the largest scales are not a property of the problem: the
+    level keeps ``J_k qdd`` at its value at the command after the levels above (priority,
+    eq. (3)), and that value depends on which of their optimal commands was chosen (the
+    reference picks the shortest, SNS another). Every level down to the first one not
+    executed is determined by the scales above it, so the reference is the lexicographic
+    optimum there, and only there.
     """
-    return next((k for k, t in enumerate(problem.tasks) if k > 0 and t.is_configuration_space), problem.levels)
+    k = next((k for k, t in enumerate(problem.tasks) if k > 0 and t.is_configuration_space), problem.levels)
+    if reference is not None:
+        k = min(k, next((j + 1 for j, s in enumerate(reference.scales.tolist()) if s == 0.0), k))
+    return k
