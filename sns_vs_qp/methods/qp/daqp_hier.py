@@ -19,6 +19,12 @@ What makes the comparison with ``qp-lexls`` fair:
   with a constant diagonal). The residual norm is unchanged by ``Q_k`` and the common
   normalisation scales the whole level, so DAQP then minimises exactly qp-lexls' task
   error. On a level whose rows already have equal norms (unit rows) ``Q_k = I``.
+- *Dependent rows.* A level's rows are first reduced to independent ones
+  (hierarchy.independent_rows, rank at ``QP_RANK_RTOL``): ``S_r V_r^T qdd = U_r^T b`` keeps
+  the level's least squares, and the part of ``b`` no command reaches is a constant of its
+  error. DAQP cannot normalise a row of norm 0 (a task whose Jacobian is 0, or rows that
+  repeat one another) and reports the whole hierarchy infeasible (exit flag -1); a level
+  left with no row is not passed.
 - *Hessian.* DAQP needs ``H`` positive definite. ``H = I``: DAQP's level-wise least
   squares do not depend on ``H`` (it is the metric of its final minimal-norm choice), so
   ``H = I`` picks the smallest command among the least-squares ones, which is what
@@ -49,7 +55,7 @@ from ...solution import Solution
 from ...tolerances import QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import Stopwatch, register
 from .backends import check_backend, check_time_limit, daqp_call, installed_backends
-from .hierarchy import Frozen, UnitProblem, fitted_scale, least_squares_status, previous_solution
+from .hierarchy import Frozen, UnitProblem, fitted_scale, independent_rows, least_squares_status, previous_solution
 
 
 def equal_row_norms(J: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -111,19 +117,25 @@ def solve_daqp_hier(
     check_time_limit(time_limit)
     previous = previous_solution(problem, warm_start)
     unit = UnitProblem(problem)
-    n, sizes = unit.size, problem.sizes
+    n = unit.size
     with Stopwatch() as sw:
-        A = np.empty((sum(sizes), n))
-        bupper = np.empty(n + len(A))
-        bupper[:n] = unit.upper
-        row = 0
+        rows, rhs, break_points = [], [unit.upper], [n]
         for task in problem.tasks:
             level = unit.level(task, least_squares=True)
-            A[row : row + task.m], bupper[n + row : n + row + task.m] = equal_row_norms(level.J, level.xdd + level.g)
-            row += task.m
+            J, b = level.J, level.xdd + level.g
+            reduced = independent_rows(J, b)
+            if reduced is not None:  # the rows no command moves are dropped (module docstring)
+                J, b, _ = reduced
+            if len(J):
+                J, b = equal_row_norms(J, b)
+                rows.append(J)
+                rhs.append(b)
+                break_points.append(break_points[-1] + len(J))
+        A = np.vstack(rows) if rows else np.zeros((0, n))
+        bupper = np.concatenate(rhs)
         blower = bupper.copy()
         blower[:n] = unit.lower
-        break_points = np.array([n + sum(sizes[:k]) for k in range(len(sizes) + 1)], dtype=np.intc)
+        break_points = np.array(break_points, dtype=np.intc)
         sense = np.zeros(len(bupper), dtype=np.intc)
     result = daqp_call(np.eye(n), np.zeros(n), A, bupper, blower, sense, time_limit,
                        None if previous is None else unit.unit(previous.qdd), break_points=break_points)

@@ -269,23 +269,35 @@ def independent_equalities(qp: LevelQP) -> LevelQP:
     certificate (certificates.farkas_margin), the rows are inconsistent: the QP is
     marked ``infeasible`` and no backend is called.
     """
-    gram = qp.A @ qp.A.T
+    reduced = independent_rows(qp.A, qp.b)
+    if reduced is None:
+        return qp
+    A, b, u = reduced
+    inconsistent = np.max(np.abs(u)) > QP_EPS_ABS * max(1.0, np.max(np.abs(qp.b)))
+    infeasible = bool(inconsistent and farkas_margin(qp, u, None) > CERTIFIED_FEASIBILITY)
+    return LevelQP(P=qp.P, q=qp.q, A=A, b=b, C=qp.C, c_lower=qp.c_lower, c_upper=qp.c_upper, lb=qp.lb, ub=qp.ub,
+                   infeasible=infeasible)
+
+
+def independent_rows(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """None when the rows of ``A`` are independent (FULL_RANK_MARGIN's determinant test on
+    ``A A^T``, in Python floats for up to three rows; else the SVD's rank at QP_RANK_RTOL);
+    otherwise ``(S_r V_r^T, U_r^T b, U_0 U_0^T b)`` from the SVD ``A = U S V^T``: the
+    independent rows, with ``|A x - b|^2 = |S_r V_r^T x - U_r^T b|^2 + |U_0^T b|^2``, and the
+    part of ``b`` no ``x`` reaches (:func:`independent_equalities`)."""
+    gram = A @ A.T
     if len(gram) <= 3:
         if _proved_independent(gram.tolist()):
-            return qp
+            return None
     else:
         trace = float(gram.trace())
         if np.linalg.det(gram) > FULL_RANK_MARGIN * max(1.0, trace) * trace ** (len(gram) - 1):
-            return qp
-    U, sigma, Vt = svd(qp.A)
+            return None
+    U, sigma, Vt = svd(A)
     rank = int(np.count_nonzero(sigma > QP_RANK_RTOL * max(1.0, sigma[0] if len(sigma) else 0.0)))
-    if rank == len(qp.A):
-        return qp
-    u = U[:, rank:] @ (U[:, rank:].T @ qp.b)
-    inconsistent = np.max(np.abs(u)) > QP_EPS_ABS * max(1.0, np.max(np.abs(qp.b)))
-    infeasible = bool(inconsistent and farkas_margin(qp, u, None) > CERTIFIED_FEASIBILITY)
-    return LevelQP(P=qp.P, q=qp.q, A=sigma[:rank, None] * Vt[:rank], b=U[:, :rank].T @ qp.b, C=qp.C,
-                   c_lower=qp.c_lower, c_upper=qp.c_upper, lb=qp.lb, ub=qp.ub, infeasible=infeasible)
+    if rank == len(A):
+        return None
+    return sigma[:rank, None] * Vt[:rank], U[:, :rank].T @ b, U[:, rank:] @ (U[:, rank:].T @ b)
 
 
 @dataclass
