@@ -66,7 +66,7 @@ from ...tolerances import (
 )
 from ..registry import Stopwatch, register
 from .backends import check_backend, check_time_limit, installed_backends, solve_level_qp
-from .certificates import dual_bound, farkas_margin, violation
+from .certificates import dual_bound, violation
 from .hierarchy import (
     Frozen,
     Level,
@@ -77,6 +77,7 @@ from .hierarchy import (
     level_qp,
     pinned_joints,
     previous_solution,
+    proved_infeasible,
     solve_hierarchy,
     solve_one_qp_per_level,
     warm_guess,
@@ -125,11 +126,10 @@ def _exact_attempt(level: Level, frozen: Frozen, backend: str, guess, time_limit
     outcome = LevelOutcome(r1.status, solve_time=r1.solve_time, build_time=sw.seconds + r1.build_time,
                            info=level_info(r1, backend))
     if r1.status != "optimal":
-        margin = np.inf if first.infeasible else farkas_margin(first, r1.y, r1.z)
-        if margin > CERTIFIED_FEASIBILITY:
+        if proved_infeasible(first, r1):
             outcome.status = "infeasible"
             return outcome, None
-        return outcome, f"largest scale: {r1.status} ({r1.raw_status}), Farkas margin {margin:.3g}"
+        return outcome, f"largest scale: {r1.status} ({r1.raw_status}), no Farkas certificate"
     bad = violation(first, r1.x)
     if bad > CERTIFIED_FEASIBILITY:
         return outcome, f"largest scale: the command violates the constraints by {bad:.3g}"

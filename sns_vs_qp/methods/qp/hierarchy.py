@@ -315,6 +315,15 @@ class LevelOutcome:
     info: dict = field(default_factory=dict)
 
 
+def proved_infeasible(qp: LevelQP, result: BackendResult) -> bool:
+    """Whether a level QP that ``result`` did not solve is infeasible: marked so by the
+    presolve, or the backend's multipliers are a Farkas certificate with the relative margin
+    CERTIFIED_FEASIBILITY (certificates.farkas_margin). The multipliers of a backend that
+    stopped early (iteration limit, time limit) often diverge along such a certificate: the
+    level is then ``infeasible`` whatever status the backend gave."""
+    return qp.infeasible or farkas_margin(qp, result.y, result.z) > CERTIFIED_FEASIBILITY
+
+
 def pinned_joints(result: BackendResult, frozen: Frozen) -> np.ndarray | None:
     """The free joints a level's solution pins at a bound: those whose bound has a
     multiplier above QP_PINNED_MULTIPLIER (unit size). By complementary slackness such a
@@ -501,6 +510,8 @@ def solve_one_qp_per_level(
             if x_previous is not None:
                 guess = warm_guess(frozen, x_previous, form.guess(level, x_previous, previous.scales[k]))
         result = solve_level_qp(qp, backend, time_limit, guess)
+        if result.status in ("failed", "timeout") and proved_infeasible(qp, result):
+            result.status = "infeasible"
         outcome = LevelOutcome(result.status, solve_time=result.solve_time, build_time=sw.seconds + result.build_time,
                                info=level_info(result, backend))
         if result.status == "optimal":
