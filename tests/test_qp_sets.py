@@ -4,9 +4,10 @@
 the certified reference, and every answer of qp-cascade, qp-lexls and daqp-hier is honest.
 
 The sets are solved once, in a module fixture, by two worker processes (the CI machine's
-two cores). The default backend (proxqp), ``daqp-hier`` and ``qp-lexls`` run on COUNT
-problems of each set, the other backends on the first BACKEND_COUNT of them (400: the
-thousand for every backend take about three times as long, docs/tests.md);
+two cores), the certified reference once per problem for every method. The default backend
+(proxqp), ``daqp-hier`` and ``qp-lexls`` run on COUNT problems of each set, the other
+backends on the first BACKEND_COUNT of them (200, about 1.5 minutes of the two cores in all;
+the thousand for every backend take about twice as long, docs/tests.md);
 ``SNS_VS_QP_BACKEND_COUNT=1000`` runs them on all.
 """
 
@@ -30,7 +31,7 @@ pytestmark = pytest.mark.slow
 
 SETS = ("random", "lwr", "hard")
 COUNT = 1000
-BACKEND_COUNT = int(os.environ.get("SNS_VS_QP_BACKEND_COUNT", "400"))
+BACKEND_COUNT = int(os.environ.get("SNS_VS_QP_BACKEND_COUNT", "200"))
 DEFAULT_BACKEND = "proxqp"
 #: (label, method, options); the first three run on COUNT problems, the others on BACKEND_COUNT.
 EVERY_PROBLEM = [("qp-cascade[proxqp]", "qp-cascade", {"backend": DEFAULT_BACKEND}),

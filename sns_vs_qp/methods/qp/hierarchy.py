@@ -285,6 +285,8 @@ def independent_rows(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarr
     otherwise ``(S_r V_r^T, U_r^T b, U_0 U_0^T b)`` from the SVD ``A = U S V^T``: the
     independent rows, with ``|A x - b|^2 = |S_r V_r^T x - U_r^T b|^2 + |U_0^T b|^2``, and the
     part of ``b`` no ``x`` reaches (:func:`independent_equalities`)."""
+    if A.shape[1] == 0:  # no variable: no row is reached
+        return A[:0], b[:0], b
     gram = A @ A.T
     if len(gram) <= 3:
         if _proved_independent(gram.tolist()):
