@@ -40,7 +40,7 @@ What makes the comparison with ``qp-lexls`` fair:
 
 ``Solution.scales`` are the executed scales (hierarchy.fitted_scale), the status is
 ``optimal`` only when every task is met to ``QP_ACCURACY``
-(hierarchy.least_squares_status); ``solve_time`` is the wall time of the ``daqp.solve``
+(hierarchy.least_squares_answer); ``solve_time`` is the wall time of the ``daqp.solve``
 call, ``extras["build_time"]`` the time to stack the rows.
 """
 
@@ -55,10 +55,16 @@ from ...solution import Solution
 from ...tolerances import QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import Stopwatch, register
 from .backends import check_backend, check_time_limit, daqp_call, installed_backends
-from .hierarchy import Frozen, UnitProblem, fitted_scale, independent_rows, least_squares_status, previous_solution
+from .hierarchy import (
+    UnitProblem,
+    independent_rows,
+    least_squares_answer,
+    nearest_to_zero,
+    previous_solution,
+)
 
 
-def equal_row_norms(J: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``(Q^T J, Q^T b)`` with ``Q`` orthogonal and all rows of ``Q^T J`` of equal norm.
 
     Givens rotations on the rows: each rotation of a pair (i, j) with
@@ -67,12 +73,12 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarra
     i is done; ``m - 1`` rotations suffice. The angles come from the Gram matrix ``J J^T``
     (in Python floats, only the entries of the rows not yet done are kept up to date); the
     rotations are gathered in ``Q^T`` and applied to ``J`` and ``b`` once. One row is
-    returned as it is.
+    returned as it is. ``gram``, ``J J^T`` as nested lists, is computed when not given.
     """
     m = len(J)
     if m == 1:
         return J, b
-    gram = (J @ J.T).tolist()
+    gram = (J @ J.T).tolist() if gram is None else [list(row) for row in gram]
     norms = [gram[k][k] for k in range(m)]
     target = sum(norms) / m
     rotation = [[float(i == k) for k in range(m)] for i in range(m)]  # Q^T, row by row
@@ -123,11 +129,13 @@ def solve_daqp_hier(
         for task in problem.tasks:
             level = unit.level(task, least_squares=True)
             J, b = level.J, level.xdd + level.g
-            reduced = independent_rows(J, b)
+            gram = (J @ J.T).tolist()
+            reduced = independent_rows(J, b, gram)
             if reduced is not None:  # the rows no command moves are dropped (module docstring)
                 J, b, _ = reduced
+                gram = None
             if len(J):
-                J, b = equal_row_norms(J, b)
+                J, b = equal_row_norms(J, b, gram)
                 rows.append(J)
                 rhs.append(b)
                 break_points.append(break_points[-1] + len(J))
@@ -140,20 +148,18 @@ def solve_daqp_hier(
     result = daqp_call(np.eye(n), np.zeros(n), A, bupper, blower, sense, time_limit,
                        None if previous is None else unit.unit(previous.qdd), break_points=break_points)
     solved = result.status == "optimal"
-    frozen = Frozen(unit)
-    if solved:
-        frozen.move(result.x)
-    qdd = unit.command(frozen.x)
-    scales = np.array([fitted_scale(task, qdd) if solved else 0.0 for task in problem.tasks])
+    x, projection = unit.into_box(result.x) if solved else (nearest_to_zero(unit), 0.0)
+    qdd = unit.command(x)
+    scales, status = least_squares_answer(problem, qdd, [solved] * problem.levels, [result.status])
     level = {"status": result.status, "backend": "daqp", "raw_status": result.raw_status,
              "solve_time": result.solve_time}
     return Solution(
         qdd=qdd,
         scales=scales,
-        status=least_squares_status(problem, qdd, scales, [result.status]),
+        status=status,
         method="daqp-hier",
         solve_time=result.solve_time,
         extras={"build_time": sw.seconds, "levels": [dict(level) for _ in problem.tasks],
-                "warm_start": previous is not None, "projection": unit.B * frozen.projection,
-                "fixed_joints": int(np.count_nonzero(~unit.free))},
+                "warm_start": previous is not None, "projection": unit.B * projection,
+                "fixed_joints": unit.fixed_joints},
     )

@@ -71,7 +71,8 @@ class UnitProblem:
 
     Attributes
     ----------
-    free : (n,) bool, the joints of the QP; the others are fixed at ``qdd_fixed``.
+    free : (n,) bool, the joints of the QP, the others fixed at ``qdd_fixed``; None when
+        every joint is free (``all_free``); ``fixed_joints`` counts the others.
     B : the unit of the free joints' accelerations (their largest ``|bound|``; 1 with none).
     lower, upper : the free joints' box in units of ``B``, within ``[-1, 1]``.
     qdd_fixed : (n,) the fixed joints' command (the middle of their box), 0 elsewhere; None
@@ -81,20 +82,29 @@ class UnitProblem:
 
     def __init__(self, problem: Problem) -> None:
         lower, upper = problem.lower, problem.upper
-        largest = float(np.maximum(-lower, upper).max())  # max |bound|, as lower <= upper
-        fixed = (upper - lower) <= QP_FIXED_WIDTH * largest
+        pairs = list(zip(lower.tolist(), upper.tolist()))  # Python floats: n is small
+        largest = max(max(-lo, up) for lo, up in pairs)  # max |bound|, as lower <= upper
+        cut = QP_FIXED_WIDTH * largest
         self.problem = problem
-        self.all_free = not fixed.any()
-        self.free = ~fixed
+        self.all_free = all(up - lo > cut for lo, up in pairs)
+        self.fixed_joints = 0
         if self.all_free:  # the usual case: B is the largest |bound| already
+            self.free = None
             self.qdd_fixed = None
             self.B = largest
         else:
+            fixed = (upper - lower) <= cut
+            self.free = ~fixed
+            self.fixed_joints = int(np.count_nonzero(fixed))
             self.qdd_fixed = np.where(fixed, 0.5 * (lower + upper), 0.0)
             lower, upper = lower[self.free], upper[self.free]
             self.B = float(np.maximum(-lower, upper).max()) if len(lower) else 1.0
         self.lower, self.upper = lower / self.B, upper / self.B
-        self.width = self.upper - self.lower
+
+    @functools.cached_property
+    def width(self) -> np.ndarray:
+        """``upper - lower`` (n_free,)."""
+        return self.upper - self.lower
 
     @property
     def size(self) -> int:
@@ -106,16 +116,24 @@ class UnitProblem:
         ``c = max(|xdd|, |g|)`` for the least squares, whose slack is the task error, and by
         ``c = max(kappa |xdd|, |g|)`` for the cascade, whose scale is measured in units of
         ``kappa`` (:class:`Level`)."""
-        J = (task.J if self.all_free else task.J[:, self.free]) * self.B
-        g = -task.drift if self.all_free else -task.drift - task.J @ self.qdd_fixed
-        size, rest = float(np.abs(task.xdd).max()), float(np.abs(g).max())
+        if self.all_free:
+            J, g = task.J, -task.drift
+        else:
+            J, g = task.J[:, self.free], -task.drift - task.J @ self.qdd_fixed
+        size = max(map(abs, task.xdd.tolist()), default=0.0)
+        rest = max(map(abs, g.tolist()), default=0.0)
         kappa = 1.0
         if not least_squares and size > rest:
-            reach = float(np.abs(J).sum(axis=1).max()) if J.size else 0.0
+            reach = self.B * float(np.abs(J).sum(axis=1).max()) if J.size else 0.0
             kappa = 1.0 if reach + rest >= size else max((reach + rest) / size, QP_ACCURACY)
         c = max(kappa * size, rest)
         c = c if c > 0.0 else 1.0
-        return Level(J=J / c, xdd=task.xdd / c, g=g / c, kappa=kappa)
+        return Level(J=J * (self.B / c), xdd=task.xdd / c, g=g / c, kappa=kappa)
+
+    def into_box(self, x: np.ndarray) -> tuple[np.ndarray, float]:
+        """``x`` projected into the box, and the size of the move (largest entry)."""
+        inside = np.minimum(np.maximum(x, self.lower), self.upper)
+        return inside, max(map(abs, (x - inside).tolist()), default=0.0)
 
     def command(self, x: np.ndarray) -> np.ndarray:
         """``qdd`` (n,) of a unit-size command of the free joints."""
@@ -155,7 +173,7 @@ class Frozen:
 
     def __init__(self, unit: UnitProblem) -> None:
         self.unit = unit
-        self.x = np.minimum(np.maximum(unit.lower, 0.0), unit.upper)  # the point of the box nearest to 0
+        self.x = nearest_to_zero(unit)
         self.Z: np.ndarray | None = None
         self.projection = 0.0
 
@@ -166,9 +184,8 @@ class Frozen:
 
     def move(self, x: np.ndarray) -> None:
         """The command after a level: ``x`` projected into the box, the move recorded."""
-        inside = np.minimum(np.maximum(x, self.unit.lower), self.unit.upper)
-        self.projection = max(self.projection, float(np.max(np.abs(x - inside), initial=0.0)))
-        self.x = inside
+        self.x, move = self.unit.into_box(x)
+        self.projection = max(self.projection, move)
 
     def freeze(self, J: np.ndarray) -> None:
         """Keep ``J x`` at its value: the null space loses the directions ``J`` sees (rank
@@ -237,10 +254,17 @@ def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np
     return independent_equalities(LevelQP(P=P, q=q, A=A, b=b, C=C, c_lower=c_lower, c_upper=c_upper, lb=lb, ub=ub))
 
 
-def _proved_independent(gram: list[list[float]]) -> bool:
-    """FULL_RANK_MARGIN's determinant test on the Gram matrix ``A A^T`` of at most three
-    rows, in Python floats (:func:`independent_equalities`)."""
+def proved_independent(gram: np.ndarray | list) -> bool:
+    """FULL_RANK_MARGIN's determinant test on the Gram matrix ``A A^T`` of the rows of
+    ``A``: in Python floats for up to three rows (a list or an array), else numpy's
+    determinant (:func:`independent_equalities`)."""
     m = len(gram)
+    if m > 3:
+        trace = float(np.trace(gram))
+        return float(np.linalg.det(gram)) > FULL_RANK_MARGIN * max(1.0, trace) * trace ** (m - 1)
+    if m == 0:
+        return True
+    gram = gram.tolist() if isinstance(gram, np.ndarray) else gram
     trace = sum(gram[i][i] for i in range(m))
     if m == 1:
         det = trace
@@ -279,22 +303,16 @@ def independent_equalities(qp: LevelQP) -> LevelQP:
                    infeasible=infeasible)
 
 
-def independent_rows(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """None when the rows of ``A`` are independent (FULL_RANK_MARGIN's determinant test on
-    ``A A^T``, in Python floats for up to three rows; else the SVD's rank at QP_RANK_RTOL);
+def independent_rows(A: np.ndarray, b: np.ndarray, gram=None) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """None when the rows of ``A`` are independent (:func:`proved_independent` on
+    ``gram = A A^T``, computed when not given; else the SVD's rank at QP_RANK_RTOL);
     otherwise ``(S_r V_r^T, U_r^T b, U_0 U_0^T b)`` from the SVD ``A = U S V^T``: the
     independent rows, with ``|A x - b|^2 = |S_r V_r^T x - U_r^T b|^2 + |U_0^T b|^2``, and the
     part of ``b`` no ``x`` reaches (:func:`independent_equalities`)."""
     if A.shape[1] == 0:  # no variable: no row is reached
         return A[:0], b[:0], b
-    gram = A @ A.T
-    if len(gram) <= 3:
-        if _proved_independent(gram.tolist()):
-            return None
-    else:
-        trace = float(gram.trace())
-        if np.linalg.det(gram) > FULL_RANK_MARGIN * max(1.0, trace) * trace ** (len(gram) - 1):
-            return None
+    if proved_independent(A @ A.T if gram is None else gram):
+        return None
     U, sigma, Vt = svd(A)
     rank = int(np.count_nonzero(sigma > QP_RANK_RTOL * max(1.0, sigma[0] if len(sigma) else 0.0)))
     if rank == len(A):
@@ -342,18 +360,42 @@ def pinned_joints(result: BackendResult, frozen: Frozen) -> np.ndarray | None:
     return pinned
 
 
-def fitted_scale(task: Task, qdd: np.ndarray) -> float:
+def fitted_scale(task: Task, qdd: np.ndarray, achieved: np.ndarray | None = None) -> float:
     """The scale the command executes: ``s = <J qdd + drift, xdd> / |xdd|^2`` clipped to
     [0, 1], the component of the achieved task acceleration along the desired one (eq. 1);
-    1 when ``xdd = 0``. Exact for the cascade, whose command keeps the direction."""
+    1 when ``xdd = 0``. Exact for the cascade, whose command keeps the direction.
+    ``achieved``, ``J qdd + drift``, is computed when not given."""
     norm2 = float(task.xdd @ task.xdd)
     if norm2 == 0.0:
         return 1.0
-    return min(max(float((task.J @ qdd + task.drift) @ task.xdd) / norm2, 0.0), 1.0)
+    achieved = task.J @ qdd + task.drift if achieved is None else achieved
+    return min(max(float(achieved @ task.xdd) / norm2, 0.0), 1.0)
 
 
-def nearest_to_zero(problem: Problem) -> np.ndarray:
-    """The point of the box nearest to 0, the command when no level is solved."""
+def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
+                         level_statuses: list[str]) -> tuple[np.ndarray, str]:
+    """The scales (:func:`fitted_scale`, 0 for a level not ``solved``) and the status of a
+    least-squares answer: ``timeout`` or ``failed`` when a level was; ``optimal`` only when
+    every task error is within ``QP_ACCURACY (1 + |xdd_k|)`` (every task met, to the
+    methods' accuracy); else ``infeasible`` when no scale is positive, ``scaled`` otherwise."""
+    achieved = [t.J @ qdd + t.drift for t in problem.tasks]
+    scales = np.array([fitted_scale(t, qdd, a) if ok else 0.0 for t, a, ok in zip(problem.tasks, achieved, solved)])
+    for status in ("timeout", "failed"):
+        if status in level_statuses:
+            return scales, status
+    met = True
+    for t, a in zip(problem.tasks, achieved):
+        error = a - t.xdd
+        if math.sqrt(float(error @ error)) > QP_ACCURACY * (1.0 + math.sqrt(float(t.xdd @ t.xdd))):
+            met = False
+            break
+    if met:
+        return scales, "optimal"
+    return scales, "infeasible" if not any(s > 0.0 for s in scales.tolist()) else "scaled"
+
+
+def nearest_to_zero(problem: Problem | UnitProblem) -> np.ndarray:
+    """The point of the box nearest to 0 (of a problem, or in unit size), the command when no level is solved."""
     return np.minimum(np.maximum(problem.lower, 0.0), problem.upper)
 
 
@@ -365,25 +407,6 @@ def snapped_status(scales: np.ndarray, level_statuses: list[str]) -> str:
         if status in level_statuses:
             return status
     return status_from_scales([1.0 if s >= 1.0 - AGREE_TOL else s for s in np.asarray(scales).tolist()])
-
-
-def least_squares_status(problem: Problem, qdd: np.ndarray, scales: np.ndarray, level_statuses: list[str]) -> str:
-    """The status of a least-squares answer: ``timeout`` or ``failed`` when a level was;
-    ``optimal`` only when every task error is within ``QP_ACCURACY (1 + |xdd_k|)`` (every
-    task met, to the methods' accuracy); else ``infeasible`` when no scale is positive,
-    ``scaled`` otherwise."""
-    for status in ("timeout", "failed"):
-        if status in level_statuses:
-            return status
-    met = True
-    for t in problem.tasks:
-        error = t.J @ qdd + t.drift - t.xdd
-        if math.sqrt(float(error @ error)) > QP_ACCURACY * (1.0 + math.sqrt(float(t.xdd @ t.xdd))):
-            met = False
-            break
-    if met:
-        return "optimal"
-    return "infeasible" if not any(s > 0.0 for s in np.asarray(scales).tolist()) else "scaled"
 
 
 def solve_hierarchy(
@@ -404,7 +427,7 @@ def solve_hierarchy(
     included); a level not executed has scale 0.
     ``Solution.solve_time`` is the sum of the backends' own times, ``extras["build_time"]``
     the sum of the time spent building their matrices and the null spaces; the status is
-    :func:`snapped_status` (:func:`least_squares_status` when ``least_squares``).
+    :func:`snapped_status` (:func:`least_squares_answer` when ``least_squares``).
     ``level_qdd[k]`` is the command after level k, the answer to the stack cut after k.
     """
     problem = unit.problem
@@ -432,9 +455,12 @@ def solve_hierarchy(
         build_time += outcome.build_time + sw.seconds + freeze.seconds
         levels.append({"status": outcome.status, **outcome.info})
     qdd = level_qdd[-1]
-    scales = np.array([fitted_scale(task, qdd) if ok else 0.0 for task, ok in zip(problem.tasks, solved)])
     statuses = [level["status"] for level in levels]
-    status = least_squares_status(problem, qdd, scales, statuses) if least_squares else snapped_status(scales, statuses)
+    if least_squares:
+        scales, status = least_squares_answer(problem, qdd, solved, statuses)
+    else:
+        scales = np.array([fitted_scale(task, qdd) if ok else 0.0 for task, ok in zip(problem.tasks, solved)])
+        status = snapped_status(scales, statuses)
     return Solution(
         qdd=qdd,
         scales=scales,
@@ -447,7 +473,7 @@ def solve_hierarchy(
             "build_time": build_time,
             "levels": levels,
             "projection": unit.B * frozen.projection,
-            "fixed_joints": int(np.count_nonzero(~unit.free)),
+            "fixed_joints": unit.fixed_joints,
         },
     )
 

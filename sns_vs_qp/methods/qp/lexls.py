@@ -15,7 +15,7 @@ reaches; a level its backend fails keeps the value at the command before it (hie
 ``Solution.scales`` are the executed scales of
 :func:`~sns_vs_qp.methods.qp.hierarchy.fitted_scale` (the component of the achieved task
 acceleration along the desired one); the status is ``optimal`` only when every task is met
-to ``QP_ACCURACY`` (hierarchy.least_squares_status).
+to ``QP_ACCURACY`` (hierarchy.least_squares_answer).
 """
 
 from __future__ import annotations
