@@ -189,12 +189,15 @@ class Frozen:
 
     def freeze(self, J: np.ndarray) -> None:
         """Keep ``J x`` at its value: the null space loses the directions ``J`` sees (rank
-        with RANK_RTOL, unit size)."""
+        with QP_RANK_RTOL, unit size, the presolve's cut: a direction seen below it moves
+        ``J x`` by less than the backends' accuracy, and freezing it would make the levels
+        below depend on where in it the command after this level happens to lie, which the
+        level leaves undetermined: a task whose ``J`` is 1e-9, hard-125)."""
         JZ = J if self.Z is None else J @ self.Z
         if JZ.size == 0:
             return
         _, sigma, Vt = svd(JZ)
-        cut = RANK_RTOL * max(1.0, float(sigma[0]))
+        cut = QP_RANK_RTOL * max(1.0, float(sigma[0]))
         rank = sum(1 for value in sigma.tolist() if value > cut)
         null = Vt[rank:].T
         self.Z = null if self.Z is None else self.Z @ null
