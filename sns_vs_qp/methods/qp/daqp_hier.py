@@ -24,7 +24,11 @@ What makes the comparison with ``qp-lexls`` fair:
   the level's least squares, and the part of ``b`` no command reaches is a constant of its
   error. DAQP cannot normalise a row of norm 0 (a task whose Jacobian is 0, or rows that
   repeat one another) and reports the whole hierarchy infeasible (exit flag -1); a level
-  left with no row is not passed.
+  left with no row is not passed. DAQP's "infeasible" (exit flag -1) is reported as
+  ``failed``: every level is soft and the box is not empty, so the hierarchy has a
+  solution (it still happens when ``|xdd|`` is about 1e6 times what the box reaches, the
+  ``huge`` problems of the hard set, hard-205: DAQP normalises the rows, so no row
+  scaling changes it).
 - *Hessian.* DAQP needs ``H`` positive definite. ``H = I``: DAQP's level-wise least
   squares do not depend on ``H`` (it is the metric of its final minimal-norm choice), so
   ``H = I`` picks the smallest command among the least-squares ones, which is what
@@ -147,6 +151,8 @@ def solve_daqp_hier(
         sense = np.zeros(len(bupper), dtype=np.intc)
     result = daqp_call(np.eye(n), np.zeros(n), A, bupper, blower, sense, time_limit,
                        None if previous is None else unit.unit(previous.qdd), break_points=break_points)
+    if result.status == "infeasible":  # every level is soft over a box that is not empty: DAQP failed
+        result.status = "failed"
     solved = result.status == "optimal"
     x, projection = unit.into_box(result.x) if solved else (nearest_to_zero(unit), 0.0)
     qdd = unit.command(x)
