@@ -1,4 +1,4 @@
-"""Command line: ``python -m sns_vs_qp run | report | bench | solve | simulate | methods | problems``.
+"""Command line: ``python -m sns_vs_qp run | sweep | report | bench | solve | simulate | methods | problems``.
 
 Every error is one line on standard error (after argparse's usage line for a malformed
 option) and exit status 2; ``--debug`` shows the traceback instead. Ctrl-C ends with one line
@@ -20,8 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .benchmark.main_job import DEFAULT_JOBS, DEFAULT_SETS, RunSettings, default_folder, main_run
-from .closed_loop.scenarios import SCENARIOS, SETTINGS, TABLE_I_COLUMNS
+from .benchmark.main_job import DEFAULT_SETS, RunSettings, default_folder, main_run
+from .benchmark.settings import DEFAULT_JOBS, ExecutionSettings
+from .closed_loop.scenarios import PRESETS, SCENARIOS, SETTINGS, TABLE_I_COLUMNS, Settings, describe_differences, preset
 from .closed_loop.simulation import TORQUE_BOXES, run_scenario
 from .errors import ProblemError, SnsVsQpError
 from .jsonfile import as_path, check_output
@@ -31,31 +32,29 @@ from .problem import load_problem
 from .problem_sets import SET_NAMES, load_set, make_set, save_set
 from .report.build import build_report
 from .report.read import read_meta, read_results, run_paths
+from .robots.catalogue import robot_names
+from .robots.stacks import STACKS
 
 #: Exit status of an error, and of an interrupted command (128 + SIGINT).
 ERROR_STATUS, INTERRUPTED_STATUS = 2, 130
 
 
-def _count(text: str) -> int:
-    """An integer >= 1 (argparse type)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
+def _integer_at_least(minimum: int):
+    """An argparse type: an integer >= ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        return value
+
+    return parse
 
 
-def _natural(text: str) -> int:
-    """An integer >= 0 (argparse type)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be at least 0, got {value}")
-    return value
+_count, _natural = _integer_at_least(1), _integer_at_least(0)
 
 
 def _jobs(text: str) -> int:
@@ -108,19 +107,33 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _resume_command(args: argparse.Namespace, folder: Path) -> str:
-    """The command that resumes the run of ``args`` in ``folder`` (quoted for the shell)."""
-    words = ["python", "-m", "sns_vs_qp", "run"] + (["--quick"] if args.quick else [])
+    """The command that resumes the run (``run`` or ``sweep``) of ``args`` in ``folder``
+    (quoted for the shell)."""
+    words = ["python", "-m", "sns_vs_qp", args.command] + (["--quick"] if args.quick else [])
     for option in ("sets", "methods"):
-        for value in getattr(args, option) or ():
+        for value in getattr(args, option, None) or ():
             words += [f"--{option}", value]
     for option in ("count", "repeats", "dask"):
-        if getattr(args, option) is not None:
+        if getattr(args, option, None) is not None:
             words += [f"--{option}", str(getattr(args, option))]
     if args.jobs != DEFAULT_JOBS:
         words += ["--jobs", str(args.jobs)]
-    words += ["--no-progress"] if args.no_progress else []
-    words += ["--no-closed-loop"] if args.no_closed_loop else []
+    for flag in ("no_progress", "no_closed_loop", "no_sweep"):
+        words += [f"--{flag.replace('_', '-')}"] if getattr(args, flag, False) else []
     return shlex.join([*words, "--resume", "--out", str(folder)])
+
+
+def _run_and_report(args: argparse.Namespace, settings, run, start: float) -> int:
+    """``run(settings)`` into ``settings.out`` (Ctrl-C names the command that resumes), then
+    its report; prints where they are and the time since ``start``."""
+    args.kept = (f"what was finished is kept in {settings.out}; resume with: "
+                 f"{_resume_command(args, settings.out)}")
+    folder = run(settings)
+    report = build_report(folder)
+    print(f"results: {folder / 'results.parquet'}")
+    print(f"report:  {report}")
+    print(f"took {time.perf_counter() - start:.1f} s")
+    return 0
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -139,15 +152,28 @@ def cmd_run(args: argparse.Namespace) -> int:
         count=args.count,
         progress=not args.no_progress,
         closed_loop=False if args.no_closed_loop else None,
+        sweep=not args.no_sweep,
     )
-    args.kept = (f"what was finished is kept in {settings.out}; resume with: "
-                 f"{_resume_command(args, settings.out)}")
-    folder = main_run(settings)
-    report = build_report(folder)
-    print(f"results: {folder / 'results.parquet'}")
-    print(f"report:  {report}")
-    print(f"took {time.perf_counter() - start:.1f} s")
-    return 0
+    return _run_and_report(args, settings, main_run, start)
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .benchmark.sweep import run_sweep
+
+    start = time.perf_counter()
+    if args.resume and args.out is None:
+        raise SnsVsQpError("sweep --resume: give the folder of the sweep to resume with --out")
+    settings = ExecutionSettings(
+        out=Path(args.out) if args.out else default_folder("sweep-"),
+        quick=args.quick,
+        methods=tuple(args.methods) if args.methods else None,
+        repeats=args.repeats,
+        jobs=args.jobs,
+        dask=args.dask,
+        resume=args.resume,
+        progress=not args.no_progress,
+    )
+    return _run_and_report(args, settings, run_sweep, start)
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -191,9 +217,10 @@ def _param(text: str) -> tuple[str, object]:
 
 def cmd_problems_make(args: argparse.Namespace) -> int:
     params = dict(args.param or [])
-    for key in ("count", "seed"):
+    for key in ("count", "seed", "robot", "stack"):
         if key in params:
             raise ProblemError(f"--param {key}=...: give the {key} with --{key}")
+    params.update({key: getattr(args, key) for key in ("robot", "stack") if getattr(args, key) is not None})
     out = _output_file(args.out, "--out")
     args.kept = f"{out} was not written"
     start = time.perf_counter()
@@ -238,26 +265,48 @@ def cmd_problems_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def simulate_settings(args: argparse.Namespace) -> Settings:
+    """The preset of ``simulate --preset``, with the fields the options give replaced."""
+    given = {"max_time": args.max_time, "a_max_factor": args.a_max_factor, "epsilon": args.epsilon,
+             "hexagon_shift": None if args.hexagon_shift is None else tuple(args.hexagon_shift)}
+    return replace(preset(args.preset), **{key: value for key, value in given.items() if value is not None})
+
+
+def _json_value(value):
+    """A summary value as JSON: numpy scalars as Python numbers, NaN as null."""
+    value = value.item() if isinstance(value, np.generic) else value
+    return None if isinstance(value, float) and not np.isfinite(value) else value
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
-    settings = SETTINGS if args.max_time is None else replace(SETTINGS, max_time=args.max_time)
+    settings = simulate_settings(args)
     path = _output_file(args.trajectory, "--trajectory") if args.trajectory else None
     if path is not None:
         args.kept = f"{path} was not written"
     result = run_scenario(args.scenario, args.method, settings=settings, torque_box=args.torque_box,
                           **dict(args.option or []))
-    spec = result.scenario
-    print(f"{spec.name}: {spec.title}; controller {result.method} {result.options or ''}".rstrip())
-    for key, value in result.summary.items():
-        print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
-    if spec.paper:
-        print("  paper (Table I): " + ", ".join(f"{k} {v:g}" for k, v in zip(TABLE_I_COLUMNS, spec.paper)))
+    if args.json:
+        print(json.dumps({key: _json_value(value) for key, value in result.summary.items()}))
+    else:
+        _print_summary(result, settings)
     if path is not None:
         if path.suffix == ".parquet":
             result.trajectory.to_parquet(path)
         else:
             result.trajectory.to_csv(path, index=False)
-        print(f"trajectory: {path}")
+        if not args.json:
+            print(f"trajectory: {path}")
     return 0
+
+
+def _print_summary(result, settings: Settings) -> None:
+    spec = result.scenario
+    print(f"{spec.name}: {spec.title}; controller {result.method} {result.options or ''}".rstrip())
+    for key, value in result.summary.items():
+        print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
+    print(f"  settings: {describe_differences(settings)} (the rest the paper's)")
+    if spec.paper:
+        print("  paper (Table I): " + ", ".join(f"{k} {v:g}" for k, v in zip(TABLE_I_COLUMNS, spec.paper)))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -289,7 +338,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="go on with the interrupted run in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-closed-loop", action="store_true", help="leave out Table I and Figs. 1-4 (closed-loop runs)")
+    p.add_argument("--no-sweep", action="store_true", help="leave out the quick sweep (sweep --quick into OUT/sweep)")
     p.set_defaults(func=cmd_run)
+    p = sub.add_parser("sweep", parents=[debug],
+                       help="the sweep: every method over n, levels, task sizes and box widths (docs/sweep.md)")
+    p.add_argument("--quick", action="store_true",
+                   help="n in 7, 14, 28, 8 problems a point, the slow methods on 3 (docs/sweep.md)")
+    p.add_argument("--out", help="output folder (default reports/sweep-<run-id>)")
+    p.add_argument("--methods", action="append", choices=method_names(),
+                   help="method to run (repeatable); default: all")
+    p.add_argument("--repeats", type=_count, help="timed calls per problem and method (default 5, --quick 3)")
+    p.add_argument("--jobs", type=_jobs, default=DEFAULT_JOBS,
+                   help=f"local processes (joblib: -1 every core; default {DEFAULT_JOBS})")
+    p.add_argument("--dask", metavar="ADDRESS", help="run on the Dask scheduler at ADDRESS (README: a cluster)")
+    p.add_argument("--resume", action="store_true", help="go on with the interrupted sweep in --out")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("bench", parents=[debug],
                        help="speed: methods timed interleaved in one process, ratios to sns-fast")
     p.add_argument("--count", type=_count, default=200, help="problems per set (default 200)")
@@ -309,6 +373,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--count", type=_count, help="number of problems (default: the generator's)")
     p.add_argument("--seed", type=_natural, help="seed (default: the generator's, 0)")
     p.add_argument("--out", required=True, help="file to write (JSON Lines, format sns-vs-qp/set)")
+    p.add_argument("--robot", help=f"set robot: {', '.join(robot_names())}, chain-N or a URDF path (default panda)")
+    p.add_argument("--stack", choices=STACKS, metavar="STACK",
+                   help="set robot: the task stack (default: the robot kind's; docs/robots.md): " + ", ".join(STACKS))
     p.add_argument("--param", action="append", type=_param, metavar="KEY=VALUE",
                    help="other generator parameter, e.g. box=torque-guaranteed (repeatable)")
     p.set_defaults(func=cmd_problems_make)
@@ -324,7 +391,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--option", action="append", type=_param, metavar="KEY=VALUE",
                    help="method option, e.g. backend=daqp (repeatable)")
     p.add_argument("--torque-box", choices=TORQUE_BOXES, help="torque-limited robot, this box for the method")
-    p.add_argument("--max-time", type=float, help=f"stop the run at this time [s] (default {SETTINGS.max_time:g})")
+    p.add_argument("--preset", choices=list(PRESETS), default="paper",
+                   help="the settings: paper (as stated, the default) or paper-calibrated (docs/closed_loop.md); "
+                        "the options below replace its fields")
+    p.add_argument("--max-time", type=float, help=f"stop the run at this time [s] (paper: {SETTINGS.max_time:g})")
+    p.add_argument("--a-max-factor", type=float, metavar="F",
+                   help="multiply the robot's acceleration limits by F (paper: 1)")
+    p.add_argument("--hexagon-shift", type=float, nargs=2, metavar=("DY", "DZ"),
+                   help="move the hexagon's centre by (0, DY, DZ) [m] (paper: 0 0)")
+    p.add_argument("--epsilon", type=float, metavar="E", help=f"vertex tolerance [m] (paper: {SETTINGS.epsilon:g})")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object (NaN as null)")
     p.add_argument("--trajectory", help="write the trajectory to this file (.parquet, else CSV)")
     p.set_defaults(func=cmd_simulate)
     return parser

@@ -1,4 +1,4 @@
-"""SNS invariants on 5,000 seeded random problems (issue 2)."""
+"""SNS invariants on 5,000 seeded random problems."""
 
 from collections import Counter
 
@@ -10,6 +10,9 @@ from sns_vs_qp.linalg import pinv_rank
 from sns_vs_qp.methods.baselines import task_priority
 from sns_vs_qp.metrics import bound_violation
 from sns_vs_qp.problem_sets.random import random_set
+
+#: Thousands of problems, or a whole run: the slow part of the suite.
+pytestmark = pytest.mark.slow
 
 COUNT = 5000
 
@@ -59,7 +62,7 @@ def test_executed_levels_are_exact_at_their_scale(solved):
         P = np.eye(p.n)
         for k, task in enumerate(p.tasks):
             JP = task.J @ P
-            JP_pinv, rank = pinv_rank(JP, np.linalg.norm(task.J, 2))
+            JP_pinv, rank = pinv_rank(JP, np.linalg.norm(task.J, 2))[:2]
             if s.scales[k] > 0 and rank == task.m and not task.is_configuration_space:
                 residual = task.J @ s.qdd + task.drift - s.scales[k] * task.xdd
                 size = np.linalg.norm(task.xdd) + np.linalg.norm(task.drift)

@@ -1,4 +1,4 @@
-"""sns-optimal reaches the largest scales (issue 7): on seeded random problems against the
+"""sns-optimal reaches the largest scales: on seeded random problems against the
 exact QP cascade, in the box, never below sns.
 
 The reference is :func:`~sns_vs_qp.methods.qp.cascade.reference_solution` (``qp-cascade``
@@ -20,11 +20,15 @@ from sns_vs_qp.problem_sets.random import RandomSetParameters, random_problem, r
 from sns_vs_qp.tolerances import AGREE_TOL
 
 COUNT = 1000
-RATE = 0.995  # issue 7: the exact reference scales on at least 99.5 % of the problems
+RATE = 0.995  # the exact reference's scales reached on at least 99.5 % of the problems
 
 
 def reference_scales(problem) -> np.ndarray:
-    """The exact cascade's scales on the comparable levels (NaN below them)."""
+    """The exact cascade's scales on the comparable levels (NaN below them), down to the first
+    level it does not execute (scale 0), that level included (``comparable_levels``): below such
+    a level the largest scales depend on which optimal command the levels above chose, so they
+    are no property of the problem (docs/qp.md, *Reading the table*; docs/methods.md, *A level
+    that cannot be followed*; tests/test_sns_honesty.py holds sns-optimal's priority)."""
     scales = np.full(problem.levels, np.nan)
     reference = reference_solution(problem)
     k = comparable_levels(problem, reference)
@@ -42,22 +46,26 @@ def solved():
     return [(p, solve(p, "sns-optimal"), solve(p, "sns")) for p in random_set(count=COUNT, seed=2027)]
 
 
+@pytest.mark.slow
 def test_reaches_the_largest_scales(solved):
     short = [p.name for p, sol, _ in solved if not _reaches(sol.scales, reference_scales(p))]
     assert 1.0 - len(short) / COUNT >= RATE, f"{len(short)} of {COUNT} off the reference: {short[:10]}"
 
 
+@pytest.mark.slow
 def test_never_leaves_the_box(solved):
     worst = max(bound_violation(p, sol.qdd) / (1 + np.max(np.abs(p.upper - p.lower))) for p, sol, _ in solved)
     assert worst <= 1e-9
 
 
+@pytest.mark.slow
 def test_scales_and_passes(solved):
     for p, sol, _ in solved:
         assert np.all((sol.scales >= 0.0) & (sol.scales <= 1.0))
         assert sol.iterations <= p.levels * 2 * (p.n + 1)
 
 
+@pytest.mark.slow
 def test_never_below_sns_and_sns_where_sns_executes_everything(solved):
     """Lexicographically (the first task level that differs decides) never below sns; where
     sns executes every level at scale 1, the same command."""

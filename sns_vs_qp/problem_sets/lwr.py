@@ -53,14 +53,8 @@ class LWRSetParameters:
     T: float = 1e-3
 
     def __post_init__(self) -> None:
-        check_parameters(self, "lwr")
+        check_parameters(self, "lwr", ("share_near_limit", "share_fast", "share_damping", "speed"))
         object.__setattr__(self, "magnitudes", tuple(float(a) for a in self.magnitudes))
-        if self.count < 0:
-            raise ProblemError(f"lwr set: count must be >= 0, got {self.count}")
-        for name in ("share_near_limit", "share_fast", "share_damping", "speed"):
-            value = getattr(self, name)
-            if not 0.0 <= value <= 1.0:
-                raise ProblemError(f"lwr set: {name} must be in [0, 1], got {value}")
         for name in ("near_limit_margin", "k_d"):
             value = getattr(self, name)
             if not value > 0:
@@ -74,17 +68,23 @@ class LWRSetParameters:
 
 
 def lwr_state(
-    params: LWRSetParameters, limits: JointLimits, rng: np.random.Generator
+    params, limits: JointLimits, rng: np.random.Generator, unbounded: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, dict]:
     """A state ``(q, qdot)`` inside ``limits``, and what it is: ``{"kind": "plain" | "near-limit" |
-    "fast", "near_limit": joints, "fast": joints}`` (0-based joint indices)."""
+    "fast", "near_limit": joints, "fast": joints}`` (0-based joint indices).
+
+    ``params`` has the fields ``speed``, ``share_near_limit``, ``near_limit_margin`` and
+    ``share_fast`` of :class:`LWRSetParameters`. A joint of ``unbounded`` (no range bound,
+    :class:`~sns_vs_qp.robots.robot.Robot`) draws its angle in ``[-pi, pi]`` and is never near a limit."""
     n = limits.n
-    q = rng.uniform(limits.q_min, limits.q_max)
+    free = np.zeros(n, dtype=bool) if unbounded is None else unbounded
+    q = rng.uniform(np.where(free, -np.pi, limits.q_min), np.where(free, np.pi, limits.q_max))
     qdot = params.speed * limits.v_max * rng.uniform(-1.0, 1.0, n)
     kind = {"kind": "plain", "near_limit": [], "fast": []}
+    bounded = np.flatnonzero(~free)
     u = rng.random()
-    if u < params.share_near_limit:
-        joints = rng.choice(n, size=int(rng.integers(1, 4)), replace=False)
+    if u < params.share_near_limit and bounded.size:
+        joints = rng.choice(bounded, size=min(int(rng.integers(1, 4)), bounded.size), replace=False)
         for j in joints:
             up = rng.random() < 0.5
             gap = 0.0 if rng.random() < 0.25 else params.near_limit_margin * rng.random()

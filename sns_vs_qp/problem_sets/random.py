@@ -43,22 +43,12 @@ class RandomSetParameters:
     conflict_factor: float = 4.0
 
     def __post_init__(self) -> None:
-        check_parameters(self, "random")
-        if self.count < 0:
-            raise ProblemError(f"random set: count must be >= 0, got {self.count}")
+        check_parameters(self, "random", ("share_feasible", "share_exact", "share_drift", "share_configuration_space",
+                                          "share_offset_box"))
         if not 1 <= self.n_min <= self.n_max:
             raise ProblemError(f"random set: need 1 <= n_min <= n_max, got {self.n_min}, {self.n_max}")
         if self.levels_max < 1:
             raise ProblemError(f"random set: levels_max must be >= 1, got {self.levels_max}")
-        if not 0.0 < self.box_width_min <= self.box_width_max:
-            raise ProblemError(f"random set: need 0 < box_width_min <= box_width_max, got {self.box_width_min}, "
-                               f"{self.box_width_max}")
-        if not self.conflict_factor > 0.0:
-            raise ProblemError(f"random set: conflict_factor must be positive, got {self.conflict_factor}")
-        for name in ("share_feasible", "share_exact", "share_drift", "share_configuration_space", "share_offset_box"):
-            value = getattr(self, name)
-            if not 0.0 <= value <= 1.0:
-                raise ProblemError(f"random set: {name} must be in [0, 1], got {value}")
 
 
 def random_problem(params: RandomSetParameters, index: int) -> Problem:
@@ -70,7 +60,18 @@ def random_problem(params: RandomSetParameters, index: int) -> Problem:
     task_levels = levels - 1 if cs_last else levels
     m_max = max(1, (n - 1) // task_levels)
     sizes = [int(rng.integers(1, m_max + 1)) for _ in range(task_levels)]
+    return random_stack(rng, params, n, sizes, cs_last, {"set": "random", "seed": params.seed, "index": index},
+                        f"random-{params.seed}-{index}")
 
+
+def random_stack(rng: np.random.Generator, params, n: int, sizes: list[int], cs_last: bool, meta: dict,
+                 name: str) -> Problem:
+    """A stack of Gaussian Jacobians of rows ``sizes`` on ``n`` joints (and a last
+    configuration-space level when ``cs_last``), drawn from ``rng`` as the module docstring
+    says: the box, the drift, then the desired accelerations, feasible at a known scale or
+    conflicting. ``params`` gives ``box_width_min``, ``box_width_max``, ``share_offset_box``,
+    ``share_drift``, ``share_feasible``, ``share_exact`` and ``conflict_factor``; ``meta``
+    gets ``drift``, ``kind`` (and ``s_min``)."""
     width = rng.uniform(params.box_width_min, params.box_width_max)
     lower = -width * rng.uniform(0.5, 1.5, n)
     upper = width * rng.uniform(0.5, 1.5, n)
@@ -86,7 +87,7 @@ def random_problem(params: RandomSetParameters, index: int) -> Problem:
     if cs_last:
         drifts[-1] = np.zeros(n)
 
-    meta = {"set": "random", "seed": params.seed, "index": index, "drift": with_drift}
+    meta = {**meta, "drift": with_drift}
     if rng.random() < params.share_feasible:
         s_min = 1.0 if rng.random() < params.share_exact else float(rng.uniform(0.2, 1.0))
         qdd_star = rng.uniform(lower, upper)
@@ -95,9 +96,9 @@ def random_problem(params: RandomSetParameters, index: int) -> Problem:
     else:
         xdds = [params.conflict_factor * width * (J @ rng.standard_normal(n)) for J in Js]
         meta.update(kind="conflicting")
-    names = [f"task{k + 1}" for k in range(task_levels)] + (["configuration"] if cs_last else [])
+    names = [f"task{k + 1}" for k in range(len(sizes))] + (["configuration"] if cs_last else [])
     tasks = tuple(Task(J=J, xdd=x, drift=d, name=nm) for J, x, d, nm in zip(Js, xdds, drifts, names))
-    return Problem(tasks=tasks, lower=lower, upper=upper, name=f"random-{params.seed}-{index}", meta=meta)
+    return Problem(tasks=tasks, lower=lower, upper=upper, name=name, meta=meta)
 
 
 def random_set(params: RandomSetParameters | None = None, **overrides) -> ProblemSet:

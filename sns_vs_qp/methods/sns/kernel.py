@@ -5,8 +5,9 @@ This module imports numba; :mod:`.fast` imports it the first time ``sns-fast`` i
 warmed up (``sns_vs_qp.warm_up("sns-fast")``, :func:`~sns_vs_qp.methods.sns.fast.load_kernel`),
 so that ``import sns_vs_qp`` does not. The algorithm and its choices are those of
 :mod:`.reference` (rank test relative to ``rank(J_k P_{k-1})``, most critical joint among
-the enabled exceeding ones, Algorithm 2 over all joints, the fallback of a level not
-executed, Algorithm 4 for ``J = I``, no decision left to round-off, a pass's command kept only when it gains more than
+the enabled exceeding ones, Algorithm 2 over all joints, the rank rule, the direction rule,
+the priority guard, the fallback of a level not executed, Algorithm 4 for ``J = I``, no
+decision left to round-off, a pass's command kept only when it gains more than
 ``SCALE_ATOL`` of scale and lies in the box), with the same tolerances
 (:mod:`sns_vs_qp.tolerances`, passed in at run time so that numba's cache never keeps an
 old value). What differs is how each quantity is computed:
@@ -18,16 +19,25 @@ old value). What differs is how each quantity is computed:
   ``P_{k-1}``, obtained without forming that submatrix (whose rounding would square the
   condition number). Then ``S^# = Q_S R_S^{-T}``: eq. (9)'s ``qdd_N_bar = Q_S R_S^{-T}
   qdd_N`` is one more step of a triangular solve, eq. (10)'s ``P_bar_k = P_{k-1} - Q_S
-  Q_S^T`` and ``J_k P_bar_k`` loses one rank-one term.
+  Q_S^T`` and ``J_k P_bar_k`` loses one rank-one term. The rows of ``Q_S`` lie in the range
+  of ``P_{k-1}``, so the coefficients of a new row on the old ones are entries of ``Q_S``
+  (:func:`_append_saturated_row`): a saturation costs O(n r) without inner products.
 - *Rank test without an SVD.* ``(J_k P_bar_k)^T = Q R`` by Gram-Schmidt; the singular values
   of ``J_k P_bar_k`` are those of R, and ``1 / |R^{-1}|_F <= sigma_min <= min_i |r_ii|``.
   With ``|J_k|_F / sqrt(m_k) <= |J_k| <= |J_k|_F`` these bounds decide the test of
-  :func:`~sns_vs_qp.linalg.pinv_rank` (``sigma > RANK_RTOL max(1, |J_k|)``) in all but a
+  :func:`~sns_vs_qp.linalg.pinv_rank` (``sigma > SNS_RANK_RTOL max(1, |J_k|)``) in all but a
   band of width sqrt(m_k) around the cut-off; then ``(J_k P_bar_k)^# = Q R^{-T}``. Inside the
   band, or when ``J_k P_{k-1}`` itself is rank deficient, a one-sided Jacobi SVD takes the
-  decision exactly as ``pinv_rank`` does. The same holds for S (cut-off ``RANK_RTOL``): a
+  decision exactly as ``pinv_rank`` does. The same holds for S (cut-off ``SNS_RANK_RTOL``): a
   saturated joint whose row of ``P_{k-1}`` depends on those already saturated switches the
-  level to the SVD of S. A pass costs O(n (r + m^2)) instead of two SVDs.
+  level to the SVD of S.
+- *Updated, not refactored.* When a joint saturates, ``J_k P_bar_k`` loses ``(J_k q) q^T``
+  and its QR is updated by m Givens rotations (:func:`_qr_remove_direction`), O(n m) where a
+  new Gram-Schmidt costs O(n m^2); it is factored anew only after an SVD. A pass costs
+  O(n (r + m)) instead of two SVDs, a level of r saturations O(n r^2 + n r m) where
+  refactoring cost O(n r^2 + n r m^2).
+- *Bases by rows.* Every orthonormal basis is stored by rows and ``J_k P_{k-1}`` is formed row
+  by row of ``P_{k-1}``, so that the loops over n run on contiguous memory.
 - *The best pass* is kept as ``(a, b)`` of its command ``b + s_k^* a`` (the ``a, b`` of
   Algorithm 2), which is eq. (9) at scale ``s_k^*``.
 - *No allocation, no views, no exceptions* inside the kernel: it runs on the four arrays of
@@ -40,7 +50,9 @@ old value). What differs is how each quantity is computed:
   redundant: it fixes the types (float64 and int64, C-contiguous).
 - *Compiled with numba's defaults* (``NUMBA_OPT``, ``NUMBA_LOOP_VECTORIZE``, ...: numba's
   documented environment variables apply, and numba's cache keeps whatever code was
-  compiled first). ``docs/library.md`` gives what they cost on LWR problems.
+  compiled first) and two fast-math flags, ``reassoc`` and ``contract``, so that sums are
+  vectorised; none of the flags that assume finite numbers (the kernel computes with
+  infinities). ``docs/library.md`` gives what they cost on LWR problems.
 """
 
 from __future__ import annotations
@@ -48,12 +60,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ...tolerances import BOX_ATOL, BOX_RTOL, RANK_RTOL, SCALE_ATOL
+from ...tolerances import BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, SCALE_ATOL, SNS_RANK_RTOL
 
 #: One-sided Jacobi rotates two rows until their cosine is at machine precision ...
 _EPS = float(np.finfo(np.float64).eps)
 #: ... which takes a handful of sweeps on these sizes; the bound only guards the loop.
 _JACOBI_SWEEPS = 60
+#: How every function of the kernel is compiled (module docstring).
+_JIT = {"cache": True, "error_model": "numpy", "fastmath": {"reassoc", "contract"}}
 
 
 # The work space of one call (:class:`Workspace`), addressed by name, never by views
@@ -64,40 +78,90 @@ _X, _G, _P, _P_NEXT = range(11, 15)  # Jacobi rows and rotations; P_{k-1}, P_k
 _MATS = 15
 # ... and the rows of ``vecs = mats[_MATS]`` (n used).
 _QDD_N, _QDD_N_BAR, _QDD_TILDE, _QDD_BAR, _A, _B, _BEST_A, _BEST_B = range(8)
-_Z_S, _V, _XDD, _X_TASK, _SCRATCH, _QDD, _QDD_K = range(8, 15)  # R_S^{-T} qdd_N; Gram-Schmidt; ...
-_VECS = 15
-_BOX = 4  # real[_BOX:]: lower, upper, box_slack(lower), box_slack(upper), n each
+_Z_S, _V, _XDD, _X_TASK, _SCRATCH, _QDD, _QDD_K, _SIGMA = range(8, 16)  # R_S^{-T} qdd_N; Gram-Schmidt; ...
+_VECS = 16
+_BOX = 6  # real[_BOX:]: lower, upper, box_slack(lower), box_slack(upper), n each
 
 
 # --------------------------------------------------------------------------- linear algebra
-@njit(cache=True, error_model="numpy", inline="always")
-def _append_orthonormal(mats, Q, R, k, vecs, v, n):
-    """Gram-Schmidt, reorthogonalised once: column k of ``V = Q R`` from the vector ``v``
-    (overwritten). Stores the coefficients of ``v`` on ``Q[:, :k]`` in ``R[:k, k]``, the norm
-    of what is left in ``R[k, k]`` and that part, normalised, in ``Q[:, k]``. Returns
-    ``R[k, k]``."""
+# Every orthonormal basis is stored by rows (vector c of the basis Q is ``mats[Q, c, :]``),
+# so that the loops over n read and write contiguous memory.
+@njit(inline="always", **_JIT)
+def _orthogonalise(mats, Q, k, vecs, v, n, coefficients):
+    """One pass of classical Gram-Schmidt of the vector ``v`` (overwritten) against the rows
+    ``Q[:k]``, its coefficients added to ``vecs[coefficients, :k]``."""
     for i in range(k):
-        mats[R, i, k] = 0.0
-    for _ in range(2):
-        for i in range(k):
-            c = 0.0
-            for t in range(n):
-                c += mats[Q, t, i] * vecs[v, t]
-            mats[R, i, k] += c
-            for t in range(n):
-                vecs[v, t] -= c * mats[Q, t, i]
-    norm = 0.0
+        c = 0.0
+        for t in range(n):
+            c += mats[Q, i, t] * vecs[v, t]
+        vecs[coefficients, i] += c
+        for t in range(n):
+            vecs[v, t] -= c * mats[Q, i, t]
+
+
+@njit(inline="always", **_JIT)
+def _norm(vecs, v, n):
+    """``|vecs[v, :n]|``."""
+    acc = 0.0
     for t in range(n):
-        norm += vecs[v, t] * vecs[v, t]
-    norm = np.sqrt(norm)
+        acc += vecs[v, t] * vecs[v, t]
+    return np.sqrt(acc)
+
+
+@njit(inline="always", **_JIT)
+def _store_row(mats, Q, R, k, vecs, v, n, norm):
+    """``R[k, k] = norm`` and ``Q[k] = v / norm`` (0 when ``norm = 0``). Returns ``norm``."""
     mats[R, k, k] = norm
     inv = 1.0 / norm if norm > 0.0 else 0.0
     for t in range(n):
-        mats[Q, t, k] = vecs[v, t] * inv
+        mats[Q, k, t] = vecs[v, t] * inv
     return norm
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
+def _append_orthonormal(mats, Q, R, k, vecs, v, n):
+    """Gram-Schmidt, reorthogonalised once, of the vector ``v`` (overwritten) against the rows
+    ``Q[:k]``: its coefficients go to ``R[:k, k]``, the norm of what is left to ``R[k, k]`` and
+    that part, normalised, to ``Q[k]``. Returns ``R[k, k]``."""
+    for i in range(k):
+        vecs[_SCRATCH, i] = 0.0
+    _orthogonalise(mats, Q, k, vecs, v, n, _SCRATCH)
+    _orthogonalise(mats, Q, k, vecs, v, n, _SCRATCH)
+    for i in range(k):
+        mats[R, i, k] = vecs[_SCRATCH, i]
+    return _store_row(mats, Q, R, k, vecs, v, n, _norm(vecs, v, n))
+
+
+@njit(inline="always", **_JIT)
+def _append_saturated_row(mats, vecs, j, k, n):
+    """Row k of ``Q_S`` (Remark 2's ``S^T = Q_S R_S``, module docstring) for the saturated joint
+    j: ``P_{k-1} e_j`` orthogonalised against ``Q_S[:k]``. Each row of ``Q_S`` lies in the
+    range of the projector ``P_{k-1}``, so that its coefficient ``Q_S[i] . P_{k-1} e_j`` is
+    ``(P_{k-1} Q_S[i])_j = Q_S[i, j]``: the first pass of Gram-Schmidt reads them instead of
+    computing k inner products (and skips the zero ones: on the first level, ``P_0 = I``,
+    they all are). A second pass, with inner products, is run only when the first has
+    removed more than half of the vector's norm, the case where round-off could leave it off
+    orthogonal by more than a few ulps ("twice is enough", Kahan and Parlett). Returns
+    ``R_S[k, k]``."""
+    for t in range(n):
+        vecs[_V, t] = mats[_P, j, t]
+    before = _norm(vecs, _V, n)
+    for i in range(k):
+        c = mats[_Q_S, i, j]
+        vecs[_SCRATCH, i] = c
+        if c != 0.0:
+            for t in range(n):
+                vecs[_V, t] -= c * mats[_Q_S, i, t]
+    after = _norm(vecs, _V, n)
+    if after < 0.5 * before:
+        _orthogonalise(mats, _Q_S, k, vecs, _V, n, _SCRATCH)
+        after = _norm(vecs, _V, n)
+    for i in range(k):
+        mats[_R_S, i, k] = vecs[_SCRATCH, i]
+    return _store_row(mats, _Q_S, _R_S, k, vecs, _V, n, after)
+
+
+@njit(inline="always", **_JIT)
 def _append_inverse_column(mats, R, R_inv, k):
     """Column k of ``R^{-1}`` (upper triangular) from its first k columns. Returns the
     squared norm of that column, a term of ``|R^{-1}|_F^2``; infinite when ``R[k, k] = 0``."""
@@ -115,30 +179,109 @@ def _append_inverse_column(mats, R, R_inv, k):
     return total
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _qr_rows(mats, A, m, n, Q, R, R_inv, C, vecs, v):
-    """``A[:m]^T = Q R``; ``C = R^{-T}``, so that ``A^# = Q C`` when A has full row rank.
-
-    Returns ``(sigma_low, r_min)``: ``sigma_low = 1 / |R^{-1}|_F <= sigma_min(A) <= r_min =
-    min_i |r_ii|`` (0, 0 when a row depends exactly on those above it).
-    """
+@njit(inline="always", **_JIT)
+def _inverse_and_bounds(mats, m, R, R_inv, C):
+    """``C = R^{-T}`` of the m x m triangle R, and ``(sigma_low, r_min)``: ``sigma_low = 1 /
+    |R^{-1}|_F <= sigma_min(R) <= r_min = min_i |r_ii|`` (0, 0 when some ``r_ii = 0``)."""
     inv_fro2 = 0.0
     r_min = np.inf
     for i in range(m):
-        for t in range(n):
-            vecs[v, t] = mats[A, i, t]
-        r_ii = _append_orthonormal(mats, Q, R, i, vecs, v, n)
-        if r_ii == 0.0:
-            return 0.0, 0.0
-        r_min = min(r_min, r_ii)
+        r_min = min(r_min, abs(mats[R, i, i]))
         inv_fro2 += _append_inverse_column(mats, R, R_inv, i)
+    if r_min == 0.0:
+        return 0.0, 0.0
     for c in range(m):
         for i in range(m):
             mats[C, c, i] = mats[R_inv, i, c] if i <= c else 0.0
     return 1.0 / np.sqrt(inv_fro2), r_min
 
 
-@njit(cache=True, error_model="numpy")
+@njit(inline="always", **_JIT)
+def _qr_rows(mats, A, m, n, Q, R, R_inv, C, vecs, v):
+    """``A[:m]^T = Q^T R`` (Q by rows); ``C = R^{-T}``, so that ``A^# = Q^T C`` when A has full
+    row rank. Returns ``(sigma_low, r_min)`` of :func:`_inverse_and_bounds` (0, 0 when a row
+    depends exactly on those above it)."""
+    for i in range(m):
+        for t in range(n):
+            vecs[v, t] = mats[A, i, t]
+        if _append_orthonormal(mats, Q, R, i, vecs, v, n) == 0.0:
+            return 0.0, 0.0
+    return _inverse_and_bounds(mats, m, R, R_inv, C)
+
+
+@njit(**_JIT)
+def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq):
+    """The QR of ``(J_k P_bar_k)^T = Q^T R`` (planes ``_Q``, ``_R``, m >= 1) after ``P_bar_k``
+    loses the direction ``u = Q_S[q]`` (eq. 10 by Remark 2: ``P_bar_k - u u^T``), in O(n m)
+    instead of the O(n m^2) of a new factorisation; then ``C`` and the bounds, as
+    :func:`_qr_rows` returns them.
+
+    u is ``(P_{k-1} e_joint - Q_S[:q]^T R_S[:q, q]) / r_qq`` (row q of
+    :func:`_append_saturated_row`), and ``Q u = Q[:, joint] / r_qq`` costs no inner product:
+    the rows of Q lie in the range of ``P_bar_k``, that of ``P_{k-1}`` without the rows
+    ``Q_S[:q]``. Round-off of Q enters it divided by ``r_qq``: for ``r_qq < 1/2``, ``Q u`` is
+    computed instead.
+
+    ``(I - u u^T) Q^T R = [Q^T e] (I - z z^T) [R; 0]`` with ``z = [Q u; rho]`` and ``rho e`` the
+    part of u outside the rows of Q. Givens rotations ``G`` in the planes (i, i + 1), from the
+    last, take z to ``e_1``; ``G [R; 0]`` is upper Hessenberg and ``G (I - z z^T) [R; 0]`` is
+    the same without its first row. The new R is rows 1..m of ``G [R; 0]``, an upper
+    triangle, and the new Q rows 1..m of ``G [Q; e]`` (the update of a QR by a rank one,
+    Golub and Van Loan, *Matrix Computations*, section 6.5)."""
+    z, e = _SCRATCH, _V
+    for t in range(n):
+        vecs[e, t] = mats[_Q_S, q, t]
+    if r_qq >= 0.5:  # z = Q u and e = u - Q^T z, |u| = 1 ...
+        for i in range(m):
+            vecs[z, i] = mats[_Q, i, joint] / r_qq
+            for t in range(n):
+                vecs[e, t] -= vecs[z, i] * mats[_Q, i, t]
+    else:
+        for i in range(m):
+            vecs[z, i] = 0.0
+        _orthogonalise(mats, _Q, m, vecs, e, n, z)
+    below = _norm(vecs, e, n)  # (z[i + 1] as the rotations go up: rho first)
+    if below < 0.5:  # ... reorthogonalised when that lost more than half of u ("twice is enough")
+        _orthogonalise(mats, _Q, m, vecs, e, n, z)
+        below = _norm(vecs, e, n)
+    inv = 1.0 / below if below > 0.0 else 0.0
+    for t in range(n):
+        vecs[e, t] *= inv
+    for i in range(m - 1):  # R is upper triangular: the subdiagonal the rotations read is 0
+        mats[_R, i + 1, i] = 0.0
+    last = 0.0  # row m of G [R; 0]: one entry, in column m - 1
+    for i in range(m - 1, -1, -1):
+        h = np.hypot(vecs[z, i], below)
+        cos, sin = (vecs[z, i] / h, below / h) if h > 0.0 else (1.0, 0.0)
+        below = h
+        if i == m - 1:  # rows m - 1 and m: the row [0 ... 0] of R and the vector e
+            last = -sin * mats[_R, i, i]
+            mats[_R, i, i] *= cos
+            for t in range(n):
+                q_i, q_j = mats[_Q, i, t], vecs[e, t]
+                mats[_Q, i, t] = cos * q_i + sin * q_j
+                vecs[e, t] = cos * q_j - sin * q_i
+        else:
+            for t in range(i, m):
+                r_i, r_j = mats[_R, i, t], mats[_R, i + 1, t]
+                mats[_R, i, t] = cos * r_i + sin * r_j
+                mats[_R, i + 1, t] = cos * r_j - sin * r_i
+            for t in range(n):
+                q_i, q_j = mats[_Q, i, t], mats[_Q, i + 1, t]
+                mats[_Q, i, t] = cos * q_i + sin * q_j
+                mats[_Q, i + 1, t] = cos * q_j - sin * q_i
+    for i in range(m - 1):  # drop row 0: the new R and Q are rows 1..m
+        for t in range(i, m):
+            mats[_R, i, t] = mats[_R, i + 1, t]
+        for t in range(n):
+            mats[_Q, i, t] = mats[_Q, i + 1, t]
+    mats[_R, m - 1, m - 1] = last
+    for t in range(n):
+        mats[_Q, m - 1, t] = vecs[e, t]
+    return _inverse_and_bounds(mats, m, _R, _R_INV, _C)
+
+
+@njit(**_JIT)
 def _jacobi_rows(mats, X, G, m, n):
     """One-sided Jacobi on the rows of ``X[:m]``: rotations ``G`` (m x m, orthogonal) with
     ``G X_in = X_out`` and the rows of ``X_out`` orthogonal. ``X_in = G^T X_out`` is then an
@@ -180,7 +323,7 @@ def _jacobi_rows(mats, X, G, m, n):
             break
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _row_norm(mats, X, i, n):
     """The norm of row i of plane X: a singular value after :func:`_jacobi_rows`."""
     acc = 0.0
@@ -189,28 +332,33 @@ def _row_norm(mats, X, i, n):
     return np.sqrt(acc)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _svd_pinv(mats, A, m, n, tol, Q, C):
     """:func:`~sns_vs_qp.linalg.pinv_rank` of ``A[:m]`` by one-sided Jacobi: singular values
-    ``> tol`` are kept; ``A^# = Q[:, :rank] C[:rank, :m]`` with Q orthonormal (a basis of the
-    row space). Returns the rank."""
+    ``> tol`` are kept; ``A^# = Q[:rank]^T C[:rank, :m]`` with the rows of Q orthonormal (a
+    basis of the row space); the kept singular values go to ``vecs[_SIGMA]``. Returns ``(rank,
+    dropped)``, ``dropped`` the largest singular value not kept."""
     for i in range(m):
         for t in range(n):
             mats[_X, i, t] = mats[A, i, t]
     _jacobi_rows(mats, _X, _G, m, n)
     rank = 0
+    dropped = 0.0
     for i in range(m):
         sigma = _row_norm(mats, _X, i, n)
         if sigma > tol:
             for t in range(n):
-                mats[Q, t, rank] = mats[_X, i, t] / sigma
+                mats[Q, rank, t] = mats[_X, i, t] / sigma
             for j in range(m):
                 mats[C, rank, j] = mats[_G, i, j] / sigma
+            mats[_MATS, _SIGMA, rank] = sigma
             rank += 1
-    return rank
+        else:
+            dropped = max(dropped, sigma)
+    return rank, dropped
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _spectral_norm(J, first, m, n, mats):
     """``|J_k|``, the largest singular value of ``J[first : first + m]`` (one-sided Jacobi)."""
     for i in range(m):
@@ -223,63 +371,81 @@ def _spectral_norm(J, first, m, n, mats):
     return largest
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _apply_pinv(mats, Q, C, rank, m, n, vecs, x, out):
-    """``out = A^# x = Q (C x)`` (vectors of ``vecs``)."""
+    """``out = A^# x = Q^T (C x)`` (vectors of ``vecs``)."""
+    for t in range(n):
+        vecs[out, t] = 0.0
     for c in range(rank):
         acc = 0.0
         for i in range(m):
             acc += mats[C, c, i] * vecs[x, i]
-        vecs[_SCRATCH, c] = acc
-    for t in range(n):
-        acc = 0.0
-        for c in range(rank):
-            acc += mats[Q, t, c] * vecs[_SCRATCH, c]
-        vecs[out, t] = acc
+        for t in range(n):
+            vecs[out, t] += acc * mats[Q, c, t]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _remove_row_space(mats, M, Q, rank, n, out):
-    """``out = M - Q Q^T`` (eq. 3 or eq. 10 with the row space basis Q of the product)."""
+    """``out = M - Q^T Q`` (eq. 3 or eq. 10 with the row space basis Q of the product); the
+    terms are subtracted in the same order for ``(s, t)`` and ``(t, s)``, so that a symmetric
+    M gives a symmetric ``out``."""
     for s in range(n):
         for t in range(n):
-            acc = mats[M, s, t]
-            for c in range(rank):
-                acc -= mats[Q, s, c] * mats[Q, t, c]
-            mats[out, s, t] = acc
+            mats[out, s, t] = mats[M, s, t]
+        for c in range(rank):
+            q_s = mats[Q, c, s]
+            for t in range(n):
+                mats[out, s, t] -= q_s * mats[Q, c, t]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always", **_JIT)
 def _project_out(J, first, m, n, mats, Q, c, A):
-    """``A -= (J q) q^T`` with ``q = Q[:, c]``: ``J P_bar`` after ``P_bar -= q q^T``."""
+    """``A -= (J q) q^T`` with ``q = Q[c]``: ``J P_bar`` after ``P_bar -= q q^T``."""
     for i in range(m):
         Jq = 0.0
         for t in range(n):
-            Jq += J[first + i, t] * mats[Q, t, c]
+            Jq += J[first + i, t] * mats[Q, c, t]
         for t in range(n):
-            mats[A, i, t] -= Jq * mats[Q, t, c]
+            mats[A, i, t] -= Jq * mats[Q, c, t]
 
 
 # --------------------------------------------------------------------------- Algorithm 2
-@njit(cache=True, error_model="numpy", inline="always")
-def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol):
-    """Algorithm 2, as :func:`~sns_vs_qp.methods.sns.scaling.task_scaling_factor`, on the vectors
-    ``a``, ``b`` of ``vecs``: returns ``(scale, critical)``. The candidates are the joints
-    ``t`` with ``index[candidates + t] != 0``, every joint when ``candidates < 0``."""
+@njit(inline="always", **_JIT)
+def _read_line(real, n, vecs, a, b, scale_atol):
+    """:func:`~sns_vs_qp.methods.sns.scaling.read_line` on the vectors ``a``, ``b`` of ``vecs``
+    (overwritten)."""
     lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
     a_max = 0.0
+    b_max = 0.0
     for i in range(n):
         a_max = max(a_max, abs(vecs[a, i]))
-    a_zero = scale_atol * (1.0 + a_max)
-    smin, smax = -np.inf, np.inf
+        b_max = max(b_max, abs(vecs[b, i]))
+    a_zero = scale_atol * a_max
+    b_round = scale_atol * b_max
+    for i in range(n):
+        slack = 0.0
+        if abs(vecs[a, i]) <= a_zero:
+            vecs[a, i] = 0.0
+            slack = b_round
+        b_i = vecs[b, i]
+        if abs(b_i - real[lo + i]) <= real[lo_slack + i] + slack:
+            vecs[b, i] = real[lo + i]
+        elif abs(b_i - real[up + i]) <= real[up_slack + i] + slack:
+            vecs[b, i] = real[up + i]
+
+
+@njit(inline="always", **_JIT)
+def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol, s_low, s_high):
+    """Algorithm 2, as :func:`~sns_vs_qp.methods.sns.scaling.task_scaling_factor`, on the read
+    line ``a``, ``b`` of ``vecs``, within the scales ``[s_low, s_high]``: returns ``(scale,
+    critical)``. The candidates are the joints ``t`` with ``index[candidates + t] != 0``, every
+    joint when ``candidates < 0``."""
+    lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
+    smin, smax = s_low, s_high
     for i in range(n):
         a_i, b_i = vecs[a, i], vecs[b, i]
-        inside = b_i >= real[lo + i] - real[lo_slack + i] and b_i <= real[up + i] + real[up_slack + i]
-        if abs(b_i - real[lo + i]) <= real[lo_slack + i]:
-            b_i = real[lo + i]
-        elif abs(b_i - real[up + i]) <= real[up_slack + i]:
-            b_i = real[up + i]
-        if abs(a_i) <= a_zero:
+        if a_i == 0.0:
+            inside = b_i >= real[lo + i] and b_i <= real[up + i]
             s_min_i, s_max_i = (-np.inf, np.inf) if inside else (np.inf, -np.inf)
         elif a_i < 0.0:
             s_min_i = (real[up + i] + real[up_slack + i] - b_i) / a_i
@@ -307,8 +473,95 @@ def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol):
     return scale, -1
 
 
+@njit(**_JIT)
+def _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, dropped, diameter):
+    """The direction rule, :func:`~sns_vs_qp.methods.sns.scaling.followed_scales`, from the
+    pseudoinverse of ``J_k P_{k-1}`` of rank ``rank0`` (its kept left singular vectors are
+    ``sigma_c C[c, :]``, ``C`` the plane ``_C``): returns ``(lo, hi)``, empty (``lo > hi``) when no
+    scale follows. ``y`` and ``z`` go to ``vecs[_X_TASK]`` and ``vecs[_V]``."""
+    rank_rtol, direction_rtol = real[0], real[4]
+    xdd_norm = 0.0
+    for i in range(m):
+        xdd_norm += real[xdd + i] * real[xdd + i]
+    xdd_norm = np.sqrt(xdd_norm)
+    budget = direction_rtol * (1.0 + xdd_norm) - dropped * diameter
+    if budget <= 0.0:
+        return np.inf, -np.inf
+    if rank0 == m:
+        return -np.inf, np.inf
+    for i in range(m):  # y = xdd_k and z = drift_k + J_k qdd_{k-1}, then their parts outside the range
+        vecs[_X_TASK, i] = real[xdd + i]
+        acc = real[drift + i]
+        for t in range(n):
+            acc += J[first + i, t] * vecs[_QDD, t]
+        vecs[_V, i] = acc
+    for c in range(rank0):
+        sigma = vecs[_SIGMA, c]
+        uy = 0.0
+        uz = 0.0
+        for i in range(m):
+            uy += sigma * mats[_C, c, i] * real[xdd + i]
+            uz += sigma * mats[_C, c, i] * vecs[_V, i]
+        for i in range(m):
+            vecs[_X_TASK, i] -= uy * sigma * mats[_C, c, i]
+            vecs[_V, i] -= uz * sigma * mats[_C, c, i]
+    yy = 0.0
+    zz = 0.0
+    yz = 0.0
+    for i in range(m):
+        yy += vecs[_X_TASK, i] * vecs[_X_TASK, i]
+        zz += vecs[_V, i] * vecs[_V, i]
+        yz += vecs[_X_TASK, i] * vecs[_V, i]
+    y_norm = np.sqrt(yy)
+    if y_norm <= budget / 2:
+        if np.sqrt(zz) <= budget / 2:
+            return -np.inf, np.inf
+        return np.inf, -np.inf
+    if y_norm <= rank_rtol * (1.0 + xdd_norm):
+        return np.inf, -np.inf
+    s_c = yz / (y_norm * y_norm)
+    miss = 0.0
+    for i in range(m):
+        d = vecs[_V, i] - s_c * vecs[_X_TASK, i]
+        miss += d * d
+    width = budget / (2 * y_norm)
+    if s_c <= width or np.sqrt(miss) > budget / 2:
+        return np.inf, -np.inf
+    return s_c - width, s_c + width
+
+
+@njit(**_JIT)
+def _keeps_levels(real, J, index, vecs, scales, k):
+    """The priority guard, :func:`~sns_vs_qp.methods.sns.scaling.keeps_levels`, for the command
+    ``vecs[_QDD_K]`` of level k."""
+    n, levels = index[0], index[1]
+    rows, priority_rtol = index[2 + levels], real[5]
+    qdd_norm = 0.0
+    for t in range(n):
+        qdd_norm += vecs[_QDD_K, t] * vecs[_QDD_K, t]
+    qdd_norm = np.sqrt(qdd_norm)
+    for j in range(k + 1):
+        if scales[j] <= 0.0 or index[3 + levels + j]:
+            continue
+        first, m = index[2 + j], index[3 + j] - index[2 + j]
+        xdd, drift = _BOX + 4 * n + first, _BOX + 4 * n + rows + first
+        miss = 0.0
+        fro = 0.0
+        xdd_norm = 0.0
+        for i in range(m):
+            acc = real[drift + i] - scales[j] * real[xdd + i]
+            for t in range(n):
+                acc += J[first + i, t] * vecs[_QDD_K, t]
+                fro += J[first + i, t] * J[first + i, t]
+            miss += acc * acc
+            xdd_norm += real[xdd + i] * real[xdd + i]
+        if np.sqrt(miss) + _EPS * m * n * np.sqrt(fro) * qdd_norm > priority_rtol * (1.0 + np.sqrt(xdd_norm)):
+            return False
+    return True
+
+
 # --------------------------------------------------------------------------- the levels
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat):
     """Eqs. (9)-(10) for the r saturated joints ``index[sat : sat + r]`` through the SVD of S,
     as :func:`~sns_vs_qp.methods.sns.reference.saturation_null_space` (the fallback of Remark 2 when
@@ -319,7 +572,7 @@ def _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat):
         for t in range(n):
             mats[_S_ROWS, c, t] = mats[_P, joint, t]
         vecs[_X_TASK, c] = vecs[_QDD_N, joint]
-    rank_S = _svd_pinv(mats, _S_ROWS, r, n, rank_rtol, _Q_S, _C_S)
+    rank_S, _ = _svd_pinv(mats, _S_ROWS, r, n, rank_rtol, _Q_S, _C_S)
     _apply_pinv(mats, _Q_S, _C_S, rank_S, r, n, vecs, _X_TASK, _QDD_N_BAR)
     for i in range(m):
         for t in range(n):
@@ -329,13 +582,14 @@ def _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat):
     return rank_S
 
 
-@njit(cache=True, error_model="numpy")
-def _task_level(real, J, index, mats, vecs, k, project):
+@njit(**_JIT)
+def _task_level(real, J, index, mats, vecs, k, project, diameter):
     """The k-th loop of Algorithm 3 (Algorithm 1 for k = 1), as
-    :func:`~sns_vs_qp.methods.sns.reference.sns_task_level`, from ``qdd_{k-1}`` and ``P_{k-1}``.
+    :func:`~sns_vs_qp.methods.sns.reference.sns_task_level`, from ``qdd_{k-1}`` and ``P_{k-1}``
+    (``diameter``: ``|upper - lower|``, for the direction rule).
 
-    Returns ``(s_k, passes)``; the command is left in ``vecs[_QDD_K]`` when ``s_k > 0``. With
-    ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3).
+    Returns ``(s_k, passes, rank(J_k P_{k-1}))``; the command is left in ``vecs[_QDD_K]`` when
+    ``s_k > 0``. With ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3).
     """
     n, levels = index[0], index[1]
     first, m = index[2 + k], index[3 + k] - index[2 + k]
@@ -351,25 +605,32 @@ def _task_level(real, J, index, mats, vecs, k, project):
         vecs[_XDD, i] = real[xdd + i]
         for t in range(n):
             fro += J[first + i, t] * J[first + i, t]
-            acc = 0.0
-            for s in range(n):
-                acc += J[first + i, s] * mats[_P, s, t]
-            mats[_JP_PREV, i, t] = acc
-            mats[_JP_BAR, i, t] = acc
+            mats[_JP_PREV, i, t] = 0.0
+        for s in range(n):  # J_k P_{k-1}, row by row of P_{k-1}
+            c = J[first + i, s]
+            for t in range(n):
+                mats[_JP_PREV, i, t] += c * mats[_P, s, t]
+        for t in range(n):
+            mats[_JP_BAR, i, t] = mats[_JP_PREV, i, t]
     fro = np.sqrt(fro)
     tol_high = rank_rtol * max(1.0, fro)
     tol_low = rank_rtol * max(1.0, fro / np.sqrt(m))
     tol = -1.0
 
     sigma_low, _ = _qr_rows(mats, _JP_PREV, m, n, _Q, _R, _R_INV, _C, vecs, _V)
-    if sigma_low > tol_high:
+    dropped = 0.0
+    qr = sigma_low > tol_high  # the planes _Q, _R hold the QR of J_k P_bar_k (not an SVD)
+    if qr:
         rank0 = m
     else:
         tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
-        rank0 = _svd_pinv(mats, _JP_PREV, m, n, tol, _Q, _C)
+        rank0, dropped = _svd_pinv(mats, _JP_PREV, m, n, tol, _Q, _C)
     rank = rank0
     if project:
         _remove_row_space(mats, _P, _Q, rank0, n, _P_NEXT)  # eq. (3)
+    s_low, s_high = _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, dropped, diameter)
+    if s_low > s_high:  # the direction rule: the level is not executed
+        return 0.0, 0, rank0
 
     for t in range(n):
         index[W + t] = 1
@@ -380,38 +641,39 @@ def _task_level(real, J, index, mats, vecs, k, project):
     remark_2 = True  # the saturated rows of P_{k-1} are independent: S^T = Q_S R_S holds
     held = False  # S has full rank: eq. (9) holds the disabled joints at their saturation
     s_star = 0.0
+    r_jj = 1.0  # R_S[r - 1, r - 1] of the last saturation
     passes = 0
     while True:
         passes += 1
-        # SNS projection equations (9)
+        # SNS projection equations (9): the command b + s a
         for t in range(n):
             vecs[_QDD_TILDE, t] = vecs[_QDD, t] + vecs[_QDD_N_BAR, t]
         for i in range(m):
-            acc = real[xdd + i] - real[drift + i]
+            acc = -real[drift + i]
             for t in range(n):
                 acc -= J[first + i, t] * vecs[_QDD_TILDE, t]
             vecs[_X_TASK, i] = acc
-        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _QDD_BAR)
-        limit_exceeded = False
-        for t in range(n):
-            if held and index[W + t] == 0:
-                vecs[_QDD_BAR, t] = vecs[_QDD, t] + vecs[_QDD_N, t]
-            else:
-                vecs[_QDD_BAR, t] += vecs[_QDD_TILDE, t]
-            q = vecs[_QDD_BAR, t]
-            exceeded = q < real[lo + t] - real[lo + 2 * n + t] or q > real[up + t] + real[up + 2 * n + t]  # (7)
-            index[candidates + t] = 1 if exceeded and index[W + t] != 0 else 0
-            limit_exceeded = limit_exceeded or exceeded
-        if not limit_exceeded:
-            for t in range(n):
-                vecs[_QDD_K, t] = vecs[_QDD_BAR, t]
-            return 1.0, passes
+        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B)
         _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _XDD, _A)
         for t in range(n):
             if held and index[W + t] == 0:
+                vecs[_B, t] = vecs[_QDD, t] + vecs[_QDD_N, t]
                 vecs[_A, t] = 0.0
-            vecs[_B, t] = vecs[_QDD_BAR, t] - vecs[_A, t]
-        scale, j = _task_scaling_factor(real, n, vecs, _A, _B, index, candidates, scale_atol)
+            else:
+                vecs[_B, t] += vecs[_QDD_TILDE, t]
+        _read_line(real, n, vecs, _A, _B, scale_atol)
+        limit_exceeded = False
+        for t in range(n):
+            q = vecs[_B, t] + vecs[_A, t]
+            vecs[_QDD_BAR, t] = q
+            exceeded = q < real[lo + t] - real[lo + 2 * n + t] or q > real[up + t] + real[up + 2 * n + t]  # (7)
+            index[candidates + t] = 1 if exceeded and index[W + t] != 0 else 0
+            limit_exceeded = limit_exceeded or exceeded
+        if not limit_exceeded and s_low <= 1.0 <= s_high:
+            for t in range(n):
+                vecs[_QDD_K, t] = vecs[_QDD_BAR, t]
+            return 1.0, passes, rank0
+        scale, j = _task_scaling_factor(real, n, vecs, _A, _B, index, candidates, scale_atol, s_low, s_high)
         if scale > s_star + scale_atol:  # a gain of round-off is a tie; the command must be in the box
             inside = True
             for t in range(n):
@@ -433,9 +695,7 @@ def _task_level(real, J, index, mats, vecs, k, project):
 
         # eqs. (9)-(10) by Remark 2: one more column of S^T = Q_S R_S
         if remark_2:
-            for t in range(n):
-                vecs[_V, t] = mats[_P, j, t]
-            r_jj = _append_orthonormal(mats, _Q_S, _R_S, r - 1, vecs, _V, n)
+            r_jj = _append_saturated_row(mats, vecs, j, r - 1, n)
             inv_fro2_S += _append_inverse_column(mats, _R_S, _R_S_INV, r - 1)
             remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
             if remark_2:
@@ -444,15 +704,20 @@ def _task_level(real, J, index, mats, vecs, k, project):
                     acc -= mats[_R_S, i, r - 1] * vecs[_Z_S, i]
                 vecs[_Z_S, r - 1] = acc / r_jj
                 for t in range(n):
-                    vecs[_QDD_N_BAR, t] += mats[_Q_S, t, r - 1] * vecs[_Z_S, r - 1]
+                    vecs[_QDD_N_BAR, t] += mats[_Q_S, r - 1, t] * vecs[_Z_S, r - 1]
                 _project_out(J, first, m, n, mats, _Q_S, r - 1, _JP_BAR)
             held = remark_2
         if not remark_2:
             held = _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat) == r
+            qr = False  # J_k P_bar_k is recomputed from J_k P_{k-1}: factor it again
 
         # rank test: rank(J_k P_bar_k) < rank(J_k P_{k-1}) ends the level
         if rank0 == m:
-            sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, _C, vecs, _V)
+            if qr:  # J_k P_bar_k lost the rank one (J_k q) q^T of the new row q of Q_S
+                sigma_low, r_min = _qr_remove_direction(mats, m, n, vecs, r - 1, j, r_jj)
+            else:
+                sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, _C, vecs, _V)
+            qr = True
             if sigma_low > tol_high:
                 rank = m
                 continue
@@ -460,20 +725,21 @@ def _task_level(real, J, index, mats, vecs, k, project):
                 break
         if tol < 0.0:
             tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
-        rank = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
+        rank, _ = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
+        qr = False
         if rank < rank0:
             break
     if s_star == 0.0:
-        return 0.0, passes
+        return 0.0, passes, rank0
     for t in range(n):
         vecs[_QDD_K, t] = vecs[_BEST_B, t] + s_star * vecs[_BEST_A, t]
-    return s_star, passes
+    return s_star, passes, rank0
 
 
-@njit(cache=True, error_model="numpy")
-def _configuration_space_level(real, index, mats, vecs, k, project):
+@njit(**_JIT)
+def _configuration_space_level(real, index, mats, vecs, k, project, free):
     """Algorithm 4, as :func:`~sns_vs_qp.methods.sns.reference.sns_configuration_space_level`, from
-    ``qdd_{k-1}`` and ``P_{k-1}``.
+    ``qdd_{k-1}`` and ``P_{k-1}`` of rank ``free``.
 
     Returns ``s_k``; the command is left in ``vecs[_QDD_K]`` when ``s_k > 0``. With
     ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3) for ``J_k = I``.
@@ -496,43 +762,59 @@ def _configuration_space_level(real, index, mats, vecs, k, project):
             continue
         index[sat + r] = i
         if remark_2:
-            for t in range(n):
-                vecs[_V, t] = mats[_P, i, t]
-            _append_orthonormal(mats, _Q_S, _R_S, r, vecs, _V, n)
+            _append_saturated_row(mats, vecs, i, r, n)
             inv_fro2_S += _append_inverse_column(mats, _R_S, _R_S_INV, r)
             remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
         r += 1
     rank_S = r
+    dropped = 0.0
     if not remark_2:
         for c in range(r):
             for t in range(n):
                 mats[_S_ROWS, c, t] = mats[_P, index[sat + c], t]
-        rank_S = _svd_pinv(mats, _S_ROWS, r, n, rank_rtol, _Q_S, _C_S)
+        rank_S, dropped = _svd_pinv(mats, _S_ROWS, r, n, rank_rtol, _Q_S, _C_S)
 
     # a = P_bar_CS xdd, b = qdd_{k-1} - P_bar_CS drift, P_bar_CS = P_{k-1} - Q_S Q_S^T (eq. 10)
     for c in range(rank_S):
         x, y = 0.0, 0.0
         for t in range(n):
-            x += mats[_Q_S, t, c] * real[xdd + t]
-            y += mats[_Q_S, t, c] * real[drift + t]
+            x += mats[_Q_S, c, t] * real[xdd + t]
+            y += mats[_Q_S, c, t] * real[drift + t]
         vecs[_X_TASK, c] = x
         vecs[_V, c] = y
-    for s in range(n):
+    for s in range(n):  # P_bar_CS drift in _B, then b
         acc_a = 0.0
         acc_b = 0.0
         for t in range(n):
             acc_a += mats[_P, s, t] * real[xdd + t]
             acc_b += mats[_P, s, t] * real[drift + t]
-        for c in range(rank_S):
-            acc_a -= mats[_Q_S, s, c] * vecs[_X_TASK, c]
-            acc_b -= mats[_Q_S, s, c] * vecs[_V, c]
         vecs[_A, s] = acc_a
-        vecs[_B, s] = vecs[_QDD, s] - acc_b
-    scale, _ = _task_scaling_factor(real, n, vecs, _A, _B, index, -1, scale_atol)
+        vecs[_B, s] = acc_b
+    for c in range(rank_S):
+        for s in range(n):
+            vecs[_A, s] -= mats[_Q_S, c, s] * vecs[_X_TASK, c]
+            vecs[_B, s] -= mats[_Q_S, c, s] * vecs[_V, c]
+    for s in range(n):
+        vecs[_B, s] = vecs[_QDD, s] - vecs[_B, s]
+    xdd_norm = 0.0
+    drift_norm = 0.0
+    for t in range(n):
+        xdd_norm += real[xdd + t] * real[xdd + t]
+        drift_norm += real[drift + t] * real[drift + t]
+    if dropped * (np.sqrt(xdd_norm) + np.sqrt(drift_norm)) <= real[2]:  # eq. (10) keeps them where they are
+        for c in range(r):
+            vecs[_A, index[sat + c]] = 0.0
+            vecs[_B, index[sat + c]] = vecs[_QDD, index[sat + c]]
+    if rank_S >= free:  # the saturated rows span range(P_{k-1}): P_bar_CS = 0
+        for t in range(n):
+            vecs[_A, t] = 0.0
+            vecs[_B, t] = vecs[_QDD, t]
+    _read_line(real, n, vecs, _A, _B, scale_atol)
+    scale, _ = _task_scaling_factor(real, n, vecs, _A, _B, index, -1, scale_atol, -np.inf, np.inf)
 
     if project:  # eq. (3) with J_k = I: J_k P_{k-1} = P_{k-1}, |J_k| = 1
         sigma_low, _ = _qr_rows(mats, _P, n, n, _Q, _R, _R_INV, _C, vecs, _V)
-        rank = n if sigma_low > rank_rtol else _svd_pinv(mats, _P, n, n, rank_rtol, _Q, _C)
+        rank = n if sigma_low > rank_rtol else _svd_pinv(mats, _P, n, n, rank_rtol, _Q, _C)[0]
         _remove_row_space(mats, _P, _Q, rank, n, _P_NEXT)
     if scale <= 0.0:
         return 0.0
@@ -541,7 +823,7 @@ def _configuration_space_level(real, index, mats, vecs, k, project):
     return scale
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def _sns_kernel(real, J, index, mats, level_qdd, scales):
     """Algorithm 3 over the whole stack, as :func:`~sns_vs_qp.methods.sns.reference.sns_solve`,
     on the arrays of a :class:`Workspace`. Writes the command after each level to
@@ -553,20 +835,29 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
     box_atol, box_rtol = real[2], real[3]
     for i in range(2 * n):  # box_slack of sns_vs_qp.tolerances, of lower and upper
         real[_BOX + 2 * n + i] = box_atol + box_rtol * abs(real[_BOX + i])
+    diameter = 0.0
+    for i in range(n):
+        diameter += (real[up + i] - real[lo + i]) ** 2
+    diameter = np.sqrt(diameter)
     for s in range(n):
         vecs[_QDD, s] = 0.0
         for t in range(n):
             mats[_P, s, t] = 1.0 if s == t else 0.0
     iterations = 0
+    free = n  # rank P_{k-1}
     for k in range(levels):
         project = k < levels - 1  # P_k of eq. (3) serves only the levels below
         if index[3 + levels + k]:
-            scale = _configuration_space_level(real, index, mats, vecs, k, project)
+            scale = _configuration_space_level(real, index, mats, vecs, k, project, free)
             iterations += 1
+            free = 0  # P_k of eq. (3) for J_k = I
         else:
-            scale, passes = _task_level(real, J, index, mats, vecs, k, project)
+            scale, passes, rank = _task_level(real, J, index, mats, vecs, k, project, diameter)
             iterations += passes
+            free -= rank
         scales[k] = scale
+        if scale > 0.0 and not _keeps_levels(real, J, index, vecs, scales, k):
+            scale = scales[k] = 0.0  # the priority guard: the step would change a level above
         if scale > 0.0:
             for t in range(n):
                 vecs[_QDD, t] = vecs[_QDD_K, t]
@@ -587,8 +878,8 @@ class Workspace:
     """The kernel's arrays for one shape of problem: ``n`` joints, levels of ``sizes`` rows,
     ``flags`` the configuration-space ones (:attr:`~sns_vs_qp.problem.Task.is_configuration_space`).
 
-    ``real = [RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, lower, upper, box_slack(lower),
-    box_slack(upper), xdd_1, ..., xdd_l, drift_1, ..., drift_l]`` (the slacks written by the
+    ``real = [SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, lower, upper,
+    box_slack(lower), box_slack(upper), xdd_1, ..., xdd_l, drift_1, ..., drift_l]`` (the slacks written by the
     kernel); ``J`` the task Jacobians stacked, ``(sum m_k, n)``; ``index = [n, l, row offsets
     of the levels in J (l + 1), configuration-space flags (l)]`` followed by 3 n integers of
     work space (``W``, the candidates of Algorithm 2, the saturated joints); ``mats`` the work
@@ -603,7 +894,7 @@ class Workspace:
         self.n, self.levels = n, levels
         self.index = np.concatenate([[n, levels], offsets, flags, np.zeros(3 * n)]).astype(np.int64)
         self.real = np.zeros(_BOX + 4 * n + 2 * rows)
-        self.real[:_BOX] = RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL
+        self.real[:_BOX] = SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL
         self.J = np.zeros((rows, n))
         self.mats = np.zeros((_MATS + 1, max(n, _VECS), n))
         xdd, drift = _BOX + 4 * n, _BOX + 4 * n + rows
