@@ -174,6 +174,13 @@ QP_BOX_MARGIN = 1e-12
 #: multipliers by about CASCADE_ALPHA.
 QP_PINNED_MULTIPLIER = 1e-3
 
+#: The polish of a level QP (methods/qp/polish.py): a constraint whose multiplier exceeds
+#: this is active at the side its sign says, and a multiplier of the polished solution may
+#: have the wrong sign by this much. A hundred times QP_EPS_ABS: an interior point stopped at
+#: a duality gap of QP_EPS_ABS leaves multipliers of about QP_EPS_ABS / slack on constraints
+#: that are not active, under it for any slack above 1e-2.
+POLISH_MULTIPLIER = 1e-7
+
 #: qp-cascade: the regularisation ``alpha`` of the cost ``t + alpha/2 (|x|^2 + t^2)`` in unit
 #: size (methods/qp/cascade.py). The linear ``t`` is an exact penalty: the level's largest
 #: scale is kept exactly while ``alpha (|phi'| + 1) < 1``, ``phi`` half the squared length of
@@ -196,7 +203,21 @@ CERTIFIED_FEASIBILITY = 1e-8
 
 #: qp-lexls: ``min 1/2 (|w_k|^2 + LEXLS_REGULARIZATION |x|^2)`` in unit size, the damping
 #: that makes each level's QP strictly convex and picks the smallest command on the last one.
-LEXLS_REGULARIZATION = 1e-9
+#: It trades task error for command size along a direction of the level's Jacobian of
+#: singular value ``sigma`` by ``eps / (sigma^2 + eps)``: at 1e-9 the ill-conditioned tasks of
+#: the hard set (singular values to 8e-6 in unit size, above QP_RANK_RTOL) kept task errors
+#: of 3e-6 and 3e-5 that the reference does not have (hard-297, hard-894: the ``first level``
+#: clause of docs/honesty.md broken); at 1e-12 they are 6e-8 and 2e-7, and quadprog, an
+#: exact active set, takes the Hessian ``diag(eps I, I)`` without loss on the three sets.
+LEXLS_REGULARIZATION = 1e-12
+
+#: daqp-hier: DAQP's ``rho_soft``, the weight of the command ``|x|^2`` against the soft rows'
+#: violation in its hierarchical least squares (its default 1e-6 trades task error along a
+#: direction of singular value ``sigma`` of the normalised rows by ``rho / (sigma^2 + rho)``:
+#: 2e-5 and 3e-5 of task error on hard-250 and hard-894, the ``first level`` clause broken).
+#: Smaller is not better: at 1e-10 DAQP fails 21 of the 3,000 problems of the three sets and
+#: breaks priority on random-146 and random-558, at 1e-11 it fails 359 (docs/qp.md).
+DAQP_SOFT_WEIGHT = 1e-9
 
 
 # --------------------------------------------------------------------------- closed loop

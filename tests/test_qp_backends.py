@@ -60,6 +60,19 @@ def test_each_backend_solves_at_its_stated_accuracy_without_warnings(backend, ro
         assert result.z == pytest.approx([0.0], abs=1e-6)
 
 
+@pytest.mark.parametrize("backend", [b for b in BACKEND_NAMES if not BACKENDS[b].active_set])
+def test_the_polish_gives_the_optimum_on_the_active_set_to_round_off(backend):
+    """min 1/2 |x|^2 - 2 (x_1 + x_2) over the box [-1, 1]^2 and x_1 - x_2 in [-1, 1]: the
+    optimum (1, 1) on the upper bounds, multipliers 1; the backends alone stop at their
+    tolerance of it (polish.py)."""
+    qp = LevelQP(P=np.eye(2), q=-2.0 * np.ones(2), A=None, b=None, C=np.array([[1.0, -1.0]]),
+                 c_lower=-np.ones(1), c_upper=np.ones(1), lb=-np.ones(2), ub=np.ones(2))
+    result = solve_level_qp(qp, backend, QP_TIME_LIMIT)
+    assert result.status == "optimal" and result.polished, result.raw_status
+    assert np.abs(result.x - 1.0).max() <= 1e-14
+    assert result.z_box == pytest.approx([1.0, 1.0], abs=1e-12) and result.z == pytest.approx([0.0], abs=1e-12)
+
+
 @pytest.mark.parametrize("backend", BACKEND_NAMES)
 def test_an_infeasible_qp_is_a_status_not_an_exception(backend):
     result = solve_level_qp(_qp(5.0), backend, QP_TIME_LIMIT)
@@ -155,13 +168,14 @@ def test_quadprog_called_directly_gives_what_qpsolvers_gives(level_qps):
 
 def test_proxqp_called_directly_gives_what_qpsolvers_gives(level_qps):
     """The same QP and settings as qpsolvers' ``dense.solve``: the same status and command
-    (proxqp is not deterministic to the last bit from one call to the next). Its one-call
+    (proxqp is not deterministic to the last bit from one call to the next), before
+    solve_level_qp's polish (polish.py). Its one-call
     ``dense.solve`` takes no infeasibility tolerances: those stay at their defaults there."""
     options = {k: v for k, v in BACKENDS["proxqp"].accuracy.items() if k not in ("eps_primal_inf", "eps_dual_inf")}
     options["max_iter"] = BACKENDS["proxqp"].fixed["max_iter"]
     compared = 0
     for qp in level_qps:
-        mine = solve_level_qp(qp, "proxqp", QP_TIME_LIMIT)
+        mine = BACKENDS["proxqp"].direct(BACKENDS["proxqp"], qp, QP_TIME_LIMIT, None)  # before the polish
         theirs = qpsolvers.solve_problem(qp.to_qpsolvers(False), solver="proxqp", **options)
         if theirs.found and mine.status == "optimal":
             np.testing.assert_allclose(mine.x, theirs.x, atol=1e-6)

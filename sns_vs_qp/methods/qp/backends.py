@@ -85,6 +85,8 @@ class Backend:
     fixed : other options passed on every call (not accuracy): iteration caps, errors.
     direct : ``direct(backend, qp, time_limit, initvals) -> BackendResult``, the backend's
         own API called instead of qpsolvers (quadprog, proxqp, daqp: module docstring), or None.
+    active_set : True for an exact active set (quadprog, DAQP), whose answer is the optimum
+        on its active set already; the others' answers are polished (polish.py).
     """
 
     name: str
@@ -96,6 +98,7 @@ class Backend:
     infeasible: frozenset
     fixed: dict = field(default_factory=dict)
     direct: Callable[..., BackendResult] | None = None
+    active_set: bool = False
 
 
 def _info_status(solution: qpsolvers.Solution) -> str:
@@ -193,7 +196,8 @@ class BackendResult:
     where the upper side holds, negative where the lower side does), stationarity
     ``P x + q + A^T y + C^T z + z_box = 0``, and for an infeasible QP whatever the backend
     returned (a Farkas certificate for some). ``solve_time`` is the backend call itself,
-    ``build_time`` the conversion to its format; ``raw_status`` is the backend's own word.
+    ``build_time`` the conversion to its format (and the polish); ``raw_status`` is the
+    backend's own word; ``polished`` says whether ``x`` is the polished one (polish.py).
     """
 
     status: str
@@ -204,6 +208,7 @@ class BackendResult:
     solve_time: float = 0.0
     build_time: float = 0.0
     raw_status: str = ""
+    polished: bool = False
 
 
 @functools.lru_cache(maxsize=32)
@@ -476,13 +481,13 @@ BACKENDS: dict[str, Backend] = {
             "daqp",
             accuracy={"primal_tol": QP_EPS_ABS, "dual_tol": QP_EPS_ABS},
             sparse=False, time_limit_option="time_limit", warm_start=True, raw_status=None,
-            infeasible=frozenset(), direct=_daqp,  # its exit flag says it (daqp_call)
+            infeasible=frozenset(), direct=_daqp, active_set=True,  # its exit flag says it (daqp_call)
         ),
         Backend(
             "quadprog",
             accuracy={},
             sparse=False, time_limit_option=None, warm_start=False, raw_status=None,
-            infeasible=frozenset({QUADPROG_INFEASIBLE}), direct=_quadprog,
+            infeasible=frozenset({QUADPROG_INFEASIBLE}), direct=_quadprog, active_set=True,
         ),
         Backend(
             "piqp",
@@ -527,4 +532,11 @@ def solve_level_qp(qp: LevelQP, backend: str, time_limit: float, initvals: np.nd
     if qp.infeasible:
         return BackendResult(status="infeasible", raw_status="presolve: inconsistent equality rows")
     spec = BACKENDS[backend]
-    return (spec.direct or _through_qpsolvers)(spec, qp, time_limit, initvals)
+    result = (spec.direct or _through_qpsolvers)(spec, qp, time_limit, initvals)
+    if result.status == "optimal" and not spec.active_set:
+        from .polish import polish  # polish.py builds on this module
+
+        start = time.perf_counter()
+        result.polished = polish(qp, result)
+        result.build_time += time.perf_counter() - start
+    return result

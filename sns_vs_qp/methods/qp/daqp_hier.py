@@ -29,10 +29,11 @@ What makes the comparison with ``qp-lexls`` fair:
   solution (it still happens when ``|xdd|`` is about 1e6 times what the box reaches, the
   ``huge`` problems of the hard set, hard-205: DAQP normalises the rows, so no row
   scaling changes it).
-- *Hessian.* DAQP needs ``H`` positive definite. ``H = I``: DAQP's level-wise least
-  squares do not depend on ``H`` (it is the metric of its final minimal-norm choice), so
-  ``H = I`` picks the smallest command among the least-squares ones, which is what
-  qp-lexls' ``LEXLS_REGULARIZATION |qdd|^2`` does.
+- *Hessian.* DAQP needs ``H`` positive definite. ``H = I``, weighed against the soft rows'
+  violation by DAQP's ``rho_soft = DAQP_SOFT_WEIGHT`` (1e-9; its default 1e-6 gave up task
+  error for a shorter command along the weak directions of ill-conditioned tasks), picks
+  the smallest command among the least-squares ones, which is what qp-lexls'
+  ``LEXLS_REGULARIZATION |qdd|^2`` does.
 - *Units.* The problem is put in the unit size of hierarchy.py (fixed joints out, the
   free ones scaled to a box within ``[-1, 1]``, each level's rows divided by its size), so
   that DAQP's absolute tolerances mean the same at every magnitude of the data; the row
@@ -56,7 +57,7 @@ import numpy as np
 
 from ...problem import Problem
 from ...solution import Solution
-from ...tolerances import QP_ACCURACY, QP_TIME_LIMIT
+from ...tolerances import DAQP_SOFT_WEIGHT, QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import Stopwatch, register
 from .backends import check_backend, check_time_limit, daqp_call, installed_backends
 from .hierarchy import (
@@ -150,7 +151,8 @@ def solve_daqp_hier(
         break_points = np.array(break_points, dtype=np.intc)
         sense = np.zeros(len(bupper), dtype=np.intc)
     result = daqp_call(np.eye(n), np.zeros(n), A, bupper, blower, sense, time_limit,
-                       None if previous is None else unit.unit(previous.qdd), break_points=break_points)
+                       None if previous is None else unit.unit(previous.qdd), break_points=break_points,
+                       rho_soft=DAQP_SOFT_WEIGHT)
     if result.status == "infeasible":  # every level is soft over a box that is not empty: DAQP failed
         result.status = "failed"
     solved = result.status == "optimal"

@@ -510,7 +510,8 @@ def previous_solution(problem: Problem, warm_start: Solution | None) -> Solution
 
 def level_info(result: BackendResult, backend: str) -> dict:
     """The per-level extras of one backend solve."""
-    return {"backend": backend, "raw_status": result.raw_status, "solve_time": result.solve_time}
+    return {"backend": backend, "raw_status": result.raw_status, "solve_time": result.solve_time,
+            "polished": result.polished}
 
 
 def warm_guess(frozen: Frozen, x: np.ndarray, v: np.ndarray) -> np.ndarray:
