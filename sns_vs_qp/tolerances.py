@@ -56,6 +56,15 @@ PRIORITY_RTOL = 5e-10
 #: of its determinant there.
 FULL_RANK_MARGIN = 1e-12
 
+#: The QP presolve's rank cut (methods/qp/hierarchy.independent_equalities), relative to
+#: ``max(1, sigma_max)`` of a level's equality rows in unit size: a singular value at or
+#: below it is a dependent direction. Looser than RANK_RTOL because a level QP's variables
+#: are bounded by a few units, so that such a direction moves the rows by about 1e-7, a
+#: tenth of QP_ACCURACY, while the backends stall on equality rows that nearly depend on
+#: one another. FULL_RANK_MARGIN's shortcut (sigma_min >= 1e-6 max(1, sigma_max)) stays
+#: above this cut.
+QP_RANK_RTOL = 1e-7
+
 #: A joint is "at" or "inside" its bound when it is within
 #: ``BOX_ATOL + BOX_RTOL * |bound|`` of it. Used by the "limit exceeded" test of
 #: Algorithms 1 and 3 and the "saturated" test of Algorithm 4.
@@ -145,26 +154,43 @@ WORKER_STARTUP_LIMIT = 300.0
 #: otherwise cost the run minutes (benchmark/runner.py, timed_solve).
 REPEAT_BUDGET = 0.005
 
-#: qp-cascade freezing: a level whose scale ``s`` is within the back-off of 1 is frozen at
-#: 1, a level limited by the box at ``s - back-off`` (so that the levels below keep a
-#: feasible set of that size instead of the LP's single vertex; qp_cascade.py).
-#: QP_FREEZE_BACKOFF for the cascade (above its scale bias and the backends' accuracy).
-#: The exact form backs off by the first of EXACT_FREEZE_BACKOFFS with which every level
-#: is certified (its answer tends to the exact lexicographic one as the back-off goes to 0).
-QP_FREEZE_BACKOFF = 5e-7
-EXACT_FREEZE_BACKOFFS = (0.0, 1e-9, 1e-8, 1e-7)
+#: A joint whose box is at most QP_FIXED_WIDTH times the largest |bound| of the problem
+#: wide is fixed at the middle of its box and leaves the level QPs (methods/qp/hierarchy.py,
+#: UnitProblem): a box of width 0 makes some backends stall, and the backends, asked for
+#: QP_EPS_ABS in the unit size, could not place the joint inside a box this narrow anyway.
+QP_FIXED_WIDTH = QP_EPS_ABS
 
-#: Half-width of the two-sided inequality that freezes a level above,
-#: ``|J_i qdd - target_i| <= QP_FREEZE_WIDTH * max(1, |target_i|_inf)`` row by row.
-QP_FREEZE_WIDTH = 1e-9
+#: The box rows of the level QPs below the first are widened by QP_BOX_MARGIN on each side
+#: (unit size, methods/qp/hierarchy.py): the command after a level limited by the box lies
+#: on some bounds, and rows through the starting point with no slack at all make an exact
+#: active set (quadprog) call a feasible level inconsistent. A thousandth of QP_EPS_ABS: what
+#: the levels below can gain from it is below the backends' own accuracy; the command is
+#: projected back into the box.
+QP_BOX_MARGIN = 1e-12
 
-#: qp-cascade weight: ``alpha = sqrt(CASCADE_SCALE_BIAS) / max(1, |box|)`` in the cost
-#: ``1/2 (alpha |qdd|^2 + t^2 / alpha)``, so that the scale given away to shorten a
-#: command inside the box is at most about CASCADE_SCALE_BIAS (qp_cascade.py).
-CASCADE_SCALE_BIAS = 3e-7
+#: A level pins a joint at a bound when the bound's multiplier in the level's QP exceeds
+#: this (unit size, where the cascade's scale has cost 1; methods/qp/hierarchy.py,
+#: pinned_joints). A hundred times CASCADE_ALPHA: the shortest-command term alone moves the
+#: multipliers by about CASCADE_ALPHA.
+QP_PINNED_MULTIPLIER = 1e-3
 
-#: Regularisation of the exact cascade's first stage, ``min t + eps/2 |(qdd, t)|^2`` (a QP
-#: every backend accepts, quadprog included), and of ``t`` in its second stage.
+#: The polish of a level QP (methods/qp/polish.py): a constraint whose multiplier exceeds
+#: this is active at the side its sign says, and a multiplier of the polished solution may
+#: have the wrong sign by this much. A hundred times QP_EPS_ABS: an interior point stopped at
+#: a duality gap of QP_EPS_ABS leaves multipliers of about QP_EPS_ABS / slack on constraints
+#: that are not active, under it for any slack above 1e-2.
+POLISH_MULTIPLIER = 1e-7
+
+#: qp-cascade: the regularisation ``alpha`` of the cost ``t + alpha/2 (|x|^2 + t^2)`` in unit
+#: size (methods/qp/cascade.py). The linear ``t`` is an exact penalty: the level's largest
+#: scale is kept exactly while ``alpha (|phi'| + 1) < 1``, ``phi`` half the squared length of
+#: the shortest command as a function of ``t``; ``alpha`` is large enough for the backends,
+#: asked for a duality gap of QP_EPS_ABS, to choose the shortest command to about
+#: ``sqrt(QP_EPS_ABS / alpha)`` of the box.
+CASCADE_ALPHA = 1e-5
+
+#: Regularisation of the exact cascade's first stage, ``min t + eps/2 |(x, t)|^2`` in unit
+#: size (a QP every backend accepts, quadprog included), and of ``t`` in its second stage.
 EXACT_REGULARIZATION = 1e-10
 
 #: The exact cascade's certificate: a level's scale is certified when the largest scale
@@ -175,9 +201,23 @@ EXACT_REGULARIZATION = 1e-10
 CERTIFIED_SCALE_GAP = 1e-7
 CERTIFIED_FEASIBILITY = 1e-8
 
-#: qp-lexls: ``min 1/2 (|w_k|^2 + LEXLS_REGULARIZATION |qdd|^2)``, the damping that makes
-#: each level's QP strictly convex and picks the smallest command on the last one.
-LEXLS_REGULARIZATION = 1e-9
+#: qp-lexls: ``min 1/2 (|w_k|^2 + LEXLS_REGULARIZATION |x|^2)`` in unit size, the damping
+#: that makes each level's QP strictly convex and picks the smallest command on the last one.
+#: It trades task error for command size along a direction of the level's Jacobian of
+#: singular value ``sigma`` by ``eps / (sigma^2 + eps)``: at 1e-9 the ill-conditioned tasks of
+#: the hard set (singular values to 8e-6 in unit size, above QP_RANK_RTOL) kept task errors
+#: of 3e-6 and 3e-5 that the reference does not have (hard-297, hard-894: the ``first level``
+#: clause of docs/honesty.md broken); at 1e-12 they are 6e-8 and 2e-7, and quadprog, an
+#: exact active set, takes the Hessian ``diag(eps I, I)`` without loss on the three sets.
+LEXLS_REGULARIZATION = 1e-12
+
+#: daqp-hier: DAQP's ``rho_soft``, the weight of the command ``|x|^2`` against the soft rows'
+#: violation in its hierarchical least squares (its default 1e-6 trades task error along a
+#: direction of singular value ``sigma`` of the normalised rows by ``rho / (sigma^2 + rho)``:
+#: 2e-5 and 3e-5 of task error on hard-250 and hard-894, the ``first level`` clause broken).
+#: Smaller is not better: at 1e-10 DAQP fails 21 of the 3,000 problems of the three sets and
+#: breaks priority on random-146 and random-558, at 1e-11 it fails 359 (docs/qp.md).
+DAQP_SOFT_WEIGHT = 1e-9
 
 
 # --------------------------------------------------------------------------- closed loop

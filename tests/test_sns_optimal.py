@@ -2,11 +2,11 @@
 exact QP cascade, in the box, never below sns.
 
 The reference is :func:`~sns_vs_qp.methods.qp.cascade.reference_solution` (``qp-cascade``
-with ``exact=True``: per level the largest certified scale, the levels above frozen; a level
-without a feasible point gets 0 and freezes nothing, as in sns-optimal), compared on
+with ``exact=True``: per level the largest certified scale, the levels above frozen), compared on
 :func:`~sns_vs_qp.methods.qp.cascade.comparable_levels` (up to the first configuration-space
 level under a task level, where Algorithm 4 executes the projection of ``xdd_CS``, not
-eq. (1) with ``J = I``).
+eq. (1) with ``J = I``, and up to the reference's first level not executed: below it the
+largest scales depend on the value that level keeps).
 """
 
 import numpy as np
@@ -25,15 +25,14 @@ RATE = 0.995  # the exact reference's scales reached on at least 99.5 % of the p
 
 def reference_scales(problem) -> np.ndarray:
     """The exact cascade's scales on the comparable levels (NaN below them), down to the first
-    level it does not execute (scale 0): below such a level the cascade freezes nothing, so its
-    lower levels may change that level's error, which sns-optimal's strict priority forbids
-    (docs/methods.md, *A level that cannot be followed*; tests/test_sns_honesty.py holds it)."""
+    level it does not execute (scale 0), that level included (``comparable_levels``): below such
+    a level the largest scales depend on which optimal command the levels above chose, so they
+    are no property of the problem (docs/qp.md, *Reading the table*; docs/methods.md, *A level
+    that cannot be followed*; tests/test_sns_honesty.py holds sns-optimal's priority)."""
     scales = np.full(problem.levels, np.nan)
-    k = comparable_levels(problem)
-    reference = reference_solution(problem).scales[:k]
-    not_executed = np.flatnonzero(reference == 0.0)
-    k = min(k, int(not_executed[0]) + 1) if not_executed.size else k
-    scales[:k] = reference[:k]
+    reference = reference_solution(problem)
+    k = comparable_levels(problem, reference)
+    scales[:k] = reference.scales[:k]
     return scales
 
 

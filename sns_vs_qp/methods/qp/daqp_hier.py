@@ -19,40 +19,57 @@ What makes the comparison with ``qp-lexls`` fair:
   with a constant diagonal). The residual norm is unchanged by ``Q_k`` and the common
   normalisation scales the whole level, so DAQP then minimises exactly qp-lexls' task
   error. On a level whose rows already have equal norms (unit rows) ``Q_k = I``.
-- *Hessian.* DAQP needs ``H`` positive definite. ``H = I``: DAQP's level-wise least
-  squares do not depend on ``H`` (it is the metric of its final minimal-norm choice), so
-  ``H = I`` picks the smallest command among the least-squares ones, which is what
-  qp-lexls' ``LEXLS_REGULARIZATION |qdd|^2`` does.
+- *Dependent rows.* A level's rows are first reduced to independent ones
+  (hierarchy.independent_rows, rank at ``QP_RANK_RTOL``): ``S_r V_r^T qdd = U_r^T b`` keeps
+  the level's least squares, and the part of ``b`` no command reaches is a constant of its
+  error. DAQP cannot normalise a row of norm 0 (a task whose Jacobian is 0, or rows that
+  repeat one another) and reports the whole hierarchy infeasible (exit flag -1); a level
+  left with no row is not passed. DAQP's "infeasible" (exit flag -1) is reported as
+  ``failed``: every level is soft and the box is not empty, so the hierarchy has a
+  solution (it still happens when ``|xdd|`` is about 1e6 times what the box reaches, the
+  ``huge`` problems of the hard set, hard-205: DAQP normalises the rows, so no row
+  scaling changes it).
+- *Hessian.* DAQP needs ``H`` positive definite. ``H = I``, weighed against the soft rows'
+  violation by DAQP's ``rho_soft = DAQP_SOFT_WEIGHT`` (1e-9; its default 1e-6 gave up task
+  error for a shorter command along the weak directions of ill-conditioned tasks), picks
+  the smallest command among the least-squares ones, which is what qp-lexls'
+  ``LEXLS_REGULARIZATION |qdd|^2`` does.
+- *Units.* The problem is put in the unit size of hierarchy.py (fixed joints out, the
+  free ones scaled to a box within ``[-1, 1]``, each level's rows divided by its size), so
+  that DAQP's absolute tolerances mean the same at every magnitude of the data; the row
+  weighting above is applied to the unit-size rows (a common factor per level changes no
+  level's least squares).
 - *Accuracy and limits.* DAQP's row of the backend table (``primal_tol``, ``dual_tol``,
-  ``time_limit``), the same per-solve time limit as every backend.
+  ``time_limit``), the same per-solve time limit as every backend. The command is
+  projected into the box (a move of DAQP's accuracy at most, ``extras["projection"]``).
 
-``Solution.scales`` are the executed scales (hierarchy.fitted_scale), ``solve_time`` the
-wall time of the ``daqp.solve`` call, ``extras["build_time"]`` the time to stack the rows.
+``Solution.scales`` are the executed scales (hierarchy.fitted_scale), the status is
+``optimal`` only when every task is met to ``QP_ACCURACY``
+(hierarchy.least_squares_answer); ``solve_time`` is the wall time of the ``daqp.solve``
+call, ``extras["build_time"]`` the time to stack the rows.
 """
 
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
 from ...problem import Problem
 from ...solution import Solution
-from ...tolerances import QP_ACCURACY, QP_TIME_LIMIT
+from ...tolerances import DAQP_SOFT_WEIGHT, QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import Stopwatch, register
-from .backends import BACKENDS, BackendResult, check_backend, check_time_limit, installed_backends
-from .hierarchy import fitted_scale, nearest_to_zero, previous_solution, snapped_status
+from .backends import check_backend, check_time_limit, daqp_call, installed_backends
+from .hierarchy import (
+    UnitProblem,
+    independent_rows,
+    least_squares_answer,
+    nearest_to_zero,
+    previous_solution,
+)
 
-#: DAQP's exit flags (https://darnstrom.github.io/daqp/parameters): 1 optimal, 2 soft
-#: optimal (the hierarchy's usual answer), -1 infeasible, -7 time limit, other negatives
-#: failures.
-DAQP_SOLVED = (1, 2)
-DAQP_INFEASIBLE = -1
-DAQP_TIME_LIMIT = -7
 
-
-def equal_row_norms(J: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``(Q^T J, Q^T b)`` with ``Q`` orthogonal and all rows of ``Q^T J`` of equal norm.
 
     Givens rotations on the rows: each rotation of a pair (i, j) with
@@ -61,12 +78,12 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarra
     i is done; ``m - 1`` rotations suffice. The angles come from the Gram matrix ``J J^T``
     (in Python floats, only the entries of the rows not yet done are kept up to date); the
     rotations are gathered in ``Q^T`` and applied to ``J`` and ``b`` once. One row is
-    returned as it is.
+    returned as it is. ``gram``, ``J J^T`` as nested lists, is computed when not given.
     """
     m = len(J)
     if m == 1:
         return J, b
-    gram = (J @ J.T).tolist()
+    gram = (J @ J.T).tolist() if gram is None else [list(row) for row in gram]
     norms = [gram[k][k] for k in range(m)]
     target = sum(norms) / m
     rotation = [[float(i == k) for k in range(m)] for i in range(m)]  # Q^T, row by row
@@ -92,32 +109,6 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return rotation @ J, rotation @ b
 
 
-def run_daqp_hierarchy(H, A, bupper, blower, break_points, time_limit, primal_start) -> BackendResult:
-    """One ``daqp.solve`` of the hierarchy; never raises."""
-    import daqp
-
-    sense = np.zeros(len(bupper), dtype=np.intc)
-    options = {**BACKENDS["daqp"].accuracy, "time_limit": time_limit}
-    start = time.perf_counter()
-    try:
-        x, _, exitflag, info = daqp.solve(
-            H, np.zeros(len(H)), A, bupper, blower, sense, break_points=break_points, primal_start=primal_start,
-            **options,
-        )
-    except Exception as exc:  # a backend that raises is a failed solve, with its message
-        return BackendResult(status="failed", raw_status=f"{type(exc).__name__}: {exc}",
-                             solve_time=time.perf_counter() - start)
-    solve_time = time.perf_counter() - start
-    if exitflag in DAQP_SOLVED and np.isfinite(x).all():
-        status = "optimal"
-    else:
-        status = {DAQP_INFEASIBLE: "infeasible", DAQP_TIME_LIMIT: "timeout"}.get(exitflag, "failed")
-    return BackendResult(
-        status=status, x=np.array(x) if status == "optimal" else None, solve_time=solve_time,
-        raw_status=f"exitflag {exitflag}, {info['iterations']} iterations",
-    )
-
-
 @register("daqp-hier", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends)
 def solve_daqp_hier(
     problem: Problem,
@@ -136,31 +127,47 @@ def solve_daqp_hier(
     check_backend("daqp")
     check_time_limit(time_limit)
     previous = previous_solution(problem, warm_start)
-    n, sizes = problem.n, problem.sizes
+    unit = UnitProblem(problem)
+    n = unit.size
     with Stopwatch() as sw:
-        A = np.empty((sum(sizes), n))
-        bupper = np.empty(n + len(A))
-        bupper[:n] = problem.upper
-        row = 0
+        rows, rhs, break_points = [], [unit.upper], [n]
         for task in problem.tasks:
-            A[row : row + task.m], bupper[n + row : n + row + task.m] = equal_row_norms(task.J, task.xdd - task.drift)
-            row += task.m
+            level = unit.level(task, least_squares=True)
+            J, b = level.J, level.xdd + level.g
+            gram = (J @ J.T).tolist()
+            reduced = independent_rows(J, b, gram)
+            if reduced is not None:  # the rows no command moves are dropped (module docstring)
+                J, b, _ = reduced
+                gram = None
+            if len(J):
+                J, b = equal_row_norms(J, b, gram)
+                rows.append(J)
+                rhs.append(b)
+                break_points.append(break_points[-1] + len(J))
+        A = np.vstack(rows) if rows else np.zeros((0, n))
+        bupper = np.concatenate(rhs)
         blower = bupper.copy()
-        blower[:n] = problem.lower
-        break_points = np.array([n + sum(sizes[:k]) for k in range(len(sizes) + 1)], dtype=np.intc)
-    result = run_daqp_hierarchy(np.eye(n), A, bupper, blower, break_points, time_limit,
-                                None if previous is None else previous.qdd)
+        blower[:n] = unit.lower
+        break_points = np.array(break_points, dtype=np.intc)
+        sense = np.zeros(len(bupper), dtype=np.intc)
+    result = daqp_call(np.eye(n), np.zeros(n), A, bupper, blower, sense, time_limit,
+                       None if previous is None else unit.unit(previous.qdd), break_points=break_points,
+                       rho_soft=DAQP_SOFT_WEIGHT)
+    if result.status == "infeasible":  # every level is soft over a box that is not empty: DAQP failed
+        result.status = "failed"
     solved = result.status == "optimal"
-    qdd = result.x if solved else nearest_to_zero(problem)
-    scales = np.array([fitted_scale(task, qdd) if solved else 0.0 for task in problem.tasks])
+    x, projection = unit.into_box(result.x) if solved else (nearest_to_zero(unit), 0.0)
+    qdd = unit.command(x)
+    scales, status = least_squares_answer(problem, qdd, [solved] * problem.levels, [result.status])
     level = {"status": result.status, "backend": "daqp", "raw_status": result.raw_status,
              "solve_time": result.solve_time}
     return Solution(
         qdd=qdd,
         scales=scales,
-        status=snapped_status(scales, [result.status]),
+        status=status,
         method="daqp-hier",
         solve_time=result.solve_time,
         extras={"build_time": sw.seconds, "levels": [dict(level) for _ in problem.tasks],
-                "warm_start": previous is not None},
+                "warm_start": previous is not None, "projection": unit.B * projection,
+                "fixed_joints": unit.fixed_joints},
     )
