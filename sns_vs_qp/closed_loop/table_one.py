@@ -30,10 +30,10 @@ from .simulation import SimulationResult, run_scenario
 
 #: The scenarios of Table I, in its order.
 TABLE_I_SCENARIOS = ("S1", "S2", "S2-damp", "S3", "S4")
-#: The QP controller of the table: the cascade on ProxQP. DAQP, the fastest backend per problem,
-#: fails in closed loop (docs/closed_loop.md: on S4 as stated 59 % of the first 1000 samples,
-#: at 16 x A_max and more nearly all, each in ~30 ms), ProxQP on 3 % and 0.2 %.
-QP_CONTROLLER = ("qp-cascade", {"backend": "proxqp"})
+#: The QP controller of the table: the cascade on DAQP, the fastest backend per problem, which
+#: solves every sample of the 10 runs (docs/closed_loop.md, "QP controller"); ProxQP left 25 to
+#: 298 samples of a calibrated run unsolved, at 3 to 5 times DAQP's time per sample.
+QP_CONTROLLER = ("qp-cascade", {"backend": "daqp"})
 #: The other SNS controller of the table, on the scenarios the paper drives with SNS (S2,
 #: S2-damp, S4; S1 and S3 give their controller only +-A_max): the optimal-scale SNS
 #: (docs/methods.md), the slowest controller (~10 x sns-fast per sample).
