@@ -179,7 +179,8 @@ TIMINGS = ["solve_time", "call_time", "build_time", "repeats", "host", "yardstic
 
 def _points():
     return [random_point(7, 3), random_point(14, 3, methods="fast"), random_point(14, 2, methods="slow"),
-            SweepPoint("lwr", {"share_damping": 0.0}, 2, source="lwr [3, 1]", label="lwr-3-1")]
+            SweepPoint("lwr", {"share_damping": 0.0}, 2, source="lwr [3, 1]", label="lwr-3-1"),
+            SweepPoint("lwr", {"share_damping": 0.0}, 1, source="lwr [3, 1]", methods="slow", label="lwr-3-1-subset")]
 
 
 def _rows(folder):
@@ -200,11 +201,12 @@ def test_the_sweep_runs_each_point_with_its_methods_and_stamps_the_host(joblib_s
     assert list(frame.columns) == list(COLUMNS)
     methods = frame.groupby("set")["method"].agg(lambda m: sorted(set(m))).to_dict()
     assert methods == {"sweep-n7": sorted(METHODS), "sweep-n14": ["daqp-hier", "sns-fast"],
-                       "sweep-n14-subset": ["sns"], "lwr-3-1": sorted(METHODS)}
+                       "sweep-n14-subset": ["sns"], "lwr-3-1": sorted(METHODS), "lwr-3-1-subset": ["sns"]}
     assert set(SLOW) & set(METHODS) == {"sns"}
     assert frame["host"].str.len().min() > 0 and (frame["yardstick_time"] > 0).all()
     assert frame.groupby("set")["problem_id"].nunique().to_dict() == {"sweep-n7": 3, "sweep-n14": 3,
-                                                                       "sweep-n14-subset": 2, "lwr-3-1": 2}
+                                                                       "sweep-n14-subset": 2, "lwr-3-1": 2,
+                                                                       "lwr-3-1-subset": 1}
 
 
 @pytest.mark.slow
@@ -249,7 +251,8 @@ def test_a_sweep_folder_alone_gives_the_verdict_and_the_section(joblib_sweep, tm
     assert html == (copy / "report.html").read_text()  # deterministic figures, from the folder alone
     assert html.index('id="verdict"') < html.index('id="sweep"')
     for text in ("Which method for my loop", "random stacks", "lwr [3, 1]", "n = 14", "Fitted exponents",
-                 "sns-fast against daqp-hier", "ran on a subset"):
+                 "sns-fast against daqp-hier", "ran on a subset", "the first 2 problems at n = 14",
+                 "the first 1 problems of lwr [3, 1]"):
         assert text in html, text
     assert (joblib_sweep / "time-against-n.svg").read_bytes().startswith(b"<?xml")
 
