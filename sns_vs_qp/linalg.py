@@ -52,3 +52,22 @@ def svd(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if info != 0:
         raise np.linalg.LinAlgError(f"SVD did not converge (gesdd info {info})")
     return U, sigma, Vt
+
+
+def orthogonal_complement(A: np.ndarray) -> np.ndarray:
+    """An orthonormal basis (n, n - m) of the null space of ``A`` (m, n), ``m < n``, whose
+    rows are independent: the last ``n - m`` columns of the full ``Q`` of the QR
+    factorisation ``A^T = Q R`` (LAPACK's ``geqrf`` and ``orgqr`` through
+    ``scipy.linalg.lapack``, a third of the time of the SVD of a small matrix). The caller
+    has proved the rows independent; the null space is then the one the SVD would give, in
+    another basis."""
+    from scipy.linalg.lapack import dgeqrf, dorgqr
+
+    m, n = A.shape
+    qr, tau, _, info = dgeqrf(A.T)
+    square = np.zeros((n, n))
+    square[:, :m] = qr
+    Q, _, info_q = dorgqr(square, tau)
+    if info != 0 or info_q != 0:
+        raise np.linalg.LinAlgError(f"QR failed (geqrf info {info}, orgqr info {info_q})")
+    return Q[:, m:]

@@ -230,7 +230,7 @@ def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nda
     start = time.perf_counter()
     n, meq, m = len(qp.q), qp.equalities, qp.rows
     # the usual case, every bound finite (ub - lb sums to +inf otherwise): the rows [I; -I] cached per size
-    bounded = math.isfinite(float(qp.ub.sum()) - float(qp.lb.sum()))
+    bounded = math.isfinite(float(np.add.reduce(qp.ub)) - float(np.add.reduce(qp.lb)))
     if bounded:
         n_low = n_up = n
     else:

@@ -130,10 +130,9 @@ def solve_daqp_hier(
     unit = UnitProblem(problem)
     n = unit.size
     with Stopwatch() as sw:
-        rows, rhs, break_points = [], [unit.upper], [n]
+        rows, rhs, lhs, break_points = [], [unit.upper], [unit.lower], [n]
         for task in problem.tasks:
-            level = unit.level(task, least_squares=True)
-            J, b = level.J, level.xdd + level.g
+            J, b = unit.least_squares_rows(task)
             gram = (J @ J.T).tolist()
             reduced = independent_rows(J, b, gram)
             if reduced is not None:  # the rows no command moves are dropped (module docstring)
@@ -143,11 +142,10 @@ def solve_daqp_hier(
                 J, b = equal_row_norms(J, b, gram)
                 rows.append(J)
                 rhs.append(b)
+                lhs.append(b)
                 break_points.append(break_points[-1] + len(J))
-        A = np.vstack(rows) if rows else np.zeros((0, n))
-        bupper = np.concatenate(rhs)
-        blower = bupper.copy()
-        blower[:n] = unit.lower
+        A = np.concatenate(rows) if rows else np.zeros((0, n))
+        bupper, blower = np.concatenate(rhs), np.concatenate(lhs)
         break_points = np.array(break_points, dtype=np.intc)
         sense = np.zeros(len(bupper), dtype=np.intc)
     result = daqp_call(np.eye(n), np.zeros(n), A, bupper, blower, sense, time_limit,

@@ -40,13 +40,14 @@ from __future__ import annotations
 
 import functools
 import math
+import operator
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ...errors import MethodError
-from ...linalg import svd
+from ...linalg import orthogonal_complement, svd
 from ...problem import Problem, Task
 from ...solution import Solution, status_from_scales
 from ...tolerances import (
@@ -82,11 +83,11 @@ class UnitProblem:
 
     def __init__(self, problem: Problem) -> None:
         lower, upper = problem.lower, problem.upper
-        pairs = list(zip(lower.tolist(), upper.tolist()))  # Python floats: n is small
-        largest = max(max(-lo, up) for lo, up in pairs)  # max |bound|, as lower <= upper
+        lows, ups = lower.tolist(), upper.tolist()  # Python floats: n is small
+        largest = max(-min(lows), max(ups))  # max |bound|, as lower <= upper
         cut = QP_FIXED_WIDTH * largest
         self.problem = problem
-        self.all_free = all(up - lo > cut for lo, up in pairs)
+        self.all_free = min(map(operator.sub, ups, lows)) > cut
         self.fixed_joints = 0
         if self.all_free:  # the usual case: B is the largest |bound| already
             self.free = None
@@ -100,11 +101,7 @@ class UnitProblem:
             lower, upper = lower[self.free], upper[self.free]
             self.B = float(np.maximum(-lower, upper).max()) if len(lower) else 1.0
         self.lower, self.upper = lower / self.B, upper / self.B
-
-    @functools.cached_property
-    def width(self) -> np.ndarray:
-        """``upper - lower`` (n_free,)."""
-        return self.upper - self.lower
+        self.width = self.upper - self.lower
 
     @property
     def size(self) -> int:
@@ -124,11 +121,22 @@ class UnitProblem:
         rest = max(map(abs, g.tolist()), default=0.0)
         kappa = 1.0
         if not least_squares and size > rest:
-            reach = self.B * float(np.abs(J).sum(axis=1).max()) if J.size else 0.0
+            reach = self.B * _largest_row_sum(J)
             kappa = 1.0 if reach + rest >= size else max((reach + rest) / size, QP_ACCURACY)
         c = max(kappa * size, rest)
         c = c if c > 0.0 else 1.0
         return Level(J=J * (self.B / c), xdd=task.xdd / c, g=g / c, kappa=kappa)
+
+    def least_squares_rows(self, task: Task) -> tuple[np.ndarray, np.ndarray]:
+        """``(J, b)``: the rows ``J x = b`` of ``task`` in unit size, those of
+        :meth:`level` for the least squares (``b = xdd + g``), in fewer steps when every
+        joint is free."""
+        if not self.all_free:
+            level = self.level(task, least_squares=True)
+            return level.J, level.xdd + level.g
+        c = max(max(map(abs, task.xdd.tolist())), max(map(abs, task.drift.tolist())))
+        c = c if c > 0.0 else 1.0
+        return task.J * (self.B / c), (task.xdd - task.drift) / c
 
     def into_box(self, x: np.ndarray) -> tuple[np.ndarray, float]:
         """``x`` projected into the box, and the size of the move (largest entry)."""
@@ -146,6 +154,13 @@ class UnitProblem:
     def unit(self, qdd: np.ndarray) -> np.ndarray:
         """The unit-size command of the free joints of ``qdd`` (n,)."""
         return (qdd if self.all_free else qdd[self.free]) / self.B
+
+
+def _largest_row_sum(J: np.ndarray) -> float:
+    """``max_i sum_j |J_ij|`` (0 for no entry), in Python floats for a small ``J``."""
+    if J.size <= 64:
+        return max((sum(map(abs, row)) for row in J.tolist()), default=0.0)
+    return float(np.abs(J).sum(axis=1).max()) if J.size else 0.0
 
 
 @dataclass(frozen=True)
@@ -169,12 +184,15 @@ class Level:
 class Frozen:
     """The levels done so far: the command after them ``x`` (in the box), ``Z``, an
     orthonormal basis of the null space of their Jacobians (None while it is the identity),
-    and ``moves``, the free joints that null space moves (``|Z_i| > RANK_RTOL``)."""
+    and ``moves``, the free joints that null space moves (``|Z_i| > RANK_RTOL``; None when
+    it moves every one). Rows proved independent (:func:`proved_independent`) leave the
+    null space of the QR factorisation, the others that of the SVD at QP_RANK_RTOL."""
 
     def __init__(self, unit: UnitProblem) -> None:
         self.unit = unit
         self.x = nearest_to_zero(unit)
         self.Z: np.ndarray | None = None
+        self.moves: np.ndarray | None = None  # None while every free joint moves
         self.projection = 0.0
 
     @property
@@ -196,12 +214,16 @@ class Frozen:
         JZ = J if self.Z is None else J @ self.Z
         if JZ.size == 0:
             return
-        _, sigma, Vt = svd(JZ)
-        cut = QP_RANK_RTOL * max(1.0, float(sigma[0]))
-        rank = sum(1 for value in sigma.tolist() if value > cut)
-        null = Vt[rank:].T
+        if len(JZ) < JZ.shape[1] and proved_independent(JZ @ JZ.T):  # full row rank, the usual case
+            null = orthogonal_complement(JZ)
+        else:
+            _, sigma, Vt = svd(JZ)
+            cut = QP_RANK_RTOL * max(1.0, float(sigma[0]))
+            rank = sum(1 for value in sigma.tolist() if value > cut)
+            null = Vt[rank:].T
         self.Z = null if self.Z is None else self.Z @ null
-        self.moves = np.einsum("ij,ij->i", self.Z, self.Z) > RANK_RTOL**2
+        moves = np.einsum("ij,ij->i", self.Z, self.Z) > RANK_RTOL**2
+        self.moves = None if moves.all() else moves
 
     def to_u(self, x: np.ndarray) -> np.ndarray:
         """The step ``u`` with ``x_{k-1} + Z u`` nearest to ``x``."""
@@ -213,12 +235,12 @@ class Frozen:
 
 
 @functools.lru_cache(maxsize=64)
-def _hessian(d: int, weight: float, P_v: tuple) -> np.ndarray:
-    """``diag(weight I_d, P_v)``, the Hessian of :func:`level_qp` (a template, copied at each use)."""
-    nv = int(round(len(P_v) ** 0.5))
+def _hessian(d: int, weight: float, nv: int, P_v: bytes) -> np.ndarray:
+    """``diag(weight I_d, P_v)``, the Hessian of :func:`level_qp`, ``P_v`` (nv, nv) as its
+    bytes (a template, copied at each use)."""
     P = np.zeros((d + nv, d + nv))
     P[:d, :d] = weight * np.eye(d)
-    P[d:, d:] = np.reshape(P_v, (nv, nv))
+    P[d:, d:] = np.frombuffer(P_v).reshape(nv, nv)
     return P
 
 
@@ -228,7 +250,7 @@ def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np
     ``J x + E v = rhs``, cost ``weight/2 |x_{k-1} + Z u|^2 + 1/2 v^T P_v v + q_v^T v``
     (constant dropped)."""
     unit, Z, d, nv = frozen.unit, frozen.Z, frozen.dimension, len(q_v)
-    P = _hessian(d, weight, tuple(P_v.ravel().tolist())).copy()
+    P = _hessian(d, weight, nv, P_v.tobytes()).copy()
     q = np.empty(d + nv)
     q[d:] = q_v
     A = np.empty((len(rhs), d + nv))
@@ -246,7 +268,12 @@ def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np
         np.multiply(weight, Z.T @ frozen.x, out=q[:d])
         np.matmul(level.J, Z, out=A[:, :d])
         moves = frozen.moves
-        if moves.any():
+        if moves is None:  # every joint moves, the usual case
+            C = np.zeros((len(Z), d + nv))
+            C[:, :d] = Z
+            c_lower = unit.lower - frozen.x - QP_BOX_MARGIN
+            c_upper = unit.upper - frozen.x + QP_BOX_MARGIN
+        elif moves.any():
             C = np.zeros((int(np.count_nonzero(moves)), d + nv))
             C[:, :d] = Z[moves]
             x = frozen.x[moves]
@@ -356,8 +383,10 @@ def pinned_joints(result: BackendResult, frozen: Frozen) -> np.ndarray | None:
     gave no multipliers."""
     if frozen.Z is None:
         return None if result.z_box is None else np.abs(result.z_box[: frozen.unit.size]) > QP_PINNED_MULTIPLIER
-    if result.z is None or not frozen.moves.any():
+    if result.z is None or result.z.size == 0:
         return None
+    if frozen.moves is None:
+        return np.abs(result.z) > QP_PINNED_MULTIPLIER
     pinned = np.zeros(frozen.unit.size, dtype=bool)
     pinned[frozen.moves] = np.abs(result.z) > QP_PINNED_MULTIPLIER
     return pinned
@@ -368,11 +397,16 @@ def fitted_scale(task: Task, qdd: np.ndarray, achieved: np.ndarray | None = None
     [0, 1], the component of the achieved task acceleration along the desired one (eq. 1);
     1 when ``xdd = 0``. Exact for the cascade, whose command keeps the direction.
     ``achieved``, ``J qdd + drift``, is computed when not given."""
-    norm2 = float(task.xdd @ task.xdd)
+    achieved = task.J @ qdd + task.drift if achieved is None else achieved
+    return _fitted(achieved.tolist(), task.xdd.tolist())
+
+
+def _fitted(achieved: list, xdd: list) -> float:
+    """:func:`fitted_scale` of Python floats (a task has a few rows)."""
+    norm2 = sum(map(operator.mul, xdd, xdd))
     if norm2 == 0.0:
         return 1.0
-    achieved = task.J @ qdd + task.drift if achieved is None else achieved
-    return min(max(float(achieved @ task.xdd) / norm2, 0.0), 1.0)
+    return min(max(sum(map(operator.mul, achieved, xdd)) / norm2, 0.0), 1.0)
 
 
 def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
@@ -381,20 +415,19 @@ def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
     least-squares answer: ``timeout`` or ``failed`` when a level was; ``optimal`` only when
     every task error is within ``QP_ACCURACY (1 + |xdd_k|)`` (every task met, to the
     methods' accuracy); else ``infeasible`` when no scale is positive, ``scaled`` otherwise."""
-    achieved = [t.J @ qdd + t.drift for t in problem.tasks]
-    scales = np.array([fitted_scale(t, qdd, a) if ok else 0.0 for t, a, ok in zip(problem.tasks, achieved, solved)])
+    fitted, met = [], True
+    for task, ok in zip(problem.tasks, solved):  # in Python floats: a task has a few rows
+        achieved, xdd = (task.J @ qdd + task.drift).tolist(), task.xdd.tolist()
+        fitted.append(_fitted(achieved, xdd) if ok else 0.0)
+        if met:
+            met = math.dist(achieved, xdd) <= QP_ACCURACY * (1.0 + math.hypot(*xdd))
+    scales = np.array(fitted)
     for status in ("timeout", "failed"):
         if status in level_statuses:
             return scales, status
-    met = True
-    for t, a in zip(problem.tasks, achieved):
-        error = a - t.xdd
-        if math.sqrt(float(error @ error)) > QP_ACCURACY * (1.0 + math.sqrt(float(t.xdd @ t.xdd))):
-            met = False
-            break
     if met:
         return scales, "optimal"
-    return scales, "infeasible" if not any(s > 0.0 for s in scales.tolist()) else "scaled"
+    return scales, "infeasible" if not any(s > 0.0 for s in fitted) else "scaled"
 
 
 def nearest_to_zero(problem: Problem | UnitProblem) -> np.ndarray:
@@ -446,12 +479,12 @@ def solve_hierarchy(
             executed = fitted_scale(task, unit.command(outcome.x)) > QP_ACCURACY
         solved.append(executed)
         with Stopwatch() as freeze:
-            rows = level.J
             if solved[-1]:
                 frozen.move(outcome.x)
-                if outcome.pinned is not None and outcome.pinned.any():
-                    rows = np.vstack([rows, np.eye(unit.size)[outcome.pinned]])
             if k + 1 < problem.levels:
+                rows = level.J
+                if solved[-1] and outcome.pinned is not None and outcome.pinned.any():
+                    rows = np.vstack([rows, np.eye(unit.size)[outcome.pinned]])
                 frozen.freeze(rows)
             level_qdd[k] = unit.command(frozen.x)
         solve_time += outcome.solve_time
