@@ -51,6 +51,8 @@ attempt. :func:`reference_solution` is this exact cascade on :data:`REFERENCE_BA
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from ...errors import MethodError
@@ -64,7 +66,7 @@ from ...tolerances import (
     QP_ACCURACY,
     QP_TIME_LIMIT,
 )
-from ..registry import Stopwatch, register
+from ..registry import register
 from .backends import check_backend, check_time_limit, installed_backends, solve_level_qp
 from .certificates import dual_bound, violation
 from .hierarchy import (
@@ -120,10 +122,11 @@ def _exact_attempt(level: Level, frozen: Frozen, backend: str, guess, time_limit
     minus_sigma = np.zeros(d + 1)
     minus_sigma[d] = -1.0
     E, eps = _scale_column(level), np.array([[EXACT_REGULARIZATION]])
-    with Stopwatch() as sw:
-        first = level_qp(level, frozen, level.g, EXACT_REGULARIZATION, E, eps, minus_sigma[d:], *_scale_bounds(level))
+    start = time.perf_counter()
+    first = level_qp(level, frozen, level.g, EXACT_REGULARIZATION, E, eps, minus_sigma[d:], *_scale_bounds(level))
+    built = time.perf_counter() - start
     r1 = solve_level_qp(first, backend, time_limit, guess)
-    outcome = LevelOutcome(r1.status, solve_time=r1.solve_time, build_time=sw.seconds + r1.build_time,
+    outcome = LevelOutcome(r1.status, solve_time=r1.solve_time, build_time=built + r1.build_time,
                            info=level_info(r1, backend))
     if r1.status != "optimal":
         if proved_infeasible(first, r1):
@@ -137,11 +140,12 @@ def _exact_attempt(level: Level, frozen: Frozen, backend: str, guess, time_limit
     sigma_hi = float(np.clip(-dual_bound(first, minus_sigma, r1.y, r1.z), sigma_lo, 1.0 / kappa))
     if kappa * (sigma_hi - sigma_lo) > CERTIFIED_SCALE_GAP:
         return outcome, f"largest scale: duality gap {kappa * (sigma_hi - sigma_lo):.3g} on the scale"
-    with Stopwatch() as sw:
-        second = level_qp(level, frozen, level.g, 1.0, E, eps, np.zeros(1), *_scale_bounds(level, sigma_lo, sigma_hi))
+    start = time.perf_counter()
+    second = level_qp(level, frozen, level.g, 1.0, E, eps, np.zeros(1), *_scale_bounds(level, sigma_lo, sigma_hi))
+    built = time.perf_counter() - start
     r2 = solve_level_qp(second, backend, time_limit, r1.x)
     outcome.solve_time += r2.solve_time
-    outcome.build_time += sw.seconds + r2.build_time
+    outcome.build_time += built + r2.build_time
     outcome.status = r2.status
     outcome.info.update(raw_status=r2.raw_status, solve_time=outcome.solve_time,
                         scale_interval=(kappa * sigma_lo, kappa * sigma_hi))

@@ -52,13 +52,14 @@ call, ``extras["build_time"]`` the time to stack the rows.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
 from ...problem import Problem
 from ...solution import Solution
 from ...tolerances import DAQP_SOFT_WEIGHT, QP_ACCURACY, QP_TIME_LIMIT
-from ..registry import Stopwatch, register
+from ..registry import register
 from .backends import check_backend, check_time_limit, daqp_call, installed_backends
 from .hierarchy import (
     UnitProblem,
@@ -129,25 +130,26 @@ def solve_daqp_hier(
     previous = previous_solution(problem, warm_start)
     unit = UnitProblem(problem)
     n = unit.size
-    with Stopwatch() as sw:
-        rows, rhs, lhs, break_points = [], [unit.upper], [unit.lower], [n]
-        for task in problem.tasks:
-            J, b = unit.least_squares_rows(task)
-            gram = (J @ J.T).tolist()
-            reduced = independent_rows(J, b, gram)
-            if reduced is not None:  # the rows no command moves are dropped (module docstring)
-                J, b, _ = reduced
-                gram = None
-            if len(J):
-                J, b = equal_row_norms(J, b, gram)
-                rows.append(J)
-                rhs.append(b)
-                lhs.append(b)
-                break_points.append(break_points[-1] + len(J))
-        A = np.concatenate(rows) if rows else np.zeros((0, n))
-        bupper, blower = np.concatenate(rhs), np.concatenate(lhs)
-        break_points = np.array(break_points, dtype=np.intc)
-        sense = np.zeros(len(bupper), dtype=np.intc)
+    start = time.perf_counter()
+    rows, rhs, lhs, break_points = [], [unit.upper], [unit.lower], [n]
+    for task in problem.tasks:
+        J, b = unit.least_squares_rows(task)
+        gram = (J @ J.T).tolist()
+        reduced = independent_rows(J, b, gram)
+        if reduced is not None:  # the rows no command moves are dropped (module docstring)
+            J, b, _ = reduced
+            gram = None
+        if len(J):
+            J, b = equal_row_norms(J, b, gram)
+            rows.append(J)
+            rhs.append(b)
+            lhs.append(b)
+            break_points.append(break_points[-1] + len(J))
+    A = np.concatenate(rows) if rows else np.zeros((0, n))
+    bupper, blower = np.concatenate(rhs), np.concatenate(lhs)
+    break_points = np.array(break_points, dtype=np.intc)
+    sense = np.zeros(len(bupper), dtype=np.intc)
+    build_time = time.perf_counter() - start
     result = daqp_call(np.eye(n), np.zeros(n), A, bupper, blower, sense, time_limit,
                        None if previous is None else unit.unit(previous.qdd), break_points=break_points,
                        rho_soft=DAQP_SOFT_WEIGHT)
@@ -165,7 +167,7 @@ def solve_daqp_hier(
         status=status,
         method="daqp-hier",
         solve_time=result.solve_time,
-        extras={"build_time": sw.seconds, "levels": [dict(level) for _ in problem.tasks],
+        extras={"build_time": build_time, "levels": [dict(level) for _ in problem.tasks],
                 "warm_start": previous is not None, "projection": unit.B * projection,
                 "fixed_joints": unit.fixed_joints},
     )

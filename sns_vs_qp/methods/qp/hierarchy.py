@@ -41,6 +41,7 @@ from __future__ import annotations
 import functools
 import math
 import operator
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -62,7 +63,6 @@ from ...tolerances import (
     QP_RANK_RTOL,
     RANK_RTOL,
 )
-from ..registry import Stopwatch
 from .backends import BackendResult, LevelQP, check_backend, check_time_limit, solve_level_qp
 from .certificates import farkas_margin
 
@@ -471,24 +471,25 @@ def solve_hierarchy(
     solved, levels, solve_time, build_time = [], [], 0.0, 0.0
     level_qdd = np.empty((problem.levels, problem.n))
     for k, task in enumerate(problem.tasks):
-        with Stopwatch() as sw:
-            level = unit.level(task, least_squares)
+        start = time.perf_counter()
+        level = unit.level(task, least_squares)
+        build_time += time.perf_counter() - start
         outcome = solve_level(k, level, frozen)
         executed = outcome.status == "optimal"
-        if executed and not least_squares:
-            executed = fitted_scale(task, unit.command(outcome.x)) > QP_ACCURACY
+        if executed and not least_squares:  # the scale in unit size: every row of the level divided alike
+            executed = _fitted((level.J @ outcome.x - level.g).tolist(), level.xdd.tolist()) > QP_ACCURACY
         solved.append(executed)
-        with Stopwatch() as freeze:
-            if solved[-1]:
-                frozen.move(outcome.x)
-            if k + 1 < problem.levels:
-                rows = level.J
-                if solved[-1] and outcome.pinned is not None and outcome.pinned.any():
-                    rows = np.vstack([rows, np.eye(unit.size)[outcome.pinned]])
-                frozen.freeze(rows)
-            level_qdd[k] = unit.command(frozen.x)
+        start = time.perf_counter()
+        if executed:
+            frozen.move(outcome.x)
+        if k + 1 < problem.levels:
+            rows = level.J
+            if executed and outcome.pinned is not None and outcome.pinned.any():
+                rows = np.vstack([rows, np.eye(unit.size)[outcome.pinned]])
+            frozen.freeze(rows)
+        level_qdd[k] = unit.command(frozen.x)
         solve_time += outcome.solve_time
-        build_time += outcome.build_time + sw.seconds + freeze.seconds
+        build_time += outcome.build_time + time.perf_counter() - start
         levels.append({"status": outcome.status, **outcome.info})
     qdd = level_qdd[-1]
     statuses = [level["status"] for level in levels]
@@ -569,15 +570,16 @@ def solve_one_qp_per_level(
     x_previous = None if previous is None or not spec.warm_start else unit.unit(previous.qdd)
 
     def solve_level(k: int, level: Level, frozen: Frozen) -> LevelOutcome:
-        with Stopwatch() as sw:
-            qp = level_qp(level, frozen, *form.build(level))
-            guess = None
-            if x_previous is not None:
-                guess = warm_guess(frozen, x_previous, form.guess(level, x_previous, previous.scales[k]))
+        start = time.perf_counter()
+        qp = level_qp(level, frozen, *form.build(level))
+        guess = None
+        if x_previous is not None:
+            guess = warm_guess(frozen, x_previous, form.guess(level, x_previous, previous.scales[k]))
+        built = time.perf_counter() - start
         result = solve_level_qp(qp, backend, time_limit, guess)
         if result.status in ("failed", "timeout") and proved_infeasible(qp, result):
             result.status = "infeasible"
-        outcome = LevelOutcome(result.status, solve_time=result.solve_time, build_time=sw.seconds + result.build_time,
+        outcome = LevelOutcome(result.status, solve_time=result.solve_time, build_time=built + result.build_time,
                                info=level_info(result, backend))
         if result.status == "optimal":
             outcome.x = frozen.to_x(result.x[: frozen.dimension])
