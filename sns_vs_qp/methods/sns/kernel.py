@@ -162,32 +162,42 @@ def _append_saturated_row(mats, vecs, j, k, n):
 
 
 @njit(inline="always", **_JIT)
-def _append_inverse_column(mats, R, R_inv, k):
-    """Column k of ``R^{-1}`` (upper triangular) from its first k columns. Returns the
-    squared norm of that column, a term of ``|R^{-1}|_F^2``; infinite when ``R[k, k] = 0``."""
-    if mats[R, k, k] == 0.0:
+def _append_inverse_column(mats, R_inv, k, vecs, column, diagonal):
+    """Column k of ``R^{-1}`` (upper triangular) from its first k columns, for the column
+    ``R[:k, k] = vecs[column, :k]`` and ``R[k, k] = diagonal``: ``R^{-1}[:k, k] = -R^{-1}[:k, :k]
+    R[:k, k] / R[k, k]``, a dot product of contiguous rows per entry. Returns the squared norm
+    of that column, a term of ``|R^{-1}|_F^2``; infinite when ``R[k, k] = 0``."""
+    if diagonal == 0.0:
         return np.inf
-    inv = 1.0 / mats[R, k, k]
+    inv = 1.0 / diagonal
     mats[R_inv, k, k] = inv
     total = inv * inv
+    zero = True  # on the first level, R_S = I: its column is 0 and so is that of R_S^{-1}
+    for t in range(k):
+        zero = zero and vecs[column, t] == 0.0
     for i in range(k):
+        if zero:
+            mats[R_inv, i, k] = 0.0
+            continue
         c = 0.0
-        for t in range(i, k):
-            c += mats[R_inv, i, t] * mats[R, t, k]
+        for t in range(k - i):  # (a loop from 0: numba's range(i, k) does not vectorise)
+            c += mats[R_inv, i, i + t] * vecs[column, i + t]
         mats[R_inv, i, k] = -c * inv
         total += mats[R_inv, i, k] * mats[R_inv, i, k]
     return total
 
 
 @njit(inline="always", **_JIT)
-def _inverse_and_bounds(mats, m, R, R_inv, C):
+def _inverse_and_bounds(mats, m, R, R_inv, C, vecs):
     """``C = R^{-T}`` of the m x m triangle R, and ``(sigma_low, r_min)``: ``sigma_low = 1 /
     |R^{-1}|_F <= sigma_min(R) <= r_min = min_i |r_ii|`` (0, 0 when some ``r_ii = 0``)."""
     inv_fro2 = 0.0
     r_min = np.inf
     for i in range(m):
         r_min = min(r_min, abs(mats[R, i, i]))
-        inv_fro2 += _append_inverse_column(mats, R, R_inv, i)
+        for t in range(i):
+            vecs[_SCRATCH, t] = mats[R, t, i]
+        inv_fro2 += _append_inverse_column(mats, R_inv, i, vecs, _SCRATCH, mats[R, i, i])
     if r_min == 0.0:
         return 0.0, 0.0
     for c in range(m):
@@ -206,7 +216,7 @@ def _qr_rows(mats, A, m, n, Q, R, R_inv, C, vecs, v):
             vecs[v, t] = mats[A, i, t]
         if _append_orthonormal(mats, Q, R, i, vecs, v, n) == 0.0:
             return 0.0, 0.0
-    return _inverse_and_bounds(mats, m, R, R_inv, C)
+    return _inverse_and_bounds(mats, m, R, R_inv, C, vecs)
 
 
 @njit(**_JIT)
@@ -228,7 +238,7 @@ def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq):
     the same without its first row. The new R is rows 1..m of ``G [R; 0]``, an upper
     triangle, and the new Q rows 1..m of ``G [Q; e]`` (the update of a QR by a rank one,
     Golub and Van Loan, *Matrix Computations*, section 6.5)."""
-    z, e = _SCRATCH, _V
+    z, e, y = _SCRATCH, _V, _X_TASK
     for t in range(n):
         vecs[e, t] = mats[_Q_S, q, t]
     if r_qq >= 0.5:  # z = Q u and e = u - Q^T z, |u| = 1 ...
@@ -247,38 +257,21 @@ def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq):
     inv = 1.0 / below if below > 0.0 else 0.0
     for t in range(n):
         vecs[e, t] *= inv
-    for i in range(m - 1):  # R is upper triangular: the subdiagonal the rotations read is 0
-        mats[_R, i + 1, i] = 0.0
-    last = 0.0  # row m of G [R; 0]: one entry, in column m - 1
-    for i in range(m - 1, -1, -1):
+    for t in range(m):  # row m of [R; 0]
+        vecs[y, t] = 0.0
+    for i in range(m - 1, -1, -1):  # rows i and i + 1, the latter carried in y and e
         h = np.hypot(vecs[z, i], below)
         cos, sin = (vecs[z, i] / h, below / h) if h > 0.0 else (1.0, 0.0)
         below = h
-        if i == m - 1:  # rows m - 1 and m: the row [0 ... 0] of R and the vector e
-            last = -sin * mats[_R, i, i]
-            mats[_R, i, i] *= cos
-            for t in range(n):
-                q_i, q_j = mats[_Q, i, t], vecs[e, t]
-                mats[_Q, i, t] = cos * q_i + sin * q_j
-                vecs[e, t] = cos * q_j - sin * q_i
-        else:
-            for t in range(i, m):
-                r_i, r_j = mats[_R, i, t], mats[_R, i + 1, t]
-                mats[_R, i, t] = cos * r_i + sin * r_j
-                mats[_R, i + 1, t] = cos * r_j - sin * r_i
-            for t in range(n):
-                q_i, q_j = mats[_Q, i, t], mats[_Q, i + 1, t]
-                mats[_Q, i, t] = cos * q_i + sin * q_j
-                mats[_Q, i + 1, t] = cos * q_j - sin * q_i
-    for i in range(m - 1):  # drop row 0: the new R and Q are rows 1..m
-        for t in range(i, m):
-            mats[_R, i, t] = mats[_R, i + 1, t]
+        for t in range(m - i):  # (loops from 0: numba's range(i, m) does not vectorise)
+            r_i, r_j = mats[_R, i, i + t], vecs[y, i + t]
+            mats[_R, i, i + t] = cos * r_j - sin * r_i
+            vecs[y, i + t] = cos * r_i + sin * r_j
         for t in range(n):
-            mats[_Q, i, t] = mats[_Q, i + 1, t]
-    mats[_R, m - 1, m - 1] = last
-    for t in range(n):
-        mats[_Q, m - 1, t] = vecs[e, t]
-    return _inverse_and_bounds(mats, m, _R, _R_INV, _C)
+            q_i, q_j = mats[_Q, i, t], vecs[e, t]
+            mats[_Q, i, t] = cos * q_j - sin * q_i
+            vecs[e, t] = cos * q_i + sin * q_j
+    return _inverse_and_bounds(mats, m, _R, _R_INV, _C, vecs)
 
 
 @njit(**_JIT)
@@ -409,7 +402,21 @@ def _project_out(J, first, m, n, mats, Q, c, A):
             mats[A, i, t] -= Jq * mats[Q, c, t]
 
 
+@njit(inline="always", **_JIT)
+def _project_out_rows(J, first, m, n, mats, done, r):
+    """``J_k P_bar_k`` in ``mats[_JP_BAR]``, which holds it without the rows ``Q_S[done:r]``: they
+    are taken out now (:func:`_project_out`, in the order they came). The plane is read only
+    when the QR of ``J_k P_bar_k`` is computed anew or an SVD decides, so that the passes
+    updating the QR skip its O(n m) update. Returns r, the rows taken out."""
+    for c in range(done, r):
+        _project_out(J, first, m, n, mats, _Q_S, c, _JP_BAR)
+    return r
+
+
 # --------------------------------------------------------------------------- Algorithm 2
+# The loops over the joints of a pass are written without branches (selects, ``&`` and ``|`` of
+# booleans), so that they vectorise: their tests depend on the signs of a and b, which the
+# branch predictor cannot guess. They compute the same numbers in the same order.
 @njit(inline="always", **_JIT)
 def _read_line(real, n, vecs, a, b, scale_atol):
     """:func:`~sns_vs_qp.methods.sns.scaling.read_line` on the vectors ``a``, ``b`` of ``vecs``
@@ -423,15 +430,13 @@ def _read_line(real, n, vecs, a, b, scale_atol):
     a_zero = scale_atol * a_max
     b_round = scale_atol * b_max
     for i in range(n):
-        slack = 0.0
-        if abs(vecs[a, i]) <= a_zero:
-            vecs[a, i] = 0.0
-            slack = b_round
-        b_i = vecs[b, i]
-        if abs(b_i - real[lo + i]) <= real[lo_slack + i] + slack:
-            vecs[b, i] = real[lo + i]
-        elif abs(b_i - real[up + i]) <= real[up_slack + i] + slack:
-            vecs[b, i] = real[up + i]
+        a_i, b_i = vecs[a, i], vecs[b, i]
+        zero = abs(a_i) <= a_zero
+        slack = b_round if zero else 0.0
+        vecs[a, i] = 0.0 if zero else a_i
+        at_lower = abs(b_i - real[lo + i]) <= real[lo_slack + i] + slack
+        at_upper = abs(b_i - real[up + i]) <= real[up_slack + i] + slack
+        vecs[b, i] = real[lo + i] if at_lower else (real[up + i] if at_upper else b_i)
 
 
 @njit(inline="always", **_JIT)
@@ -441,34 +446,34 @@ def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol, s_l
     critical)``. The candidates are the joints ``t`` with ``index[candidates + t] != 0``, every
     joint when ``candidates < 0``."""
     lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
-    smin, smax = s_low, s_high
-    for i in range(n):
+    s_min, s_max = _V, _SCRATCH  # S_min,i and S_max,i of each joint, then their extremes
+    for i in range(n):  # (two divisions a joint, vectorised: this loop has no reduction)
         a_i, b_i = vecs[a, i], vecs[b, i]
-        if a_i == 0.0:
-            inside = b_i >= real[lo + i] and b_i <= real[up + i]
-            s_min_i, s_max_i = (-np.inf, np.inf) if inside else (np.inf, -np.inf)
-        elif a_i < 0.0:
-            s_min_i = (real[up + i] + real[up_slack + i] - b_i) / a_i
-            s_max_i = (real[lo + i] - b_i) / a_i
-        else:
-            s_min_i = (real[lo + i] - real[lo_slack + i] - b_i) / a_i
-            s_max_i = (real[up + i] - b_i) / a_i
-        vecs[_SCRATCH, i] = s_max_i
-        smin = max(smin, s_min_i)
-        smax = min(smax, s_max_i)
+        lower, upper = real[lo + i], real[up + i]
+        negative = a_i < 0.0
+        s_min_i = ((upper + real[up_slack + i] - b_i) if negative else (lower - real[lo_slack + i] - b_i)) / a_i
+        s_max_i = ((lower - b_i) if negative else (upper - b_i)) / a_i
+        inside = (b_i >= lower) & (b_i <= upper)
+        still = a_i == 0.0
+        vecs[s_min, i] = (-np.inf if inside else np.inf) if still else s_min_i
+        vecs[s_max, i] = (np.inf if inside else -np.inf) if still else s_max_i
+    smin, smax = s_low, s_high
+    every = candidates < 0
+    first = max(candidates, 0)
+    smallest, pool = np.inf, 0
+    for i in range(n):
+        smin = max(smin, vecs[s_min, i])
+        smax = min(smax, vecs[s_max, i])
+        candidate = every | (index[first + i] != 0)
+        smallest = min(smallest, vecs[s_max, i] if candidate else np.inf)
+        pool += candidate
     scale = 0.0 if (smin > smax or smax < 0.0 or smin > 1.0) else min(smax, 1.0)
     if scale <= scale_atol:
         scale = 0.0
-
-    smallest, pool = np.inf, False
-    for i in range(n):
-        if candidates < 0 or index[candidates + i] != 0:
-            smallest = min(smallest, vecs[_SCRATCH, i])
-            pool = True
-    if not pool:
+    if pool == 0:
         return scale, -1
     for i in range(n):  # the first candidate of the tie
-        if (candidates < 0 or index[candidates + i] != 0) and vecs[_SCRATCH, i] <= smallest + scale_atol:
+        if (every or index[first + i] != 0) and vecs[s_max, i] <= smallest + scale_atol:
             return scale, i
     return scale, -1
 
@@ -642,6 +647,7 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     held = False  # S has full rank: eq. (9) holds the disabled joints at their saturation
     s_star = 0.0
     r_jj = 1.0  # R_S[r - 1, r - 1] of the last saturation
+    projected = 0  # the rows of Q_S taken out of mats[_JP_BAR] (:func:`_project_out_rows`)
     passes = 0
     while True:
         passes += 1
@@ -662,25 +668,24 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
             else:
                 vecs[_B, t] += vecs[_QDD_TILDE, t]
         _read_line(real, n, vecs, _A, _B, scale_atol)
-        limit_exceeded = False
-        for t in range(n):
+        exceeding = 0
+        for t in range(n):  # (without branches, as Algorithm 2's loops)
             q = vecs[_B, t] + vecs[_A, t]
             vecs[_QDD_BAR, t] = q
-            exceeded = q < real[lo + t] - real[lo + 2 * n + t] or q > real[up + t] + real[up + 2 * n + t]  # (7)
-            index[candidates + t] = 1 if exceeded and index[W + t] != 0 else 0
-            limit_exceeded = limit_exceeded or exceeded
-        if not limit_exceeded and s_low <= 1.0 <= s_high:
+            exceeded = (q < real[lo + t] - real[lo + 2 * n + t]) | (q > real[up + t] + real[up + 2 * n + t])  # (7)
+            index[candidates + t] = exceeded & (index[W + t] != 0)
+            exceeding += exceeded
+        if exceeding == 0 and s_low <= 1.0 <= s_high:
             for t in range(n):
                 vecs[_QDD_K, t] = vecs[_QDD_BAR, t]
             return 1.0, passes, rank0
         scale, j = _task_scaling_factor(real, n, vecs, _A, _B, index, candidates, scale_atol, s_low, s_high)
         if scale > s_star + scale_atol:  # a gain of round-off is a tie; the command must be in the box
-            inside = True
+            outside = 0
             for t in range(n):
                 q = vecs[_B, t] + scale * vecs[_A, t]
-                if q < real[lo + t] - real[lo + 2 * n + t] or q > real[up + t] + real[up + 2 * n + t]:
-                    inside = False
-            if inside:
+                outside += (q < real[lo + t] - real[lo + 2 * n + t]) | (q > real[up + t] + real[up + 2 * n + t])
+            if outside == 0:
                 s_star = scale
                 for t in range(n):
                     vecs[_BEST_A, t] = vecs[_A, t]
@@ -696,7 +701,7 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
         # eqs. (9)-(10) by Remark 2: one more column of S^T = Q_S R_S
         if remark_2:
             r_jj = _append_saturated_row(mats, vecs, j, r - 1, n)
-            inv_fro2_S += _append_inverse_column(mats, _R_S, _R_S_INV, r - 1)
+            inv_fro2_S += _append_inverse_column(mats, _R_S_INV, r - 1, vecs, _SCRATCH, r_jj)
             remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
             if remark_2:
                 acc = vecs[_QDD_N, j]
@@ -705,7 +710,6 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
                 vecs[_Z_S, r - 1] = acc / r_jj
                 for t in range(n):
                     vecs[_QDD_N_BAR, t] += mats[_Q_S, r - 1, t] * vecs[_Z_S, r - 1]
-                _project_out(J, first, m, n, mats, _Q_S, r - 1, _JP_BAR)
             held = remark_2
         if not remark_2:
             held = _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat) == r
@@ -716,6 +720,8 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
             if qr:  # J_k P_bar_k lost the rank one (J_k q) q^T of the new row q of Q_S
                 sigma_low, r_min = _qr_remove_direction(mats, m, n, vecs, r - 1, j, r_jj)
             else:
+                if remark_2:
+                    projected = _project_out_rows(J, first, m, n, mats, projected, r)
                 sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, _C, vecs, _V)
             qr = True
             if sigma_low > tol_high:
@@ -725,6 +731,8 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
                 break
         if tol < 0.0:
             tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
+        if remark_2:
+            projected = _project_out_rows(J, first, m, n, mats, projected, r)
         rank, _ = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
         qr = False
         if rank < rank0:
@@ -762,8 +770,8 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
             continue
         index[sat + r] = i
         if remark_2:
-            _append_saturated_row(mats, vecs, i, r, n)
-            inv_fro2_S += _append_inverse_column(mats, _R_S, _R_S_INV, r)
+            r_ii = _append_saturated_row(mats, vecs, i, r, n)
+            inv_fro2_S += _append_inverse_column(mats, _R_S_INV, r, vecs, _SCRATCH, r_ii)
             remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
         r += 1
     rank_S = r
