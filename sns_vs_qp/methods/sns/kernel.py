@@ -243,9 +243,9 @@ def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq):
         vecs[e, t] = mats[_Q_S, q, t]
     if r_qq >= 0.5:  # z = Q u and e = u - Q^T z, |u| = 1 ...
         for i in range(m):
-            vecs[z, i] = mats[_Q, i, joint] / r_qq
+            z_i = vecs[z, i] = mats[_Q, i, joint] / r_qq
             for t in range(n):
-                vecs[e, t] -= vecs[z, i] * mats[_Q, i, t]
+                vecs[e, t] -= z_i * mats[_Q, i, t]
     else:
         for i in range(m):
             vecs[z, i] = 0.0
@@ -365,16 +365,25 @@ def _spectral_norm(J, first, m, n, mats):
 
 
 @njit(inline="always", **_JIT)
-def _apply_pinv(mats, Q, C, rank, m, n, vecs, x, out):
-    """``out = A^# x = Q^T (C x)`` (vectors of ``vecs``)."""
+def _apply_pinv(mats, Q, C, rank, m, n, vecs, x, out, x2=-1, out2=-1):
+    """``out = A^# x = Q^T (C x)`` (vectors of ``vecs``), and ``out2 = A^# x2`` in the same
+    sweep over Q when ``x2 >= 0``."""
+    pair = x2 >= 0
     for t in range(n):
         vecs[out, t] = 0.0
+        if pair:
+            vecs[out2, t] = 0.0
     for c in range(rank):
         acc = 0.0
+        acc2 = 0.0
         for i in range(m):
             acc += mats[C, c, i] * vecs[x, i]
+            if pair:
+                acc2 += mats[C, c, i] * vecs[x2, i]
         for t in range(n):
             vecs[out, t] += acc * mats[Q, c, t]
+            if pair:
+                vecs[out2, t] += acc2 * mats[Q, c, t]
 
 
 @njit(**_JIT)
@@ -659,14 +668,11 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
             for t in range(n):
                 acc -= J[first + i, t] * vecs[_QDD_TILDE, t]
             vecs[_X_TASK, i] = acc
-        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B)
-        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _XDD, _A)
-        for t in range(n):
-            if held and index[W + t] == 0:
-                vecs[_B, t] = vecs[_QDD, t] + vecs[_QDD_N, t]
-                vecs[_A, t] = 0.0
-            else:
-                vecs[_B, t] += vecs[_QDD_TILDE, t]
+        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B, _XDD, _A)
+        for t in range(n):  # (without branches, as Algorithm 2's loops)
+            kept = held & (index[W + t] == 0)
+            vecs[_B, t] = (vecs[_QDD, t] + vecs[_QDD_N, t]) if kept else (vecs[_B, t] + vecs[_QDD_TILDE, t])
+            vecs[_A, t] = 0.0 if kept else vecs[_A, t]
         _read_line(real, n, vecs, _A, _B, scale_atol)
         exceeding = 0
         for t in range(n):  # (without branches, as Algorithm 2's loops)
