@@ -79,8 +79,13 @@ _MATS = 15
 # ... and the rows of ``vecs = mats[_MATS]`` (n used).
 _QDD_N, _QDD_N_BAR, _QDD_TILDE, _QDD_BAR, _A, _B, _BEST_A, _BEST_B = range(8)
 _Z_S, _V, _XDD, _X_TASK, _SCRATCH, _QDD, _QDD_K, _SIGMA = range(8, 16)  # R_S^{-T} qdd_N; Gram-Schmidt; ...
-_VECS = 16
-_BOX = 6  # real[_BOX:]: lower, upper, box_slack(lower), box_slack(upper), n each
+# The box and the joints' flags are rows too (and not offsets into ``real`` and ``index``), so
+# that the loops over the joints index them by the loop's counter alone: numba's wrap-around of
+# a negative index, kept for ``offset + t``, stops those loops from vectorising.
+_LOWER, _UPPER, _LOWER_SLACK, _UPPER_SLACK = range(16, 20)  # the box and its box_slack
+_ENABLED, _CANDIDATE = range(20, 22)  # 1.0 or 0.0: the joint is enabled (W), a candidate of Algorithm 2
+_VECS = 22
+_BOX = 6  # real[_BOX:]: lower, upper (n each), then xdd and drift of the levels
 
 
 # --------------------------------------------------------------------------- linear algebra
@@ -427,10 +432,9 @@ def _project_out_rows(J, first, m, n, mats, done, r):
 # booleans), so that they vectorise: their tests depend on the signs of a and b, which the
 # branch predictor cannot guess. They compute the same numbers in the same order.
 @njit(inline="always", **_JIT)
-def _read_line(real, n, vecs, a, b, scale_atol):
+def _read_line(n, vecs, a, b, scale_atol):
     """:func:`~sns_vs_qp.methods.sns.scaling.read_line` on the vectors ``a``, ``b`` of ``vecs``
     (overwritten)."""
-    lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
     a_max = 0.0
     b_max = 0.0
     for i in range(n):
@@ -443,24 +447,24 @@ def _read_line(real, n, vecs, a, b, scale_atol):
         zero = abs(a_i) <= a_zero
         slack = b_round if zero else 0.0
         vecs[a, i] = 0.0 if zero else a_i
-        at_lower = abs(b_i - real[lo + i]) <= real[lo_slack + i] + slack
-        at_upper = abs(b_i - real[up + i]) <= real[up_slack + i] + slack
-        vecs[b, i] = real[lo + i] if at_lower else (real[up + i] if at_upper else b_i)
+        lower, upper = vecs[_LOWER, i], vecs[_UPPER, i]
+        at_lower = abs(b_i - lower) <= vecs[_LOWER_SLACK, i] + slack
+        at_upper = abs(b_i - upper) <= vecs[_UPPER_SLACK, i] + slack
+        vecs[b, i] = lower if at_lower else (upper if at_upper else b_i)
 
 
 @njit(inline="always", **_JIT)
-def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol, s_low, s_high):
+def _task_scaling_factor(n, vecs, a, b, candidates, scale_atol, s_low, s_high):
     """Algorithm 2, as :func:`~sns_vs_qp.methods.sns.scaling.task_scaling_factor`, on the read
     line ``a``, ``b`` of ``vecs``, within the scales ``[s_low, s_high]``: returns ``(scale,
-    critical)``. The candidates are the joints ``t`` with ``index[candidates + t] != 0``, every
+    critical)``. The candidates are the joints ``t`` with ``vecs[candidates, t] != 0``, every
     joint when ``candidates < 0``."""
-    lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
     s_min, s_max = _V, _SCRATCH  # S_min,i and S_max,i of each joint, then their extremes
     for i in range(n):  # (two divisions a joint, vectorised: this loop has no reduction)
         a_i, b_i = vecs[a, i], vecs[b, i]
-        lower, upper = real[lo + i], real[up + i]
+        lower, upper = vecs[_LOWER, i], vecs[_UPPER, i]
         negative = a_i < 0.0
-        s_min_i = ((upper + real[up_slack + i] - b_i) if negative else (lower - real[lo_slack + i] - b_i)) / a_i
+        s_min_i = ((upper + vecs[_UPPER_SLACK, i] - b_i) if negative else (lower - vecs[_LOWER_SLACK, i] - b_i)) / a_i
         s_max_i = ((lower - b_i) if negative else (upper - b_i)) / a_i
         inside = (b_i >= lower) & (b_i <= upper)
         still = a_i == 0.0
@@ -468,12 +472,12 @@ def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol, s_l
         vecs[s_max, i] = (np.inf if inside else -np.inf) if still else s_max_i
     smin, smax = s_low, s_high
     every = candidates < 0
-    first = max(candidates, 0)
+    flags = max(candidates, 0)  # (a row read in vain when every joint is one)
     smallest, pool = np.inf, 0
     for i in range(n):
         smin = max(smin, vecs[s_min, i])
         smax = min(smax, vecs[s_max, i])
-        candidate = every | (index[first + i] != 0)
+        candidate = every | (vecs[flags, i] != 0.0)
         smallest = min(smallest, vecs[s_max, i] if candidate else np.inf)
         pool += candidate
     scale = 0.0 if (smin > smax or smax < 0.0 or smin > 1.0) else min(smax, 1.0)
@@ -482,7 +486,7 @@ def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol, s_l
     if pool == 0:
         return scale, -1
     for i in range(n):  # the first candidate of the tie
-        if (every or index[first + i] != 0) and vecs[s_max, i] <= smallest + scale_atol:
+        if (every or vecs[flags, i] != 0.0) and vecs[s_max, i] <= smallest + scale_atol:
             return scale, i
     return scale, -1
 
@@ -558,7 +562,7 @@ def _keeps_levels(real, J, index, vecs, scales, k):
         if scales[j] <= 0.0 or index[3 + levels + j]:
             continue
         first, m = index[2 + j], index[3 + j] - index[2 + j]
-        xdd, drift = _BOX + 4 * n + first, _BOX + 4 * n + rows + first
+        xdd, drift = _BOX + 2 * n + first, _BOX + 2 * n + rows + first
         miss = 0.0
         fro = 0.0
         xdd_norm = 0.0
@@ -607,9 +611,8 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     """
     n, levels = index[0], index[1]
     first, m = index[2 + k], index[3 + k] - index[2 + k]
-    W, candidates, sat = 3 + 2 * levels, 3 + 2 * levels + n, 3 + 2 * levels + 2 * n
-    lo, up = _BOX, _BOX + n
-    xdd, drift = _BOX + 4 * n + first, _BOX + 4 * n + index[2 + levels] + first
+    sat = 3 + 2 * levels
+    xdd, drift = _BOX + 2 * n + first, _BOX + 2 * n + index[2 + levels] + first
     rank_rtol, scale_atol = real[0], real[1]
 
     # |J_k| enters the rank cut-off; |J_k|_F / sqrt(m) <= |J_k| <= |J_k|_F bound it, the
@@ -647,7 +650,7 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
         return 0.0, 0, rank0
 
     for t in range(n):
-        index[W + t] = 1
+        vecs[_ENABLED, t] = 1.0
         vecs[_QDD_N, t] = 0.0
         vecs[_QDD_N_BAR, t] = 0.0
     r = 0
@@ -670,27 +673,27 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
             vecs[_X_TASK, i] = acc
         _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B, _XDD, _A)
         for t in range(n):  # (without branches, as Algorithm 2's loops)
-            kept = held & (index[W + t] == 0)
+            kept = held & (vecs[_ENABLED, t] == 0.0)
             vecs[_B, t] = (vecs[_QDD, t] + vecs[_QDD_N, t]) if kept else (vecs[_B, t] + vecs[_QDD_TILDE, t])
             vecs[_A, t] = 0.0 if kept else vecs[_A, t]
-        _read_line(real, n, vecs, _A, _B, scale_atol)
+        _read_line(n, vecs, _A, _B, scale_atol)
         exceeding = 0
         for t in range(n):  # (without branches, as Algorithm 2's loops)
             q = vecs[_B, t] + vecs[_A, t]
             vecs[_QDD_BAR, t] = q
-            exceeded = (q < real[lo + t] - real[lo + 2 * n + t]) | (q > real[up + t] + real[up + 2 * n + t])  # (7)
-            index[candidates + t] = exceeded & (index[W + t] != 0)
+            exceeded = (q < vecs[_LOWER, t] - vecs[_LOWER_SLACK, t]) | (q > vecs[_UPPER, t] + vecs[_UPPER_SLACK, t])
+            vecs[_CANDIDATE, t] = 1.0 if exceeded & (vecs[_ENABLED, t] != 0.0) else 0.0  # (7)
             exceeding += exceeded
         if exceeding == 0 and s_low <= 1.0 <= s_high:
             for t in range(n):
                 vecs[_QDD_K, t] = vecs[_QDD_BAR, t]
             return 1.0, passes, rank0
-        scale, j = _task_scaling_factor(real, n, vecs, _A, _B, index, candidates, scale_atol, s_low, s_high)
+        scale, j = _task_scaling_factor(n, vecs, _A, _B, _CANDIDATE, scale_atol, s_low, s_high)
         if scale > s_star + scale_atol:  # a gain of round-off is a tie; the command must be in the box
             outside = 0
             for t in range(n):
                 q = vecs[_B, t] + scale * vecs[_A, t]
-                outside += (q < real[lo + t] - real[lo + 2 * n + t]) | (q > real[up + t] + real[up + 2 * n + t])
+                outside += (q < vecs[_LOWER, t] - vecs[_LOWER_SLACK, t]) | (q > vecs[_UPPER, t] + vecs[_UPPER_SLACK, t])
             if outside == 0:
                 s_star = scale
                 for t in range(n):
@@ -698,8 +701,8 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
                     vecs[_BEST_B, t] = vecs[_B, t]
         if j < 0:
             break
-        index[W + j] = 0
-        bound = real[up + j] if vecs[_QDD_BAR, j] > real[up + j] else real[lo + j]
+        vecs[_ENABLED, j] = 0.0
+        bound = vecs[_UPPER, j] if vecs[_QDD_BAR, j] > vecs[_UPPER, j] else vecs[_LOWER, j]
         vecs[_QDD_N, j] = bound - vecs[_QDD, j]
         index[sat + r] = j
         r += 1
@@ -760,9 +763,8 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
     """
     n, levels = index[0], index[1]
     first = index[2 + k]
-    sat = 3 + 2 * levels + 2 * n
-    lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
-    xdd, drift = _BOX + 4 * n + first, _BOX + 4 * n + index[2 + levels] + first
+    sat = 3 + 2 * levels
+    xdd, drift = _BOX + 2 * n + first, _BOX + 2 * n + index[2 + levels] + first
     rank_rtol, scale_atol = real[0], real[1]
 
     # W_CS: every joint that the levels above left at a bound is disabled
@@ -771,8 +773,10 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
     remark_2 = True
     for i in range(n):
         q = vecs[_QDD, i]
-        inside = q >= real[lo + i] - real[lo_slack + i] and q <= real[up + i] + real[up_slack + i]
-        if not (inside and (q <= real[lo + i] + real[lo_slack + i] or q >= real[up + i] - real[up_slack + i])):
+        lower, upper = vecs[_LOWER, i], vecs[_UPPER, i]
+        lower_slack, upper_slack = vecs[_LOWER_SLACK, i], vecs[_UPPER_SLACK, i]
+        inside = q >= lower - lower_slack and q <= upper + upper_slack
+        if not (inside and (q <= lower + lower_slack or q >= upper - upper_slack)):
             continue
         index[sat + r] = i
         if remark_2:
@@ -823,8 +827,8 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
         for t in range(n):
             vecs[_A, t] = 0.0
             vecs[_B, t] = vecs[_QDD, t]
-    _read_line(real, n, vecs, _A, _B, scale_atol)
-    scale, _ = _task_scaling_factor(real, n, vecs, _A, _B, index, -1, scale_atol, -np.inf, np.inf)
+    _read_line(n, vecs, _A, _B, scale_atol)
+    scale, _ = _task_scaling_factor(n, vecs, _A, _B, -1, scale_atol, -np.inf, np.inf)
 
     if project:  # eq. (3) with J_k = I: J_k P_{k-1} = P_{k-1}, |J_k| = 1
         sigma_low, _ = _qr_rows(mats, _P, n, n, _Q, _R, _R_INV, _C, vecs, _V)
@@ -845,13 +849,14 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
     returns the iterations."""
     n, levels = index[0], index[1]
     vecs = mats[_MATS]
-    lo, up = _BOX, _BOX + n
     box_atol, box_rtol = real[2], real[3]
-    for i in range(2 * n):  # box_slack of sns_vs_qp.tolerances, of lower and upper
-        real[_BOX + 2 * n + i] = box_atol + box_rtol * abs(real[_BOX + i])
     diameter = 0.0
-    for i in range(n):
-        diameter += (real[up + i] - real[lo + i]) ** 2
+    for i in range(n):  # the box, and box_slack of sns_vs_qp.tolerances
+        lower, upper = real[_BOX + i], real[_BOX + n + i]
+        vecs[_LOWER, i], vecs[_UPPER, i] = lower, upper
+        vecs[_LOWER_SLACK, i] = box_atol + box_rtol * abs(lower)
+        vecs[_UPPER_SLACK, i] = box_atol + box_rtol * abs(upper)
+        diameter += (upper - lower) ** 2
     diameter = np.sqrt(diameter)
     for s in range(n):
         vecs[_QDD, s] = 0.0
@@ -877,7 +882,7 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
                 vecs[_QDD, t] = vecs[_QDD_K, t]
         elif k == 0:  # the point of the box nearest to 0
             for t in range(n):
-                vecs[_QDD, t] = min(max(vecs[_QDD, t], real[lo + t]), real[up + t])
+                vecs[_QDD, t] = min(max(vecs[_QDD, t], vecs[_LOWER, t]), vecs[_UPPER, t])
         for t in range(n):
             level_qdd[k, t] = vecs[_QDD, t]
         if project:
@@ -893,10 +898,9 @@ class Workspace:
     ``flags`` the configuration-space ones (:attr:`~sns_vs_qp.problem.Task.is_configuration_space`).
 
     ``real = [SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, lower, upper,
-    box_slack(lower), box_slack(upper), xdd_1, ..., xdd_l, drift_1, ..., drift_l]`` (the slacks written by the
-    kernel); ``J`` the task Jacobians stacked, ``(sum m_k, n)``; ``index = [n, l, row offsets
-    of the levels in J (l + 1), configuration-space flags (l)]`` followed by 3 n integers of
-    work space (``W``, the candidates of Algorithm 2, the saturated joints); ``mats`` the work
+    xdd_1, ..., xdd_l, drift_1, ..., drift_l]``; ``J`` the task Jacobians stacked, ``(sum m_k, n)``;
+    ``index = [n, l, row offsets of the levels in J (l + 1), configuration-space flags (l)]``
+    followed by n integers of work space (the saturated joints); ``mats`` the work
     matrices, and in its last plane the work vectors. :meth:`load` copies a problem's
     numbers in; the kernel overwrites every work entry before it reads it, so that one
     work space serves every problem of its shape.
@@ -906,12 +910,12 @@ class Workspace:
         levels, rows = len(sizes), int(sum(sizes))
         offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
         self.n, self.levels = n, levels
-        self.index = np.concatenate([[n, levels], offsets, flags, np.zeros(3 * n)]).astype(np.int64)
-        self.real = np.zeros(_BOX + 4 * n + 2 * rows)
+        self.index = np.concatenate([[n, levels], offsets, flags, np.zeros(n)]).astype(np.int64)
+        self.real = np.zeros(_BOX + 2 * n + 2 * rows)
         self.real[:_BOX] = SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL
         self.J = np.zeros((rows, n))
         self.mats = np.zeros((_MATS + 1, max(n, _VECS), n))
-        xdd, drift = _BOX + 4 * n, _BOX + 4 * n + rows
+        xdd, drift = _BOX + 2 * n, _BOX + 2 * n + rows
         self.lower, self.upper = self.real[_BOX : _BOX + n], self.real[_BOX + n : _BOX + 2 * n]
         self.views = [
             (self.J[a:b], self.real[xdd + a : xdd + b], self.real[drift + a : drift + b])
