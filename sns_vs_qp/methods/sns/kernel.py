@@ -38,6 +38,10 @@ old value). What differs is how each quantity is computed:
   refactoring cost O(n r^2 + n r m^2).
 - *Bases by rows.* Every orthonormal basis is stored by rows and ``J_k P_{k-1}`` is formed row
   by row of ``P_{k-1}``, so that the loops over n run on contiguous memory.
+- *Loops that vectorise* (``docs/speed.md``, "Where a pass's time went"): inner loops run from 0
+  (numba's ``range(i, k)`` does not vectorise), index rows by the loop's counter alone (not
+  ``offset + t``, whose wrap-around test numba keeps), and the loops over the joints have no
+  branches.
 - *The best pass* is kept as ``(a, b)`` of its command ``b + s_k^* a`` (the ``a, b`` of
   Algorithm 2), which is eq. (9) at scale ``s_k^*``.
 - *No allocation, no views, no exceptions* inside the kernel: it runs on the four arrays of
