@@ -38,6 +38,10 @@ old value). What differs is how each quantity is computed:
   refactoring cost O(n r^2 + n r m^2).
 - *Bases by rows.* Every orthonormal basis is stored by rows and ``J_k P_{k-1}`` is formed row
   by row of ``P_{k-1}``, so that the loops over n run on contiguous memory.
+- *Loops that vectorise* (``docs/speed.md``, "Where a pass's time went"): inner loops run from 0
+  (numba's ``range(i, k)`` does not vectorise), index rows by the loop's counter alone (not
+  ``offset + t``, whose wrap-around test numba keeps), and the loops over the joints have no
+  branches.
 - *The best pass* is kept as ``(a, b)`` of its command ``b + s_k^* a`` (the ``a, b`` of
   Algorithm 2), which is eq. (9) at scale ``s_k^*``.
 - *No allocation, no views, no exceptions* inside the kernel: it runs on the four arrays of
@@ -79,8 +83,13 @@ _MATS = 15
 # ... and the rows of ``vecs = mats[_MATS]`` (n used).
 _QDD_N, _QDD_N_BAR, _QDD_TILDE, _QDD_BAR, _A, _B, _BEST_A, _BEST_B = range(8)
 _Z_S, _V, _XDD, _X_TASK, _SCRATCH, _QDD, _QDD_K, _SIGMA = range(8, 16)  # R_S^{-T} qdd_N; Gram-Schmidt; ...
-_VECS = 16
-_BOX = 6  # real[_BOX:]: lower, upper, box_slack(lower), box_slack(upper), n each
+# The box and the joints' flags are rows too (and not offsets into ``real`` and ``index``), so
+# that the loops over the joints index them by the loop's counter alone: numba's wrap-around of
+# a negative index, kept for ``offset + t``, stops those loops from vectorising.
+_LOWER, _UPPER, _LOWER_SLACK, _UPPER_SLACK = range(16, 20)  # the box and its box_slack
+_ENABLED, _CANDIDATE = range(20, 22)  # 1.0 or 0.0: the joint is enabled (W), a candidate of Algorithm 2
+_VECS = 22
+_BOX = 6  # real[_BOX:]: lower, upper (n each), then xdd and drift of the levels
 
 
 # --------------------------------------------------------------------------- linear algebra
@@ -162,32 +171,42 @@ def _append_saturated_row(mats, vecs, j, k, n):
 
 
 @njit(inline="always", **_JIT)
-def _append_inverse_column(mats, R, R_inv, k):
-    """Column k of ``R^{-1}`` (upper triangular) from its first k columns. Returns the
-    squared norm of that column, a term of ``|R^{-1}|_F^2``; infinite when ``R[k, k] = 0``."""
-    if mats[R, k, k] == 0.0:
+def _append_inverse_column(mats, R_inv, k, vecs, column, diagonal):
+    """Column k of ``R^{-1}`` (upper triangular) from its first k columns, for the column
+    ``R[:k, k] = vecs[column, :k]`` and ``R[k, k] = diagonal``: ``R^{-1}[:k, k] = -R^{-1}[:k, :k]
+    R[:k, k] / R[k, k]``, a dot product of contiguous rows per entry. Returns the squared norm
+    of that column, a term of ``|R^{-1}|_F^2``; infinite when ``R[k, k] = 0``."""
+    if diagonal == 0.0:
         return np.inf
-    inv = 1.0 / mats[R, k, k]
+    inv = 1.0 / diagonal
     mats[R_inv, k, k] = inv
     total = inv * inv
+    zero = True  # on the first level, R_S = I: its column is 0 and so is that of R_S^{-1}
+    for t in range(k):
+        zero = zero and vecs[column, t] == 0.0
     for i in range(k):
+        if zero:
+            mats[R_inv, i, k] = 0.0
+            continue
         c = 0.0
-        for t in range(i, k):
-            c += mats[R_inv, i, t] * mats[R, t, k]
+        for t in range(k - i):  # (a loop from 0: numba's range(i, k) does not vectorise)
+            c += mats[R_inv, i, i + t] * vecs[column, i + t]
         mats[R_inv, i, k] = -c * inv
         total += mats[R_inv, i, k] * mats[R_inv, i, k]
     return total
 
 
 @njit(inline="always", **_JIT)
-def _inverse_and_bounds(mats, m, R, R_inv, C):
+def _inverse_and_bounds(mats, m, R, R_inv, C, vecs):
     """``C = R^{-T}`` of the m x m triangle R, and ``(sigma_low, r_min)``: ``sigma_low = 1 /
     |R^{-1}|_F <= sigma_min(R) <= r_min = min_i |r_ii|`` (0, 0 when some ``r_ii = 0``)."""
     inv_fro2 = 0.0
     r_min = np.inf
     for i in range(m):
         r_min = min(r_min, abs(mats[R, i, i]))
-        inv_fro2 += _append_inverse_column(mats, R, R_inv, i)
+        for t in range(i):
+            vecs[_SCRATCH, t] = mats[R, t, i]
+        inv_fro2 += _append_inverse_column(mats, R_inv, i, vecs, _SCRATCH, mats[R, i, i])
     if r_min == 0.0:
         return 0.0, 0.0
     for c in range(m):
@@ -206,7 +225,7 @@ def _qr_rows(mats, A, m, n, Q, R, R_inv, C, vecs, v):
             vecs[v, t] = mats[A, i, t]
         if _append_orthonormal(mats, Q, R, i, vecs, v, n) == 0.0:
             return 0.0, 0.0
-    return _inverse_and_bounds(mats, m, R, R_inv, C)
+    return _inverse_and_bounds(mats, m, R, R_inv, C, vecs)
 
 
 @njit(**_JIT)
@@ -228,14 +247,14 @@ def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq):
     the same without its first row. The new R is rows 1..m of ``G [R; 0]``, an upper
     triangle, and the new Q rows 1..m of ``G [Q; e]`` (the update of a QR by a rank one,
     Golub and Van Loan, *Matrix Computations*, section 6.5)."""
-    z, e = _SCRATCH, _V
+    z, e, y = _SCRATCH, _V, _X_TASK
     for t in range(n):
         vecs[e, t] = mats[_Q_S, q, t]
     if r_qq >= 0.5:  # z = Q u and e = u - Q^T z, |u| = 1 ...
         for i in range(m):
-            vecs[z, i] = mats[_Q, i, joint] / r_qq
+            z_i = vecs[z, i] = mats[_Q, i, joint] / r_qq
             for t in range(n):
-                vecs[e, t] -= vecs[z, i] * mats[_Q, i, t]
+                vecs[e, t] -= z_i * mats[_Q, i, t]
     else:
         for i in range(m):
             vecs[z, i] = 0.0
@@ -247,38 +266,21 @@ def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq):
     inv = 1.0 / below if below > 0.0 else 0.0
     for t in range(n):
         vecs[e, t] *= inv
-    for i in range(m - 1):  # R is upper triangular: the subdiagonal the rotations read is 0
-        mats[_R, i + 1, i] = 0.0
-    last = 0.0  # row m of G [R; 0]: one entry, in column m - 1
-    for i in range(m - 1, -1, -1):
+    for t in range(m):  # row m of [R; 0]
+        vecs[y, t] = 0.0
+    for i in range(m - 1, -1, -1):  # rows i and i + 1, the latter carried in y and e
         h = np.hypot(vecs[z, i], below)
         cos, sin = (vecs[z, i] / h, below / h) if h > 0.0 else (1.0, 0.0)
         below = h
-        if i == m - 1:  # rows m - 1 and m: the row [0 ... 0] of R and the vector e
-            last = -sin * mats[_R, i, i]
-            mats[_R, i, i] *= cos
-            for t in range(n):
-                q_i, q_j = mats[_Q, i, t], vecs[e, t]
-                mats[_Q, i, t] = cos * q_i + sin * q_j
-                vecs[e, t] = cos * q_j - sin * q_i
-        else:
-            for t in range(i, m):
-                r_i, r_j = mats[_R, i, t], mats[_R, i + 1, t]
-                mats[_R, i, t] = cos * r_i + sin * r_j
-                mats[_R, i + 1, t] = cos * r_j - sin * r_i
-            for t in range(n):
-                q_i, q_j = mats[_Q, i, t], mats[_Q, i + 1, t]
-                mats[_Q, i, t] = cos * q_i + sin * q_j
-                mats[_Q, i + 1, t] = cos * q_j - sin * q_i
-    for i in range(m - 1):  # drop row 0: the new R and Q are rows 1..m
-        for t in range(i, m):
-            mats[_R, i, t] = mats[_R, i + 1, t]
+        for t in range(m - i):  # (loops from 0: numba's range(i, m) does not vectorise)
+            r_i, r_j = mats[_R, i, i + t], vecs[y, i + t]
+            mats[_R, i, i + t] = cos * r_j - sin * r_i
+            vecs[y, i + t] = cos * r_i + sin * r_j
         for t in range(n):
-            mats[_Q, i, t] = mats[_Q, i + 1, t]
-    mats[_R, m - 1, m - 1] = last
-    for t in range(n):
-        mats[_Q, m - 1, t] = vecs[e, t]
-    return _inverse_and_bounds(mats, m, _R, _R_INV, _C)
+            q_i, q_j = mats[_Q, i, t], vecs[e, t]
+            mats[_Q, i, t] = cos * q_j - sin * q_i
+            vecs[e, t] = cos * q_i + sin * q_j
+    return _inverse_and_bounds(mats, m, _R, _R_INV, _C, vecs)
 
 
 @njit(**_JIT)
@@ -372,16 +374,25 @@ def _spectral_norm(J, first, m, n, mats):
 
 
 @njit(inline="always", **_JIT)
-def _apply_pinv(mats, Q, C, rank, m, n, vecs, x, out):
-    """``out = A^# x = Q^T (C x)`` (vectors of ``vecs``)."""
+def _apply_pinv(mats, Q, C, rank, m, n, vecs, x, out, x2=-1, out2=-1):
+    """``out = A^# x = Q^T (C x)`` (vectors of ``vecs``), and ``out2 = A^# x2`` in the same
+    sweep over Q when ``x2 >= 0``."""
+    pair = x2 >= 0
     for t in range(n):
         vecs[out, t] = 0.0
+        if pair:
+            vecs[out2, t] = 0.0
     for c in range(rank):
         acc = 0.0
+        acc2 = 0.0
         for i in range(m):
             acc += mats[C, c, i] * vecs[x, i]
+            if pair:
+                acc2 += mats[C, c, i] * vecs[x2, i]
         for t in range(n):
             vecs[out, t] += acc * mats[Q, c, t]
+            if pair:
+                vecs[out2, t] += acc2 * mats[Q, c, t]
 
 
 @njit(**_JIT)
@@ -409,12 +420,25 @@ def _project_out(J, first, m, n, mats, Q, c, A):
             mats[A, i, t] -= Jq * mats[Q, c, t]
 
 
-# --------------------------------------------------------------------------- Algorithm 2
 @njit(inline="always", **_JIT)
-def _read_line(real, n, vecs, a, b, scale_atol):
+def _project_out_rows(J, first, m, n, mats, done, r):
+    """``J_k P_bar_k`` in ``mats[_JP_BAR]``, which holds it without the rows ``Q_S[done:r]``: they
+    are taken out now (:func:`_project_out`, in the order they came). The plane is read only
+    when the QR of ``J_k P_bar_k`` is computed anew or an SVD decides, so that the passes
+    updating the QR skip its O(n m) update. Returns r, the rows taken out."""
+    for c in range(done, r):
+        _project_out(J, first, m, n, mats, _Q_S, c, _JP_BAR)
+    return r
+
+
+# --------------------------------------------------------------------------- Algorithm 2
+# The loops over the joints of a pass are written without branches (selects, ``&`` and ``|`` of
+# booleans), so that they vectorise: their tests depend on the signs of a and b, which the
+# branch predictor cannot guess. They compute the same numbers in the same order.
+@njit(inline="always", **_JIT)
+def _read_line(n, vecs, a, b, scale_atol):
     """:func:`~sns_vs_qp.methods.sns.scaling.read_line` on the vectors ``a``, ``b`` of ``vecs``
     (overwritten)."""
-    lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
     a_max = 0.0
     b_max = 0.0
     for i in range(n):
@@ -423,52 +447,50 @@ def _read_line(real, n, vecs, a, b, scale_atol):
     a_zero = scale_atol * a_max
     b_round = scale_atol * b_max
     for i in range(n):
-        slack = 0.0
-        if abs(vecs[a, i]) <= a_zero:
-            vecs[a, i] = 0.0
-            slack = b_round
-        b_i = vecs[b, i]
-        if abs(b_i - real[lo + i]) <= real[lo_slack + i] + slack:
-            vecs[b, i] = real[lo + i]
-        elif abs(b_i - real[up + i]) <= real[up_slack + i] + slack:
-            vecs[b, i] = real[up + i]
+        a_i, b_i = vecs[a, i], vecs[b, i]
+        zero = abs(a_i) <= a_zero
+        slack = b_round if zero else 0.0
+        vecs[a, i] = 0.0 if zero else a_i
+        lower, upper = vecs[_LOWER, i], vecs[_UPPER, i]
+        at_lower = abs(b_i - lower) <= vecs[_LOWER_SLACK, i] + slack
+        at_upper = abs(b_i - upper) <= vecs[_UPPER_SLACK, i] + slack
+        vecs[b, i] = lower if at_lower else (upper if at_upper else b_i)
 
 
 @njit(inline="always", **_JIT)
-def _task_scaling_factor(real, n, vecs, a, b, index, candidates, scale_atol, s_low, s_high):
+def _task_scaling_factor(n, vecs, a, b, candidates, scale_atol, s_low, s_high):
     """Algorithm 2, as :func:`~sns_vs_qp.methods.sns.scaling.task_scaling_factor`, on the read
     line ``a``, ``b`` of ``vecs``, within the scales ``[s_low, s_high]``: returns ``(scale,
-    critical)``. The candidates are the joints ``t`` with ``index[candidates + t] != 0``, every
+    critical)``. The candidates are the joints ``t`` with ``vecs[candidates, t] != 0``, every
     joint when ``candidates < 0``."""
-    lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
-    smin, smax = s_low, s_high
-    for i in range(n):
+    s_min, s_max = _V, _SCRATCH  # S_min,i and S_max,i of each joint, then their extremes
+    for i in range(n):  # (two divisions a joint, vectorised: this loop has no reduction)
         a_i, b_i = vecs[a, i], vecs[b, i]
-        if a_i == 0.0:
-            inside = b_i >= real[lo + i] and b_i <= real[up + i]
-            s_min_i, s_max_i = (-np.inf, np.inf) if inside else (np.inf, -np.inf)
-        elif a_i < 0.0:
-            s_min_i = (real[up + i] + real[up_slack + i] - b_i) / a_i
-            s_max_i = (real[lo + i] - b_i) / a_i
-        else:
-            s_min_i = (real[lo + i] - real[lo_slack + i] - b_i) / a_i
-            s_max_i = (real[up + i] - b_i) / a_i
-        vecs[_SCRATCH, i] = s_max_i
-        smin = max(smin, s_min_i)
-        smax = min(smax, s_max_i)
+        lower, upper = vecs[_LOWER, i], vecs[_UPPER, i]
+        negative = a_i < 0.0
+        s_min_i = ((upper + vecs[_UPPER_SLACK, i] - b_i) if negative else (lower - vecs[_LOWER_SLACK, i] - b_i)) / a_i
+        s_max_i = ((lower - b_i) if negative else (upper - b_i)) / a_i
+        inside = (b_i >= lower) & (b_i <= upper)
+        still = a_i == 0.0
+        vecs[s_min, i] = (-np.inf if inside else np.inf) if still else s_min_i
+        vecs[s_max, i] = (np.inf if inside else -np.inf) if still else s_max_i
+    smin, smax = s_low, s_high
+    every = candidates < 0
+    flags = max(candidates, 0)  # (a row read in vain when every joint is one)
+    smallest, pool = np.inf, 0
+    for i in range(n):
+        smin = max(smin, vecs[s_min, i])
+        smax = min(smax, vecs[s_max, i])
+        candidate = every | (vecs[flags, i] != 0.0)
+        smallest = min(smallest, vecs[s_max, i] if candidate else np.inf)
+        pool += candidate
     scale = 0.0 if (smin > smax or smax < 0.0 or smin > 1.0) else min(smax, 1.0)
     if scale <= scale_atol:
         scale = 0.0
-
-    smallest, pool = np.inf, False
-    for i in range(n):
-        if candidates < 0 or index[candidates + i] != 0:
-            smallest = min(smallest, vecs[_SCRATCH, i])
-            pool = True
-    if not pool:
+    if pool == 0:
         return scale, -1
     for i in range(n):  # the first candidate of the tie
-        if (candidates < 0 or index[candidates + i] != 0) and vecs[_SCRATCH, i] <= smallest + scale_atol:
+        if (every or vecs[flags, i] != 0.0) and vecs[s_max, i] <= smallest + scale_atol:
             return scale, i
     return scale, -1
 
@@ -544,7 +566,7 @@ def _keeps_levels(real, J, index, vecs, scales, k):
         if scales[j] <= 0.0 or index[3 + levels + j]:
             continue
         first, m = index[2 + j], index[3 + j] - index[2 + j]
-        xdd, drift = _BOX + 4 * n + first, _BOX + 4 * n + rows + first
+        xdd, drift = _BOX + 2 * n + first, _BOX + 2 * n + rows + first
         miss = 0.0
         fro = 0.0
         xdd_norm = 0.0
@@ -593,9 +615,8 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     """
     n, levels = index[0], index[1]
     first, m = index[2 + k], index[3 + k] - index[2 + k]
-    W, candidates, sat = 3 + 2 * levels, 3 + 2 * levels + n, 3 + 2 * levels + 2 * n
-    lo, up = _BOX, _BOX + n
-    xdd, drift = _BOX + 4 * n + first, _BOX + 4 * n + index[2 + levels] + first
+    sat = 3 + 2 * levels
+    xdd, drift = _BOX + 2 * n + first, _BOX + 2 * n + index[2 + levels] + first
     rank_rtol, scale_atol = real[0], real[1]
 
     # |J_k| enters the rank cut-off; |J_k|_F / sqrt(m) <= |J_k| <= |J_k|_F bound it, the
@@ -633,7 +654,7 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
         return 0.0, 0, rank0
 
     for t in range(n):
-        index[W + t] = 1
+        vecs[_ENABLED, t] = 1.0
         vecs[_QDD_N, t] = 0.0
         vecs[_QDD_N_BAR, t] = 0.0
     r = 0
@@ -642,6 +663,7 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     held = False  # S has full rank: eq. (9) holds the disabled joints at their saturation
     s_star = 0.0
     r_jj = 1.0  # R_S[r - 1, r - 1] of the last saturation
+    projected = 0  # the rows of Q_S taken out of mats[_JP_BAR] (:func:`_project_out_rows`)
     passes = 0
     while True:
         passes += 1
@@ -653,42 +675,38 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
             for t in range(n):
                 acc -= J[first + i, t] * vecs[_QDD_TILDE, t]
             vecs[_X_TASK, i] = acc
-        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B)
-        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _XDD, _A)
-        for t in range(n):
-            if held and index[W + t] == 0:
-                vecs[_B, t] = vecs[_QDD, t] + vecs[_QDD_N, t]
-                vecs[_A, t] = 0.0
-            else:
-                vecs[_B, t] += vecs[_QDD_TILDE, t]
-        _read_line(real, n, vecs, _A, _B, scale_atol)
-        limit_exceeded = False
-        for t in range(n):
+        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B, _XDD, _A)
+        for t in range(n):  # (without branches, as Algorithm 2's loops)
+            kept = held & (vecs[_ENABLED, t] == 0.0)
+            vecs[_B, t] = (vecs[_QDD, t] + vecs[_QDD_N, t]) if kept else (vecs[_B, t] + vecs[_QDD_TILDE, t])
+            vecs[_A, t] = 0.0 if kept else vecs[_A, t]
+        _read_line(n, vecs, _A, _B, scale_atol)
+        exceeding = 0
+        for t in range(n):  # (without branches, as Algorithm 2's loops)
             q = vecs[_B, t] + vecs[_A, t]
             vecs[_QDD_BAR, t] = q
-            exceeded = q < real[lo + t] - real[lo + 2 * n + t] or q > real[up + t] + real[up + 2 * n + t]  # (7)
-            index[candidates + t] = 1 if exceeded and index[W + t] != 0 else 0
-            limit_exceeded = limit_exceeded or exceeded
-        if not limit_exceeded and s_low <= 1.0 <= s_high:
+            exceeded = (q < vecs[_LOWER, t] - vecs[_LOWER_SLACK, t]) | (q > vecs[_UPPER, t] + vecs[_UPPER_SLACK, t])
+            vecs[_CANDIDATE, t] = 1.0 if exceeded & (vecs[_ENABLED, t] != 0.0) else 0.0  # (7)
+            exceeding += exceeded
+        if exceeding == 0 and s_low <= 1.0 <= s_high:
             for t in range(n):
                 vecs[_QDD_K, t] = vecs[_QDD_BAR, t]
             return 1.0, passes, rank0
-        scale, j = _task_scaling_factor(real, n, vecs, _A, _B, index, candidates, scale_atol, s_low, s_high)
+        scale, j = _task_scaling_factor(n, vecs, _A, _B, _CANDIDATE, scale_atol, s_low, s_high)
         if scale > s_star + scale_atol:  # a gain of round-off is a tie; the command must be in the box
-            inside = True
+            outside = 0
             for t in range(n):
                 q = vecs[_B, t] + scale * vecs[_A, t]
-                if q < real[lo + t] - real[lo + 2 * n + t] or q > real[up + t] + real[up + 2 * n + t]:
-                    inside = False
-            if inside:
+                outside += (q < vecs[_LOWER, t] - vecs[_LOWER_SLACK, t]) | (q > vecs[_UPPER, t] + vecs[_UPPER_SLACK, t])
+            if outside == 0:
                 s_star = scale
                 for t in range(n):
                     vecs[_BEST_A, t] = vecs[_A, t]
                     vecs[_BEST_B, t] = vecs[_B, t]
         if j < 0:
             break
-        index[W + j] = 0
-        bound = real[up + j] if vecs[_QDD_BAR, j] > real[up + j] else real[lo + j]
+        vecs[_ENABLED, j] = 0.0
+        bound = vecs[_UPPER, j] if vecs[_QDD_BAR, j] > vecs[_UPPER, j] else vecs[_LOWER, j]
         vecs[_QDD_N, j] = bound - vecs[_QDD, j]
         index[sat + r] = j
         r += 1
@@ -696,7 +714,7 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
         # eqs. (9)-(10) by Remark 2: one more column of S^T = Q_S R_S
         if remark_2:
             r_jj = _append_saturated_row(mats, vecs, j, r - 1, n)
-            inv_fro2_S += _append_inverse_column(mats, _R_S, _R_S_INV, r - 1)
+            inv_fro2_S += _append_inverse_column(mats, _R_S_INV, r - 1, vecs, _SCRATCH, r_jj)
             remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
             if remark_2:
                 acc = vecs[_QDD_N, j]
@@ -705,7 +723,6 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
                 vecs[_Z_S, r - 1] = acc / r_jj
                 for t in range(n):
                     vecs[_QDD_N_BAR, t] += mats[_Q_S, r - 1, t] * vecs[_Z_S, r - 1]
-                _project_out(J, first, m, n, mats, _Q_S, r - 1, _JP_BAR)
             held = remark_2
         if not remark_2:
             held = _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat) == r
@@ -716,6 +733,8 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
             if qr:  # J_k P_bar_k lost the rank one (J_k q) q^T of the new row q of Q_S
                 sigma_low, r_min = _qr_remove_direction(mats, m, n, vecs, r - 1, j, r_jj)
             else:
+                if remark_2:
+                    projected = _project_out_rows(J, first, m, n, mats, projected, r)
                 sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, _C, vecs, _V)
             qr = True
             if sigma_low > tol_high:
@@ -725,6 +744,8 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
                 break
         if tol < 0.0:
             tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
+        if remark_2:
+            projected = _project_out_rows(J, first, m, n, mats, projected, r)
         rank, _ = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
         qr = False
         if rank < rank0:
@@ -746,9 +767,8 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
     """
     n, levels = index[0], index[1]
     first = index[2 + k]
-    sat = 3 + 2 * levels + 2 * n
-    lo, up, lo_slack, up_slack = _BOX, _BOX + n, _BOX + 2 * n, _BOX + 3 * n
-    xdd, drift = _BOX + 4 * n + first, _BOX + 4 * n + index[2 + levels] + first
+    sat = 3 + 2 * levels
+    xdd, drift = _BOX + 2 * n + first, _BOX + 2 * n + index[2 + levels] + first
     rank_rtol, scale_atol = real[0], real[1]
 
     # W_CS: every joint that the levels above left at a bound is disabled
@@ -757,13 +777,15 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
     remark_2 = True
     for i in range(n):
         q = vecs[_QDD, i]
-        inside = q >= real[lo + i] - real[lo_slack + i] and q <= real[up + i] + real[up_slack + i]
-        if not (inside and (q <= real[lo + i] + real[lo_slack + i] or q >= real[up + i] - real[up_slack + i])):
+        lower, upper = vecs[_LOWER, i], vecs[_UPPER, i]
+        lower_slack, upper_slack = vecs[_LOWER_SLACK, i], vecs[_UPPER_SLACK, i]
+        inside = q >= lower - lower_slack and q <= upper + upper_slack
+        if not (inside and (q <= lower + lower_slack or q >= upper - upper_slack)):
             continue
         index[sat + r] = i
         if remark_2:
-            _append_saturated_row(mats, vecs, i, r, n)
-            inv_fro2_S += _append_inverse_column(mats, _R_S, _R_S_INV, r)
+            r_ii = _append_saturated_row(mats, vecs, i, r, n)
+            inv_fro2_S += _append_inverse_column(mats, _R_S_INV, r, vecs, _SCRATCH, r_ii)
             remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
         r += 1
     rank_S = r
@@ -809,8 +831,8 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
         for t in range(n):
             vecs[_A, t] = 0.0
             vecs[_B, t] = vecs[_QDD, t]
-    _read_line(real, n, vecs, _A, _B, scale_atol)
-    scale, _ = _task_scaling_factor(real, n, vecs, _A, _B, index, -1, scale_atol, -np.inf, np.inf)
+    _read_line(n, vecs, _A, _B, scale_atol)
+    scale, _ = _task_scaling_factor(n, vecs, _A, _B, -1, scale_atol, -np.inf, np.inf)
 
     if project:  # eq. (3) with J_k = I: J_k P_{k-1} = P_{k-1}, |J_k| = 1
         sigma_low, _ = _qr_rows(mats, _P, n, n, _Q, _R, _R_INV, _C, vecs, _V)
@@ -831,13 +853,14 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
     returns the iterations."""
     n, levels = index[0], index[1]
     vecs = mats[_MATS]
-    lo, up = _BOX, _BOX + n
     box_atol, box_rtol = real[2], real[3]
-    for i in range(2 * n):  # box_slack of sns_vs_qp.tolerances, of lower and upper
-        real[_BOX + 2 * n + i] = box_atol + box_rtol * abs(real[_BOX + i])
     diameter = 0.0
-    for i in range(n):
-        diameter += (real[up + i] - real[lo + i]) ** 2
+    for i in range(n):  # the box, and box_slack of sns_vs_qp.tolerances
+        lower, upper = real[_BOX + i], real[_BOX + n + i]
+        vecs[_LOWER, i], vecs[_UPPER, i] = lower, upper
+        vecs[_LOWER_SLACK, i] = box_atol + box_rtol * abs(lower)
+        vecs[_UPPER_SLACK, i] = box_atol + box_rtol * abs(upper)
+        diameter += (upper - lower) ** 2
     diameter = np.sqrt(diameter)
     for s in range(n):
         vecs[_QDD, s] = 0.0
@@ -863,7 +886,7 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
                 vecs[_QDD, t] = vecs[_QDD_K, t]
         elif k == 0:  # the point of the box nearest to 0
             for t in range(n):
-                vecs[_QDD, t] = min(max(vecs[_QDD, t], real[lo + t]), real[up + t])
+                vecs[_QDD, t] = min(max(vecs[_QDD, t], vecs[_LOWER, t]), vecs[_UPPER, t])
         for t in range(n):
             level_qdd[k, t] = vecs[_QDD, t]
         if project:
@@ -879,10 +902,9 @@ class Workspace:
     ``flags`` the configuration-space ones (:attr:`~sns_vs_qp.problem.Task.is_configuration_space`).
 
     ``real = [SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, lower, upper,
-    box_slack(lower), box_slack(upper), xdd_1, ..., xdd_l, drift_1, ..., drift_l]`` (the slacks written by the
-    kernel); ``J`` the task Jacobians stacked, ``(sum m_k, n)``; ``index = [n, l, row offsets
-    of the levels in J (l + 1), configuration-space flags (l)]`` followed by 3 n integers of
-    work space (``W``, the candidates of Algorithm 2, the saturated joints); ``mats`` the work
+    xdd_1, ..., xdd_l, drift_1, ..., drift_l]``; ``J`` the task Jacobians stacked, ``(sum m_k, n)``;
+    ``index = [n, l, row offsets of the levels in J (l + 1), configuration-space flags (l)]``
+    followed by n integers of work space (the saturated joints); ``mats`` the work
     matrices, and in its last plane the work vectors. :meth:`load` copies a problem's
     numbers in; the kernel overwrites every work entry before it reads it, so that one
     work space serves every problem of its shape.
@@ -892,12 +914,12 @@ class Workspace:
         levels, rows = len(sizes), int(sum(sizes))
         offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
         self.n, self.levels = n, levels
-        self.index = np.concatenate([[n, levels], offsets, flags, np.zeros(3 * n)]).astype(np.int64)
-        self.real = np.zeros(_BOX + 4 * n + 2 * rows)
+        self.index = np.concatenate([[n, levels], offsets, flags, np.zeros(n)]).astype(np.int64)
+        self.real = np.zeros(_BOX + 2 * n + 2 * rows)
         self.real[:_BOX] = SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL
         self.J = np.zeros((rows, n))
         self.mats = np.zeros((_MATS + 1, max(n, _VECS), n))
-        xdd, drift = _BOX + 4 * n, _BOX + 4 * n + rows
+        xdd, drift = _BOX + 2 * n, _BOX + 2 * n + rows
         self.lower, self.upper = self.real[_BOX : _BOX + n], self.real[_BOX + n : _BOX + 2 * n]
         self.views = [
             (self.J[a:b], self.real[xdd + a : xdd + b], self.real[drift + a : drift + b])
