@@ -8,6 +8,7 @@ sweep's section. The same folder copied to another machine gives the same tables
 from __future__ import annotations
 
 import shlex
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import jinja2
@@ -158,6 +159,15 @@ def _sweep_context(sweep: Sweep) -> dict:
     return {k: Markup(v) if isinstance(v, str) and k != "settings_text" else v for k, v in context.items()}
 
 
+def _side_sections(folder: Path, meta: dict) -> tuple[list[Section], dict | None]:
+    """The closed-loop sections and the sweep's section, each read from the run folder: built
+    in a second process while the first draws the other figures (drawing them is most of
+    the report's time)."""
+    closed_loop = closed_loop_sections(folder, meta.get("closed_loop", {}))
+    sweep = _sweep_context(read_sweep(folder / meta["sweep_folder"])) if meta.get("sweep_folder") else None
+    return closed_loop, sweep
+
+
 def build_sweep_report(sweep: Sweep, out: Path) -> Path:
     """The report of a sweep folder alone: the verdict over its sizes, then its section."""
     meta = sweep.meta
@@ -189,6 +199,15 @@ def build_report(folder: str | Path, out: str | Path | None = None) -> Path:
     out = Path(out) if out else folder / "report.html"
     if is_sweep(meta):
         return build_sweep_report(Sweep(folder, results, meta), out)
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        side = pool.submit(_side_sections, folder, meta)
+        html = _run_report(folder, results, meta, side)
+    out.write_text(html)
+    return out
+
+
+def _run_report(folder: Path, results: pd.DataFrame, meta: dict, side) -> str:
+    """The report of a run folder as HTML; ``side`` gives :func:`_side_sections`' result."""
     sweep = read_sweep(folder / meta["sweep_folder"]) if meta.get("sweep_folder") else None
     verdict = results.assign(group=results["set"])
     if sweep is not None:
@@ -199,13 +218,15 @@ def build_report(folder: str | Path, out: str | Path | None = None) -> Path:
     sections_speed = [Section("Speed relative to sns-fast", html_table(ratios, float_format="{:.3g}".format))]
     sections = honesty_sections(results, reference) + errors_section(results, meta.get("promises", {}))
     sections += (sections_speed if len(ratios) else []) + optimal_shortfalls(results)
-    sections += closed_loop_sections(folder, meta.get("closed_loop", {}))
     gaps = summary.scale_gap_summary(results)
     per_set = [
         (name, html_table(summary.method_summary(group), formatters=_rate_formats(table)))
         for name, group in results.groupby("set", sort=False)
     ]
-    html = _environment().get_template("report.html.j2").render(
+    figures_html = figures(results)
+    closed_loop, sweep_context = side.result()
+    sections += closed_loop
+    return _environment().get_template("report.html.j2").render(
         run_id=folder.resolve().name,
         date=meta.get("date", UNKNOWN),
         duration_s=meta.get("duration_s", UNKNOWN),
@@ -215,7 +236,7 @@ def build_report(folder: str | Path, out: str | Path | None = None) -> Path:
         settings_text=meta.get("settings_text", ""),
         versions_table=_versions_table(meta),
         verdict=verdict_context(verdict, meta.get("parallel", ""), sweep is not None),
-        sweep=_sweep_context(sweep) if sweep is not None else None,
+        sweep=sweep_context,
         reference=f"{reference} {meta.get('reference', {}).get('options', '')}".strip(),
         agree_tol=AGREE_TOL,
         shift_us=TIME_SHIFT * 1e6,
@@ -223,10 +244,8 @@ def build_report(folder: str | Path, out: str | Path | None = None) -> Path:
         summary_table=Markup(html_table(table, formatters=_rate_formats(table))),
         per_set=[(n, Markup(t)) for n, t in per_set],
         gap_table=Markup(html_table(gaps, formatters=_rate_formats(gaps))),
-        figures=figures(results),
+        figures=figures_html,
         paper_table=Markup(paper_table(results)),
         sections=[Section(s.title, Markup(s.html)) for s in sections],
         worst=Markup(worst_cases(results, reference)),
     )
-    out.write_text(html)
-    return out
