@@ -149,10 +149,11 @@ CALL_TIME_LIMIT = 30.0
 WORKER_STARTUP_LIMIT = 300.0
 
 #: The benchmark runner's timing repeats of a method on a problem stop once its whole calls
-#: add up to this [s]: a 5 ms call is five periods of a 1 kHz loop and is timed well
-#: enough by one call (a 1 ms call by five), and the slow tails of some backends would
-#: otherwise cost the run minutes (benchmark/runner.py, timed_solve).
-REPEAT_BUDGET = 0.005
+#: add up to this [s]: a call of two periods of a 1 kHz loop or more is timed well enough by
+#: one call (a 0.5 ms call by three), the set's statistics are over hundreds of problems, and
+#: the slow methods' repeats would otherwise be a third of the default run (benchmark/runner.py,
+#: timed_solve; docs/benchmark.md).
+REPEAT_BUDGET = 0.002
 
 #: A joint whose box is at most QP_FIXED_WIDTH times the largest |bound| of the problem
 #: wide is fixed at the middle of its box and leaves the level QPs (methods/qp/hierarchy.py,

@@ -178,13 +178,14 @@ def _fake(status, solve_time, clock):
 
 
 @pytest.mark.parametrize(("status", "solve_time", "calls"), [
-    ("scaled", 1e-5, 5), ("timeout", 1e-5, 1), ("failed", 1e-5, 1), ("scaled", 0.002, 3), ("scaled", 0.01, 1)])
+    ("scaled", 1e-5, 5), ("timeout", 1e-5, 1), ("failed", 1e-5, 1), ("scaled", 0.4 * REPEAT_BUDGET, 3),
+    ("scaled", 2 * REPEAT_BUDGET, 1)])
 def test_timing_repeats_stop_on_failure_and_past_the_budget(sets, monkeypatch, status, solve_time, calls):
     clock = _Clock()
     monkeypatch.setattr(benchmark, "time", clock)
     monkeypatch.setitem(registry._REGISTRY, "fake", _info("fake", _fake(status, solve_time, clock)))
     measured = benchmark.timed_solve(MethodSpec("fake", "fake"), sets[1][0], repeats=5)
-    assert measured.repeats == calls and measured.solve_time == solve_time  # REPEAT_BUDGET = 5 ms: 2 ms x 3
+    assert measured.repeats == calls and measured.solve_time == solve_time  # 0.4 REPEAT_BUDGET: three calls
     assert measured.call_time == pytest.approx(solve_time) and measured.solution.status == status
 
 
