@@ -437,10 +437,16 @@ def test_every_package_error_is_one_base_class():
         assert issubclass(error, SnsVsQpError) and issubclass(error, ValueError)
 
 
+def _default_sigint() -> None:
+    """In the child before exec: SIGINT as a terminal gives it, whatever this process inherited
+    (a shell's background job ignores SIGINT, and so would the command)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _interrupt(argv: list[str], ready, tmp_path) -> tuple[int, str]:
     """Run ``python -m sns_vs_qp argv``, send it SIGINT once ``ready()``, return (status, stderr)."""
     process = subprocess.Popen([sys.executable, "-m", "sns_vs_qp", *argv], stdout=subprocess.DEVNULL,
-                               stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+                               stderr=subprocess.PIPE, text=True, cwd=tmp_path, preexec_fn=_default_sigint)
     deadline = time.monotonic() + 120
     while not ready() and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.1)
