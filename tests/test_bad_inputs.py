@@ -451,7 +451,12 @@ def _interrupt(argv: list[str], ready, tmp_path) -> tuple[int, str]:
     while not ready() and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.1)
     process.send_signal(signal.SIGINT)
-    _, err = process.communicate(timeout=120)
+    try:
+        _, err = process.communicate(timeout=120)
+    finally:  # a command that did not stop is not left running
+        if process.poll() is None:
+            process.kill()
+            process.wait()
     return process.returncode, err
 
 
