@@ -2,7 +2,9 @@
 
 The same algorithm, the same choices and the same tolerances as ``sns``; the kernel that
 computes them differently, and faster, is :mod:`.kernel`. ``tests/test_sns_fast.py`` checks
-that the answers equal those of ``sns`` to 1e-9 on 10,000 seeded problems.
+that the answers equal those of ``sns`` to 1e-9 on 10,000 seeded problems. With
+``optimal=True`` the kernel adds the vertex step of ``sns-optimal`` (:mod:`.optimal`) and
+gives its answers, ``extras["releases"]`` included (``tests/test_sns_fast_optimal.py``).
 
 Registering the method imports nothing of numba: the kernel is compiled, or loaded from
 numba's cache, the first time it is needed, which takes from a fraction of a second (the
@@ -67,13 +69,25 @@ _CONFIGURATION_SPACE = operator.attrgetter("is_configuration_space")
 
 
 @register("sns-fast", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY, prepare=load_kernel)
-def solve_sns_fast(problem: Problem) -> Solution:
-    """Multi-task SNS (Algorithm 3 with Algorithms 1, 2 and 4), compiled; the answers of ``sns``."""
+def solve_sns_fast(problem: Problem, optimal: bool = False, max_passes: int | None = None) -> Solution:
+    """Multi-task SNS (Algorithm 3 with Algorithms 1, 2 and 4), compiled; the answers of ``sns``.
+
+    Parameters
+    ----------
+    problem : the problem.
+    optimal : add the vertex step of ``sns-optimal`` (the optimality check of its module): the
+        answers of ``sns-optimal``, with ``extras["releases"]``.
+    max_passes : cap on the passes of one task level; default ``2 (n + 1)`` with ``optimal``, as
+        ``sns-optimal``, else ``n + 1``, which the loop without the vertex step never reaches.
+    """
     if _KERNEL is None:
         load_kernel()
     start = time.perf_counter_ns()
     space = _workspace(problem)
     space.load(problem)
+    if max_passes is None:
+        max_passes = (2 if optimal else 1) * (problem.n + 1)
+    space.set_options(optimal, max_passes)
     level_qdd, scales = np.empty(space.answer_shape), np.empty(space.levels)
     kernel_start = time.perf_counter_ns()
     iterations = _KERNEL(space.real, space.J, space.index, space.mats, level_qdd, scales)
@@ -86,5 +100,5 @@ def solve_sns_fast(problem: Problem) -> Solution:
         solve_time=(end - kernel_start) * 1e-9,
         iterations=iterations,
         level_qdd=level_qdd,
-        extras={"build_time": (kernel_start - start) * 1e-9},
+        extras={"build_time": (kernel_start - start) * 1e-9, **({"releases": space.releases} if optimal else {})},
     )

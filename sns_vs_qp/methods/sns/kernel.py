@@ -42,6 +42,15 @@ old value). What differs is how each quantity is computed:
   (numba's ``range(i, k)`` does not vectorise), index rows by the loop's counter alone (not
   ``offset + t``, whose wrap-around test numba keeps), and the loops over the joints have no
   branches.
+- *The vertex step of* ``sns-optimal`` (:mod:`.optimal`), an option given as data (entries of
+  ``index``, :meth:`Workspace.set_options`), not a second compiled function: where the rank
+  test fails after a best pass, :func:`_wrong_sign_joint` computes the multipliers ``mu`` of
+  the saturated joints from the pseudoinverse of the rank rule (the SVD of ``J_k P_bar_k``)
+  and ``S^# = Q_S^T R_S^{-T}`` of Remark 2 (or the SVD of S), with ``RANK_RTOL`` and
+  ``MULTIPLIER_RTOL`` of :mod:`sns_vs_qp.tolerances`. A joint enabled again leaves ``Q_S``,
+  ``R_S`` and ``J_k P_bar_k``, which are computed anew from the rows of the joints still
+  saturated (releases are rare: no downdate). Without the option the level runs as
+  ``sns``'s, the same operations in the same order.
 - *The best pass* is kept as ``(a, b)`` of its command ``b + s_k^* a`` (the ``a, b`` of
   Algorithm 2), which is eq. (9) at scale ``s_k^*``.
 - *No allocation, no views, no exceptions* inside the kernel: it runs on the four arrays of
@@ -64,7 +73,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ...tolerances import BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, SCALE_ATOL, SNS_RANK_RTOL
+from ...tolerances import (
+    BOX_ATOL,
+    BOX_RTOL,
+    DIRECTION_RTOL,
+    MULTIPLIER_RTOL,
+    PRIORITY_RTOL,
+    RANK_RTOL,
+    SCALE_ATOL,
+    SNS_RANK_RTOL,
+)
 
 #: One-sided Jacobi rotates two rows until their cosine is at machine precision ...
 _EPS = float(np.finfo(np.float64).eps)
@@ -88,8 +106,9 @@ _Z_S, _V, _XDD, _X_TASK, _SCRATCH, _QDD, _QDD_K, _SIGMA = range(8, 16)  # R_S^{-
 # a negative index, kept for ``offset + t``, stops those loops from vectorising.
 _LOWER, _UPPER, _LOWER_SLACK, _UPPER_SLACK = range(16, 20)  # the box and its box_slack
 _ENABLED, _CANDIDATE = range(20, 22)  # 1.0 or 0.0: the joint is enabled (W), a candidate of Algorithm 2
-_VECS = 22
-_BOX = 6  # real[_BOX:]: lower, upper (n each), then xdd and drift of the levels
+_AT_UPPER = 22  # 1.0 or 0.0: the saturated joint is at its upper bound (the vertex step's signs)
+_VECS = 23
+_BOX = 8  # real[_BOX:]: lower, upper (n each), then xdd and drift of the levels
 
 
 # --------------------------------------------------------------------------- linear algebra
@@ -604,6 +623,90 @@ def _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat):
     return rank_S
 
 
+@njit(inline="always", **_JIT)
+def _saturate_by_remark_2(mats, vecs, j, r, n, rank_rtol, inv_fro2_S):
+    """Eqs. (9)-(10) by Remark 2 for the saturated joint j, the (r + 1)-th: one more column of
+    ``S^T = Q_S R_S`` and of ``R_S^{-1}``, and, while ``R_S`` is certified of full rank
+    (``1 / |R_S^{-1}|_F > SNS_RANK_RTOL``), one more step of ``qdd_N_bar = Q_S R_S^{-T} qdd_N``.
+    Returns ``(R_S[r, r], |R_S^{-1}|_F^2, certified)``."""
+    r_jj = _append_saturated_row(mats, vecs, j, r, n)
+    inv_fro2_S += _append_inverse_column(mats, _R_S_INV, r, vecs, _SCRATCH, r_jj)
+    certified = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
+    if certified:
+        acc = vecs[_QDD_N, j]
+        for i in range(r):
+            acc -= mats[_R_S, i, r] * vecs[_Z_S, i]
+        vecs[_Z_S, r] = acc / r_jj
+        for t in range(n):
+            vecs[_QDD_N_BAR, t] += mats[_Q_S, r, t] * vecs[_Z_S, r]
+    return r_jj, inv_fro2_S, certified
+
+
+@njit(**_JIT)
+def _wrong_sign_joint(real, J, first, m, n, mats, vecs, index, sat, r, rank, remark_2, rank_S):
+    """The vertex step of ``sns-optimal``, :func:`~sns_vs_qp.methods.sns.optimal.wrong_sign_joint`:
+    the saturated joint (of ``index[sat : sat + r]``) whose KKT multiplier ``mu_i`` of the
+    largest scale has the wrong sign, the most negative one, or -1.
+
+    ``J_k P_bar_k`` is in ``mats[_JP_BAR]`` and its pseudoinverse of the rank rule, of rank
+    ``rank``, is ``Q^T C`` (planes ``_Q``, ``_C``, by :func:`_svd_pinv`); ``y = xdd_k - J_k P_bar_k
+    (J_k P_bar_k)^# xdd_k``, ``lambda = -y / (y^T xdd_k)`` and ``mu = -S^{#T} P_{k-1} J_k^T
+    lambda`` with ``S^# = Q_S^T R_S^{-T}`` (Remark 2, ``remark_2``: ``mu = -R_S^{-1} Q_S w``) or
+    ``Q_S[:rank_S]^T C_S`` (the SVD of S: ``mu = -C_S^T Q_S w``), ``w = P_{k-1} J_k^T lambda``."""
+    rank_rtol, multiplier_rtol = real[6], real[7]
+    p, y, v, w, g = _A, _X_TASK, _B, _QDD_TILDE, _QDD_BAR
+    _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _XDD, p)
+    yy = 0.0
+    xx = 0.0
+    yx = 0.0
+    for i in range(m):
+        acc = vecs[_XDD, i]
+        for t in range(n):
+            acc -= mats[_JP_BAR, i, t] * vecs[p, t]
+        vecs[y, i] = acc
+        yy += acc * acc
+        xx += vecs[_XDD, i] * vecs[_XDD, i]
+        yx += acc * vecs[_XDD, i]
+    if np.sqrt(yy) <= rank_rtol * max(1.0, np.sqrt(xx)):
+        return -1  # the lost rank does not block the scale: no certificate either way
+    for t in range(n):  # v = J_k^T lambda, lambda = -y / (y^T xdd_k)
+        vecs[v, t] = 0.0
+    for i in range(m):
+        lam = -vecs[y, i] / yx
+        for t in range(n):
+            vecs[v, t] += J[first + i, t] * lam
+    for s in range(n):  # w = P_{k-1} v
+        acc = 0.0
+        for t in range(n):
+            acc += mats[_P, s, t] * vecs[v, t]
+        vecs[w, s] = acc
+    rows = r if remark_2 else rank_S
+    for c in range(rows):  # g = Q_S w
+        acc = 0.0
+        for t in range(n):
+            acc += mats[_Q_S, c, t] * vecs[w, t]
+        vecs[g, c] = acc
+    mu_max = 0.0
+    for c in range(r):  # mu of the c-th saturated joint, in vecs[_V, c]
+        acc = 0.0
+        if remark_2:
+            for d in range(r - c):  # (R_S^{-1} is upper triangular; a loop from 0)
+                acc -= mats[_R_S_INV, c, c + d] * vecs[g, c + d]
+        else:
+            for d in range(rows):
+                acc -= mats[_C_S, d, c] * vecs[g, d]
+        vecs[_V, c] = acc
+        mu_max = max(mu_max, abs(acc))
+    threshold = -multiplier_rtol * (1.0 + mu_max)
+    chosen, most = -1, np.inf
+    for c in range(r):  # the most negative of the wrong signs, the first joint of a tie
+        joint = index[sat + c]
+        signed = vecs[_V, c] if vecs[_AT_UPPER, joint] != 0.0 else -vecs[_V, c]
+        if signed < threshold and (signed < most or (signed == most and joint < chosen)):
+            chosen, most = joint, signed
+    return chosen
+
+
 @njit(**_JIT)
 def _task_level(real, J, index, mats, vecs, k, project, diameter):
     """The k-th loop of Algorithm 3 (Algorithm 1 for k = 1), as
@@ -611,11 +714,17 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     (``diameter``: ``|upper - lower|``, for the direction rule).
 
     Returns ``(s_k, passes, rank(J_k P_{k-1}))``; the command is left in ``vecs[_QDD_K]`` when
-    ``s_k > 0``. With ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3).
+    ``s_k > 0``. With ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3). The options
+    ``index[options]`` (:class:`Workspace`) say whether the vertex step of ``sns-optimal`` runs
+    where the rank is lost after the best pass (:func:`_wrong_sign_joint`; a joint enabled again
+    is removed from the saturated ones, whose factorisations are then computed anew) and cap
+    the passes; the joints enabled again are added to ``index[options + 2]``.
     """
     n, levels = index[0], index[1]
     first, m = index[2 + k], index[3 + k] - index[2 + k]
     sat = 3 + 2 * levels
+    options = sat + n
+    optimal, max_passes = index[options] != 0, index[options + 1]
     xdd, drift = _BOX + 2 * n + first, _BOX + 2 * n + index[2 + levels] + first
     rank_rtol, scale_atol = real[0], real[1]
 
@@ -661,11 +770,12 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     inv_fro2_S = 0.0
     remark_2 = True  # the saturated rows of P_{k-1} are independent: S^T = Q_S R_S holds
     held = False  # S has full rank: eq. (9) holds the disabled joints at their saturation
+    rank_S = 0
     s_star = 0.0
     r_jj = 1.0  # R_S[r - 1, r - 1] of the last saturation
     projected = 0  # the rows of Q_S taken out of mats[_JP_BAR] (:func:`_project_out_rows`)
     passes = 0
-    while True:
+    while passes < max_passes:
         passes += 1
         # SNS projection equations (9): the command b + s a
         for t in range(n):
@@ -706,49 +816,84 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
         if j < 0:
             break
         vecs[_ENABLED, j] = 0.0
-        bound = vecs[_UPPER, j] if vecs[_QDD_BAR, j] > vecs[_UPPER, j] else vecs[_LOWER, j]
-        vecs[_QDD_N, j] = bound - vecs[_QDD, j]
+        at_upper = vecs[_QDD_BAR, j] > vecs[_UPPER, j]
+        vecs[_AT_UPPER, j] = 1.0 if at_upper else 0.0
+        vecs[_QDD_N, j] = (vecs[_UPPER, j] if at_upper else vecs[_LOWER, j]) - vecs[_QDD, j]
         index[sat + r] = j
         r += 1
 
         # eqs. (9)-(10) by Remark 2: one more column of S^T = Q_S R_S
         if remark_2:
-            r_jj = _append_saturated_row(mats, vecs, j, r - 1, n)
-            inv_fro2_S += _append_inverse_column(mats, _R_S_INV, r - 1, vecs, _SCRATCH, r_jj)
-            remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
-            if remark_2:
-                acc = vecs[_QDD_N, j]
-                for i in range(r - 1):
-                    acc -= mats[_R_S, i, r - 1] * vecs[_Z_S, i]
-                vecs[_Z_S, r - 1] = acc / r_jj
-                for t in range(n):
-                    vecs[_QDD_N_BAR, t] += mats[_Q_S, r - 1, t] * vecs[_Z_S, r - 1]
+            r_jj, inv_fro2_S, remark_2 = _saturate_by_remark_2(mats, vecs, j, r - 1, n, rank_rtol, inv_fro2_S)
             held = remark_2
+            rank_S = r
         if not remark_2:
-            held = _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat) == r
+            rank_S = _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat)
+            held = rank_S == r
             qr = False  # J_k P_bar_k is recomputed from J_k P_{k-1}: factor it again
 
-        # rank test: rank(J_k P_bar_k) < rank(J_k P_{k-1}) ends the level
-        if rank0 == m:
-            if qr:  # J_k P_bar_k lost the rank one (J_k q) q^T of the new row q of Q_S
-                sigma_low, r_min = _qr_remove_direction(mats, m, n, vecs, r - 1, j, r_jj)
-            else:
+        while True:  # the rank test; where it fails at a vertex, the vertex step of sns-optimal
+            # rank(J_k P_bar_k) < rank(J_k P_{k-1}) ends the level
+            lost = False
+            by_svd = True
+            if rank0 == m:
+                if qr:  # J_k P_bar_k lost the rank one (J_k q) q^T of the new row q of Q_S
+                    sigma_low, r_min = _qr_remove_direction(mats, m, n, vecs, r - 1, j, r_jj)
+                else:
+                    if remark_2:
+                        projected = _project_out_rows(J, first, m, n, mats, projected, r)
+                    sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, _C, vecs, _V)
+                qr = True
+                if sigma_low > tol_high:
+                    rank = m
+                    by_svd = False
+                elif r_min <= tol_low:
+                    lost = True
+                    by_svd = False
+            if by_svd or (lost and optimal):  # (the vertex step reads the pseudoinverse of the rank rule)
+                if tol < 0.0:
+                    tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
                 if remark_2:
                     projected = _project_out_rows(J, first, m, n, mats, projected, r)
-                sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, _C, vecs, _V)
-            qr = True
-            if sigma_low > tol_high:
-                rank = m
-                continue
-            if r_min <= tol_low:
+                rank, _ = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
+                qr = False
+                lost = rank < rank0
+            if not (lost and optimal and 0.0 < scale and scale >= s_star - scale_atol):  # at a vertex after a best pass
                 break
-        if tol < 0.0:
-            tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
-        if remark_2:
-            projected = _project_out_rows(J, first, m, n, mats, projected, r)
-        rank, _ = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
-        qr = False
-        if rank < rank0:
+            i = _wrong_sign_joint(real, J, first, m, n, mats, vecs, index, sat, r, rank, remark_2, rank_S)
+            if i < 0:
+                break
+            # enable joint i again: S, eqs. (9)-(10) and J_k P_bar_k computed anew without it
+            vecs[_ENABLED, i] = 1.0
+            vecs[_QDD_N, i] = 0.0
+            index[options + 2] += 1
+            kept = 0
+            for c in range(r):
+                if index[sat + c] != i:
+                    index[sat + kept] = index[sat + c]
+                    kept += 1
+            r = kept
+            inv_fro2_S = 0.0
+            remark_2 = True
+            for t in range(n):
+                vecs[_QDD_N_BAR, t] = 0.0
+            for c in range(r):
+                if remark_2:
+                    r_jj, inv_fro2_S, remark_2 = _saturate_by_remark_2(
+                        mats, vecs, index[sat + c], c, n, rank_rtol, inv_fro2_S
+                    )
+            held = remark_2
+            rank_S = r
+            if remark_2:
+                for s in range(m):
+                    for t in range(n):
+                        mats[_JP_BAR, s, t] = mats[_JP_PREV, s, t]
+                projected = 0
+            else:
+                rank_S = _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat)
+                held = rank_S == r
+            qr = False
+        if lost:  # Algorithm 1 stops: the best command so far
             break
     if s_star == 0.0:
         return 0.0, passes, rank0
@@ -850,10 +995,12 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
     """Algorithm 3 over the whole stack, as :func:`~sns_vs_qp.methods.sns.reference.sns_solve`,
     on the arrays of a :class:`Workspace`. Writes the command after each level to
     ``level_qdd`` (l, n), the last one ``qdd_SNS``, and the scales to ``scales`` (l,);
-    returns the iterations."""
+    returns the iterations, and leaves the joints the vertex step enabled again in the last
+    entry of ``index`` (:class:`Workspace`)."""
     n, levels = index[0], index[1]
     vecs = mats[_MATS]
     box_atol, box_rtol = real[2], real[3]
+    index[3 + 2 * levels + n + 2] = 0  # the joints enabled again by the vertex step
     diameter = 0.0
     for i in range(n):  # the box, and box_slack of sns_vs_qp.tolerances
         lower, upper = real[_BOX + i], real[_BOX + n + i]
@@ -901,22 +1048,26 @@ class Workspace:
     """The kernel's arrays for one shape of problem: ``n`` joints, levels of ``sizes`` rows,
     ``flags`` the configuration-space ones (:attr:`~sns_vs_qp.problem.Task.is_configuration_space`).
 
-    ``real = [SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, lower, upper,
-    xdd_1, ..., xdd_l, drift_1, ..., drift_l]``; ``J`` the task Jacobians stacked, ``(sum m_k, n)``;
-    ``index = [n, l, row offsets of the levels in J (l + 1), configuration-space flags (l)]``
-    followed by n integers of work space (the saturated joints); ``mats`` the work
-    matrices, and in its last plane the work vectors. :meth:`load` copies a problem's
-    numbers in; the kernel overwrites every work entry before it reads it, so that one
-    work space serves every problem of its shape.
+    ``real = [SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, RANK_RTOL,
+    MULTIPLIER_RTOL, lower, upper, xdd_1, ..., xdd_l, drift_1, ..., drift_l]``; ``J`` the task
+    Jacobians stacked, ``(sum m_k, n)``; ``index = [n, l, row offsets of the levels in J (l + 1),
+    configuration-space flags (l)]`` followed by n integers of work space (the saturated
+    joints), then the options ``[optimal, max_passes]`` (:meth:`set_options`) and the count of
+    joints the vertex step enabled again, which the kernel writes; ``mats`` the work matrices,
+    and in its last plane the work vectors. :meth:`load` copies a problem's numbers in; the
+    kernel overwrites every work entry before it reads it, so that one work space serves every
+    problem of its shape.
     """
 
     def __init__(self, n: int, sizes: tuple[int, ...], flags: tuple[bool, ...]) -> None:
         levels, rows = len(sizes), int(sum(sizes))
         offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
         self.n, self.levels = n, levels
-        self.index = np.concatenate([[n, levels], offsets, flags, np.zeros(n)]).astype(np.int64)
+        self.index = np.concatenate([[n, levels], offsets, flags, np.zeros(n + 3)]).astype(np.int64)
         self.real = np.zeros(_BOX + 2 * n + 2 * rows)
-        self.real[:_BOX] = SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL
+        self.real[:_BOX] = (SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, RANK_RTOL,
+                            MULTIPLIER_RTOL)
+        self.set_options(False, n + 1)
         self.J = np.zeros((rows, n))
         self.mats = np.zeros((_MATS + 1, max(n, _VECS), n))
         xdd, drift = _BOX + 2 * n, _BOX + 2 * n + rows
@@ -936,6 +1087,16 @@ class Workspace:
             J[...] = task.J
             xdd[...] = task.xdd
             drift[...] = task.drift
+
+    def set_options(self, optimal: bool, max_passes: int) -> None:
+        """The vertex step of ``sns-optimal`` on or off, and the cap on the passes of a task level."""
+        self.index[-3] = optimal
+        self.index[-2] = max_passes
+
+    @property
+    def releases(self) -> int:
+        """The joints the vertex step enabled again in the last solve."""
+        return int(self.index[-1])
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(real, J, index, mats)``, the kernel's first four arguments."""

@@ -13,7 +13,9 @@ Choices where the paper is silent, each kept in this module:
   ``rank(J_k P_{k-1})`` (the paper writes ``< m_k``, the same thing for a level of full
   rank; the generalisation lets a rank-deficient ``J_k`` saturate joints too).
 - *Vertex step.* Where the rank test would stop the loop after a pass whose scale is the
-  best one so far, that pass's command is a vertex of the level's feasible set. ``sns``
+  best one so far (within ``SCALE_ATOL``: a pass that repeats the best scale up to round-off
+  is a tie, and at a vertex too, so that round-off does not decide whether the check runs),
+  that pass's command is a vertex of the level's feasible set. ``sns``
   stops there (Algorithm 1). ``sns-optimal`` asks its optimality check whether a saturated
   joint should be enabled again (the KKT multipliers of the largest scale, in its module);
   if so it enables that joint, recomputes ``P_bar_k`` (eq. 10) and the rank test, and the
@@ -202,7 +204,7 @@ def sns_task_level(
             qdd_N_bar, P_bar, rank_S = saturation_null_space(P_prev, W, qdd_N)
             JP_bar = J @ P_bar
             JP_bar_pinv, rank = pinv_rank(JP_bar, J_norm)[:2]
-            at_vertex = rank < rank0 and 0.0 < scale >= s_star  # the rank lost after the best pass
+            at_vertex = rank < rank0 and 0.0 < scale >= s_star - SCALE_ATOL  # the rank lost after a best pass
             if vertex_step is None or not at_vertex:
                 break
             i = vertex_step(task, P_prev, W, at_upper, JP_bar, JP_bar_pinv)
