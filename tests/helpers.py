@@ -36,3 +36,19 @@ def command_bound(problem: Problem) -> float:
     """How far the commands of ``sns`` and ``sns-fast`` may differ: ``1e-9 cond_kept (1 +
     max_k |xdd_k|)`` (docs/methods.md, *sns and sns-fast*)."""
     return SNS_ACCURACY * kept_conditioning(problem) * (1.0 + max(np.linalg.norm(t.xdd) for t in problem.tasks))
+
+
+def answer_difference(problem: Problem, ref, fast) -> str | None:
+    """Why ``fast`` (``sns-fast``) is not the answer ``ref`` (``sns``, or ``sns-optimal`` for
+    ``optimal=True``) to ``problem``, or None when it is: scales to 1e-9, commands within the
+    bound of docs/methods.md (*sns and sns-fast*), the same passes, status and joints enabled
+    again (``extras["releases"]``, when ``ref`` counts them)."""
+    scales = np.max(np.abs(fast.scales - ref.scales))
+    command = np.linalg.norm(fast.qdd - ref.qdd)
+    if scales > SNS_ACCURACY or command > command_bound(problem):
+        return f"scales differ by {scales:.2e}, commands by {command:.2e} (bound {command_bound(problem):.2e})"
+    if fast.iterations != ref.iterations or fast.status != ref.status:
+        return f"iterations {fast.iterations} vs {ref.iterations}, status {fast.status} vs {ref.status}"
+    if ref.extras.get("releases") != fast.extras.get("releases"):
+        return f"releases {fast.extras.get('releases')} vs {ref.extras.get('releases')}"
+    return None

@@ -4,7 +4,7 @@ updates as joints saturate equal what they stand for."""
 
 import numpy as np
 import pytest
-from helpers import command_bound, make_problem
+from helpers import answer_difference, make_problem
 
 from sns_vs_qp import solve
 from sns_vs_qp.linalg import pinv_rank
@@ -13,28 +13,16 @@ from sns_vs_qp.methods.sns.kernel import Workspace
 from sns_vs_qp.problem_sets import make_set
 from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_ANSWERS, paper_4r_set
 from sns_vs_qp.problem_sets.random import random_set
-from sns_vs_qp.tolerances import RANK_RTOL, SNS_ACCURACY
+from sns_vs_qp.tolerances import RANK_RTOL
 
 COUNT = 10_000
-
-
-def _difference(problem, ref, fast) -> str | None:
-    """Why ``fast`` is not the answer ``ref`` to ``problem``, or None when it is: scales to
-    1e-9, commands within the bound of docs/methods.md (*sns and sns-fast*)."""
-    scales = np.max(np.abs(fast.scales - ref.scales))
-    command = np.linalg.norm(fast.qdd - ref.qdd)
-    if scales > SNS_ACCURACY or command > command_bound(problem):
-        return f"scales differ by {scales:.2e}, commands by {command:.2e} (bound {command_bound(problem):.2e})"
-    if fast.iterations != ref.iterations or fast.status != ref.status:
-        return f"iterations {fast.iterations} vs {ref.iterations}, status {fast.status} vs {ref.status}"
-    return None
 
 
 @pytest.mark.slow
 def test_equals_sns_on_10000_random_problems():
     differences = []
     for problem in random_set(count=COUNT, seed=7):
-        why = _difference(problem, solve(problem, "sns"), solve(problem, "sns-fast"))
+        why = answer_difference(problem, solve(problem, "sns"), solve(problem, "sns-fast"))
         if why:
             differences.append(f"{problem.name}: {why}")
     assert not differences, f"{len(differences)} of {COUNT}: {differences[:5]}"
@@ -46,7 +34,7 @@ def test_equals_sns_on_large_problems(n, count):
     """Tens of saturations per level: the updated factorisations stay those of ``sns``."""
     problems = random_set(count=count, seed=n, n_min=n, n_max=n)
     answers = ((p, solve(p, "sns"), solve(p, "sns-fast")) for p in problems)
-    differences = [f"{p.name}: {why}" for p, ref, fast in answers if (why := _difference(p, ref, fast))]
+    differences = [f"{p.name}: {why}" for p, ref, fast in answers if (why := answer_difference(p, ref, fast))]
     assert not differences
     assert max(solve(p, "sns-fast").iterations for p in problems) > n // 2  # many joints did saturate
 
@@ -155,7 +143,7 @@ def _edge_problems():
 @pytest.mark.parametrize("name", list(_edge_problems()))
 def test_equals_sns_on_the_fallbacks(name):
     problem = _edge_problems()[name]
-    assert _difference(problem, solve(problem, "sns"), solve(problem, "sns-fast")) is None
+    assert answer_difference(problem, solve(problem, "sns"), solve(problem, "sns-fast")) is None
 
 
 def test_the_band_case_is_a_rank_decision():

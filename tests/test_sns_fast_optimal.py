@@ -1,0 +1,87 @@
+"""sns-fast with ``optimal=True`` gives the answers of sns-optimal: the vertex step compiled
+into sns-fast's kernel (docs/methods.md, *sns-fast with optimal=True*) takes the same
+decisions, so that scales agree to 1e-9, commands within the bound of sns and sns-fast, and
+the passes and the joints enabled again (``extras["releases"]``) are the same counts, on
+thousands of seeded problems of the random, hard and lwr sets and on sweep problems of 28
+and 100 joints. Without the option, sns-fast is sns."""
+
+import numpy as np
+import pytest
+from helpers import answer_difference
+
+from sns_vs_qp import solve
+from sns_vs_qp.problem_sets import make_set
+from sns_vs_qp.problem_sets.random import RandomSetParameters, random_problem, random_set
+from sns_vs_qp.problem_sets.sweep import sweep_set
+
+
+def _differences(problems, **options):
+    """The problems where ``sns-fast`` (optimal) is not ``sns-optimal``, and the joints the
+    vertex step enabled again over all of them."""
+    differences, releases = [], 0
+    for p in problems:
+        ref = solve(p, "sns-optimal", **options)
+        why = answer_difference(p, ref, solve(p, "sns-fast", optimal=True, **options))
+        if why:
+            differences.append(f"{p.name}: {why}")
+        releases += ref.extras["releases"]
+    return differences, releases
+
+
+def test_equals_sns_optimal_on_random_problems():
+    differences, releases = _differences(random_set(count=200, seed=5))
+    assert not differences, differences[:5]
+    assert releases > 0  # the vertex step did enable joints again
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "count"), [("random", 2000), ("hard", 500), ("lwr", 500)])
+def test_equals_sns_optimal_on_the_sets(name, count):
+    differences, releases = _differences(make_set(name, count, 11))
+    assert not differences, f"{len(differences)} of {count}: {differences[:5]}"
+    assert releases > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("n", "count"), [(28, 40), (100, 6)])
+def test_equals_sns_optimal_on_large_problems(n, count):
+    """Tens of saturations per level, and releases among them: the factorisations computed
+    anew without a joint enabled again stay those of sns-optimal."""
+    problems = sweep_set(n=n, count=count, seed=3).problems
+    differences, releases = _differences(problems)
+    assert not differences
+    assert releases > 0
+
+
+def test_a_level_sns_leaves_below_its_largest_scale():
+    """Random problem (3, 37) of tests/test_sns_optimal.py: plain sns-fast stops where sns does,
+    with ``optimal=True`` it enables a joint again and reaches sns-optimal's scale."""
+    problem = random_problem(RandomSetParameters(seed=3), 37)
+    plain = solve(problem, "sns-fast")
+    assert plain.scales[0] < 0.81155183 - 1e-5 and "releases" not in plain.extras
+    sol = solve(problem, "sns-fast", optimal=True)
+    np.testing.assert_allclose(sol.scales[0], 0.81155183, atol=1e-8)
+    assert sol.extras["releases"] >= 1
+    assert answer_difference(problem, solve(problem, "sns-optimal"), sol) is None
+
+
+@pytest.mark.parametrize("max_passes", [0, 1, 3, 9])
+def test_pass_cap(max_passes):
+    problem = random_problem(RandomSetParameters(seed=3), 37)
+    sol = solve(problem, "sns-fast", optimal=True, max_passes=max_passes)
+    assert sol.iterations <= max(max_passes, 1) * problem.levels  # (a configuration-space level is one pass)
+    assert answer_difference(problem, solve(problem, "sns-optimal", max_passes=max_passes), sol) is None
+
+
+def test_the_option_is_per_call():
+    """The work space of a shape serves both: plain calls after optimal ones are sns's answers,
+    bit for bit those of a work space that never ran the vertex step; ``optimal=False`` and the
+    cap ``n + 1`` are the defaults."""
+    problems = list(make_set("lwr", 30, 2, share_damping=0.0))  # n = 7, levels [3, 1]: one shape
+    first = [solve(p, "sns-fast") for p in problems]
+    for p, before in zip(problems, first):
+        solve(p, "sns-fast", optimal=True)
+        for again in (solve(p, "sns-fast"), solve(p, "sns-fast", optimal=False, max_passes=p.n + 1)):
+            assert again.level_qdd.tobytes() == before.level_qdd.tobytes()
+            assert again.scales.tobytes() == before.scales.tobytes() and again.iterations == before.iterations
+        assert answer_difference(p, solve(p, "sns"), before) is None
