@@ -344,12 +344,15 @@ def test_calibrated_sns_holds_every_joint_limit(calibrated_runs, name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name, method", [("S2-damp", "sns-fast"), ("S4", "sns-fast"), ("S4", "sns-optimal")])
-def test_calibrated_sns_family_holds_every_joint_limit(name, method):
-    """sns-fast and sns-optimal, the other SNS controllers, at the calibrated preset."""
+@pytest.mark.parametrize("name, method, options", [("S2-damp", "sns-fast", {}), ("S4", "sns-fast", {}),
+                                                   ("S4", "sns-optimal", {}), ("S2", "sns-fast", {"optimal": True}),
+                                                   ("S4", "sns-fast", {"optimal": True})])
+def test_calibrated_sns_family_holds_every_joint_limit(name, method, options):
+    """sns-fast, sns-optimal and sns-fast with optimal=True (Table I's optimal SNS), the other
+    SNS controllers, at the calibrated preset."""
     if method not in method_names():
         pytest.skip(f"{method} is not registered")
-    summary = run_scenario(name, method, settings=CALIBRATED).summary
+    summary = run_scenario(name, method, settings=CALIBRATED, **options).summary
     assert summary["finished"]
     assert summary["max_bound_violation"] <= LIMIT_VIOLATION_TOL
     assert summary["clipped_steps"] == 0 and summary["stopped_steps"] == 0

@@ -18,6 +18,7 @@ from sns_vs_qp.closed_loop.table_one import (
     TABLE_I_SCENARIOS,
     TABLE_PRESETS,
     controllers,
+    run_label,
     table_one,
     table_one_plan,
     table_one_runs,
@@ -53,7 +54,9 @@ def test_table_one_has_every_run_beside_the_paper():
     table = table_one(results, SHORT)
     assert list(table.columns) == list(TABLE_COLUMNS)
     assert list(zip(table["scenario"], table["preset"], table["method"])) == [
-        (name, preset, method) for preset, name, _, method, _, _ in table_one_plan(SHORT)]
+        (name, preset, run_label(method, options)) for preset, name, _, method, options, _ in table_one_plan(SHORT)]
+    optimal = table.loc[table["role"] == "optimal", "method"]  # sns-optimal's answers, by sns-fast's kernel
+    assert set(optimal) == {"sns-fast[optimal]"} and len(optimal) == 6
     assert table.loc[table["scenario"] == "S4", "T_tot_paper"].iloc[0] == 5.018
     assert set(table.loc[table["preset"] == "paper", "settings"]) == {"max_time 0.02"}
     calibrated = table.loc[table["preset"] == "paper-calibrated", "settings"].iloc[0]

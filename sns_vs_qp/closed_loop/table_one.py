@@ -1,6 +1,7 @@
 """Table I of Sect. VII: the closed-loop runs of S1-S4 under the paper's method of each
-scenario, the QP cascade and ``sns-optimal``, at the paper's settings as stated and at the
-preset ``paper-calibrated`` (docs/closed_loop.md), as numbers in the run folder.
+scenario, the QP cascade and ``sns-optimal`` (its answers computed by ``sns-fast`` with
+``optimal=True``), at the paper's settings as stated and at the preset ``paper-calibrated``
+(docs/closed_loop.md), as numbers in the run folder.
 
 :func:`write_table_one` runs them and writes, under ``<run folder>/closed_loop/``,
 
@@ -36,8 +37,11 @@ TABLE_I_SCENARIOS = ("S1", "S2", "S2-damp", "S3", "S4")
 QP_CONTROLLER = ("qp-cascade", {"backend": "daqp"})
 #: The other SNS controller of the table, on the scenarios the paper drives with SNS (S2,
 #: S2-damp, S4; S1 and S3 give their controller only +-A_max): the optimal-scale SNS
-#: (docs/methods.md), the slowest controller (~10 x sns-fast per sample).
-OPTIMAL_CONTROLLER = ("sns-optimal", {})
+#: (docs/methods.md), ``sns-optimal``'s answers computed by ``sns-fast``'s kernel with its
+#: vertex step compiled (``optimal=True``: the same answers per sample, checked against
+#: ``sns-optimal`` by tests/test_sns_fast_optimal.py), at about a tenth of the numpy
+#: ``sns-optimal``'s time in closed loop. Its runs go by :func:`run_label`, ``sns-fast[optimal]``.
+OPTIMAL_CONTROLLER = ("sns-fast", {"optimal": True})
 #: The presets of the table, in the order printed: as stated, then the calibrated one.
 TABLE_PRESETS = ("paper", "paper-calibrated")
 #: The preset Figs. 1-4 are drawn from.
@@ -54,8 +58,9 @@ TABLE_COLUMNS = {
     "scenario": "S1 ... S4 (Table I)",
     "preset": "the settings' preset: paper (as stated) or paper-calibrated",
     "settings": "the settings that differ from the paper's (scenarios.describe_differences)",
-    "method": "the controller (registered method)",
-    "role": "'paper' for the paper's method of the scenario, 'qp' for the QP controller, 'optimal' for sns-optimal",
+    "method": "the controller: the registered method, sns-fast[optimal] for sns-fast with optimal=True (run_label)",
+    "role": "'paper' for the paper's method of the scenario, 'qp' for the QP controller, 'optimal' for sns-optimal's "
+            "answers (sns-fast[optimal])",
     **{key: f"{key} of the run (closed_loop.simulation.summarise)" for key in TABLE_I_COLUMNS},
     **{f"{key}_paper": f"Table I's {key}" for key in TABLE_I_COLUMNS},
     "finished": "the run reached its last point before max_time",
@@ -74,6 +79,14 @@ def paper_controller(name: str) -> tuple[str, dict]:
     if method == "sns" and "sns-fast" in method_names():
         method = "sns-fast"
     return method, {}
+
+
+def run_label(method: str, options: dict) -> str:
+    """The name a run goes by in the files of Table I (its ``method`` column, and the
+    trajectories'): the registered method, ``sns-fast[optimal]`` for ``sns-fast`` with
+    ``optimal=True`` (``sns-optimal``'s answers), which the paper's ``sns-fast`` runs of the
+    same scenarios must not be taken for."""
+    return f"{method}[optimal]" if options.get("optimal") else method
 
 
 def controllers(name: str) -> list[tuple[str, str, dict]]:
@@ -106,8 +119,8 @@ def table_one_plan(presets: dict[str, Settings] | None = None) -> list[tuple[str
 def table_one_runs(presets: dict[str, Settings] | None = None, jobs: int = 2) -> list[SimulationResult]:
     """Every run of :func:`table_one_plan`, on ``jobs`` processes (joblib; 1: in this process).
 
-    On processes, the slowest runs start first (``sns-optimal``'s, the longest horizon
-    first) so that the processes end together, and the first task compiles ``sns-fast``:
+    On processes, the slowest runs start first (those of the controllers other than ``sns-fast``,
+    the longest horizon first) so that the processes end together, and the first task compiles ``sns-fast``:
     on a machine without numba's cache one process compiles it (about 20 s, once) while the
     others run the controllers that do not need it, and every later process (the main
     job's benchmark runs after this) loads it from the cache."""
@@ -117,8 +130,7 @@ def table_one_runs(presets: dict[str, Settings] | None = None, jobs: int = 2) ->
                 for _, name, _, method, options, settings in plan]
     from joblib import Parallel, delayed
 
-    order = sorted(range(len(plan)), key=lambda i: (plan[i][3] == "sns-fast", plan[i][3] != "sns-optimal",
-                                                    -plan[i][5].max_time))
+    order = sorted(range(len(plan)), key=lambda i: (plan[i][3] == "sns-fast", -plan[i][5].max_time))
     tasks = [delayed(run_scenario)(plan[i][1], plan[i][3], settings=plan[i][5], **plan[i][4]) for i in order]
     if any(run[3] == "sns-fast" for run in plan):
         tasks.insert(0, delayed(warm_up)("sns-fast"))
@@ -136,7 +148,7 @@ def table_one(results: list[SimulationResult], presets: dict[str, Settings] | No
     for (preset, name, role, _, _, settings), result in zip(table_one_plan(presets), results):
         summary, paper = result.summary, result.scenario.paper
         row = {"scenario": name, "preset": preset, "settings": describe_differences(settings),
-               "method": result.method, "role": role}
+               "method": run_label(result.method, result.options), "role": role}
         row.update({key: summary[key] for key in TABLE_I_COLUMNS})
         row.update({f"{key}_paper": paper[k] if paper else np.nan for k, key in enumerate(TABLE_I_COLUMNS)})
         row.update({key: summary[key] for key in list(TABLE_COLUMNS)[5 + 2 * len(TABLE_I_COLUMNS):]})
@@ -150,8 +162,9 @@ def _drawn(results: list[SimulationResult], presets: dict[str, Settings] | None)
 
 
 def trajectories(results: list[SimulationResult]) -> pd.DataFrame:
-    """Every run's trajectory, stacked, with its ``scenario`` and ``method`` first."""
-    frames = [result.trajectory.assign(scenario=result.scenario.name, method=result.method) for result in results]
+    """Every run's trajectory, stacked, with its ``scenario`` and ``method`` (:func:`run_label`) first."""
+    frames = [result.trajectory.assign(scenario=result.scenario.name, method=run_label(result.method, result.options))
+              for result in results]
     frame = pd.concat(frames, ignore_index=True)
     return frame[["scenario", "method", *[c for c in frame.columns if c not in ("scenario", "method")]]]
 
@@ -177,7 +190,8 @@ def write_table_one(folder: str | Path, presets: dict[str, Settings] | None = No
     """Run Table I (:func:`table_one_runs`; ``presets`` replaces the settings of
     :data:`TABLE_PRESETS`) and write its files under ``folder/closed_loop`` (module
     docstring), each atomically, the metadata last. Returns the metadata for ``run.json``:
-    the settings of each preset, the QP controller, the as-stated horizon of the others."""
+    the settings of each preset, the QP and the optimal SNS controllers, the as-stated horizon
+    of the others."""
     presets = {name: PRESETS[name] for name in TABLE_PRESETS} if presets is None else presets
     results = table_one_runs(presets, jobs)
     drawn = _drawn(results, presets)
@@ -189,6 +203,7 @@ def write_table_one(folder: str | Path, presets: dict[str, Settings] | None = No
     meta = {"presets": {name: asdict(settings) for name, settings in presets.items()},
             "figure_preset": FIGURE_PRESET, "as_stated_horizon": AS_STATED_HORIZON,
             "qp_controller": {"method": QP_CONTROLLER[0], **QP_CONTROLLER[1]},
+            "optimal_controller": {"method": OPTIMAL_CONTROLLER[0], **OPTIMAL_CONTROLLER[1]},
             "qp_registered": QP_CONTROLLER[0] in method_names()}
     (out / f".{META_FILE}.tmp").write_text(json.dumps(meta, indent=1))
     os.replace(out / f".{META_FILE}.tmp", out / META_FILE)

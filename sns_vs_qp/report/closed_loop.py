@@ -84,7 +84,8 @@ def choices(meta: dict) -> str:
         f"T_tot; the velocity of the current sample in eqs. (15)-(16); a run ends at its last point or at "
         f"{s['max_time']:g} s (then not finished, T_tot empty); no as-stated run finishes in 8 s "
         f"(docs/closed_loop.md), and here they stop at {meta['as_stated_horizon']:g} s (their means are over "
-        f"that). sns-optimal runs the scenarios the paper drives with SNS. "
+        f"that). sns-optimal's answers run the scenarios the paper drives with SNS, as sns-fast[optimal]: "
+        f"sns-fast with optimal=True, sns-optimal's vertex step compiled (the same answers per sample). "
     )
     if calibrated is not None:
         dy, dz = calibrated["hexagon_shift"]
