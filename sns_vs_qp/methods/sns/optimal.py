@@ -6,9 +6,10 @@ It runs the level loop of ``sns`` (:func:`~.reference.sns_task_level`, Algorithm
 Algorithms 1 and 2, its acceptance and round-off rules included) with one step added, the
 *vertex step* of that module: where the loop would stop at a vertex, the check below may
 enable a saturated joint again, and the loop goes on. Algorithm 4 serves the
-configuration-space levels unchanged. The two choices that differ from ``sns`` (a level that
-is not executed leaves ``P_k = P_{k-1}``; a level is capped at ``max_passes`` passes) are
-kept with the others in :mod:`~.reference`.
+configuration-space levels unchanged. The choice that differs from ``sns`` (a level is
+capped at ``max_passes`` passes) is kept with the others in :mod:`~.reference`.
+``sns-fast`` with ``optimal=True`` is the compiled twin (:mod:`~.kernel`, the same answers:
+docs/methods.md, *sns-fast with optimal=True*).
 
 *Where the loop stops.* After a pass of best scale ``s_k^*`` saturates the blocking joint,
 ``J_k P_bar_k`` has lost the rank of ``J_k P_{k-1}``: the command of that pass is a vertex of
@@ -34,8 +35,9 @@ tests the multipliers of the minimum-norm problem, ``mu = Ptilde^T qdot`` with `
 (J P_bar)^# J) ((I - W) P)^#``, at the scaled solution of each pass. Those decide whether the
 command is the shortest one at its scale; whether the scale can grow is decided by the
 multipliers of ``max s`` above: at the vertex where the loop stops, the minimum-norm
-multipliers can all have the right sign while a larger scale exists. Like sns_ik, a level
-that is not executed does not restrict the levels below.
+multipliers can all have the right sign while a larger scale exists. Unlike sns_ik, a level
+that is not executed still restricts the levels below by eq. (3), as in ``sns``
+(:mod:`~.reference`, *A level not executed*).
 """
 
 from __future__ import annotations
