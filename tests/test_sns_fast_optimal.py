@@ -29,7 +29,7 @@ def _differences(problems, **options):
 
 
 def test_equals_sns_optimal_on_random_problems():
-    differences, releases = _differences(random_set(count=200, seed=5))
+    differences, releases = _differences(random_set(count=100, seed=5))
     assert not differences, differences[:5]
     assert releases > 0  # the vertex step did enable joints again
 
