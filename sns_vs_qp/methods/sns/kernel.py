@@ -653,7 +653,7 @@ def _wrong_sign_joint(real, J, first, m, n, mats, vecs, index, sat, r, rank, rem
     (J_k P_bar_k)^# xdd_k``, ``lambda = -y / (y^T xdd_k)`` and ``mu = -S^{#T} P_{k-1} J_k^T
     lambda`` with ``S^# = Q_S^T R_S^{-T}`` (Remark 2, ``remark_2``: ``mu = -R_S^{-1} Q_S w``) or
     ``Q_S[:rank_S]^T C_S`` (the SVD of S: ``mu = -C_S^T Q_S w``), ``w = P_{k-1} J_k^T lambda``."""
-    rank_rtol, multiplier_rtol = real[6], real[7]
+    y_rtol, multiplier_rtol = real[6], real[7]  # RANK_RTOL, MULTIPLIER_RTOL
     p, y, v, w, g = _A, _X_TASK, _B, _QDD_TILDE, _QDD_BAR
     _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _XDD, p)
     yy = 0.0
@@ -667,7 +667,7 @@ def _wrong_sign_joint(real, J, first, m, n, mats, vecs, index, sat, r, rank, rem
         yy += acc * acc
         xx += vecs[_XDD, i] * vecs[_XDD, i]
         yx += acc * vecs[_XDD, i]
-    if np.sqrt(yy) <= rank_rtol * max(1.0, np.sqrt(xx)):
+    if np.sqrt(yy) <= y_rtol * max(1.0, np.sqrt(xx)):
         return -1  # the lost rank does not block the scale: no certificate either way
     for t in range(n):  # v = J_k^T lambda, lambda = -y / (y^T xdd_k)
         vecs[v, t] = 0.0
