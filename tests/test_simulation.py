@@ -346,7 +346,9 @@ def test_calibrated_sns_holds_every_joint_limit(calibrated_runs, name):
 @pytest.mark.slow
 @pytest.mark.parametrize("name, method, options", [("S2-damp", "sns-fast", {}), ("S4", "sns-fast", {}),
                                                    ("S4", "sns-optimal", {}), ("S2", "sns-fast", {"optimal": True}),
-                                                   ("S4", "sns-fast", {"optimal": True})])
+                                                   ("S4", "sns-fast", {"optimal": True})],
+                         ids=["S2-damp-sns-fast", "S4-sns-fast", "S4-sns-optimal", "S2-sns-fast[optimal]",
+                              "S4-sns-fast[optimal]"])
 def test_calibrated_sns_family_holds_every_joint_limit(name, method, options):
     """sns-fast, sns-optimal and sns-fast with optimal=True (Table I's optimal SNS), the other
     SNS controllers, at the calibrated preset."""
