@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numpy as np
@@ -48,14 +49,21 @@ def null_space_update(P: np.ndarray, JP: np.ndarray, JP_pinv: np.ndarray) -> np.
     return P - JP_pinv @ JP
 
 
+@functools.cache
+def _lapack():
+    """``scipy.linalg.lapack``, imported at the first factorisation (not with the package) and
+    kept: an import statement costs microseconds at every call."""
+    from scipy.linalg import lapack
+
+    return lapack
+
+
 def svd(A: np.ndarray, full_matrices: bool = True, compute_uv: bool = True) -> tuple[np.ndarray, ...]:
     """``U, sigma, Vt`` with ``A = U diag(sigma) Vt``: LAPACK's ``gesdd`` called through
     ``scipy.linalg.lapack``, which numpy's ``svd`` also calls, without numpy's wrapper (half
     the time of a small SVD, the same numbers). ``U`` and ``Vt`` are empty without
     ``compute_uv``. Raises ``np.linalg.LinAlgError`` when it does not converge, as numpy's does."""
-    from scipy.linalg.lapack import dgesdd
-
-    U, sigma, Vt, info = dgesdd(A, compute_uv=int(compute_uv), full_matrices=int(full_matrices))
+    U, sigma, Vt, info = _lapack().dgesdd(A, compute_uv=int(compute_uv), full_matrices=int(full_matrices))
     if info != 0:
         raise np.linalg.LinAlgError(f"SVD did not converge (gesdd info {info})")
     return U, sigma, Vt
@@ -68,13 +76,12 @@ def orthogonal_complement(A: np.ndarray) -> np.ndarray:
     ``scipy.linalg.lapack``, a third of the time of the SVD of a small matrix). The caller
     has proved the rows independent; the null space is then the one the SVD would give, in
     another basis."""
-    from scipy.linalg.lapack import dgeqrf, dorgqr
-
+    lapack = _lapack()
     m, n = A.shape
-    qr, tau, _, info = dgeqrf(A.T)
+    qr, tau, _, info = lapack.dgeqrf(A.T)
     square = np.zeros((n, n))
     square[:, :m] = qr
-    Q, _, info_q = dorgqr(square, tau)
+    Q, _, info_q = lapack.dorgqr(square, tau)
     if info != 0 or info_q != 0:
         raise np.linalg.LinAlgError(f"QR failed (geqrf info {info}, orgqr info {info_q})")
     return Q[:, m:]

@@ -38,6 +38,7 @@ qpsolvers and the backends are imported at the first solve, not with ``sns_vs_qp
 from __future__ import annotations
 
 import functools
+import importlib
 import math
 import time
 import warnings
@@ -211,6 +212,27 @@ class BackendResult:
     polished: bool = False
 
 
+def all_finite(x: np.ndarray) -> bool:
+    """Whether every entry of ``x`` is finite: its sum is (the usual case; in Python floats,
+    cheaper than numpy's for a few entries), else entry by entry."""
+    return math.isfinite(sum(x.tolist())) or bool(np.isfinite(x).all())
+
+
+@functools.cache
+def _imported(name: str):
+    """The module ``name``, imported at its first use (module docstring) and kept: an import
+    statement costs microseconds at every call."""
+    return importlib.import_module(name)
+
+
+@functools.lru_cache(maxsize=32)
+def identity(n: int) -> np.ndarray:
+    """``I_n``, read only (cached per size: rows are taken from it, it is never written)."""
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
+
+
 @functools.lru_cache(maxsize=32)
 def _box_rows(n: int) -> np.ndarray:
     """``[I; -I]``, quadprog's rows of a box of n variables (read only, copied into R)."""
@@ -225,12 +247,10 @@ def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nda
     (``G``, ``h`` of :meth:`LevelQP.one_sided`) as qpsolvers builds them, the infinite
     bounds left out, and its multipliers split back into ``y`` and ``z``. quadprog says
     "infeasible" (and "not positive definite") only by raising a ValueError."""
-    from quadprog import solve_qp
-
     start = time.perf_counter()
     n, meq, m = len(qp.q), qp.equalities, qp.rows
     # the usual case, every bound finite (ub - lb sums to +inf otherwise): the rows [I; -I] cached per size
-    bounded = math.isfinite(float(np.add.reduce(qp.ub)) - float(np.add.reduce(qp.lb)))
+    bounded = math.isfinite(sum(qp.ub.tolist()) - sum(qp.lb.tolist()))
     if bounded:
         n_low = n_up = n
     else:
@@ -258,14 +278,14 @@ def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nda
         c[at + n_low :] = -qp.ub[up]
     solve_start = time.perf_counter()
     try:
-        x, _, _, _, multipliers, _ = solve_qp(qp.P, -qp.q, rows.T, c, meq)
+        x, _, _, _, multipliers, _ = _imported("quadprog").solve_qp(qp.P, -qp.q, rows.T, c, meq)
     except ValueError as exc:
         end, raw = time.perf_counter(), str(exc)
         status = "infeasible" if raw in backend.infeasible else "failed"
         return BackendResult(status=status, solve_time=end - solve_start, build_time=solve_start - start,
                              raw_status=raw)
     end = time.perf_counter()
-    found = bool(np.isfinite(x).all())
+    found = all_finite(x)
     if bounded:
         z_box = multipliers[at + n :] - multipliers[at : at + n]
     else:
@@ -302,7 +322,7 @@ def _proxqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarr
     end = time.perf_counter()
     results = solver.results
     raw = results.info.status.name
-    found = raw == "PROXQP_SOLVED" and bool(np.isfinite(results.x).all())
+    found = raw == "PROXQP_SOLVED" and all_finite(results.x)
     status = "optimal" if found else "infeasible" if raw in backend.infeasible else "failed"
     return BackendResult(status=status, x=results.x if found else None, y=results.y, z=results.z[:m],
                          z_box=results.z[m:], solve_time=end - solve_start, build_time=solve_start - start,
@@ -325,7 +345,7 @@ def daqp_call(H, f, A, bupper, blower, sense, time_limit: float, primal_start, *
         return BackendResult(status="failed", raw_status=f"{type(exc).__name__}: {exc}",
                              solve_time=time.perf_counter() - start)
     solve_time = time.perf_counter() - start
-    solved = exitflag in DAQP_SOLVED and bool(np.isfinite(x).all())
+    solved = exitflag in DAQP_SOLVED and all_finite(x)
     status = "optimal" if solved else {DAQP_INFEASIBLE: "infeasible", DAQP_TIME_LIMIT: "timeout"}.get(
         exitflag, "failed")
     return BackendResult(status=status, x=np.array(x) if solved else None, y=info["lam"] if solved else None,
@@ -338,14 +358,15 @@ def _daqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray
     immutable), warm-started at ``initvals``."""
     start = time.perf_counter()
     n, m, meq = len(qp.q), qp.rows, qp.equalities
-    A = np.empty((m + meq, n))
-    upper, lower = np.empty(n + m + meq), np.empty(n + m + meq)
-    np.clip(qp.ub, -DAQP_INF, DAQP_INF, out=upper[:n])
-    np.clip(qp.lb, -DAQP_INF, DAQP_INF, out=lower[:n])
-    if m:
-        A[:m], upper[n : n + m], lower[n : n + m] = qp.C, qp.c_upper, qp.c_lower
-    if meq:
-        A[m:], upper[n + m :], lower[n + m :] = qp.A, qp.b, qp.b
+    A = qp.C if not meq else qp.A if not m else np.concatenate((qp.C, qp.A))
+    if A is None:
+        A = np.empty((0, n))
+    upper = np.concatenate([v for v in (qp.ub, qp.c_upper, qp.b) if v is not None])
+    lower = np.concatenate([v for v in (qp.lb, qp.c_lower, qp.b) if v is not None])
+    bounds = qp.lb.tolist() + qp.ub.tolist()
+    if not -DAQP_INF <= min(bounds, default=0.0) or not max(bounds, default=0.0) <= DAQP_INF:  # an infinite one
+        np.clip(upper[:n], -DAQP_INF, DAQP_INF, out=upper[:n])
+        np.clip(lower[:n], -DAQP_INF, DAQP_INF, out=lower[:n])
     sense = np.zeros(n + m + meq, dtype=np.intc)
     sense[n + m :] = 5
     build_time = time.perf_counter() - start
@@ -379,7 +400,7 @@ def _osqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray
     results = solver.solve(raise_error=False)
     end = time.perf_counter()
     raw = results.info.status
-    found = raw == "solved" and bool(np.isfinite(results.x).all())
+    found = raw == "solved" and all_finite(results.x)
     status = ("optimal" if found else "infeasible" if raw in backend.infeasible
               else "timeout" if raw == "run time limit reached" else "failed")
     y = results.prim_inf_cert if status == "infeasible" else results.y
@@ -421,7 +442,7 @@ def _through_qpsolvers(backend: Backend, qp: LevelQP, time_limit: float, initval
     raw = backend.raw_status(solution)
     solve_time = solution.solve_time or 0.0
     build_time += solution.build_time or 0.0
-    if solution.found and solution.x is not None and np.isfinite(solution.x).all():
+    if solution.found and solution.x is not None and all_finite(solution.x):
         status = "optimal"
     elif raw in backend.infeasible:
         status = "infeasible"

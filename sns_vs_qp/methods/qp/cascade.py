@@ -107,10 +107,10 @@ def _scale_column(level: Level) -> np.ndarray:
 
 def cascade_form(alpha: float) -> LevelForm:
     """The level QP of the (non-exact) cascade with regularisation ``alpha`` (module docstring)."""
-    q_sigma = -np.ones(1)
+    q_sigma, P_sigma = -np.ones(1), np.array([[alpha]])
 
     def build(level: Level):
-        return level.g, alpha, _scale_column(level), np.array([[alpha]]), q_sigma, *_scale_bounds(level)
+        return level.g, alpha, _scale_column(level), P_sigma, q_sigma, *_scale_bounds(level)
 
     return LevelForm(build=build, guess=_sigma_guess)
 

@@ -8,9 +8,11 @@ the numbers: a backend's answer is checked, never trusted. Used by the exact cas
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .backends import LevelQP
+from .backends import LevelQP, all_finite
 
 
 def _scale(*arrays) -> float:
@@ -36,6 +38,13 @@ def _box_minimum(r: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
     return r * safe_lb + r * safe_ub
 
 
+def _finite(v) -> np.ndarray:
+    """``v`` as a float array with NaN and infinities replaced (``np.nan_to_num``), without
+    the copy when every entry is finite already (the usual case)."""
+    v = np.asarray(v, float)
+    return v if all_finite(v) else np.nan_to_num(v)
+
+
 def _lagrangian_bounds(qp: LevelQP, c: np.ndarray, y, z) -> list[tuple[float, float]]:
     """LP weak duality for ``min c^T x`` over the constraints of ``qp``, for the multipliers
     ``(y, z)`` and ``(-y, -z)``: pairs ``(bound, size)``.
@@ -49,24 +58,30 @@ def _lagrangian_bounds(qp: LevelQP, c: np.ndarray, y, z) -> list[tuple[float, fl
     backend's sign convention matters.
     """
     m_eq, m = qp.equalities, qp.rows
-    y = np.zeros(m_eq) if y is None or len(y) != m_eq else np.nan_to_num(np.asarray(y, float))
-    z = np.zeros(m) if z is None or len(z) != m else np.nan_to_num(np.asarray(z, float))
+    y = None if y is None or len(y) != m_eq else _finite(y)
+    z = None if z is None or len(z) != m else _finite(z)
     pairs = []
     # a backend's huge or infinite multipliers give a non-finite bound, which certifies nothing
     with np.errstate(over="ignore", invalid="ignore"):
         for sign in (1.0, -1.0):
-            ys, zs = sign * y, sign * z
-            r = np.array(c, dtype=float)
-            parts = []
-            if m_eq:
-                r += qp.A.T @ ys
-                parts.append(-qp.b * ys)
+            r, parts = c, []
+            if m_eq:  # missing multipliers are 0: their terms too, and r has none of their part
+                if y is None:
+                    parts.append(np.zeros(m_eq))
+                else:
+                    ys = y if sign > 0.0 else -y
+                    r = r + qp.A.T @ ys
+                    parts.append(-qp.b * ys)
             if m:
-                r += qp.C.T @ zs
-                parts.append(-qp.c_upper * np.maximum(zs, 0.0) + qp.c_lower * np.maximum(-zs, 0.0))
+                if z is None:
+                    parts.append(np.zeros(m))
+                else:
+                    zs = z if sign > 0.0 else -z
+                    r = r + qp.C.T @ zs
+                    parts.append(-qp.c_upper * np.maximum(zs, 0.0) + qp.c_lower * np.maximum(-zs, 0.0))
             terms = np.concatenate([*parts, _box_minimum(r, qp.lb, qp.ub)])
-            bound = float(np.sum(terms))
-            pairs.append((bound, float(np.sum(np.abs(terms))) if np.isfinite(bound) else np.inf))
+            bound = float(np.add.reduce(terms))
+            pairs.append((bound, float(np.add.reduce(np.abs(terms))) if math.isfinite(bound) else np.inf))
     return pairs
 
 
@@ -80,7 +95,7 @@ def farkas_margin(qp: LevelQP, y, z) -> float:
     constraints of ``qp`` infeasible (Farkas' lemma), the ratio is the proof's relative
     margin over round-off; -inf when the multipliers prove nothing."""
     ratios = [
-        bound / size if np.isfinite(bound) and size > 0.0 else -np.inf
+        bound / size if math.isfinite(bound) and size > 0.0 else -np.inf
         for bound, size in _lagrangian_bounds(qp, np.zeros(len(qp.q)), y, z)
     ]
     return float(max(ratios))

@@ -63,7 +63,7 @@ from ...tolerances import (
     QP_RANK_RTOL,
     RANK_RTOL,
 )
-from .backends import BackendResult, LevelQP, check_backend, check_time_limit, solve_level_qp
+from .backends import BackendResult, LevelQP, check_backend, check_time_limit, identity, solve_level_qp
 from .certificates import farkas_margin
 
 
@@ -251,36 +251,30 @@ def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np
     (constant dropped)."""
     unit, Z, d, nv = frozen.unit, frozen.Z, frozen.dimension, len(q_v)
     P = _hessian(d, weight, nv, P_v.tobytes()).copy()
-    q = np.empty(d + nv)
-    q[d:] = q_v
-    A = np.empty((len(rhs), d + nv))
-    A[:, d:] = E
-    b = rhs - level.J @ frozen.x
-    lb, ub = np.empty(d + nv), np.empty(d + nv)
-    lb[d:], ub[d:] = v_lower, v_upper
+    x = frozen.x
+    b = rhs - level.J @ x
     C = c_lower = c_upper = None
     if Z is None:
-        np.multiply(weight, frozen.x, out=q[:d])
-        A[:, :d] = level.J
-        np.subtract(unit.lower, frozen.x, out=lb[:d])
-        np.subtract(unit.upper, frozen.x, out=ub[:d])
+        q = np.concatenate((weight * x, q_v))
+        A = np.concatenate((level.J, E), axis=1)
+        lb = np.concatenate((unit.lower - x, v_lower))
+        ub = np.concatenate((unit.upper - x, v_upper))
     else:
-        np.multiply(weight, Z.T @ frozen.x, out=q[:d])
-        np.matmul(level.J, Z, out=A[:, :d])
+        q = np.concatenate((weight * (Z.T @ x), q_v))
+        A = np.concatenate((level.J @ Z, E), axis=1)
         moves = frozen.moves
         if moves is None:  # every joint moves, the usual case
-            C = np.zeros((len(Z), d + nv))
-            C[:, :d] = Z
-            c_lower = unit.lower - frozen.x - QP_BOX_MARGIN
-            c_upper = unit.upper - frozen.x + QP_BOX_MARGIN
+            C = np.concatenate((Z, np.zeros((len(Z), nv))), axis=1)
+            c_lower = unit.lower - x - QP_BOX_MARGIN
+            c_upper = unit.upper - x + QP_BOX_MARGIN
         elif moves.any():
-            C = np.zeros((int(np.count_nonzero(moves)), d + nv))
-            C[:, :d] = Z[moves]
-            x = frozen.x[moves]
-            c_lower = unit.lower[moves] - x - QP_BOX_MARGIN
-            c_upper = unit.upper[moves] - x + QP_BOX_MARGIN
-        np.matmul(unit.width, np.abs(Z), out=ub[:d])
-        np.negative(ub[:d], out=lb[:d])
+            C = np.concatenate((Z[moves], np.zeros((int(np.count_nonzero(moves)), nv))), axis=1)
+            x_moves = x[moves]
+            c_lower = unit.lower[moves] - x_moves - QP_BOX_MARGIN
+            c_upper = unit.upper[moves] - x_moves + QP_BOX_MARGIN
+        reach = unit.width @ np.abs(Z)
+        lb = np.concatenate((-reach, v_lower))
+        ub = np.concatenate((reach, v_upper))
     return independent_equalities(LevelQP(P=P, q=q, A=A, b=b, C=C, c_lower=c_lower, c_upper=c_upper, lb=lb, ub=ub))
 
 
@@ -341,7 +335,8 @@ def independent_rows(A: np.ndarray, b: np.ndarray, gram=None) -> tuple[np.ndarra
     part of ``b`` no ``x`` reaches (:func:`independent_equalities`)."""
     if A.shape[1] == 0:  # no variable: no row is reached
         return A[:0], b[:0], b
-    if proved_independent(A @ A.T if gram is None else gram):
+    # more rows than variables are dependent: no determinant to compute
+    if len(A) <= A.shape[1] and proved_independent(A @ A.T if gram is None else gram):
         return None
     U, sigma, Vt = svd(A)
     rank = int(np.count_nonzero(sigma > QP_RANK_RTOL * max(1.0, sigma[0] if len(sigma) else 0.0)))
@@ -485,7 +480,7 @@ def solve_hierarchy(
         if k + 1 < problem.levels:
             rows = level.J
             if executed and outcome.pinned is not None and outcome.pinned.any():
-                rows = np.vstack([rows, np.eye(unit.size)[outcome.pinned]])
+                rows = np.concatenate((rows, identity(unit.size)[outcome.pinned]))
             frozen.freeze(rows)
         level_qdd[k] = unit.command(frozen.x)
         solve_time += outcome.solve_time
