@@ -348,7 +348,7 @@ def daqp_call(H, f, A, bupper, blower, sense, time_limit: float, primal_start, *
     solved = exitflag in DAQP_SOLVED and all_finite(x)
     status = "optimal" if solved else {DAQP_INFEASIBLE: "infeasible", DAQP_TIME_LIMIT: "timeout"}.get(
         exitflag, "failed")
-    return BackendResult(status=status, x=np.array(x) if solved else None, y=info["lam"] if solved else None,
+    return BackendResult(status=status, x=np.asarray(x) if solved else None, y=info["lam"] if solved else None,
                          solve_time=solve_time, raw_status=f"exitflag {exitflag}, {info['iterations']} iterations")
 
 

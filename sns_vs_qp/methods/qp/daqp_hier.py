@@ -87,7 +87,7 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> t
     gram = (J @ J.T).tolist() if gram is None else [list(row) for row in gram]
     norms = [gram[k][k] for k in range(m)]
     target = sum(norms) / m
-    rotation = [[float(i == k) for k in range(m)] for i in range(m)]  # Q^T, row by row
+    rotation = np.eye(m).tolist()  # Q^T, row by row
     todo = list(range(m))
     for _ in range(m - 1):
         i, j = max(todo, key=norms.__getitem__), min(todo, key=norms.__getitem__)

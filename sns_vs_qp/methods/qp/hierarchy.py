@@ -349,7 +349,8 @@ def independent_rows(A: np.ndarray, b: np.ndarray, gram=None) -> tuple[np.ndarra
 class LevelOutcome:
     """One level's result: ``x``, the unit-size command of the level's solution, is
     meaningful when ``status == "optimal"``, and ``pinned`` (free joints, or None) marks the
-    joints it holds at a bound (:func:`pinned_joints`); ``info`` goes to
+    joints it holds at a bound (:func:`pinned_joints`; None at the last level of
+    :func:`solve_one_qp_per_level`, which freezes nothing); ``info`` goes to
     ``Solution.extras["levels"][k]``."""
 
     status: str
@@ -578,7 +579,8 @@ def solve_one_qp_per_level(
                                info=level_info(result, backend))
         if result.status == "optimal":
             outcome.x = frozen.to_x(result.x[: frozen.dimension])
-            outcome.pinned = pinned_joints(result, frozen)
+            if k + 1 < problem.levels:  # the last level freezes nothing
+                outcome.pinned = pinned_joints(result, frozen)
         return outcome
 
     extras = {"backend": backend, "warm_start": x_previous is not None}
