@@ -51,6 +51,7 @@ attempt. :func:`reference_solution` is this exact cascade on :data:`REFERENCE_BA
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -105,8 +106,10 @@ def _scale_column(level: Level) -> np.ndarray:
     return -level.kappa * level.xdd[:, None]
 
 
+@functools.lru_cache(maxsize=8)
 def cascade_form(alpha: float) -> LevelForm:
-    """The level QP of the (non-exact) cascade with regularisation ``alpha`` (module docstring)."""
+    """The level QP of the (non-exact) cascade with regularisation ``alpha`` (module docstring);
+    one per ``alpha``, kept (its arrays are only read)."""
     q_sigma, P_sigma = -np.ones(1), np.array([[alpha]])
 
     def build(level: Level):
