@@ -51,6 +51,7 @@ attempt. :func:`reference_solution` is this exact cascade on :data:`REFERENCE_BA
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -105,12 +106,14 @@ def _scale_column(level: Level) -> np.ndarray:
     return -level.kappa * level.xdd[:, None]
 
 
+@functools.lru_cache(maxsize=8)
 def cascade_form(alpha: float) -> LevelForm:
-    """The level QP of the (non-exact) cascade with regularisation ``alpha`` (module docstring)."""
-    q_sigma = -np.ones(1)
+    """The level QP of the (non-exact) cascade with regularisation ``alpha`` (module docstring);
+    one per ``alpha``, kept (its arrays are only read)."""
+    q_sigma, P_sigma = -np.ones(1), np.array([[alpha]])
 
     def build(level: Level):
-        return level.g, alpha, _scale_column(level), np.array([[alpha]]), q_sigma, *_scale_bounds(level)
+        return level.g, alpha, _scale_column(level), P_sigma, q_sigma, *_scale_bounds(level)
 
     return LevelForm(build=build, guess=_sigma_guess)
 
