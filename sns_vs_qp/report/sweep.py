@@ -76,7 +76,9 @@ def _time_figure(table: pd.DataFrame, fits: pd.DataFrame):
 
     along = table[table["axis"] == "n"]
     sources = list(dict.fromkeys(along["source"]))
-    fig, axes = plt.subplots(1, max(1, len(sources)), figsize=(9.5 * max(1, len(sources)), 5.0), squeeze=False)
+    # constrained: each panel's legend, outside it on the right, gets its room (not the next panel's)
+    fig, axes = plt.subplots(1, max(1, len(sources)), figsize=(9.5 * max(1, len(sources)), 5.0), squeeze=False,
+                             layout="constrained")
     exponent = {(r["source"], r["method"]): r["exponent"] for _, r in fits.iterrows()}
     for ax, source in zip(axes[0], sources):
         curves = along[along["source"] == source]
@@ -93,6 +95,9 @@ def _time_figure(table: pd.DataFrame, fits: pd.DataFrame):
                         **{k: v for k, v in style.items() if k != "ls"})
         ax.set_xscale("log")
         ax.set_yscale("log")
+        sizes = sorted(curves["n"].unique())
+        ax.set_xticks(sizes, [f"{n:g}" for n in sizes])  # the swept n, not powers of ten
+        ax.set_xticks([], minor=True)
         ax.set_xlabel("joints n")
         ax.set_ylabel("median own solve time [us]")
         ax.set_title(f"{source} (hollow: cut by the time limit, not fitted)", fontsize=9)
