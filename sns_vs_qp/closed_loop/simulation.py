@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import copy
 import math
+import operator
 import time
 from dataclasses import dataclass, replace
 
@@ -71,16 +72,22 @@ class RobotAtSample:
         self._velocity: dict[str, np.ndarray] = {}
 
     def update(self, q: np.ndarray, qdot: np.ndarray) -> None:
-        """Evaluate the kinematics of :data:`FRAMES` at ``(q, qdot)`` (zero acceleration)."""
+        """Evaluate the kinematics of :data:`FRAMES` at ``(q, qdot)`` (zero acceleration):
+        one ``forwardKinematics`` (placements, velocities, accelerations) and one
+        ``computeJointJacobians`` for the whole robot, then per frame its placement, its
+        Jacobian and its linear velocity ``J[:3] qdot``; a frame's classical acceleration
+        (:meth:`drift`) is read from the same pass when first asked for (the scenarios
+        without the elbow task never ask for the elbow's)."""
         model, data, world = self._model, self._data, pin.LOCAL_WORLD_ALIGNED
         pin.forwardKinematics(model, data, q, qdot, self._zero)
         pin.computeJointJacobians(model, data)
         self.q, self.qdot = q, qdot
-        self._velocity.clear()
+        position, jacobian, drift, velocity = self._position, self._J, self._drift, self._velocity
         for frame, fid in self._ids.items():
-            self._position[frame] = pin.updateFramePlacement(model, data, fid).translation.copy()
-            self._J[frame] = pin.getFrameJacobian(model, data, fid, world)
-            self._drift[frame] = pin.getFrameClassicalAcceleration(model, data, fid, world).vector
+            position[frame] = pin.updateFramePlacement(model, data, fid).translation.copy()
+            J = jacobian[frame] = pin.getFrameJacobian(model, data, fid, world)
+            velocity[frame] = J[:3].dot(qdot)
+        drift.clear()
 
     def _check(self, q, frame: str) -> None:
         if q is not self.q:
@@ -103,15 +110,16 @@ class RobotAtSample:
         self._check(q, frame)
         if qdot is not self.qdot:
             raise ProblemError("RobotAtSample: asked at another velocity than the one of update()")
-        return self._drift[frame]
+        drift = self._drift.get(frame)
+        if drift is None:
+            drift = self._drift[frame] = pin.getFrameClassicalAcceleration(
+                self._model, self._data, self._ids[frame], pin.LOCAL_WORLD_ALIGNED).vector
+        return drift
 
     def velocity(self, frame: str) -> np.ndarray:
         """Linear velocity ``J qdot`` of ``frame``'s origin at the current state, (3,) [m/s]
-        (computed once per :meth:`update`)."""
-        velocity = self._velocity.get(frame)
-        if velocity is None:
-            velocity = self._velocity[frame] = self._J[frame][:3] @ self.qdot
-        return velocity
+        (computed by :meth:`update`)."""
+        return self._velocity[frame]
 
     def mass_matrix(self, q) -> np.ndarray:
         """``M(q)`` of the robot (for the torque boxes)."""
@@ -358,7 +366,7 @@ def run_scenario(
         q, qdot = np.array(q_next), np.array(qdot_next)
         if h == 0:  # the first sample, where a method may compile or start a worker, is not timed
             start = time.perf_counter()
-        if any(qi > hi or qi < lo for qi, hi, lo in zip(q_next, q_high, q_low)):  # a joint at its range limit stops
+        if any(map(operator.gt, q_next, q_high)) or any(map(operator.lt, q_next, q_low)):  # a joint at its limit stops
             stopped[h] = True
             beyond = (q > q_high) | (q < q_low)
             q = np.clip(q, limits.q_min, limits.q_max)
