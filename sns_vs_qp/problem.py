@@ -106,17 +106,10 @@ class Task:
     def __init__(self, J: Any, xdd: Any, drift: Any = None, name: str = "") -> None:
         if type(name) is not str:
             _name(name, "task.name")
-        # _owned, its float64 array case written out (the closed loop's, every sample)
-        J = J.copy() if type(J) is np.ndarray and J.dtype is _FLOAT and J.ndim == 2 else _owned(J, 2, "J", name)
-        xdd = xdd.copy() if type(xdd) is np.ndarray and xdd.dtype is _FLOAT and xdd.ndim == 1 else _owned(
-            xdd, 1, "xdd", name)
+        J = _owned(J, 2, "J", name)
+        xdd = _owned(xdd, 1, "xdd", name)
         m, n = J.shape
-        if drift is None:
-            drift = np.zeros(m)
-        elif type(drift) is np.ndarray and drift.dtype is _FLOAT and drift.ndim == 1:
-            drift = drift.copy()
-        else:
-            drift = _owned(drift, 1, "drift", name)
+        drift = np.zeros(m) if drift is None else _owned(drift, 1, "drift", name)
         J_values = J.ravel().tolist()
         if not math.hypot(*J_values, *xdd.tolist(), *drift.tolist()) <= FAST_NORM:
             check_values({_where(f, name): a for f, a in (("J", J), ("xdd", xdd), ("drift", drift))})
@@ -129,9 +122,9 @@ class Task:
         J.setflags(write=False)
         xdd.setflags(write=False)
         drift.setflags(write=False)
+        configuration_space = m == n and J_values == _identity(n)
         # frozen: not through __setattr__
-        vars(self).update(J=J, xdd=xdd, drift=drift, name=name,
-                          is_configuration_space=m == n and J_values == _identity(n))
+        vars(self).update(J=J, xdd=xdd, drift=drift, name=name, is_configuration_space=configuration_space)
 
     @property
     def m(self) -> int:
