@@ -370,7 +370,7 @@ def test_qp_cascade_drives_the_table_scenarios():
 
 
 #: Stored numbers of short runs (0.3 s): the sum of e_d and the last q, as the loop gave them
-#: before its per-sample cost was cut (shape_bounds in floats, Task/Problem._adopt, ...); the
+#: before its per-sample cost was cut (shape_bounds in floats, cheaper constructors, ...); the
 #: faster loop must give them to 1e-12. A change of a method's answers may move them:
 #: then regenerate them, with the reason in the commit.
 LOOP_NUMBERS = [
