@@ -40,36 +40,60 @@ def test_equals_sns_on_large_problems(n, count):
 
 
 def _factor_rows(rng, n, m):
-    """A work space whose plane ``_JP_BAR`` holds m random rows, factored by ``_qr_rows``."""
+    """A work space whose plane ``_JP_BAR`` holds m random rows, factored by ``_qr_rows``; and
+    the bound ``sigma_low`` it returns."""
     space = Workspace(n, (m,), (False,))
     mats = space.mats
     A = rng.standard_normal((m, n))
     mats[kernel._JP_BAR, :m] = A
-    kernel._qr_rows(mats, kernel._JP_BAR, m, n, kernel._Q, kernel._R, kernel._R_INV, kernel._C, mats[kernel._MATS],
-                    kernel._V)
-    return mats, A
+    sigma_low, _ = kernel._qr_rows(mats, kernel._JP_BAR, m, n, kernel._Q, kernel._R, kernel._R_INV,
+                                   mats[kernel._MATS], kernel._V)
+    return mats, A, sigma_low
 
 
+@pytest.mark.parametrize("bound", ["inverse", "rho"])
 @pytest.mark.parametrize("inside", [False, True])
-def test_qr_update_removes_a_direction(inside):
-    """``_qr_remove_direction``: ``Q^T R = (I - u u^T) A^T`` with orthonormal rows of Q, an upper
-    triangular R and ``C = R^{-T}``; a u in the row space of A loses a rank (``r_min`` ~ 0)."""
+def test_qr_update_removes_a_direction(inside, bound):
+    """``_qr_remove_direction``: ``Q^T R = (I - u u^T) A^T`` with orthonormal rows of Q and an
+    upper triangular R; its bound ``sigma_low <= sigma_min <= r_min`` is ``1 / |R^{-1}|_F`` (and
+    ``R^{-1}`` in its plane) when ``rho`` times the bound before does not exceed ``tol``, that
+    product otherwise; a u in the row space of A loses a rank (``r_min`` ~ 0)."""
     rng = np.random.default_rng(5)
     n, m = 12, 4
-    mats, A = _factor_rows(rng, n, m)
+    mats, A, before = _factor_rows(rng, n, m)
     u = A.T @ rng.standard_normal(m) if inside else rng.standard_normal(n)
     u /= np.linalg.norm(u)
     mats[kernel._Q_S, 0] = u
-    sigma_low, r_min = kernel._qr_remove_direction(mats, m, n, mats[kernel._MATS], 0, 0, 0.0)
+    Q_before = mats[kernel._Q, :m].copy()
+    rho = np.linalg.norm(u - Q_before.T @ (Q_before @ u))
+    tol = np.inf if bound == "inverse" else 0.0
+    sigma_low, r_min = kernel._qr_remove_direction(mats, m, n, mats[kernel._MATS], 0, 0, 0.0, before, tol)
     Q, R = mats[kernel._Q, :m], np.triu(mats[kernel._R, :m, :m])
     np.testing.assert_allclose(Q @ Q.T, np.eye(m), atol=1e-14)
     np.testing.assert_allclose(Q.T @ R, (np.eye(n) - np.outer(u, u)) @ A.T, atol=1e-13)
     sigma = np.linalg.svd(A - np.outer(A @ u, u), compute_uv=False)
     if inside:
-        assert r_min < 1e-13 * sigma[0]
+        assert r_min < 1e-13 * sigma[0] and sigma_low < 1e-13 * sigma[0]
+        return
+    if bound == "inverse":
+        np.testing.assert_allclose(np.triu(mats[kernel._R_INV, :m, :m]), np.linalg.inv(R), rtol=1e-12, atol=1e-14)
+        assert sigma_low == pytest.approx(1 / np.linalg.norm(np.linalg.inv(R)), rel=1e-12)
     else:
-        np.testing.assert_allclose(mats[kernel._C, :m, :m], np.linalg.inv(R).T, rtol=1e-12, atol=1e-14)
-        assert sigma_low <= sigma[-1] * (1 + 1e-12) and sigma[-1] <= r_min * (1 + 1e-12)
+        assert sigma_low == pytest.approx(before * rho, rel=1e-12)
+    assert sigma_low <= sigma[-1] * (1 + 1e-12) and sigma[-1] <= r_min * (1 + 1e-12)
+
+
+def test_pseudoinverse_by_forward_substitution():
+    """``_apply_qr_pinv`` applies ``A^# = Q^T R^{-T}`` of ``_qr_rows`` to two vectors at once."""
+    rng = np.random.default_rng(6)
+    n, m = 12, 5
+    mats, A, _ = _factor_rows(rng, n, m)
+    vecs = mats[kernel._MATS]
+    x, x2 = rng.standard_normal(m), rng.standard_normal(m)
+    vecs[kernel._X_TASK, :m], vecs[kernel._XDD, :m] = x, x2
+    kernel._apply_qr_pinv(mats, m, n, vecs, kernel._X_TASK, kernel._B, kernel._XDD, kernel._A)
+    np.testing.assert_allclose(vecs[kernel._B, :n], np.linalg.pinv(A) @ x, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(vecs[kernel._A, :n], np.linalg.pinv(A) @ x2, rtol=1e-12, atol=1e-14)
 
 
 def test_saturated_rows_of_a_projector():

@@ -26,14 +26,18 @@ old value). What differs is how each quantity is computed:
   of ``J_k P_bar_k`` are those of R, and ``1 / |R^{-1}|_F <= sigma_min <= min_i |r_ii|``.
   With ``|J_k|_F / sqrt(m_k) <= |J_k| <= |J_k|_F`` these bounds decide the test of
   :func:`~sns_vs_qp.linalg.pinv_rank` (``sigma > SNS_RANK_RTOL max(1, |J_k|)``) in all but a
-  band of width sqrt(m_k) around the cut-off; then ``(J_k P_bar_k)^# = Q R^{-T}``. Inside the
+  band of width sqrt(m_k) around the cut-off; then ``(J_k P_bar_k)^# = Q R^{-T}``, applied by a
+  forward substitution with ``R^T`` (:func:`_apply_qr_pinv`), ``R^{-1}`` serving the bound only. Inside the
   band, or when ``J_k P_{k-1}`` itself is rank deficient, a one-sided Jacobi SVD takes the
   decision exactly as ``pinv_rank`` does. The same holds for S (cut-off ``SNS_RANK_RTOL``): a
   saturated joint whose row of ``P_{k-1}`` depends on those already saturated switches the
   level to the SVD of S.
 - *Updated, not refactored.* When a joint saturates, ``J_k P_bar_k`` loses ``(J_k q) q^T``
   and its QR is updated by m Givens rotations (:func:`_qr_remove_direction`), O(n m) where a
-  new Gram-Schmidt costs O(n m^2); it is factored anew only after an SVD. A pass costs
+  new Gram-Schmidt costs O(n m^2); it is factored anew only after an SVD. The rank test's
+  bound follows without ``R^{-1}``: ``sigma_min`` loses at most the factor ``rho``, the part of
+  q outside the rows of Q, so that ``R^{-1}`` (O(m^3)) is computed only when ``rho`` times the
+  bound before no longer certifies the rank. A pass costs
   O(n (r + m)) instead of two SVDs, a level of r saturations O(n r^2 + n r m) where
   refactoring cost O(n r^2 + n r m^2).
 - *Bases by rows.* Every orthonormal basis is stored by rows and ``J_k P_{k-1}`` is formed row
@@ -94,7 +98,7 @@ _JIT = {"cache": True, "error_model": "numpy", "fastmath": {"reassoc", "contract
 
 # The work space of one call (:class:`Workspace`), addressed by name, never by views
 # (each view costs a reference count in and out): the planes of ``mats`` (n x n used) ...
-_JP_PREV, _JP_BAR, _Q, _R, _R_INV, _C = range(6)  # J_k P_{k-1}; J_k P_bar_k = (Q R)^T; ^# = Q C, C = R^{-T}
+_JP_PREV, _JP_BAR, _Q, _R, _R_INV, _C = range(6)  # J_k P_{k-1}; J_k P_bar_k = (Q R)^T; R^{-1}; SVD: ^# = Q C
 _Q_S, _R_S, _R_S_INV, _C_S, _S_ROWS = range(6, 11)  # S^T = Q_S R_S; S^# = Q_S C_S and the rows of S (SVD)
 _X, _G, _P, _P_NEXT = range(11, 15)  # Jacobi rows and rotations; P_{k-1}, P_k
 _MATS = 15
@@ -216,8 +220,8 @@ def _append_inverse_column(mats, R_inv, k, vecs, column, diagonal):
 
 
 @njit(inline="always", **_JIT)
-def _inverse_and_bounds(mats, m, R, R_inv, C, vecs):
-    """``C = R^{-T}`` of the m x m triangle R, and ``(sigma_low, r_min)``: ``sigma_low = 1 /
+def _inverse_and_bounds(mats, m, R, R_inv, vecs):
+    """``R^{-1}`` of the m x m triangle R, and ``(sigma_low, r_min)``: ``sigma_low = 1 /
     |R^{-1}|_F <= sigma_min(R) <= r_min = min_i |r_ii|`` (0, 0 when some ``r_ii = 0``)."""
     inv_fro2 = 0.0
     r_min = np.inf
@@ -228,31 +232,28 @@ def _inverse_and_bounds(mats, m, R, R_inv, C, vecs):
         inv_fro2 += _append_inverse_column(mats, R_inv, i, vecs, _SCRATCH, mats[R, i, i])
     if r_min == 0.0:
         return 0.0, 0.0
-    for c in range(m):
-        for i in range(m):
-            mats[C, c, i] = mats[R_inv, i, c] if i <= c else 0.0
     return 1.0 / np.sqrt(inv_fro2), r_min
 
 
 @njit(inline="always", **_JIT)
-def _qr_rows(mats, A, m, n, Q, R, R_inv, C, vecs, v):
-    """``A[:m]^T = Q^T R`` (Q by rows); ``C = R^{-T}``, so that ``A^# = Q^T C`` when A has full
-    row rank. Returns ``(sigma_low, r_min)`` of :func:`_inverse_and_bounds` (0, 0 when a row
+def _qr_rows(mats, A, m, n, Q, R, R_inv, vecs, v):
+    """``A[:m]^T = Q^T R`` (Q by rows), so that ``A^# = Q^T R^{-T}`` when A has full row rank
+    (:func:`_apply_qr_pinv`). Returns ``(sigma_low, r_min)`` of :func:`_inverse_and_bounds` (0, 0 when a row
     depends exactly on those above it)."""
     for i in range(m):
         for t in range(n):
             vecs[v, t] = mats[A, i, t]
         if _append_orthonormal(mats, Q, R, i, vecs, v, n) == 0.0:
             return 0.0, 0.0
-    return _inverse_and_bounds(mats, m, R, R_inv, C, vecs)
+    return _inverse_and_bounds(mats, m, R, R_inv, vecs)
 
 
 @njit(**_JIT)
-def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq):
+def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq, sigma_low, tol):
     """The QR of ``(J_k P_bar_k)^T = Q^T R`` (planes ``_Q``, ``_R``, m >= 1) after ``P_bar_k``
     loses the direction ``u = Q_S[q]`` (eq. 10 by Remark 2: ``P_bar_k - u u^T``), in O(n m)
-    instead of the O(n m^2) of a new factorisation; then ``C`` and the bounds, as
-    :func:`_qr_rows` returns them.
+    instead of the O(n m^2) of a new factorisation; then ``(sigma_low, r_min)`` as
+    :func:`_qr_rows` returns them, for ``sigma_low`` the bound of the QR before.
 
     u is ``(P_{k-1} e_joint - Q_S[:q]^T R_S[:q, q]) / r_qq`` (row q of
     :func:`_append_saturated_row`), and ``Q u = Q[:, joint] / r_qq`` costs no inner product:
@@ -265,7 +266,14 @@ def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq):
     last, take z to ``e_1``; ``G [R; 0]`` is upper Hessenberg and ``G (I - z z^T) [R; 0]`` is
     the same without its first row. The new R is rows 1..m of ``G [R; 0]``, an upper
     triangle, and the new Q rows 1..m of ``G [Q; e]`` (the update of a QR by a rank one,
-    Golub and Van Loan, *Matrix Computations*, section 6.5)."""
+    Golub and Van Loan, *Matrix Computations*, section 6.5). The rotations' ``sqrt(a^2 + b^2)``
+    is not ``hypot``'s: ``|z| <= 1``, it can neither overflow nor lose accuracy to underflow.
+
+    The bound needs no ``R^{-1}``: the new ``R^T R`` is ``R^T (I - z z^T) R`` of the old R, and
+    ``1 - |Q u|^2 = rho^2``, so that ``sigma_min`` of the new R is at least ``rho`` times that of
+    the old one, ``>= rho sigma_low``. Only when that does not exceed ``tol`` (the rank test's
+    ``SNS_RANK_RTOL max(1, |J_k|_F)``) is ``R^{-1}`` computed for :func:`_inverse_and_bounds`'s
+    bound, O(m^3)."""
     z, e, y = _SCRATCH, _V, _X_TASK
     for t in range(n):
         vecs[e, t] = mats[_Q_S, q, t]
@@ -282,13 +290,14 @@ def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq):
     if below < 0.5:  # ... reorthogonalised when that lost more than half of u ("twice is enough")
         _orthogonalise(mats, _Q, m, vecs, e, n, z)
         below = _norm(vecs, e, n)
+    sigma_low *= below
     inv = 1.0 / below if below > 0.0 else 0.0
     for t in range(n):
         vecs[e, t] *= inv
     for t in range(m):  # row m of [R; 0]
         vecs[y, t] = 0.0
     for i in range(m - 1, -1, -1):  # rows i and i + 1, the latter carried in y and e
-        h = np.hypot(vecs[z, i], below)
+        h = np.sqrt(vecs[z, i] * vecs[z, i] + below * below)
         cos, sin = (vecs[z, i] / h, below / h) if h > 0.0 else (1.0, 0.0)
         below = h
         for t in range(m - i):  # (loops from 0: numba's range(i, m) does not vectorise)
@@ -299,7 +308,12 @@ def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq):
             q_i, q_j = mats[_Q, i, t], vecs[e, t]
             mats[_Q, i, t] = cos * q_j - sin * q_i
             vecs[e, t] = cos * q_i + sin * q_j
-    return _inverse_and_bounds(mats, m, _R, _R_INV, _C, vecs)
+    if sigma_low <= tol:
+        return _inverse_and_bounds(mats, m, _R, _R_INV, vecs)
+    r_min = np.inf
+    for i in range(m):
+        r_min = min(r_min, abs(mats[_R, i, i]))
+    return sigma_low, r_min
 
 
 @njit(**_JIT)
@@ -412,6 +426,32 @@ def _apply_pinv(mats, Q, C, rank, m, n, vecs, x, out, x2=-1, out2=-1):
             vecs[out, t] += acc * mats[Q, c, t]
             if pair:
                 vecs[out2, t] += acc2 * mats[Q, c, t]
+
+
+@njit(inline="always", **_JIT)
+def _apply_qr_pinv(mats, m, n, vecs, x, out, x2, out2):
+    """``out = A^# x`` and ``out2 = A^# x2`` for ``A^T = Q^T R`` of full row rank (planes ``_Q``,
+    ``_R``, :func:`_qr_rows`): ``A^# = Q^T R^{-T}``, ``R^T y = x`` solved by forward substitution
+    (in ``vecs[_SCRATCH]`` and ``vecs[_V]``), then ``out = Q^T y``: O(m^2 + n m), without ``R^{-1}``."""
+    y, y2 = _SCRATCH, _V
+    for i in range(m):
+        vecs[y, i] = vecs[x, i]
+        vecs[y2, i] = vecs[x2, i]
+    for i in range(m):  # y_i = (x_i - sum_{c < i} R[c, i] y_c) / R[i, i], by rows of R
+        inv = 1.0 / mats[_R, i, i]
+        y_i = vecs[y, i] = vecs[y, i] * inv
+        y2_i = vecs[y2, i] = vecs[y2, i] * inv
+        for t in range(m - 1 - i):  # (a loop from 0: numba's range(i + 1, m) does not vectorise)
+            vecs[y, i + 1 + t] -= mats[_R, i, i + 1 + t] * y_i
+            vecs[y2, i + 1 + t] -= mats[_R, i, i + 1 + t] * y2_i
+    for t in range(n):
+        vecs[out, t] = 0.0
+        vecs[out2, t] = 0.0
+    for c in range(m):
+        y_c, y2_c = vecs[y, c], vecs[y2, c]
+        for t in range(n):
+            vecs[out, t] += y_c * mats[_Q, c, t]
+            vecs[out2, t] += y2_c * mats[_Q, c, t]
 
 
 @njit(**_JIT)
@@ -747,7 +787,7 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     tol_low = rank_rtol * max(1.0, fro / np.sqrt(m))
     tol = -1.0
 
-    sigma_low, _ = _qr_rows(mats, _JP_PREV, m, n, _Q, _R, _R_INV, _C, vecs, _V)
+    sigma_low, _ = _qr_rows(mats, _JP_PREV, m, n, _Q, _R, _R_INV, vecs, _V)
     dropped = 0.0
     qr = sigma_low > tol_high  # the planes _Q, _R hold the QR of J_k P_bar_k (not an SVD)
     if qr:
@@ -785,7 +825,10 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
             for t in range(n):
                 acc -= J[first + i, t] * vecs[_QDD_TILDE, t]
             vecs[_X_TASK, i] = acc
-        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B, _XDD, _A)
+        if qr:  # (J_k P_bar_k)^# = Q^T R^{-T}
+            _apply_qr_pinv(mats, m, n, vecs, _X_TASK, _B, _XDD, _A)
+        else:
+            _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B, _XDD, _A)
         for t in range(n):  # (without branches, as Algorithm 2's loops)
             kept = held & (vecs[_ENABLED, t] == 0.0)
             vecs[_B, t] = (vecs[_QDD, t] + vecs[_QDD_N, t]) if kept else (vecs[_B, t] + vecs[_QDD_TILDE, t])
@@ -838,11 +881,11 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
             by_svd = True
             if rank0 == m:
                 if qr:  # J_k P_bar_k lost the rank one (J_k q) q^T of the new row q of Q_S
-                    sigma_low, r_min = _qr_remove_direction(mats, m, n, vecs, r - 1, j, r_jj)
+                    sigma_low, r_min = _qr_remove_direction(mats, m, n, vecs, r - 1, j, r_jj, sigma_low, tol_high)
                 else:
                     if remark_2:
                         projected = _project_out_rows(J, first, m, n, mats, projected, r)
-                    sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, _C, vecs, _V)
+                    sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, vecs, _V)
                 qr = True
                 if sigma_low > tol_high:
                     rank = m
@@ -980,7 +1023,7 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
     scale, _ = _task_scaling_factor(n, vecs, _A, _B, -1, scale_atol, -np.inf, np.inf)
 
     if project:  # eq. (3) with J_k = I: J_k P_{k-1} = P_{k-1}, |J_k| = 1
-        sigma_low, _ = _qr_rows(mats, _P, n, n, _Q, _R, _R_INV, _C, vecs, _V)
+        sigma_low, _ = _qr_rows(mats, _P, n, n, _Q, _R, _R_INV, vecs, _V)
         rank = n if sigma_low > rank_rtol else _svd_pinv(mats, _P, n, n, rank_rtol, _Q, _C)[0]
         _remove_row_space(mats, _P, _Q, rank, n, _P_NEXT)
     if scale <= 0.0:
