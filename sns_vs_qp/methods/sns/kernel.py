@@ -456,16 +456,18 @@ def _apply_qr_pinv(mats, m, n, vecs, x, out, x2, out2):
 
 @njit(**_JIT)
 def _remove_row_space(mats, M, Q, rank, n, out):
-    """``out = M - Q^T Q`` (eq. 3 or eq. 10 with the row space basis Q of the product); the
-    terms are subtracted in the same order for ``(s, t)`` and ``(t, s)``, so that a symmetric
-    M gives a symmetric ``out``."""
+    """``out = M - Q^T Q`` for a symmetric M (eq. 3 with the row space basis Q of ``J_k P_{k-1}``):
+    the upper triangle is computed and mirrored, so that ``out`` is symmetric (what
+    :func:`_task_level` relies on to form ``J_k P_{k-1}`` by rows of ``P_{k-1}``)."""
     for s in range(n):
-        for t in range(n):
-            mats[out, s, t] = mats[M, s, t]
+        for t in range(n - s):  # (loops from 0: numba's range(s, n) does not vectorise)
+            mats[out, s, s + t] = mats[M, s, s + t]
         for c in range(rank):
             q_s = mats[Q, c, s]
-            for t in range(n):
-                mats[out, s, t] -= q_s * mats[Q, c, t]
+            for t in range(n - s):
+                mats[out, s, s + t] -= q_s * mats[Q, c, s + t]
+        for t in range(s):
+            mats[out, s, t] = mats[out, t, s]
 
 
 @njit(inline="always", **_JIT)
@@ -775,11 +777,15 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
         vecs[_XDD, i] = real[xdd + i]
         for t in range(n):
             fro += J[first + i, t] * J[first + i, t]
-            mats[_JP_PREV, i, t] = 0.0
-        for s in range(n):  # J_k P_{k-1}, row by row of P_{k-1}
-            c = J[first + i, s]
+        if k == 0:  # J_k P_{k-1}: P_0 = I ...
             for t in range(n):
-                mats[_JP_PREV, i, t] += c * mats[_P, s, t]
+                mats[_JP_PREV, i, t] = J[first + i, t]
+        else:  # ... then (J_k P_{k-1})_it = J_k[i] . P_{k-1}[t], P_{k-1} symmetric (_remove_row_space)
+            for t in range(n):
+                acc = 0.0
+                for s in range(n):
+                    acc += J[first + i, s] * mats[_P, t, s]
+                mats[_JP_PREV, i, t] = acc
         for t in range(n):
             mats[_JP_BAR, i, t] = mats[_JP_PREV, i, t]
     fro = np.sqrt(fro)
