@@ -100,7 +100,7 @@ _JIT = {"cache": True, "error_model": "numpy", "fastmath": {"reassoc", "contract
 # (each view costs a reference count in and out): the planes of ``mats`` (n x n used) ...
 _JP_PREV, _JP_BAR, _Q, _R, _R_INV, _C = range(6)  # J_k P_{k-1}; J_k P_bar_k = (Q R)^T; R^{-1}; SVD: ^# = Q C
 _Q_S, _R_S, _R_S_INV, _C_S, _S_ROWS = range(6, 11)  # S^T = Q_S R_S; S^# = Q_S C_S and the rows of S (SVD)
-_X, _G, _P, _P_NEXT = range(11, 15)  # Jacobi rows and rotations; P_{k-1}, P_k
+_X, _G, _P, _P_NEXT = range(11, 15)  # Jacobi rows and rotations (and a QR update's); P_{k-1}, P_k
 _MATS = 15
 # ... and the rows of ``vecs = mats[_MATS]`` (n used).
 _QDD_N, _QDD_N_BAR, _QDD_TILDE, _QDD_BAR, _A, _B, _BEST_A, _BEST_B = range(8)
@@ -266,8 +266,7 @@ def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq, sigma_low, tol):
     last, take z to ``e_1``; ``G [R; 0]`` is upper Hessenberg and ``G (I - z z^T) [R; 0]`` is
     the same without its first row. The new R is rows 1..m of ``G [R; 0]``, an upper
     triangle, and the new Q rows 1..m of ``G [Q; e]`` (the update of a QR by a rank one,
-    Golub and Van Loan, *Matrix Computations*, section 6.5). The rotations' ``sqrt(a^2 + b^2)``
-    is not ``hypot``'s: ``|z| <= 1``, it can neither overflow nor lose accuracy to underflow.
+    Golub and Van Loan, *Matrix Computations*, section 6.5).
 
     The bound needs no ``R^{-1}``: the new ``R^T R`` is ``R^T (I - z z^T) R`` of the old R, and
     ``1 - |Q u|^2 = rho^2``, so that ``sigma_min`` of the new R is at least ``rho`` times that of
@@ -296,17 +295,30 @@ def _qr_remove_direction(mats, m, n, vecs, q, joint, r_qq, sigma_low, tol):
         vecs[e, t] *= inv
     for t in range(m):  # row m of [R; 0]
         vecs[y, t] = 0.0
-    for i in range(m - 1, -1, -1):  # rows i and i + 1, the latter carried in y and e
-        h = np.sqrt(vecs[z, i] * vecs[z, i] + below * below)
+    for i in range(m - 1, -1, -1):  # the rotations' coefficients depend on z alone ...
+        h = np.hypot(vecs[z, i], below)
         cos, sin = (vecs[z, i] / h, below / h) if h > 0.0 else (1.0, 0.0)
         below = h
-        for t in range(m - i):  # (loops from 0: numba's range(i, m) does not vectorise)
-            r_i, r_j = mats[_R, i, i + t], vecs[y, i + t]
+        mats[_G, 0, i], mats[_G, 1, i] = cos, sin
+        for t in range(m - i):  # rows i and i + 1 of R, the latter carried in y (loops from 0: numba's
+            r_i, r_j = mats[_R, i, i + t], vecs[y, i + t]  # range(i, m) does not vectorise)
             mats[_R, i, i + t] = cos * r_j - sin * r_i
             vecs[y, i + t] = cos * r_i + sin * r_j
+    for p in range(m // 2):  # ... so that Q takes them two at a time, row m carried in e
+        i = m - 1 - 2 * p
+        cos, sin = mats[_G, 0, i], mats[_G, 1, i]
+        cos2, sin2 = mats[_G, 0, i - 1], mats[_G, 1, i - 1]
         for t in range(n):
-            q_i, q_j = mats[_Q, i, t], vecs[e, t]
+            q_i, q_j, q_k = mats[_Q, i, t], vecs[e, t], mats[_Q, i - 1, t]
             mats[_Q, i, t] = cos * q_j - sin * q_i
+            q_j = cos * q_i + sin * q_j
+            mats[_Q, i - 1, t] = cos2 * q_j - sin2 * q_k
+            vecs[e, t] = cos2 * q_k + sin2 * q_j
+    if m % 2:
+        cos, sin = mats[_G, 0, 0], mats[_G, 1, 0]
+        for t in range(n):
+            q_i, q_j = mats[_Q, 0, t], vecs[e, t]
+            mats[_Q, 0, t] = cos * q_j - sin * q_i
             vecs[e, t] = cos * q_i + sin * q_j
     if sigma_low <= tol:
         return _inverse_and_bounds(mats, m, _R, _R_INV, vecs)
@@ -457,8 +469,9 @@ def _apply_qr_pinv(mats, m, n, vecs, x, out, x2, out2):
 @njit(**_JIT)
 def _remove_row_space(mats, M, Q, rank, n, out):
     """``out = M - Q^T Q`` for a symmetric M (eq. 3 with the row space basis Q of ``J_k P_{k-1}``):
-    the upper triangle is computed and mirrored, so that ``out`` is symmetric (what
-    :func:`_task_level` relies on to form ``J_k P_{k-1}`` by rows of ``P_{k-1}``)."""
+    the upper triangle is computed and mirrored, the numbers of computing both triangles
+    (the terms of ``(s, t)`` and ``(t, s)`` are the same products in the same order) in half the
+    time, and ``out`` is symmetric."""
     for s in range(n):
         for t in range(n - s):  # (loops from 0: numba's range(s, n) does not vectorise)
             mats[out, s, s + t] = mats[M, s, s + t]
@@ -777,15 +790,12 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
         vecs[_XDD, i] = real[xdd + i]
         for t in range(n):
             fro += J[first + i, t] * J[first + i, t]
-        if k == 0:  # J_k P_{k-1}: P_0 = I ...
+        for t in range(n):  # J_k P_{k-1}: P_0 = I, then row by row of P_{k-1}
+            mats[_JP_PREV, i, t] = J[first + i, t] if k == 0 else 0.0
+        for s in range(n if k > 0 else 0):
+            c = J[first + i, s]
             for t in range(n):
-                mats[_JP_PREV, i, t] = J[first + i, t]
-        else:  # ... then (J_k P_{k-1})_it = J_k[i] . P_{k-1}[t], P_{k-1} symmetric (_remove_row_space)
-            for t in range(n):
-                acc = 0.0
-                for s in range(n):
-                    acc += J[first + i, s] * mats[_P, t, s]
-                mats[_JP_PREV, i, t] = acc
+                mats[_JP_PREV, i, t] += c * mats[_P, s, t]
         for t in range(n):
             mats[_JP_BAR, i, t] = mats[_JP_PREV, i, t]
     fro = np.sqrt(fro)
