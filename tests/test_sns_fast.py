@@ -51,15 +51,16 @@ def _factor_rows(rng, n, m):
     return mats, A, sigma_low
 
 
+@pytest.mark.parametrize("m", [4, 5])  # Q is rotated two rows at a time, and one more for an odd m
 @pytest.mark.parametrize("bound", ["inverse", "rho"])
 @pytest.mark.parametrize("inside", [False, True])
-def test_qr_update_removes_a_direction(inside, bound):
+def test_qr_update_removes_a_direction(inside, bound, m):
     """``_qr_remove_direction``: ``Q^T R = (I - u u^T) A^T`` with orthonormal rows of Q and an
     upper triangular R; its bound ``sigma_low <= sigma_min <= r_min`` is ``1 / |R^{-1}|_F`` (and
     ``R^{-1}`` in its plane) when ``rho`` times the bound before does not exceed ``tol``, that
     product otherwise; a u in the row space of A loses a rank (``r_min`` ~ 0)."""
     rng = np.random.default_rng(5)
-    n, m = 12, 4
+    n = 12
     mats, A, before = _factor_rows(rng, n, m)
     u = A.T @ rng.standard_normal(m) if inside else rng.standard_normal(n)
     u /= np.linalg.norm(u)
