@@ -38,7 +38,6 @@ qpsolvers and the backends are imported at the first solve, not with ``sns_vs_qp
 from __future__ import annotations
 
 import functools
-import importlib
 import math
 import time
 import warnings
@@ -218,13 +217,6 @@ def all_finite(x: np.ndarray) -> bool:
     return math.isfinite(sum(x.tolist())) or bool(np.isfinite(x).all())
 
 
-@functools.cache
-def _imported(name: str):
-    """The module ``name``, imported at its first use (module docstring) and kept: an import
-    statement costs microseconds at every call."""
-    return importlib.import_module(name)
-
-
 @functools.lru_cache(maxsize=32)
 def identity(n: int) -> np.ndarray:
     """``I_n``, read only (cached per size: rows are taken from it, it is never written)."""
@@ -247,6 +239,8 @@ def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nda
     (``G``, ``h`` of :meth:`LevelQP.one_sided`) as qpsolvers builds them, the infinite
     bounds left out, and its multipliers split back into ``y`` and ``z``. quadprog says
     "infeasible" (and "not positive definite") only by raising a ValueError."""
+    import quadprog  # (the module, not ``from quadprog import solve_qp``, whose look-up costs 2.5 us a call)
+
     start = time.perf_counter()
     n, meq, m = len(qp.q), qp.equalities, qp.rows
     # the usual case, every bound finite (ub - lb sums to +inf otherwise): the rows [I; -I] cached per size
@@ -278,7 +272,7 @@ def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nda
         c[at + n_low :] = -qp.ub[up]
     solve_start = time.perf_counter()
     try:
-        x, _, _, _, multipliers, _ = _imported("quadprog").solve_qp(qp.P, -qp.q, rows.T, c, meq)
+        x, _, _, _, multipliers, _ = quadprog.solve_qp(qp.P, -qp.q, rows.T, c, meq)
     except ValueError as exc:
         end, raw = time.perf_counter(), str(exc)
         status = "infeasible" if raw in backend.infeasible else "failed"

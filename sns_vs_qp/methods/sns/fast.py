@@ -29,6 +29,7 @@ from ...problem import Problem
 from ...solution import Solution, status_from_scales
 from ...tolerances import SNS_ACCURACY
 from ..registry import register
+from .reference import default_max_passes
 
 #: The kernel's entry point once compiled or loaded (:func:`load_kernel`), and the work spaces
 #: of each thread by shape of problem.
@@ -77,17 +78,15 @@ def solve_sns_fast(problem: Problem, optimal: bool = False, max_passes: int | No
     problem : the problem.
     optimal : add the vertex step of ``sns-optimal`` (the optimality check of its module): the
         answers of ``sns-optimal``, with ``extras["releases"]``.
-    max_passes : cap on the passes of one task level; default ``2 (n + 1)`` with ``optimal``, as
-        ``sns-optimal``, else ``n + 1``, which the loop without the vertex step never reaches.
+    max_passes : cap on the passes of one task level; default
+        :func:`~.reference.default_max_passes` (``2 (n + 1)`` with ``optimal``, as ``sns-optimal``).
     """
     if _KERNEL is None:
         load_kernel()
     start = time.perf_counter_ns()
     space = _workspace(problem)
     space.load(problem)
-    if max_passes is None:
-        max_passes = (2 if optimal else 1) * (problem.n + 1)
-    space.set_options(optimal, max_passes)
+    space.set_options(optimal, default_max_passes(problem.n, optimal) if max_passes is None else max_passes)
     level_qdd, scales = np.empty(space.answer_shape), np.empty(space.levels)
     kernel_start = time.perf_counter_ns()
     iterations = _KERNEL(space.real, space.J, space.index, space.mats, level_qdd, scales)

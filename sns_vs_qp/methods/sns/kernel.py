@@ -50,7 +50,7 @@ old value). What differs is how each quantity is computed:
   ``index``, :meth:`Workspace.set_options`), not a second compiled function: where the rank
   test fails after a best pass, :func:`_wrong_sign_joint` computes the multipliers ``mu`` of
   the saturated joints from the pseudoinverse of the rank rule (the SVD of ``J_k P_bar_k``)
-  and ``S^# = Q_S^T R_S^{-T}`` of Remark 2 (or the SVD of S), with ``RANK_RTOL`` and
+  and ``S^# = Q_S R_S^{-T}`` of Remark 2 (or the SVD of S), with ``RANK_RTOL`` and
   ``MULTIPLIER_RTOL`` of :mod:`sns_vs_qp.tolerances`. A joint enabled again leaves ``Q_S``,
   ``R_S`` and ``J_k P_bar_k``, which are computed anew from the rows of the joints still
   saturated (releases are rare: no downdate). Without the option the level runs as
@@ -87,6 +87,7 @@ from ...tolerances import (
     SCALE_ATOL,
     SNS_RANK_RTOL,
 )
+from .reference import default_max_passes
 
 #: One-sided Jacobi rotates two rows until their cosine is at machine precision ...
 _EPS = float(np.finfo(np.float64).eps)
@@ -705,9 +706,9 @@ def _wrong_sign_joint(real, J, first, m, n, mats, vecs, index, sat, r, rank, rem
 
     ``J_k P_bar_k`` is in ``mats[_JP_BAR]`` and its pseudoinverse of the rank rule, of rank
     ``rank``, is ``Q^T C`` (planes ``_Q``, ``_C``, by :func:`_svd_pinv`); ``y = xdd_k - J_k P_bar_k
-    (J_k P_bar_k)^# xdd_k``, ``lambda = -y / (y^T xdd_k)`` and ``mu = -S^{#T} P_{k-1} J_k^T
-    lambda`` with ``S^# = Q_S^T R_S^{-T}`` (Remark 2, ``remark_2``: ``mu = -R_S^{-1} Q_S w``) or
-    ``Q_S[:rank_S]^T C_S`` (the SVD of S: ``mu = -C_S^T Q_S w``), ``w = P_{k-1} J_k^T lambda``."""
+    (J_k P_bar_k)^# xdd_k``, ``lambda = -y / (y^T xdd_k)`` and ``mu = -S^{#T} w``, ``w = P_{k-1}
+    J_k^T lambda``, with ``S^{#T} = R_S^{-1} Q_S^T`` of Remark 2 (``remark_2``) or ``C_S^T Q_S^T``
+    of the SVD of S (the plane ``_Q_S`` holds the columns of ``Q_S`` as its rows)."""
     y_rtol, multiplier_rtol = real[6], real[7]  # RANK_RTOL, MULTIPLIER_RTOL
     p, y, v, w, g = _A, _X_TASK, _B, _QDD_TILDE, _QDD_BAR
     _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _XDD, p)
@@ -1126,7 +1127,7 @@ class Workspace:
         self.real = np.zeros(_BOX + 2 * n + 2 * rows)
         self.real[:_BOX] = (SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, RANK_RTOL,
                             MULTIPLIER_RTOL)
-        self.set_options(False, n + 1)
+        self.set_options(False, default_max_passes(n, False))
         self.J = np.zeros((rows, n))
         self.mats = np.zeros((_MATS + 1, max(n, _VECS), n))
         xdd, drift = _BOX + 2 * n, _BOX + 2 * n + rows

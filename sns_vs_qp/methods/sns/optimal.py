@@ -88,9 +88,9 @@ def solve_sns_optimal(problem: Problem, max_passes: int | None = None) -> Soluti
     Parameters
     ----------
     problem : the problem.
-    max_passes : cap on the passes of one task level; default ``2 (n + 1)``.
+    max_passes : cap on the passes of one task level; default ``2 (n + 1)``
+        (:func:`~.reference.default_max_passes`).
     """
     with Stopwatch() as sw:
-        cap = 2 * (problem.n + 1) if max_passes is None else max_passes
-        result = sns_solve(problem, vertex_step=wrong_sign_joint, max_passes=cap)
+        result = sns_solve(problem, vertex_step=wrong_sign_joint, max_passes=max_passes)
     return stack_solution(result, "sns-optimal", sw.seconds, releases=result.releases)

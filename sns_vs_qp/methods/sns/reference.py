@@ -132,6 +132,13 @@ class LevelResult(NamedTuple):
     releases: int = 0  #: saturated joints enabled again by the vertex step
 
 
+def default_max_passes(n: int, vertex_step: bool) -> int:
+    """The cap on a task level's passes when none is given (module docstring, *Iterations*):
+    ``n + 1``, which the loop without a vertex step never reaches; ``2 (n + 1)`` with one,
+    which enables joints again (sns_ik caps its loop at ``2 n``)."""
+    return (2 if vertex_step else 1) * (n + 1)
+
+
 #: The vertex step (module docstring): ``(task, P_{k-1}, W, at_upper, J_k P_bar_k,
 #: (J_k P_bar_k)^#) -> i``, a saturated joint to enable again, or -1 to stop at the vertex.
 #: ``at_upper[i]`` says which bound a disabled joint i is saturated at.
@@ -166,14 +173,13 @@ def sns_task_level(
         them once for the level and for eq. (3)).
     vertex_step : None for ``sns`` (stop where the rank is lost); the optimality check of
         ``sns-optimal`` otherwise (module docstring, *Vertex step*).
-    max_passes : cap on the passes; default ``n + 1``, which the loop without a vertex step
-        never reaches.
+    max_passes : cap on the passes; default :func:`default_max_passes`.
     """
     n = len(lower)
     J = task.J
     JP_bar_pinv, rank0 = JP.pinv, JP.rank
     within = followed_scales(task, qdd_prev, JP, np.linalg.norm(upper - lower))  # the direction rule
-    cap = n + 1 if max_passes is None else max_passes
+    cap = default_max_passes(n, vertex_step is not None) if max_passes is None else max_passes
 
     W = np.ones(n, dtype=bool)
     at_upper = np.zeros(n, dtype=bool)
