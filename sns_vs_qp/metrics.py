@@ -23,14 +23,25 @@ def scaled_residual(task: Task, qdd: np.ndarray, scale: float) -> float:
     return float(np.linalg.norm(achieved(task, qdd) - scale * task.xdd))
 
 
+def angle(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Angle [rad] between ``x`` and ``y`` along their last axis, NaN where either is zero.
+
+    ``2 atan2(|u - v|, |u + v|)`` of the unit vectors ``u``, ``v`` (Kahan's formula): round-off
+    moves it by a few ulps at every angle, where ``arccos(u . v)`` turns the round-off of a
+    cosine near 1 into an angle of its square root (1.5e-8 rad for an angle of 0).
+    """
+    nx = np.linalg.norm(x, axis=-1, keepdims=True)
+    ny = np.linalg.norm(y, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u, v = x / nx, y / ny
+        value = 2.0 * np.arctan2(np.linalg.norm(u - v, axis=-1), np.linalg.norm(u + v, axis=-1))
+    return np.where((nx[..., 0] > 0.0) & (ny[..., 0] > 0.0), value, np.nan)
+
+
 def direction_error(task: Task, qdd: np.ndarray) -> float:
-    """Angle (rad) between achieved and desired task acceleration; 0 when either is zero."""
-    x, y = achieved(task, qdd), task.xdd
-    nx, ny = np.linalg.norm(x), np.linalg.norm(y)
-    if nx == 0.0 or ny == 0.0:
-        return 0.0
-    u, v = x / nx, y / ny
-    return float(2.0 * np.arctan2(np.linalg.norm(u - v), np.linalg.norm(u + v)))  # exact near 0 and pi
+    """:func:`angle` between achieved and desired task acceleration; 0 when either is zero."""
+    value = float(angle(achieved(task, qdd), task.xdd))
+    return 0.0 if np.isnan(value) else value
 
 
 def bound_violation(problem: Problem, qdd: np.ndarray) -> float:

@@ -39,16 +39,50 @@ def command_bound(problem: Problem) -> float:
 
 
 def answer_difference(problem: Problem, ref, fast) -> str | None:
-    """Why ``fast`` (``sns-fast``) is not the answer ``ref`` (``sns``, or ``sns-optimal`` for
-    ``optimal=True``) to ``problem``, or None when it is: scales to 1e-9, commands within the
-    bound of docs/methods.md (*sns and sns-fast*), the same passes, status and joints enabled
-    again (``extras["releases"]``, when ``ref`` counts them)."""
+    """Why ``fast`` (``sns-fast``) does not give what a user of ``ref`` (``sns``, or
+    ``sns-optimal`` for ``optimal=True``) sees on ``problem``, or None when it does: the same
+    status, scales to 1e-9 and commands within the bound of docs/methods.md (*sns and
+    sns-fast*)."""
     scales = np.max(np.abs(fast.scales - ref.scales))
     command = np.linalg.norm(fast.qdd - ref.qdd)
     if scales > SNS_ACCURACY or command > command_bound(problem):
         return f"scales differ by {scales:.2e}, commands by {command:.2e} (bound {command_bound(problem):.2e})"
-    if fast.iterations != ref.iterations or fast.status != ref.status:
-        return f"iterations {fast.iterations} vs {ref.iterations}, status {fast.status} vs {ref.status}"
-    if ref.extras.get("releases") != fast.extras.get("releases"):
-        return f"releases {fast.extras.get('releases')} vs {ref.extras.get('releases')}"
+    if fast.status != ref.status:
+        return f"status {fast.status} vs {ref.status}"
     return None
+
+
+def path_difference(ref, fast) -> str | None:
+    """Why ``fast`` did not take the decisions of ``ref``, or None when it did: the same passes
+    and joints enabled again (``extras["releases"]``, when ``ref`` counts them)."""
+    if fast.iterations != ref.iterations or ref.extras.get("releases") != fast.extras.get("releases"):
+        return (f"iterations {fast.iterations} vs {ref.iterations}, "
+                f"releases {fast.extras.get('releases')} vs {ref.extras.get('releases')}")
+    return None
+
+
+def decision_difference(problem: Problem, ref, fast) -> str | None:
+    """:func:`answer_difference`, else :func:`path_difference`: None when ``fast`` took every
+    decision of ``ref`` (for a few problems whose ties round-off cannot decide)."""
+    return answer_difference(problem, ref, fast) or path_difference(ref, fast)
+
+
+#: A different path to the same answer is a tie between two joints' S_max, or a sign test of a
+#: multiplier at 0, that round-off decided: one problem in 2,000 of the random set with another
+#: processor's compiled kernel and BLAS. At most this share of a set may take one (docs/tests.md).
+TIE_SHARE = 0.005
+
+
+def compare_family(problems, solve_ref, solve_fast) -> tuple[list[str], list[str], int]:
+    """``solve_fast(p)`` against ``solve_ref(p)`` on ``problems``: the problems whose answers
+    differ (:func:`answer_difference`), those that reach the same answer by another path
+    (:func:`path_difference`: a tie), and the joints the reference enabled again in all."""
+    differences, ties, releases = [], [], 0
+    for p in problems:
+        ref, fast = solve_ref(p), solve_fast(p)
+        if why := answer_difference(p, ref, fast):
+            differences.append(f"{p.name}: {why}")
+        elif why := path_difference(ref, fast):
+            ties.append(f"{p.name}: {why}")
+        releases += ref.extras.get("releases", 0)
+    return differences, ties, releases

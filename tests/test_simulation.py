@@ -117,6 +117,10 @@ def test_direction_error_is_eq17():
     errors = direction_error(direction, velocity)
     np.testing.assert_allclose(errors[:3], [np.pi / 2, 0.0, np.pi])
     assert np.isnan(errors[3])  # at rest: no direction
+    # parallel vectors whose normalised dot product rounds below 1: arccos would give 1.5e-8 or more
+    rng = np.random.default_rng(RNG_SEED)
+    d = rng.normal(size=(1000, 3))
+    assert np.max(direction_error(d, d * rng.uniform(1e-9, 1e3, (1000, 1)))) <= 1e-15
 
 
 def test_limit_violation_is_zero_inside_the_box_and_the_excess_outside():
@@ -369,27 +373,34 @@ def test_qp_cascade_drives_the_table_scenarios():
         assert summary["steps"] == 300 and np.isfinite(summary["mean_elbow_speed"])
 
 
-#: Stored numbers of short runs (0.3 s): the sum of e_d and the last q, as the loop gave them
-#: before its per-sample cost was cut (shape_bounds in floats, cheaper constructors, ...); the
-#: faster loop must give them to 1e-12. A change of a method's answers may move them:
-#: then regenerate them, with the reason in the commit.
+#: Stored numbers of short runs (0.3 s): the sum of e_d and the last q. A change of a method's
+#: answers or of the loop moves them: then regenerate them, with the reason in the commit.
 LOOP_NUMBERS = [
-    ('S1', 'tp-scaled', None, 0.1657950973281328,
-     [0.0722915554508694, 0.8095807609856138, 0.7460149048496172, 1.019449434083772,
-      -4.7931629456913614e-05, -0.039608150475594905, 0.0]),
-    ('S2-damp', 'sns-fast', None, 0.21742142825441968,
-     [0.0750860890796244, 0.8076975951018261, 0.7430247514191083, 1.0194494340837723,
-      -0.0002796062525824624, -0.23405127068631695, 0.0]),
-    ('S4', 'sns-fast', None, 0.34035220145133804,
-     [-2.890189468099657e-05, 0.8556065681512965, 0.6799276999542608, 1.0194494340837723,
-      0.00015116072324381882, -0.23405126976107393, 0.0]),
-    ('E1', 'sns-fast', None, 0.01104689202933853,
+    ('S1', 'tp-scaled', None, 0.16579509746940904,
+     [0.07229155545086939, 0.8095807609856138, 0.7460149048496172, 1.019449434083772,
+      -4.793162945691401e-05, -0.039608150475594905, 0.0]),
+    ('S2-damp', 'sns-fast', None, 0.21742142825805733,
+     [0.0750860890796244, 0.8076975951018261, 0.7430247514191084, 1.0194494340837723,
+      -0.0002796062525824639, -0.23405127068631695, 0.0]),
+    ('S4', 'sns-fast', None, 0.3403522014563046,
+     [-2.8901894655192902e-05, 0.8556065681512808, 0.6799276999540871, 1.0194494340837723,
+      0.0001511607276494365, -0.23405126976107393, 0.0]),
+    ('E1', 'sns-fast', None, 0.011047075169391978,
      [-7.350081771918197e-21, 1.1746079734099135, 5.507279705848418e-18, 1.5817793845848167,
-      -7.338475322436437e-25, -0.001846116748998034, 0.0]),
-    ('S4', 'sns-fast', 'torque-guaranteed', 600.306009473134,
-     [0.19532590524306756, 1.015342402608137, 0.5513468927111228, 1.0194494340837723,
-      -0.0069821786476858124, -0.23405127068631695, 0.0]),
+      -7.338475322436438e-25, -0.001846116748998034, 0.0]),
+    ('S4', 'sns-fast', 'torque-guaranteed', 600.3060094731344,
+     [0.19532590524306756, 1.0153424026081366, 0.5513468927111228, 1.0194494340837723,
+      -0.006982178647471255, -0.23405127068631695, 0.0]),
 ]
+#: How far round-off may move them, from the loop's sensitivity (docs/tests.md, *Stored
+#: numbers*): every command multiplied by ``1 + eps u`` (u uniform in [-1, 1], each sample)
+#: moves the last q of these runs by at most 7e-13 rad for eps up to 1e-11, a hundred times
+#: the relative round-off that another processor's compiled kernel or BLAS puts on a command,
+#: and S4's by 3.5e-11 rad at every eps from 1e-15 (a decision at its round-off); the sum of
+#: e_d (eq. 17, an angle that round-off moves by ulps) by at most 4.9e-10 rad. Each bound is
+#: some 30 times that; eps = 1e-9 moves four of the five runs past them.
+LOOP_Q_ATOL = 1e-9
+LOOP_E_D_SUM_ATOL = 1e-8
 
 
 @pytest.mark.parametrize("name, method, torque_box, e_d_sum, q_last", LOOP_NUMBERS,
@@ -397,5 +408,5 @@ LOOP_NUMBERS = [
 def test_the_loop_gives_the_stored_numbers(name, method, torque_box, e_d_sum, q_last):
     trajectory = run_scenario(name, method, settings=replace(SETTINGS, max_time=0.3), torque_box=torque_box).trajectory
     last = trajectory.iloc[-1]
-    np.testing.assert_allclose([last[f"q{i}"] for i in range(1, 8)], q_last, rtol=1e-12, atol=1e-12)
-    assert trajectory["e_d"].sum() == pytest.approx(e_d_sum, rel=1e-12, abs=1e-12)
+    np.testing.assert_allclose([last[f"q{i}"] for i in range(1, 8)], q_last, rtol=0, atol=LOOP_Q_ATOL)
+    assert trajectory["e_d"].sum() == pytest.approx(e_d_sum, rel=0, abs=LOOP_E_D_SUM_ATOL)

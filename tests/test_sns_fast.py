@@ -4,7 +4,7 @@ updates as joints saturate equal what they stand for."""
 
 import numpy as np
 import pytest
-from helpers import answer_difference, make_problem
+from helpers import TIE_SHARE, compare_family, decision_difference, make_problem
 
 from sns_vs_qp import solve
 from sns_vs_qp.linalg import pinv_rank
@@ -18,14 +18,18 @@ from sns_vs_qp.tolerances import RANK_RTOL
 COUNT = 10_000
 
 
+def _compare(problems):
+    """``compare_family`` of ``sns-fast`` against ``sns``: no answer differs, and at most
+    ``TIE_SHARE`` of the problems reach it by another path (docs/tests.md)."""
+    problems = list(problems)
+    differences, ties, _ = compare_family(problems, lambda p: solve(p, "sns"), lambda p: solve(p, "sns-fast"))
+    assert not differences, f"{len(differences)} of {len(problems)}: {differences[:5]}"
+    assert len(ties) <= TIE_SHARE * len(problems), f"{len(ties)} of {len(problems)} take another path: {ties[:5]}"
+
+
 @pytest.mark.slow
 def test_equals_sns_on_10000_random_problems():
-    differences = []
-    for problem in random_set(count=COUNT, seed=7):
-        why = answer_difference(problem, solve(problem, "sns"), solve(problem, "sns-fast"))
-        if why:
-            differences.append(f"{problem.name}: {why}")
-    assert not differences, f"{len(differences)} of {COUNT}: {differences[:5]}"
+    _compare(random_set(count=COUNT, seed=7))
 
 
 @pytest.mark.slow
@@ -33,9 +37,7 @@ def test_equals_sns_on_10000_random_problems():
 def test_equals_sns_on_large_problems(n, count):
     """Tens of saturations per level: the updated factorisations stay those of ``sns``."""
     problems = random_set(count=count, seed=n, n_min=n, n_max=n)
-    answers = ((p, solve(p, "sns"), solve(p, "sns-fast")) for p in problems)
-    differences = [f"{p.name}: {why}" for p, ref, fast in answers if (why := answer_difference(p, ref, fast))]
-    assert not differences
+    _compare(problems)
     assert max(solve(p, "sns-fast").iterations for p in problems) > n // 2  # many joints did saturate
 
 
@@ -168,7 +170,7 @@ def _edge_problems():
 @pytest.mark.parametrize("name", list(_edge_problems()))
 def test_equals_sns_on_the_fallbacks(name):
     problem = _edge_problems()[name]
-    assert answer_difference(problem, solve(problem, "sns"), solve(problem, "sns-fast")) is None
+    assert decision_difference(problem, solve(problem, "sns"), solve(problem, "sns-fast")) is None
 
 
 def test_the_band_case_is_a_rank_decision():

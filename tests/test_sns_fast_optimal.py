@@ -3,11 +3,12 @@ into sns-fast's kernel (docs/methods.md, *sns-fast with optimal=True*) takes the
 decisions, so that scales agree to 1e-9, commands within the bound of sns and sns-fast, and
 the passes and the joints enabled again (``extras["releases"]``) are the same counts, on
 thousands of seeded problems of the random, hard and lwr sets and on sweep problems of 28
-and 100 joints. Without the option, sns-fast is sns."""
+and 100 joints, but for a tie that round-off decides (the same answer by another path, at
+most ``TIE_SHARE`` of a set; docs/tests.md). Without the option, sns-fast is sns."""
 
 import numpy as np
 import pytest
-from helpers import answer_difference
+from helpers import TIE_SHARE, compare_family, decision_difference
 
 from sns_vs_qp import solve
 from sns_vs_qp.problem_sets import make_set
@@ -15,31 +16,24 @@ from sns_vs_qp.problem_sets.random import RandomSetParameters, random_problem, r
 from sns_vs_qp.problem_sets.sweep import sweep_set
 
 
-def _differences(problems, **options):
-    """The problems where ``sns-fast`` (optimal) is not ``sns-optimal``, and the joints the
-    vertex step enabled again over all of them."""
-    differences, releases = [], 0
-    for p in problems:
-        ref = solve(p, "sns-optimal", **options)
-        why = answer_difference(p, ref, solve(p, "sns-fast", optimal=True, **options))
-        if why:
-            differences.append(f"{p.name}: {why}")
-        releases += ref.extras["releases"]
-    return differences, releases
+def _compare(problems):
+    """``compare_family`` of ``sns-fast`` with ``optimal=True`` against ``sns-optimal``."""
+    problems = list(problems)
+    differences, ties, releases = compare_family(problems, lambda p: solve(p, "sns-optimal"),
+                                                 lambda p: solve(p, "sns-fast", optimal=True))
+    assert not differences, f"{len(differences)} of {len(problems)}: {differences[:5]}"
+    assert len(ties) <= TIE_SHARE * len(problems), f"{len(ties)} of {len(problems)} take another path: {ties[:5]}"
+    assert releases > 0  # the vertex step did enable joints again
 
 
 def test_equals_sns_optimal_on_random_problems():
-    differences, releases = _differences(random_set(count=100, seed=5))
-    assert not differences, differences[:5]
-    assert releases > 0  # the vertex step did enable joints again
+    _compare(random_set(count=100, seed=5))
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("name", "count"), [("random", 2000), ("hard", 500), ("lwr", 500)])
 def test_equals_sns_optimal_on_the_sets(name, count):
-    differences, releases = _differences(make_set(name, count, 11))
-    assert not differences, f"{len(differences)} of {count}: {differences[:5]}"
-    assert releases > 0
+    _compare(make_set(name, count, 11))
 
 
 @pytest.mark.slow
@@ -47,10 +41,7 @@ def test_equals_sns_optimal_on_the_sets(name, count):
 def test_equals_sns_optimal_on_large_problems(n, count):
     """Tens of saturations per level, and releases among them: the factorisations computed
     anew without a joint enabled again stay those of sns-optimal."""
-    problems = sweep_set(n=n, count=count, seed=3).problems
-    differences, releases = _differences(problems)
-    assert not differences
-    assert releases > 0
+    _compare(sweep_set(n=n, count=count, seed=3).problems)
 
 
 def test_a_level_sns_leaves_below_its_largest_scale():
@@ -62,7 +53,7 @@ def test_a_level_sns_leaves_below_its_largest_scale():
     sol = solve(problem, "sns-fast", optimal=True)
     np.testing.assert_allclose(sol.scales[0], 0.81155183, atol=1e-8)
     assert sol.extras["releases"] >= 1
-    assert answer_difference(problem, solve(problem, "sns-optimal"), sol) is None
+    assert decision_difference(problem, solve(problem, "sns-optimal"), sol) is None
 
 
 @pytest.mark.parametrize("max_passes", [0, 1, 3, 9])
@@ -70,7 +61,7 @@ def test_pass_cap(max_passes):
     problem = random_problem(RandomSetParameters(seed=3), 37)
     sol = solve(problem, "sns-fast", optimal=True, max_passes=max_passes)
     assert sol.iterations <= max(max_passes, 1) * problem.levels  # (a configuration-space level is one pass)
-    assert answer_difference(problem, solve(problem, "sns-optimal", max_passes=max_passes), sol) is None
+    assert decision_difference(problem, solve(problem, "sns-optimal", max_passes=max_passes), sol) is None
 
 
 def test_the_option_is_per_call():
@@ -84,4 +75,4 @@ def test_the_option_is_per_call():
         for again in (solve(p, "sns-fast"), solve(p, "sns-fast", optimal=False, max_passes=p.n + 1)):
             assert again.level_qdd.tobytes() == before.level_qdd.tobytes()
             assert again.scales.tobytes() == before.scales.tobytes() and again.iterations == before.iterations
-        assert answer_difference(p, solve(p, "sns"), before) is None
+        assert decision_difference(p, solve(p, "sns"), before) is None

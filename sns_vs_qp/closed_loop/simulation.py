@@ -33,6 +33,7 @@ import pinocchio as pin
 
 from ..errors import MethodError, ProblemError
 from ..methods import method_names, method_options, solve
+from ..metrics import angle
 from ..problem import Problem, Task
 from ..robots import ELBOW_Y, LWR4, POSITION, damping_task, frame_task, state_box
 from ..robots.lwr4 import Q0
@@ -159,15 +160,12 @@ def gradient_task(q, qdot, q_preferred, alpha_beta: float, alpha_plus_beta: floa
 
 
 def direction_error(direction: np.ndarray, velocity: np.ndarray) -> np.ndarray:
-    """Eq. (17) per sample: the angle between the desired direction ``x_r - f_1(q)`` and the
-    velocity ``J_1(q) qdot``, both normalised [rad]; NaN where the end effector is at rest.
+    """Eq. (17) per sample: the :func:`~sns_vs_qp.metrics.angle` between the desired direction
+    ``x_r - f_1(q)`` and the velocity ``J_1(q) qdot`` [rad]; NaN where the end effector is at rest.
 
     ``direction`` and ``velocity`` are (k, 3); returns (k,).
     """
-    speed = np.linalg.norm(velocity, axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cosine = np.sum(direction * velocity, axis=1) / (np.linalg.norm(direction, axis=1) * speed)
-    return np.where(speed > 0.0, np.arccos(np.clip(cosine, -1.0, 1.0)), np.nan)
+    return angle(direction, velocity)
 
 
 def limit_violation(limits, q, qdot, qdd, T: float) -> np.ndarray:
