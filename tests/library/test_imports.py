@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 #: What a controller that imports the library must not pay for.
 HEAVY = ("pandas", "matplotlib", "jinja2", "dask", "distributed", "pinocchio", "numba", "qpsolvers", "osqp")
 
