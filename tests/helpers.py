@@ -1,9 +1,13 @@
-"""Small builders shared by the tests."""
+"""Builders and checks shared by the tests (a plain module: ``from helpers import ...``)."""
+
+import json
 
 import numpy as np
+import pytest
 
 from sns_vs_qp import Problem, Task
 from sns_vs_qp.linalg import null_space_update, pinv_rank
+from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_FILE
 from sns_vs_qp.tolerances import SNS_ACCURACY
 
 
@@ -14,6 +18,36 @@ def make_problem(levels, lower, upper, **kw):
         J, xdd, *drift = level
         tasks.append(Task(J=np.atleast_2d(J), xdd=np.atleast_1d(xdd), drift=drift[0] if drift else None, name=f"t{k}"))
     return Problem(tasks=tuple(tasks), lower=lower, upper=upper, **kw)
+
+
+def paper_4r_data(**changes) -> dict:
+    """The problem of Sect. III as the dict of its file (a new copy), top-level fields changed
+    (None: removed)."""
+    data = json.loads(PAPER_4R_FILE.read_text())
+    for key, value in changes.items():
+        if value is None:
+            del data[key]
+        else:
+            data[key] = value
+    return data
+
+
+def paper_4r_task_data(**changes) -> dict:
+    """:func:`paper_4r_data` with fields of its first task changed."""
+    data = paper_4r_data()
+    data["tasks"][0].update(changes)
+    return data
+
+
+def assert_error_names(call, error, words, tmp_path) -> None:
+    """``call()``, or ``call(tmp_path)`` when it takes an argument (it writes files), raises
+    ``error`` with a message of one line holding each of ``words``."""
+    with pytest.raises(error) as info:
+        call(tmp_path) if call.__code__.co_argcount else call()
+    message = str(info.value)
+    for word in words:
+        assert word in message, (word, message)
+    assert "\n" not in message
 
 
 def kept_conditioning(problem: Problem) -> float:

@@ -1,75 +1,21 @@
-"""The sweep (docs/sweep.md): its problem set, its numbers (the verdict's rule, fitted exponents,
-crossovers, cut points), and the sweep itself on joblib and on a Dask cluster, resumed, and
-reported from its folder alone or inside the main run's report."""
+"""The sweep (docs/sweep.md): its grids, and the sweep itself on joblib and on a Dask cluster,
+resumed, and reported from its folder alone or inside the main run's report. Its problem set
+is held by tests/library/test_sweep_set.py, the numbers its report gives by
+tests/report/test_summary.py."""
 
 import shutil
 
-import numpy as np
 import pandas as pd
 import pytest
 
-from sns_vs_qp import solve
 from sns_vs_qp.benchmark.runner import COLUMNS
 from sns_vs_qp.benchmark.settings import ExecutionSettings
 from sns_vs_qp.benchmark.store import FolderError
 from sns_vs_qp.benchmark.sweep import SLOW, SweepPoint, grid, random_point, run_sweep
 from sns_vs_qp.cli import main
-from sns_vs_qp.errors import ProblemError, RunFolderError
-from sns_vs_qp.problem_sets import make_set
-from sns_vs_qp.report import summary, sweep_summary
-from sns_vs_qp.tolerances import AGREE_TOL
+from sns_vs_qp.errors import RunFolderError
 
-# ---------------------------------------------------------------------------- the sweep set
-
-
-@pytest.mark.parametrize("n", [7, 28, 100])
-def test_the_sweep_set_draws_the_documented_stacks(n):
-    problems = make_set("sweep", 200, 3, n=n)
-    m_max = max(1, n // 6)
-    assert all(p.n == n and 2 <= p.levels <= 4 and all(1 <= m <= m_max for m in p.sizes) for p in problems)
-    assert {p.levels for p in problems} == {2, 3, 4}
-    assert {m for p in problems for m in p.sizes} == set(range(1, m_max + 1))
-    feasible = sum(p.meta["kind"] == "feasible" for p in problems)
-    assert 70 <= feasible <= 130  # half of 200, binomial: 5 standard deviations either way
-    widths = np.concatenate([p.upper - p.lower for p in problems])  # w (u + l), u, l in [0.5, 1.5], w in [0.5, 5]
-    assert 0.5 <= widths.min() and widths.max() <= 3 * 5.0 and widths.max() > 3 * 4.0
-
-
-def test_a_sweep_problem_depends_only_on_its_seed_and_index():
-    few, many = make_set("sweep", 3, 5, n=14), make_set("sweep", 9, 5, n=14)
-    for a, b in zip(few, many):
-        assert a.to_dict() == b.to_dict()
-    assert make_set("sweep", 3, 6, n=14)[0].to_dict() != few[0].to_dict()
-
-
-def test_the_sweep_axes_fix_levels_task_sizes_and_box_width():
-    problems = make_set("sweep", 30, 0, n=28, levels_min=3, levels_max=3, task_size_min=2, task_size_max=2,
-                        box_width_min=1.5, box_width_max=1.5)
-    assert all(p.sizes == (2, 2, 2) for p in problems)
-    widths = np.concatenate([p.upper - p.lower for p in problems])  # 1.5 (u + l), u, l in [0.5, 1.5]
-    assert 1.5 - 1e-12 <= widths.min() and widths.max() <= 3 * 1.5 + 1e-12
-
-
-def test_a_feasible_sweep_stack_is_executed_by_the_reference_at_its_known_scale_or_more():
-    problems = [p for p in make_set("sweep", 8, 2, n=14) if p.meta["kind"] == "feasible"]
-    assert len(problems) == 4
-    for p in problems:
-        scales = solve(p, "qp-cascade", exact=True).scales
-        assert scales[0] >= p.meta["s_min"] - AGREE_TOL
-
-
-@pytest.mark.parametrize("params, words", [
-    ({"n": 0}, ["n", "0"]),
-    ({"levels_min": 3, "levels_max": 2}, ["levels_min", "3", "2"]),
-    ({"task_size_min": 5}, ["task_size_min", "5"]),
-    ({"n": 10, "levels_max": 200}, ["10 n"]),
-    ({"box_width_min": 0.0}, ["box_width_min"]),
-    ({"share_feasible": 1.5}, ["share_feasible", "1.5"]),
-])
-def test_wrong_sweep_parameters_are_named(params, words):
-    with pytest.raises(ProblemError) as raised:
-        make_set("sweep", 2, 0, **params)
-    assert all(w in str(raised.value) for w in words)
+# ---------------------------------------------------------------------------- the grids
 
 
 def test_the_grids_fit_the_documented_shape():
@@ -88,85 +34,6 @@ def test_the_grids_fit_the_documented_shape():
         SweepPoint("nonesuch")
     with pytest.raises(RunFolderError, match="count"):
         SweepPoint("sweep", {"n": 7, "count": 3})
-
-
-# ---------------------------------------------------------------------------- the numbers
-
-
-def _frame(calls: dict[str, list[tuple]], set_name="s", n=7) -> pd.DataFrame:
-    """Results of one level per problem: ``method -> [(call_time, honest, agree, status), ...]``;
-    a ``timeout`` is the runner's (no timed call), a ``late`` the solver's own time limit."""
-    rows = []
-    for method, values in calls.items():
-        for i, (call, honest, agree, status) in enumerate(values):
-            rows.append({"set": set_name, "problem_id": i, "method": method, "level": 0, "n": n, "levels": 1,
-                         "status": "timeout" if status == "late" else status, "repeats": int(status != "timeout"),
-                         "call_time": call, "solve_time": call / 2, "honest": honest,
-                         "honesty_clause": "" if honest else "box", "agree": agree, "priority_kept": True,
-                         "lex_gap": 0.0})
-    return pd.DataFrame(rows)
-
-
-def test_the_verdict_picks_the_most_honest_then_agreeing_then_fastest_of_those_that_fit():
-    ten = range(10)
-    frame = _frame({
-        "fast-disagreeing": [(0.2e-3, True, i < 5, "optimal") for i in ten],
-        "slower-agreeing": [(0.8e-3, True, i < 9, "optimal") for i in ten],
-        "fastest-dishonest": [(0.1e-3, i > 0, True, "optimal") for i in ten],
-        "too-slow": [(0.5e-3 if i < 9 else 3e-3, True, True, "optimal") for i in ten],
-        "one-failed": [(0.1e-3, True, True, "failed" if i == 3 else "optimal") for i in ten],
-    })
-    table = summary.verdict(frame).set_index("method")
-    assert table.loc["slower-agreeing", "rank"] == 1
-    assert table.loc["fast-disagreeing", "rank"] == 2
-    assert table.loc["fastest-dishonest", "rank"] == 3
-    assert not table.loc["too-slow", "fits"] and table.loc["too-slow", "rank"] == 0
-    assert table.loc["too-slow", "call_p99_us"] > 1e3
-    assert not table.loc["one-failed", "fits"] and table.loc["one-failed", "failed"] == 1
-    picks = summary.verdict_picks(summary.verdict(frame))
-    assert picks.to_dict("records")[0] == {
-        "group": "s", "size": "n = 7", "pick": "slower-agreeing", "call_p99_us": pytest.approx(800.0),
-        "honest_rate": 1.0, "agree_rate": 0.9, "priority_kept_rate": 1.0,
-        "also_fit": "fast-disagreeing, fastest-dishonest"}
-
-
-def test_the_verdict_groups_by_set_and_size_and_says_when_none_fits():
-    slow = _frame({"a": [(2e-3, True, True, "optimal")] * 3}, "robot", 30)
-    mixed = pd.concat([_frame({"a": [(1e-4, True, True, "optimal")]}, "r", n) for n in (3, 12)])
-    mixed["problem_id"] = [0, 1]
-    picks = summary.verdict_picks(summary.verdict(pd.concat([slow, mixed], ignore_index=True)))
-    assert picks[["group", "size", "pick"]].values.tolist() == [["robot", "n = 30", ""], ["r", "n 3-12", "a"]]
-
-
-def test_the_fitted_exponent_of_a_cubic_is_three():
-    n = np.array([7, 14, 28, 56, 100])
-    assert sweep_summary.fitted_exponent(n, 2.5e-6 * n ** 3.0) == pytest.approx(3.0, abs=1e-12)
-    assert np.isnan(sweep_summary.fitted_exponent([7, 7], [1.0, 2.0]))
-
-
-def test_two_curves_cross_where_their_ratio_changes_sign():
-    n = np.array([10.0, 50.0, 200.0, 1000.0])
-    assert sweep_summary.crossovers(n, n ** 2, 100 * n) == [pytest.approx(100.0)]
-    assert sweep_summary.crossovers(n, n, 2 * n) == []
-
-
-def test_a_point_cut_by_a_time_limit_is_marked_and_left_out_of_the_fit():
-    frames = []
-    for n in (56, 7, 28, 14):  # in no order
-        calls = {"cubic": [(1e-9 * n ** 3, True, True, "late" if n == 14 and i == 0 else "optimal")
-                           for i in range(3)],
-                 "cut": [(1e-9 * n ** 3, True, True, "timeout" if n == 56 and i == 0 else "optimal")
-                         for i in range(3)]}
-        frames.append(_frame(calls, f"sweep-n{n}", n))
-    results = pd.concat(frames, ignore_index=True)
-    points = [{"label": f"sweep-n{n}", "source": "random stacks", "axis": "n", "value": n} for n in (7, 14, 28, 56)]
-    points.append({"label": "lwr", "source": "lwr", "axis": "source", "value": None})
-    table = sweep_summary.curves(results, points)
-    assert table.loc[table["cut"], ["method", "n"]].values.tolist() == [["cut", 56.0]]  # not the solver's own limit
-    assert table.loc[table["method"] == "cubic", "n"].tolist() == [7.0, 14.0, 28.0, 56.0]
-    fits = sweep_summary.exponents(table).set_index("method")
-    assert fits.loc["cubic", "exponent"] == pytest.approx(3.0) and fits.loc["cut", "exponent"] == pytest.approx(3.0)
-    assert fits.loc["cut", "n_fitted"] == "7, 14, 28" and fits.loc["cut", "cut"] == "56"
 
 
 # ---------------------------------------------------------------------------- the sweep itself

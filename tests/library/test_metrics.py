@@ -13,7 +13,6 @@ from sns_vs_qp.metrics import (
     scaled_residual,
     task_error,
 )
-from sns_vs_qp.report.shgeom import shifted_geometric_mean
 
 TASK = Task(J=np.array([[1.0, 0.0], [0.0, 2.0]]), xdd=np.array([2.0, 2.0]), drift=np.array([0.0, 1.0]))
 
@@ -50,29 +49,3 @@ def test_agrees_and_priority_kept():
     assert agrees(100.0, 100.0 + 5e-5, size=100.0)
     assert priority_kept(1.0, 1.0, 0.0) and priority_kept(0.9, 1.0, 0.0)
     assert not priority_kept(1.1, 1.0, 0.0)
-
-
-def test_shifted_geometric_mean():
-    assert np.isclose(shifted_geometric_mean([1e-5, 1e-5], shift=0.0), 1e-5)
-    v = [1e-6, 1e-4]
-    assert np.isclose(shifted_geometric_mean(v, shift=1e-5), np.sqrt(1.1e-5 * 1.1e-4) - 1e-5)
-    assert np.isnan(shifted_geometric_mean([np.nan]))
-
-
-def test_shortfalls_name_the_deciding_level_and_its_kind():
-    import pandas as pd
-
-    from sns_vs_qp.report.summary import shortfalls
-
-    def rows(pid, scales, refs, lex_gap, lex_level):
-        return [{"set": "random", "problem_id": pid, "method": "sns-optimal", "level": k, "scale": s,
-                 "reference_scale": r, "lex_gap": lex_gap, "lex_level": lex_level, "iterations": 7.0,
-                 "status": "scaled", "priority_kept": True, "honest": True,
-                 "honesty_clause": ""} for k, (s, r) in enumerate(zip(scales, refs))]
-
-    results = pd.DataFrame(rows(0, [1.0, 0.5], [1.0, 0.5], 0.0, -1) + rows(1, [0.0, 1.0], [0.4, 1.0], -0.4, 0)
-                           + rows(2, [1.0, 0.3], [1.0, 0.31], -0.01, 1) + rows(3, [0.9], [0.8], 0.1, 0))
-    short = shortfalls(results)
-    assert short["problem_id"].tolist() == [1, 2] and short["level"].tolist() == [0, 1]
-    assert short["kind"].tolist() == ["not executed", "below"]
-    np.testing.assert_allclose(short["reference_scale"], [0.4, 0.31])

@@ -1,10 +1,11 @@
-"""Property-based tests (hypothesis) of the file format and the constructors.
+"""Property-based tests (hypothesis) of the file format and the library's constructors.
 
 A valid problem round-trips bit for bit through ``to_dict``/``from_dict`` and through
 ``save_problem``/``load_problem`` (and a set through ``save_set``/``load_set``); random garbage
-in any field of a problem, a file, the joint limits, ``shape_bounds``, the method options, the
-generators' parameters and the settings raises the package's error or is accepted, never
-another exception, so that the inputs no one listed are tried too.
+in any field of a problem, a file, the joint limits, ``shape_bounds``, the method options and
+the generators' parameters is accepted or raises the package's error, one line, and nothing
+else (the tests named ``..._raises_nothing_but_...``), so that the inputs no one listed are
+tried too. The experiments' settings: tests/experiments/test_bad_settings.py.
 """
 
 from __future__ import annotations
@@ -12,19 +13,19 @@ from __future__ import annotations
 import json
 import math
 import tempfile
-from dataclasses import fields, replace
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from helpers import paper_4r_data
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from strategies import FAST, GARBAGE, GARBAGE_JSON, accepted_or_ours
 
 from sns_vs_qp import JointLimits, Problem, Task, load_problem, save_problem, shape_bounds, solve
-from sns_vs_qp.benchmark.main_job import RunSettings
-from sns_vs_qp.closed_loop.scenarios import SETTINGS
-from sns_vs_qp.errors import MethodError, ProblemError, SnsVsQpError
+from sns_vs_qp.errors import MethodError, ProblemError
 from sns_vs_qp.methods import method_names, method_options
 from sns_vs_qp.problem_sets import GENERATORS, ProblemSet, load_set, make_set, save_set
 from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_FILE
@@ -35,17 +36,6 @@ FINITE = st.floats(min_value=-VALUE_LIMIT, max_value=VALUE_LIMIT, allow_nan=Fals
 JSON_SCALARS = st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=6)
 JSON_VALUES = st.recursive(JSON_SCALARS, lambda inner: st.lists(inner, max_size=3)
                            | st.dictionaries(st.text(max_size=4), inner, max_size=3), max_leaves=6)
-#: Anything JSON holds (NaN and infinities too, which Python's json reads).
-GARBAGE_JSON = st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=6),
-                            lambda inner: st.lists(inner, max_size=4)
-                            | st.dictionaries(st.text(max_size=4), inner, max_size=3), max_leaves=12)
-#: Anything at all an API caller may pass: JSON-like values, numpy arrays of any dtype and
-#: shape, complex numbers, bytes, objects.
-GARBAGE = (GARBAGE_JSON | st.complex_numbers() | st.binary(max_size=6) | st.just(object())
-           | st.integers(min_value=10**20, max_value=10**400)
-           | hnp.arrays(hnp.scalar_dtypes() | hnp.unicode_string_dtypes(), hnp.array_shapes(min_dims=0, max_dims=3,
-                                                                                          max_side=3)))
-FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 def _arrays(shape):
@@ -89,16 +79,7 @@ def test_a_valid_problem_round_trips_bit_for_bit(problem):
             _same(problem, q)
 
 
-def _accepted_or_ours(call, errors=(SnsVsQpError,)):
-    """Run ``call``: it may succeed or raise one of ``errors`` (named, on one line), nothing else."""
-    try:
-        return call()
-    except errors as exc:
-        assert str(exc) and "\n" not in str(exc)
-        return None
-
-
-PAPER = json.loads(PAPER_4R_FILE.read_text())
+PAPER = paper_4r_data()
 
 
 def _paths(data, prefix=()):
@@ -128,19 +109,19 @@ def _replaced(data, path, value):
 
 @FAST
 @given(st.sampled_from(PAPER_PATHS), GARBAGE)
-def test_garbage_in_any_field_of_a_problem_is_a_problem_error(path, value):
-    _accepted_or_ours(lambda: Problem.from_dict(_replaced(PAPER, path, value)), ProblemError)
+def test_garbage_in_any_field_of_a_problem_raises_nothing_but_problem_error(path, value):
+    accepted_or_ours(lambda: Problem.from_dict(_replaced(PAPER, path, value)), ProblemError)
 
 
 @FAST
 @given(st.sampled_from(["", "tasks", "meta"]), st.text(min_size=1, max_size=8), GARBAGE_JSON)
-def test_an_unknown_field_is_a_problem_error(where, key, value):
+def test_an_unknown_field_is_a_problem_error_and_a_known_or_meta_field_raises_nothing_else(where, key, value):
     data = json.loads(json.dumps(PAPER))
     target = data if where == "" else data["tasks"][0] if where == "tasks" else data["meta"]
     known = key in target
     target[key] = value
     if where == "meta" or known:
-        _accepted_or_ours(lambda: Problem.from_dict(data), ProblemError)  # meta is free-form
+        accepted_or_ours(lambda: Problem.from_dict(data), ProblemError)  # meta is free-form
     else:
         with pytest.raises(ProblemError, match="unknown field"):
             Problem.from_dict(data)
@@ -148,24 +129,24 @@ def test_an_unknown_field_is_a_problem_error(where, key, value):
 
 @FAST
 @given(st.binary(max_size=200) | st.text(max_size=200).map(str.encode))
-def test_any_bytes_as_a_problem_or_set_file_are_a_problem_error(data):
+def test_any_bytes_as_a_problem_or_set_file_raise_nothing_but_problem_error(data):
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "f.json"
         path.write_bytes(data)
-        _accepted_or_ours(lambda: load_problem(path), ProblemError)
-        _accepted_or_ours(lambda: load_set(path), ProblemError)
+        accepted_or_ours(lambda: load_problem(path), ProblemError)
+        accepted_or_ours(lambda: load_set(path), ProblemError)
 
 
 @FAST
 @given(st.data())
-def test_a_mutated_problem_file_is_read_or_is_a_problem_error(data):
+def test_a_mutated_problem_file_raises_nothing_but_problem_error(data):
     text = PAPER_4R_FILE.read_text()
     i = data.draw(st.integers(0, len(text) - 1))
     mutated = text[:i] + data.draw(st.text(max_size=3)) + text[i + data.draw(st.integers(0, 3)):]
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "p.json"
         path.write_text(mutated, encoding="utf-8", errors="surrogatepass")
-        _accepted_or_ours(lambda: load_problem(path), ProblemError)
+        accepted_or_ours(lambda: load_problem(path), ProblemError)
 
 
 TASK_ARGS = {"J": np.ones((2, 3)), "xdd": np.ones(2), "drift": np.zeros(2), "name": "t"}
@@ -173,8 +154,8 @@ TASK_ARGS = {"J": np.ones((2, 3)), "xdd": np.ones(2), "drift": np.zeros(2), "nam
 
 @FAST
 @given(st.sampled_from(list(TASK_ARGS)), GARBAGE)
-def test_garbage_in_a_task_is_a_problem_error(field, value):
-    _accepted_or_ours(lambda: Task(**{**TASK_ARGS, field: value}), ProblemError)
+def test_garbage_in_a_task_raises_nothing_but_problem_error(field, value):
+    accepted_or_ours(lambda: Task(**{**TASK_ARGS, field: value}), ProblemError)
 
 
 PROBLEM_ARGS = {"tasks": (Task(**TASK_ARGS),), "lower": -np.ones(3), "upper": np.ones(3), "name": "p", "meta": {}}
@@ -182,8 +163,8 @@ PROBLEM_ARGS = {"tasks": (Task(**TASK_ARGS),), "lower": -np.ones(3), "upper": np
 
 @FAST
 @given(st.sampled_from(list(PROBLEM_ARGS)), GARBAGE | st.lists(GARBAGE, max_size=3))
-def test_garbage_in_a_problem_is_a_problem_error(field, value):
-    _accepted_or_ours(lambda: Problem(**{**PROBLEM_ARGS, field: value}), ProblemError)
+def test_garbage_in_a_problem_raises_nothing_but_problem_error(field, value):
+    accepted_or_ours(lambda: Problem(**{**PROBLEM_ARGS, field: value}), ProblemError)
 
 
 LIMIT_ARGS = {"q_min": [-1.0, -2.0], "q_max": [1.0, 2.0], "v_max": [1.0, 3.0], "a_min": [-5.0, -5.0],
@@ -195,14 +176,14 @@ BOUNDS_ARGS = {"q": np.zeros(2), "qdot": np.zeros(2), "limits": LIMITS, "T": 1e-
 
 @FAST
 @given(st.sampled_from(list(LIMIT_ARGS)), GARBAGE)
-def test_garbage_in_joint_limits_is_a_problem_error(field, value):
-    _accepted_or_ours(lambda: JointLimits(**{**LIMIT_ARGS, field: value}), ProblemError)
+def test_garbage_in_joint_limits_raises_nothing_but_problem_error(field, value):
+    accepted_or_ours(lambda: JointLimits(**{**LIMIT_ARGS, field: value}), ProblemError)
 
 
 @FAST
 @given(st.sampled_from(list(BOUNDS_ARGS)), GARBAGE)
-def test_garbage_in_shape_bounds_is_a_problem_error(field, value):
-    _accepted_or_ours(lambda: shape_bounds(**{**BOUNDS_ARGS, field: value}), ProblemError)
+def test_garbage_in_shape_bounds_raises_nothing_but_problem_error(field, value):
+    accepted_or_ours(lambda: shape_bounds(**{**BOUNDS_ARGS, field: value}), ProblemError)
 
 
 @FAST
@@ -213,11 +194,11 @@ def test_shape_bounds_at_any_size_within_the_limit_gives_a_box_or_a_problem_erro
     (``lower <= upper``) or a ProblemError, never an overflow or a division by zero."""
     q_lo, span, v_max, a_lo, a_hi = limits
     q_min, q_max = min(q_lo, q_lo + abs(span)), max(q_lo, q_lo + abs(span))
-    box = _accepted_or_ours(lambda: (JointLimits([q_min], [q_max], [abs(v_max)], [-abs(a_lo)], [abs(a_hi)]),),
+    box = accepted_or_ours(lambda: (JointLimits([q_min], [q_max], [abs(v_max)], [-abs(a_lo)], [abs(a_hi)]),),
                             ProblemError)
     if box is None:
         return
-    result = _accepted_or_ours(lambda: shape_bounds([state[0]], [state[1]], box[0], T), ProblemError)
+    result = accepted_or_ours(lambda: shape_bounds([state[0]], [state[1]], box[0], T), ProblemError)
     if result is not None:
         lower, upper = result
         assert np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(lower <= upper)
@@ -229,29 +210,17 @@ SMALL = Problem.from_dict(PAPER)
 
 @FAST
 @given(st.sampled_from(OPTIONS), GARBAGE)
-def test_garbage_in_a_method_option_is_a_method_error(option, value):
+def test_garbage_in_a_method_option_raises_nothing_but_method_error(option, value):
     method, name = option
-    _accepted_or_ours(lambda: solve(SMALL, method, **{name: value}), MethodError)
+    accepted_or_ours(lambda: solve(SMALL, method, **{name: value}), MethodError)
 
 
 @settings(max_examples=40, deadline=None)
 @given(st.sampled_from([(g, f.name) for g, (_, cls) in GENERATORS.items() for f in fields(cls)
                         if f.name not in ("count", "seed")]), GARBAGE_JSON)
-def test_garbage_in_a_generator_parameter_is_a_problem_error(parameter, value):
+def test_garbage_in_a_generator_parameter_raises_nothing_but_problem_error(parameter, value):
     name, key = parameter
-    _accepted_or_ours(lambda: make_set(name, 2, 0, **{key: value}), ProblemError)
-
-
-@FAST
-@given(st.sampled_from([f.name for f in fields(SETTINGS)]), GARBAGE)
-def test_garbage_in_the_closed_loop_settings_is_a_problem_error(field, value):
-    _accepted_or_ours(lambda: replace(SETTINGS, **{field: value}), ProblemError)
-
-
-@FAST
-@given(st.sampled_from([f.name for f in fields(RunSettings)]), GARBAGE)
-def test_garbage_in_the_run_settings_is_the_packages_error(field, value):
-    _accepted_or_ours(lambda: RunSettings(**{field: value}))
+    accepted_or_ours(lambda: make_set(name, 2, 0, **{key: value}), ProblemError)
 
 
 @FAST
@@ -259,7 +228,7 @@ def test_garbage_in_the_run_settings_is_the_packages_error(field, value):
 def test_a_number_beyond_the_limit_is_rejected_and_one_within_is_kept(x):
     within = isinstance(x, int) and abs(x) <= VALUE_LIMIT or isinstance(x, float) and math.isfinite(x) and abs(
         x) <= VALUE_LIMIT
-    result = _accepted_or_ours(lambda: Task(J=[[x]], xdd=[0.0]), ProblemError)
+    result = accepted_or_ours(lambda: Task(J=[[x]], xdd=[0.0]), ProblemError)
     assert (result is not None) == within
     if within:
         assert result.J[0, 0] == float(x)
