@@ -39,7 +39,7 @@ QP_CONTROLLER = ("qp-cascade", {"backend": "daqp"})
 #: S2-damp, S4; S1 and S3 give their controller only +-A_max): the optimal-scale SNS
 #: (docs/methods.md), ``sns-optimal``'s answers computed by ``sns-fast``'s kernel with its
 #: vertex step compiled (``optimal=True``: the same answers per sample, checked against
-#: ``sns-optimal`` by tests/test_sns_fast_optimal.py), at about an eighth of the numpy
+#: ``sns-optimal`` by tests/library/test_sns_fast_optimal.py), at about an eighth of the numpy
 #: ``sns-optimal``'s processor time in closed loop (docs/speed.md, *The vertex step compiled*).
 #: Its runs go by :func:`run_label`, ``sns-fast[optimal]``.
 OPTIMAL_CONTROLLER = ("sns-fast", {"optimal": True})

@@ -161,7 +161,7 @@ def test_every_registered_method_drives_every_scenario(method):
         assert np.all(np.isfinite(result.trajectory[["qdd1", "qdd7", "ee_x"]].to_numpy()))
 
 
-def test_bad_arguments_are_clear_errors():
+def test_bad_arguments_are_errors_that_name_them():
     with pytest.raises(ProblemError, match="unknown scenario 'S5'"):
         scenario("S5")
     with pytest.raises(MethodError, match="unknown method 'pinv'"):
@@ -279,7 +279,7 @@ def calibrated_runs():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["S2", "S4"])
-def test_sns_holds_every_joint_limit(paper_runs, name):
+def test_as_stated_sns_holds_every_joint_limit(paper_runs, name):
     """With sns itself (not sns-fast: the closed loop amplifies their 1e-12 differences into
     other trajectories), over the full 8 s runs, no command leaves the joint limits."""
     assert paper_runs[name]["max_bound_violation"] <= LIMIT_VIOLATION_TOL

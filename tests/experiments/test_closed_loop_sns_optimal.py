@@ -1,5 +1,5 @@
 """sns-optimal in closed loop: over the full 8 s runs of S2 and S4 (Sect. VII), no command
-leaves the joint limits, as for sns (tests/test_simulation.py). Its level loop is the one of
+leaves the joint limits, as for sns (tests/experiments/test_closed_loop.py). Its level loop is the one of
 sns, with sns's acceptance rule: a pass whose command cancels to a point off the box is never
 kept (without it, S2 left the box by 8.6e-7 and the hardware clipped 89 samples; S4 had 3
 clipped samples)."""

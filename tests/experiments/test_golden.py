@@ -19,8 +19,8 @@ with AVX kernels and converges with SSE2 ones, and qp-lexls, whose configuration
 of random-11-29 quadprog finds inconsistent with AVX-512 kernels (scale 0) and solves with the
 others.
 
-The file holds one (problem, method) a line. After an intended change,
-rewrite it with ``python tests/test_golden.py --update`` and commit it with the change that
+The file holds one (problem, method) a line. After an intended change, rewrite it with
+``python tests/experiments/test_golden.py --update`` and commit it with the change that
 explains it.
 """
 

@@ -36,7 +36,7 @@ def _numbers(frame):
 
 
 @pytest.mark.slow
-def test_columns_and_rows(baseline, tmp_path):
+def test_the_results_have_the_documented_columns_and_a_row_per_level_and_method(baseline, tmp_path):
     assert list(baseline.columns) == list(COLUMNS)
     levels = sum(p.levels for s in [make_set("paper-4r"), make_set("random", 12, 1)] for p in s)
     assert len(baseline) == levels * len(SPECS)
@@ -77,7 +77,7 @@ def test_interrupt_keeps_finished_chunks_and_resume_completes(sets, baseline, tm
     pd.testing.assert_frame_equal(_numbers(resumed), _numbers(baseline))
 
 
-def test_failing_method_is_a_status(sets, tmp_path, monkeypatch):
+def test_a_failing_method_is_a_failed_row_and_the_run_goes_on(sets, tmp_path, monkeypatch):
     def explode(problem):
         if problem.n > 5:
             raise RuntimeError(f"cannot do n = {problem.n}")

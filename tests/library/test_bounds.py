@@ -24,7 +24,7 @@ def test_far_from_limits_the_box_is_the_acceleration_limit():
     assert np.array_equal(lo, LIMITS.a_min) and np.array_equal(hi, LIMITS.a_max)
 
 
-def test_velocity_bound_eq5():
+def test_near_the_velocity_limit_the_upper_bound_is_eq5():
     qdot = LIMITS.v_max - 1e-4  # 1e-4 rad/s of velocity left: eq. (5) gives 0.1 rad/s^2
     lo, hi = shape_bounds(np.zeros(7), qdot, LIMITS, T)
     np.testing.assert_allclose(hi, (LIMITS.v_max - qdot) / T, rtol=1e-9)
@@ -68,7 +68,7 @@ def test_braking_velocity_is_the_discrete_stopping_limit():
     assert braking_velocity(np.array([v * T / 2 + v**2 / (2 * A)]), np.array([A]), T)[0] == pytest.approx(v)
 
 
-def test_discrete_velocity_bound_eq5():
+def test_near_a_range_limit_the_velocity_bound_is_the_braking_velocity():
     # 0.01 rad from the limit the joint can move up at about sqrt(2 A d) ~ 0.32 rad/s
     q = LIMITS.q_max - 0.01
     qdot = np.full(7, 0.5)
@@ -130,7 +130,7 @@ def test_empty_intersection_rule_brakes_hardest():
 
 
 @pytest.mark.slow
-def test_never_empty_on_many_states():
+def test_the_box_is_never_empty_and_within_the_acceleration_limits_on_20000_states():
     rng = np.random.default_rng(0)
     for _ in range(20000):
         u = rng.random(7)
@@ -161,12 +161,12 @@ def test_inside_the_box_the_next_state_keeps_the_limits_when_viable():
     assert checked > 3500  # the rest are states that cannot stop before the range limit
 
 
-def test_torque_style_override():
+def test_acceleration_limits_given_to_shape_bounds_replace_the_joint_limits():
     lo, hi = shape_bounds(np.zeros(7), np.zeros(7), LIMITS, T, a_min=-np.ones(7), a_max=2 * np.ones(7))
     assert np.array_equal(lo, -np.ones(7)) and np.array_equal(hi, 2 * np.ones(7))
 
 
-def test_bad_input():
+def test_bad_states_and_limits_are_problem_errors_naming_the_field():
     with pytest.raises(ProblemError, match=r"q: expected shape \(7,\)"):
         shape_bounds(np.zeros(6), np.zeros(7), LIMITS, T)
     with pytest.raises(ProblemError, match=r"qdot\[2\]: value nan"):
@@ -211,7 +211,7 @@ def test_shape_bounds_is_the_array_formula_bit_for_bit():
 
 
 @pytest.mark.parametrize("step", [1e-3, 1e-4, 1e-5])
-def test_far_from_a_limit_the_velocity_bound_is_v_max_bit_for_bit(step):
+def test_around_the_braking_threshold_shape_bounds_is_the_array_formula_bit_for_bit(step):
     """Where the room to a range limit exceeds what braking from v_max needs, shape_bounds
     takes v_max without computing the braking velocity: the same bits as the array formula,
     on rooms below, at and above that threshold, at speeds where the velocity bound is the

@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from helpers import paper_4r_data
 
 from sns_vs_qp import MethodError, Problem, ProblemError, Task, load_problem, method_names, save_problem, solve
 from sns_vs_qp.problem_sets.io import load_set, save_set
@@ -11,7 +12,7 @@ from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_FILE
 from sns_vs_qp.problem_sets.random import random_set
 
 
-def test_top_level_names():
+def test_the_package_exports_its_top_level_names():
     import sns_vs_qp
 
     for name in ("Task", "Problem", "Solution", "ProblemError", "MethodError", "solve", "methods",
@@ -31,7 +32,7 @@ def test_drift_defaults_to_zero():
     assert np.array_equal(t.drift, np.zeros(2))
 
 
-def test_arrays_are_read_only():
+def test_a_loaded_problems_arrays_are_read_only():
     p = load_problem(PAPER_4R_FILE)
     with pytest.raises(ValueError):
         p.lower[0] = 5.0
@@ -76,14 +77,14 @@ def _task(**kw):
         ({"J": [["a", 1, 2]]}, ["J[0, 0]", "'a' is a string"]),
     ],
 )
-def test_bad_task(kwargs, words):
+def test_a_bad_task_is_a_problem_error_naming_the_field(kwargs, words):
     with pytest.raises(ProblemError) as err:
         _task(**kwargs)
     for w in words:
         assert w in str(err.value)
 
 
-def test_bad_problem_messages():
+def test_a_bad_problem_is_a_problem_error_naming_the_field():
     t = _task()
     with pytest.raises(ProblemError, match="empty"):
         Problem(tasks=(), lower=-np.ones(3), upper=np.ones(3))
@@ -101,32 +102,32 @@ def test_bad_problem_messages():
         Problem(tasks=("x",), lower=-np.ones(3), upper=np.ones(3))
 
 
-def test_unknown_method_and_option():
-    p = load_problem(PAPER_4R_FILE)
+def test_an_unknown_method_or_option_is_a_method_error(paper_4r):
+    p = paper_4r
     with pytest.raises(MethodError, match="unknown method 'nope'.*sns"):
         solve(p, "nope")
     with pytest.raises(MethodError, match="method 'sns' has no option 'foo'"):
         solve(p, "sns", foo=1)
 
 
-def test_file_errors(tmp_path):
+def test_file_errors_name_the_file_and_the_field(tmp_path):
     with pytest.raises(ProblemError, match="missing.json: no such file"):
         load_problem(tmp_path / "missing.json")
     (tmp_path / "bad.json").write_text("{not json")
     with pytest.raises(ProblemError, match="bad.json: not JSON"):
         load_problem(tmp_path / "bad.json")
-    data = json.loads(PAPER_4R_FILE.read_text())
+    data = paper_4r_data()
     for field in ("lower", "upper", "tasks"):
         broken = {k: v for k, v in data.items() if k != field}
         (tmp_path / "f.json").write_text(json.dumps(broken))
         with pytest.raises(ProblemError, match=f"f.json: missing field '{field}'"):
             load_problem(tmp_path / "f.json")
-    broken = json.loads(PAPER_4R_FILE.read_text())
+    broken = paper_4r_data()
     del broken["tasks"][1]["xdd"]
     (tmp_path / "g.json").write_text(json.dumps(broken))
     with pytest.raises(ProblemError, match=r"g.json: tasks\[1\]: missing field 'xdd'"):
         load_problem(tmp_path / "g.json")
-    broken = json.loads(PAPER_4R_FILE.read_text())
+    broken = paper_4r_data()
     broken["tasks"][0]["J"][1][2] = "x"
     (tmp_path / "h.json").write_text(json.dumps(broken))
     with pytest.raises(ProblemError, match=r"h.json: tasks\[0\]: .*J\[1, 2\]: 'x' is a string, expected a number"):

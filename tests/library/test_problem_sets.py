@@ -99,7 +99,7 @@ def test_set_errors_name_the_parameter(call, message):
         call()
 
 
-def test_cli_make_and_show(tmp_path, capsys):
+def test_cli_problems_make_writes_the_set_and_show_solves_it(tmp_path, capsys):
     out = tmp_path / "lwr.jsonl"
     assert main(["problems", "make", "lwr", "--count", "8", "--seed", "2", "--out", str(out),
                  "--param", "box=torque-guaranteed"]) == 0

@@ -1,5 +1,8 @@
 """qp-cascade: the paper's example on every backend, agreement of every backend
-with the exact reference on 1,000 seeded random problems, and SNS never above it."""
+with the exact reference on 1,000 seeded random problems, and SNS never above it.
+
+The problems and their references are the fixtures ``random_1000`` and ``exact_references``
+(tests/library/conftest.py), which tests/library/test_sns_optimal.py shares."""
 
 import numpy as np
 import pytest
@@ -7,85 +10,68 @@ from helpers import make_problem
 
 from sns_vs_qp import MethodError, solve
 from sns_vs_qp.methods.qp.backends import BACKENDS
-from sns_vs_qp.methods.qp.cascade import comparable_levels, reference_solution
+from sns_vs_qp.methods.qp.cascade import comparable_levels
 from sns_vs_qp.metrics import bound_violation, lexicographic_gap, task_errors
 from sns_vs_qp.problem import Problem
-from sns_vs_qp.problem_sets.paper_4r import paper_4r_set
-from sns_vs_qp.problem_sets.random import random_set
 from sns_vs_qp.tolerances import AGREE_TOL, CERTIFIED_FEASIBILITY, CERTIFIED_SCALE_GAP
 
 pytestmark = pytest.mark.filterwarnings("error")
 
-COUNT, SEED = 1000, 2027
 SCALE_TOL = 1e-4  # the issue's agreement tolerance on scales
 BOX_TOL = 1e-6
 MIN_AGREEMENT = {name: 0.90 if name == "osqp" else 0.97 for name in BACKENDS}
 
 
-@pytest.fixture(scope="module")
-def problems():
-    return list(random_set(count=COUNT, seed=SEED))
-
-
-@pytest.fixture(scope="module")
-def references(problems):
-    return [reference_solution(p) for p in problems]
-
-
-@pytest.fixture(scope="module")
-def paper():
-    return paper_4r_set()[0]
-
-
 @pytest.mark.parametrize("exact", [False, True])
 @pytest.mark.parametrize("backend", list(BACKENDS))
-def test_paper_4r_is_executed_exactly_on_every_backend(paper, backend, exact):
-    sol = solve(paper, "qp-cascade", backend=backend, exact=exact)
+def test_paper_4r_is_executed_exactly_on_every_backend(paper_4r, backend, exact):
+    sol = solve(paper_4r, "qp-cascade", backend=backend, exact=exact)
     assert sol.status == "optimal"
     assert sol.method == f"qp-cascade[{backend}{',exact' if exact else ''}]"
     assert np.allclose(sol.scales, [1.0, 1.0], atol=AGREE_TOL)
-    assert np.all(task_errors(paper, sol.qdd) < 1e-6)
-    assert bound_violation(paper, sol.qdd) <= 1e-9
+    assert np.all(task_errors(paper_4r, sol.qdd) < 1e-6)
+    assert bound_violation(paper_4r, sol.qdd) <= 1e-9
     assert sol.solve_time == pytest.approx(sum(level["solve_time"] for level in sol.extras["levels"]))
     assert sol.extras["build_time"] > 0.0
 
 
 @pytest.mark.slow
-def test_the_reference_certifies_every_level(problems, references):
-    statuses = [level["status"] for ref in references for level in ref.extras["levels"]]
+def test_the_reference_certifies_every_level(random_1000, exact_references):
+    statuses = [level["status"] for ref in exact_references for level in ref.extras["levels"]]
     assert set(statuses) <= {"optimal", "infeasible"}
-    assert all(level["certified"] for ref in references for level in ref.extras["levels"])
-    for ref in references:
+    assert all(level["certified"] for ref in exact_references for level in ref.extras["levels"])
+    for ref in exact_references:
         for level in ref.extras["levels"]:
             if level["status"] == "optimal":
                 lo, hi = level["scale_interval"]
                 assert 0.0 <= hi - lo <= CERTIFIED_SCALE_GAP
-    for p, ref in zip(problems, references):  # certified to CERTIFIED_FEASIBILITY relative to the bounds
+    for p, ref in zip(random_1000, exact_references):  # certified to CERTIFIED_FEASIBILITY relative to the bounds
         assert bound_violation(p, ref.qdd) <= CERTIFIED_FEASIBILITY * max(1.0, np.max(np.abs(p.upper)))
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("backend", list(BACKENDS))
-def test_every_backend_agrees_with_the_exact_reference(problems, references, backend):
+def test_every_backend_agrees_with_the_exact_reference(random_1000, exact_references, backend):
     differ, worst_box = [], 0.0
-    for p, ref in zip(problems, references):
+    for p, ref in zip(random_1000, exact_references):
         sol = solve(p, "qp-cascade", backend=backend)
         worst_box = max(worst_box, bound_violation(p, sol.qdd))
         gap = float(np.max(np.abs(sol.scales - ref.scales)))
         if gap > SCALE_TOL:
             raw = [level["raw_status"] for level in sol.extras["levels"]]
             differ.append((p.name, p.sizes, gap, np.round(ref.scales, 6), np.round(sol.scales, 6), raw))
-    print(f"\nqp-cascade[{backend}]: {len(differ)} of {COUNT} problems differ from the reference by > {SCALE_TOL}")
+    print(f"\nqp-cascade[{backend}]: {len(differ)} of {len(random_1000)} problems differ from the reference "
+          f"by > {SCALE_TOL}")
     for name, sizes, gap, ref_scales, scales, raw in differ:
         print(f"  {name} m={sizes}: max |ds| = {gap:.3g}, reference {ref_scales}, got {scales} {raw}")
-    assert 1.0 - len(differ) / COUNT >= MIN_AGREEMENT[backend]
+    assert 1.0 - len(differ) / len(random_1000) >= MIN_AGREEMENT[backend]
     assert worst_box <= BOX_TOL
 
 
 @pytest.mark.slow
-def test_sns_is_never_lexicographically_better_than_the_reference(problems, references):
+def test_sns_is_never_lexicographically_better_than_the_reference(random_1000, exact_references):
     above = []
-    for p, ref in zip(problems, references):
+    for p, ref in zip(random_1000, exact_references):
         k = comparable_levels(p, ref)
         sol = solve(p, "sns")
         gap, level = lexicographic_gap(sol.scales[:k], ref.scales[:k])
@@ -110,28 +96,28 @@ def test_a_level_that_cannot_be_executed_is_scale_0_and_keeps_its_value():
             assert sol.level_qdd[0] == pytest.approx([0.0, 0.0], abs=1e-6)
 
 
-def test_fixed_joints_and_the_projection_are_reported(paper):
-    sol = solve(paper, "qp-cascade", backend="clarabel")
+def test_fixed_joints_and_the_projection_are_reported(paper_4r):
+    sol = solve(paper_4r, "qp-cascade", backend="clarabel")
     assert sol.extras["fixed_joints"] == 0 and 0.0 <= sol.extras["projection"] <= 1e-6
-    lower, upper = paper.lower.copy(), paper.upper.copy()
+    lower, upper = paper_4r.lower.copy(), paper_4r.upper.copy()
     lower[0] = upper[0] = 0.25  # a box of width 0: the joint leaves the QPs, fixed in it
-    pinned = Problem(paper.tasks, lower, upper)
+    pinned = Problem(paper_4r.tasks, lower, upper)
     for backend in BACKENDS:
         sol = solve(pinned, "qp-cascade", backend=backend)
         assert sol.extras["fixed_joints"] == 1 and sol.qdd[0] == 0.25
     with pytest.raises(MethodError, match="alpha"):
-        solve(paper, "qp-cascade", exact=True, alpha=1e-3)
+        solve(paper_4r, "qp-cascade", exact=True, alpha=1e-3)
     with pytest.raises(MethodError, match="alpha"):
-        solve(paper, "qp-cascade", alpha=0.0)
+        solve(paper_4r, "qp-cascade", alpha=0.0)
 
 
-def test_a_warm_start_gives_the_same_answer(paper):
+def test_a_warm_start_gives_the_same_answer(paper_4r):
     for backend in BACKENDS:
-        cold = solve(paper, "qp-cascade", backend=backend)
-        warm = solve(paper, "qp-cascade", backend=backend, warm_start=cold)
+        cold = solve(paper_4r, "qp-cascade", backend=backend)
+        warm = solve(paper_4r, "qp-cascade", backend=backend, warm_start=cold)
         assert warm.extras["warm_start"] == BACKENDS[backend].warm_start
         assert np.allclose(warm.scales, cold.scales, atol=1e-6) and np.allclose(warm.qdd, cold.qdd, atol=1e-5)
     other = solve(make_problem([([1.0, 0.0], 0.5)], -np.ones(2), np.ones(2)), "sns")
     with pytest.raises(MethodError, match="warm_start"):
-        solve(paper, "qp-cascade", warm_start=other)
+        solve(paper_4r, "qp-cascade", warm_start=other)
 

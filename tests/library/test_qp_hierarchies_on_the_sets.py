@@ -129,7 +129,7 @@ def test_the_sets_are_solved_by_every_method_on_enough_problems(answers):
 
 @pytest.mark.parametrize("label", CASCADES)
 @pytest.mark.parametrize("name", SETS)
-def test_every_backend_of_the_cascade_solves_the_sets(answers, name, label):
+def test_every_backend_of_the_cascade_solves_its_share_of_each_set(answers, name, label):
     backend = label[len("qp-cascade[") : -1]
     given = answers[name][label]
     failed = _examples(given, lambda a: a.status in ("failed", "timeout"))

@@ -8,7 +8,6 @@ from helpers import make_problem
 from sns_vs_qp import Problem, Task, solve
 from sns_vs_qp.methods.qp.daqp_hier import equal_row_norms
 from sns_vs_qp.metrics import bound_violation, task_errors
-from sns_vs_qp.problem_sets.paper_4r import paper_4r_set
 from sns_vs_qp.problem_sets.random import random_set
 
 pytestmark = pytest.mark.filterwarnings("error")
@@ -83,17 +82,17 @@ def test_equal_row_norms_is_an_orthogonal_change_of_rows():
 
 
 @pytest.mark.parametrize("method", ["qp-lexls", "daqp-hier"])
-def test_paper_4r_is_executed_exactly(method):
-    p = paper_4r_set()[0]
+def test_paper_4r_is_executed_exactly(paper_4r, method):
+    p = paper_4r
     sol = solve(p, method)
     assert sol.status == "optimal" and np.allclose(sol.scales, 1.0, atol=1e-6)
     assert np.all(task_errors(p, sol.qdd) < 1e-6) and bound_violation(p, sol.qdd) <= 1e-9
     assert sol.solve_time > 0.0 and sol.extras["build_time"] > 0.0
 
 
-def test_a_level_that_cannot_be_met_is_met_in_least_squares_and_direction_is_not_kept():
-    # level 1 asks q1 = 3, q2 = 3 inside |q| <= 1: least squares (1, 1), direction kept;
-    # level 2 asks q1 = 3, q2 = 0: (1, 0), error along q1 and q2, direction lost (scale fitted)
+def test_a_level_beyond_the_box_is_met_in_least_squares_at_its_fitted_scale():
+    # level 1 asks q1 = 3 inside |q| <= 1: least squares q1 = 1, the fitted scale
+    # (hierarchy.fitted_scale) 1/3; level 2 asks q2 = 0, which q2 = 0 meets: scale 1
     p = make_problem([([[1.0, 0.0]], 3.0), ([[0.0, 1.0]], 0.0)], -np.ones(2), np.ones(2))
     for method in ("qp-lexls", "daqp-hier"):
         sol = solve(p, method)
@@ -101,8 +100,8 @@ def test_a_level_that_cannot_be_met_is_met_in_least_squares_and_direction_is_not
         assert sol.scales == pytest.approx([1.0 / 3.0, 1.0], abs=1e-7), method
 
 
-def test_warm_start_and_method_names():
-    p = paper_4r_set()[0]
+def test_a_warm_start_gives_the_same_answer_and_the_method_names_its_backend(paper_4r):
+    p = paper_4r
     cold = solve(p, "daqp-hier")
     warm = solve(p, "daqp-hier", warm_start=cold)
     assert warm.extras["warm_start"] and np.allclose(warm.qdd, cold.qdd, atol=1e-7)

@@ -21,7 +21,7 @@ def _check(problem, sol):
 
 
 @pytest.mark.parametrize("method", SNS_LIKE)
-def test_zero_task(method):
+def test_a_zero_task_is_met_at_scale_1_by_a_zero_command(method):
     p = make_problem([(np.ones((2, 4)) + np.eye(2, 4), np.zeros(2))], -np.ones(4), np.ones(4))
     sol = solve(p, method)
     _check(p, sol)
@@ -39,7 +39,7 @@ def test_zero_task_with_drift_saturates_instead_of_failing():
     np.testing.assert_array_equal(sol.scales, [1.0])
 
 
-def test_zero_jacobian_column():
+def test_a_zero_jacobian_column_leaves_its_joint_at_zero():
     J = np.array([[2.0, 0.0, 1.0, 1.0], [1.0, 0.0, -1.0, 2.0]])
     p = make_problem([(J, [6.0, 4.0])], -np.ones(4), np.ones(4))
     sol = solve(p, "sns")
@@ -49,7 +49,7 @@ def test_zero_jacobian_column():
     assert 0 < sol.scales[0] < 1
 
 
-def test_rank_deficient_jacobian():
+def test_a_rank_deficient_jacobian_is_scaled_to_its_largest_scale():
     row = np.array([1.0, 2.0, -1.0, 0.5])
     J = np.vstack([row, 2 * row])  # rank 1, consistent xdd
     p = make_problem([(J, [5.0, 10.0])], -np.ones(4), np.ones(4))
@@ -60,7 +60,7 @@ def test_rank_deficient_jacobian():
     np.testing.assert_allclose(J @ sol.qdd, 0.9 * np.array([5.0, 10.0]), atol=1e-12)
 
 
-def test_level_that_cannot_be_executed_keeps_the_levels_above():
+def test_a_level_that_cannot_be_executed_gets_scale_0_and_keeps_the_levels_above():
     # level 1 puts both joints at their upper bound; level 2 would move along (1, -1)
     p = make_problem([([[1.0, 1.0]], [2.0]), ([[1.0, -1.0]], [1.0])], -np.ones(2), np.ones(2))
     for method in SNS_LIKE:
@@ -71,7 +71,7 @@ def test_level_that_cannot_be_executed_keeps_the_levels_above():
         assert sol.status == "scaled"
 
 
-def test_level_infeasible_through_drift():
+def test_a_level_infeasible_through_its_drift_gets_scale_0_and_the_next_runs():
     # level 2: qdd_2 + drift = s xdd needs qdd_2 = 3 + s > 1 for every s: not executed
     p = make_problem(
         [([[1.0, 0.0, 0.0]], [0.5]), ([[0.0, 1.0, 0.0]], [1.0], [-3.0]), ([[0.0, 0.0, 1.0]], [0.25])],
@@ -83,7 +83,7 @@ def test_level_infeasible_through_drift():
     np.testing.assert_allclose(sol.qdd, [0.5, 0.0, 0.25], atol=1e-12)
 
 
-def test_every_joint_saturated():
+def test_every_joint_saturated_gives_the_scale_the_box_allows():
     p = make_problem([([[1.0, 1.0, 1.0]], [10.0])], -np.ones(3), np.ones(3))
     sol = solve(p, "sns")
     _check(p, sol)
@@ -91,7 +91,7 @@ def test_every_joint_saturated():
     np.testing.assert_allclose(sol.scales, [0.3], atol=1e-12)
 
 
-def test_nothing_feasible_at_all():
+def test_nothing_feasible_at_all_is_infeasible_with_a_zero_command():
     # the top level's drift alone needs qdd = 5: no scale and no saturation helps
     p = make_problem([([[1.0, 0.0]], [1.0], [-5.0])], -np.ones(2), np.ones(2))
     sol = solve(p, "sns")
@@ -100,7 +100,7 @@ def test_nothing_feasible_at_all():
     np.testing.assert_array_equal(sol.qdd, [0.0, 0.0])
 
 
-def test_box_without_zero_not_executed_level_stays_in_the_box():
+def test_in_a_box_without_zero_a_level_not_executed_gives_the_box_point_nearest_zero():
     p = make_problem([([[1.0, 0.0]], [1.0], [-5.0])], np.array([0.5, -1.0]), np.array([1.0, 1.0]))
     for method in SNS_LIKE:
         sol = solve(p, method)

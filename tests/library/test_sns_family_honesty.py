@@ -175,7 +175,7 @@ def extreme_problems():
 
 @pytest.mark.parametrize("method", ["sns-fast", "tp-scaled", "tp-clip"] + [pytest.param(m, marks=SLOW)
                                                                          for m in ("sns", "sns-optimal")])
-def test_extreme_inputs(extreme_problems, method):
+def test_extreme_inputs_give_finite_honest_answers(extreme_problems, method):
     """No exception, no NaN, and honest (the same clauses as above)."""
     solutions = [solve(p, method) for p in extreme_problems]
     assert all(np.all(np.isfinite(s.qdd)) and np.all(np.isfinite(s.scales)) for s in solutions)

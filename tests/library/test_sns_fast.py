@@ -10,8 +10,7 @@ from sns_vs_qp import solve
 from sns_vs_qp.linalg import pinv_rank
 from sns_vs_qp.methods.sns import fast, kernel
 from sns_vs_qp.methods.sns.kernel import Workspace
-from sns_vs_qp.problem_sets import make_set
-from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_ANSWERS, paper_4r_set
+from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_ANSWERS
 from sns_vs_qp.problem_sets.random import random_set
 from sns_vs_qp.tolerances import RANK_RTOL
 
@@ -86,7 +85,7 @@ def test_qr_update_removes_a_direction(inside, bound, m):
     assert sigma_low <= sigma[-1] * (1 + 1e-12) and sigma[-1] <= r_min * (1 + 1e-12)
 
 
-def test_pseudoinverse_by_forward_substitution():
+def test_the_pseudoinverse_by_forward_substitution_is_pinv():
     """``_apply_qr_pinv`` applies ``A^# = Q^T R^{-T}`` of ``_qr_rows`` to two vectors at once."""
     rng = np.random.default_rng(6)
     n, m = 12, 5
@@ -99,7 +98,7 @@ def test_pseudoinverse_by_forward_substitution():
     np.testing.assert_allclose(vecs[kernel._A, :n], np.linalg.pinv(A) @ x2, rtol=1e-12, atol=1e-14)
 
 
-def test_saturated_rows_of_a_projector():
+def test_saturated_rows_of_a_projector_keep_their_qr_factorisation():
     """``_append_saturated_row`` reads its first Gram-Schmidt coefficients from ``Q_S`` (the rows
     of ``Q_S`` lie in the range of ``P_{k-1}``): still ``Q_S^T R_S = S^T`` with orthonormal rows,
     also past the point where the second pass runs (most of ``range(P_{k-1})`` saturated)."""
@@ -183,9 +182,9 @@ def test_the_band_case_is_a_rank_decision():
     assert RANK_RTOL * fro / np.sqrt(3) < sigma[-1] < RANK_RTOL * fro
 
 
-def test_paper_4r():
+def test_paper_4r_gives_the_answer_of_sns(paper_4r):
     qdd, scales = PAPER_4R_ANSWERS["sns"]
-    sol = solve(paper_4r_set().problems[0], "sns-fast")
+    sol = solve(paper_4r, "sns-fast")
     np.testing.assert_allclose(sol.qdd, qdd, atol=1e-12)
     np.testing.assert_array_equal(sol.scales, scales)
 
@@ -199,10 +198,10 @@ def test_compiled_once_and_timed_apart():
     assert len(kernel._sns_kernel.signatures) == 1
 
 
-def test_one_work_space_serves_every_problem_of_a_shape():
+def test_one_work_space_serves_every_problem_of_a_shape(lwr_one_shape):
     """Answers do not depend on what the work space held before: the same problem solved
     after others of its shape, and in a work space filled with NaN, gives the same bits."""
-    problems = list(make_set("lwr", 30, 2, share_damping=0.0))  # n = 7, levels [3, 1]: one shape
+    problems = lwr_one_shape
     first = solve(problems[0], "sns-fast")
     for problem in problems[1:]:
         solve(problem, "sns-fast")

@@ -12,7 +12,7 @@ from helpers import TIE_SHARE, compare_family, decision_difference
 
 from sns_vs_qp import solve
 from sns_vs_qp.problem_sets import make_set
-from sns_vs_qp.problem_sets.random import RandomSetParameters, random_problem, random_set
+from sns_vs_qp.problem_sets.random import random_set
 from sns_vs_qp.problem_sets.sweep import sweep_set
 
 
@@ -44,10 +44,11 @@ def test_equals_sns_optimal_on_large_problems(n, count):
     _compare(sweep_set(n=n, count=count, seed=3).problems)
 
 
-def test_a_level_sns_leaves_below_its_largest_scale():
-    """Random problem (3, 37) of tests/test_sns_optimal.py: plain sns-fast stops where sns does,
-    with ``optimal=True`` it enables a joint again and reaches sns-optimal's scale."""
-    problem = random_problem(RandomSetParameters(seed=3), 37)
+def test_with_optimal_a_level_sns_leaves_short_reaches_sns_optimals_scale(release_problem):
+    """Random problem (3, 37) (``release_problem``, as in tests/library/test_sns_optimal.py):
+    plain sns-fast stops where sns does, with ``optimal=True`` it enables a joint again and
+    reaches sns-optimal's scale."""
+    problem = release_problem
     plain = solve(problem, "sns-fast")
     assert plain.scales[0] < 0.81155183 - 1e-5 and "releases" not in plain.extras
     sol = solve(problem, "sns-fast", optimal=True)
@@ -57,18 +58,18 @@ def test_a_level_sns_leaves_below_its_largest_scale():
 
 
 @pytest.mark.parametrize("max_passes", [0, 1, 3, 9])
-def test_pass_cap(max_passes):
-    problem = random_problem(RandomSetParameters(seed=3), 37)
+def test_the_pass_cap_bounds_the_passes_and_gives_sns_optimals_answer(release_problem, max_passes):
+    problem = release_problem
     sol = solve(problem, "sns-fast", optimal=True, max_passes=max_passes)
     assert sol.iterations <= max(max_passes, 1) * problem.levels  # (a configuration-space level is one pass)
     assert decision_difference(problem, solve(problem, "sns-optimal", max_passes=max_passes), sol) is None
 
 
-def test_the_option_is_per_call():
+def test_the_option_is_per_call(lwr_one_shape):
     """The work space of a shape serves both: plain calls after optimal ones are sns's answers,
     bit for bit those of a work space that never ran the vertex step; ``optimal=False`` and the
     cap ``n + 1`` are the defaults."""
-    problems = list(make_set("lwr", 30, 2, share_damping=0.0))  # n = 7, levels [3, 1]: one shape
+    problems = lwr_one_shape
     first = [solve(p, "sns-fast") for p in problems]
     for p, before in zip(problems, first):
         solve(p, "sns-fast", optimal=True)

@@ -17,6 +17,6 @@ from sns_vs_qp.solution import status_from_scales
     ([1e-300], "scaled"),
     ([], "optimal"),
 ])
-def test_status_from_scales(scales, status):
+def test_the_scales_give_the_status_optimal_scaled_or_infeasible(scales, status):
     assert status_from_scales(np.array(scales, dtype=float)) == status
     assert status_from_scales(scales) == status  # any sequence of numbers

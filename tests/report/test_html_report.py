@@ -48,7 +48,8 @@ class Tables(HTMLParser):
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
-    args = ["run", "--quick", "--count", "8", "--out", str(out), "--no-progress", "--no-sweep"]  # test_sweep.py
+    # the sweep's section: tests/experiments/test_sweep.py
+    args = ["run", "--quick", "--count", "8", "--out", str(out), "--no-progress", "--no-sweep"]
     for m in METHODS:
         args += ["--methods", m]
     assert main(args) == 0

@@ -11,7 +11,7 @@ from sns_vs_qp.report.shgeom import shifted_geometric_mean
 from sns_vs_qp.report.summary import shortfalls
 
 
-def test_shifted_geometric_mean():
+def test_the_shifted_geometric_mean_is_that_of_the_shifted_values_less_the_shift():
     assert np.isclose(shifted_geometric_mean([1e-5, 1e-5], shift=0.0), 1e-5)
     v = [1e-6, 1e-4]
     assert np.isclose(shifted_geometric_mean(v, shift=1e-5), np.sqrt(1.1e-5 * 1.1e-4) - 1e-5)

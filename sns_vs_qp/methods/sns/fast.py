@@ -1,10 +1,10 @@
 """``sns-fast``: the multi-task SNS of :mod:`.reference` (Algorithms 1-4), compiled with numba.
 
 The same algorithm, the same choices and the same tolerances as ``sns``; the kernel that
-computes them differently, and faster, is :mod:`.kernel`. ``tests/test_sns_fast.py`` checks
+computes them differently, and faster, is :mod:`.kernel`. ``tests/library/test_sns_fast.py`` checks
 that the answers equal those of ``sns`` to 1e-9 on 10,000 seeded problems. With
 ``optimal=True`` the kernel adds the vertex step of ``sns-optimal`` (:mod:`.optimal`) and
-gives its answers, ``extras["releases"]`` included (``tests/test_sns_fast_optimal.py``).
+gives its answers, ``extras["releases"]`` included (``tests/library/test_sns_fast_optimal.py``).
 
 Registering the method imports nothing of numba: the kernel is compiled, or loaded from
 numba's cache, the first time it is needed, which takes from a fraction of a second (the
