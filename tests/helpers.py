@@ -1,14 +1,19 @@
 """Builders and checks shared by the tests (a plain module: ``from helpers import ...``)."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from sns_vs_qp import Problem, Task
 from sns_vs_qp.linalg import null_space_update, pinv_rank
-from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_FILE
 from sns_vs_qp.tolerances import SNS_ACCURACY
+
+#: The problem files a user opens (problems/, written by scripts/make_problem_files.py).
+PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+#: The example of Sect. III as a file.
+PAPER_4R_FILE = PROBLEMS / "paper-4r.json"
 
 
 def make_problem(levels, lower, upper, **kw):

@@ -8,7 +8,7 @@ from ..values import describe
 from .hard import HardSetParameters, hard_set
 from .io import ProblemSet, load_set, save_set
 from .lwr import LWRSetParameters, lwr_set
-from .paper_4r import paper_4r_set
+from .paper_4r import paper_4r_problem, paper_4r_set
 from .random import RandomSetParameters, random_set
 from .robot import RobotSetParameters, robot_set
 from .sweep import SweepSetParameters, sweep_set
@@ -70,6 +70,7 @@ __all__ = [
     "lwr_set",
     "hard_set",
     "make_set",
+    "paper_4r_problem",
     "paper_4r_set",
     "random_set",
     "robot_set",

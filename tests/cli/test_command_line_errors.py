@@ -15,12 +15,12 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import PAPER_4R_FILE
 from helpers import paper_4r_task_data as _task_data
 
 from sns_vs_qp.cli import main
 from sns_vs_qp.errors import ProblemError
 from sns_vs_qp.problem_sets import make_set, save_set
-from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_FILE
 from sns_vs_qp.report.read import REPORT_COLUMNS
 
 

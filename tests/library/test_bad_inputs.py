@@ -13,14 +13,13 @@ import json
 
 import numpy as np
 import pytest
-from helpers import assert_error_names
+from helpers import PAPER_4R_FILE, assert_error_names
 from helpers import paper_4r_data as _data
 from helpers import paper_4r_task_data as _task_data
 
 from sns_vs_qp import JointLimits, Problem, Task, load_problem, save_problem, shape_bounds, solve
 from sns_vs_qp.errors import MethodError, ProblemError, RunFolderError, SnsVsQpError
 from sns_vs_qp.problem_sets import load_set, make_set, save_set
-from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_FILE
 
 PAPER = load_problem(PAPER_4R_FILE)
 DATA = _data()

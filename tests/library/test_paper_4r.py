@@ -2,10 +2,11 @@
 
 import numpy as np
 import pytest
+from helpers import PAPER_4R_FILE
 
 from sns_vs_qp import solve
 from sns_vs_qp.cli import main
-from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_ANSWERS, PAPER_4R_FILE
+from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_ANSWERS
 
 
 @pytest.mark.parametrize("method", sorted(PAPER_4R_ANSWERS))

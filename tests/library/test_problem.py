@@ -4,11 +4,10 @@ import json
 
 import numpy as np
 import pytest
-from helpers import paper_4r_data
+from helpers import PAPER_4R_FILE, paper_4r_data
 
 from sns_vs_qp import MethodError, Problem, ProblemError, Task, load_problem, method_names, save_problem, solve
 from sns_vs_qp.problem_sets.io import load_set, save_set
-from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_FILE
 from sns_vs_qp.problem_sets.random import random_set
 
 

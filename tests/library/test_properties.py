@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import paper_4r_data
+from helpers import PAPER_4R_FILE, paper_4r_data
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
@@ -28,7 +28,6 @@ from sns_vs_qp import JointLimits, Problem, Task, load_problem, save_problem, sh
 from sns_vs_qp.errors import MethodError, ProblemError
 from sns_vs_qp.methods import method_names, method_options
 from sns_vs_qp.problem_sets import GENERATORS, ProblemSet, load_set, make_set, save_set
-from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_FILE
 from sns_vs_qp.tolerances import VALUE_LIMIT
 
 #: Every finite float of the format (signed zeros and subnormals included).

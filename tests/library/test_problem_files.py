@@ -1,0 +1,36 @@
+"""The problem files of problems/ are what the package makes: the example of Sect. III, and
+each set file the set its first line's generator parameters give, bit for bit."""
+
+import pytest
+from helpers import PAPER_4R_FILE, PROBLEMS
+
+from sns_vs_qp import load_problem, solve
+from sns_vs_qp.problem_sets import load_set, make_set, paper_4r_problem
+from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_ANSWERS
+
+SET_FILES = sorted(PROBLEMS.glob("*.jsonl"))
+
+
+def test_the_paper_4r_file_is_the_example_of_sect_iii():
+    problem = load_problem(PAPER_4R_FILE)
+    assert problem.to_dict() == paper_4r_problem().to_dict()
+    qdd, scales = PAPER_4R_ANSWERS["sns"]
+    sol = solve(problem, "sns")
+    assert sol.qdd.tolist() == pytest.approx(qdd.tolist(), abs=1e-9) and sol.scales.tolist() == scales.tolist()
+
+
+def test_there_is_a_file_of_each_kind_of_set():
+    kinds = {load_set(path).generator["generator"] for path in SET_FILES}
+    assert kinds == {"random", "lwr", "hard", "sweep", "robot"}
+    assert {path.name for path in PROBLEMS.iterdir()} == {PAPER_4R_FILE.name, *(p.name for p in SET_FILES)}
+
+
+@pytest.mark.parametrize("path", SET_FILES, ids=[p.stem for p in SET_FILES])
+def test_a_set_file_is_the_set_its_generator_makes(path):
+    given = load_set(path)
+    params = dict(given.generator)
+    kind, count, seed = params.pop("generator"), params.pop("count"), params.pop("seed")
+    if kind == "robot":
+        params["set_name"] = given.name  # a named robot set (humanoid) names its problems
+    made = make_set(kind, count, seed, **params)
+    assert [p.to_dict() for p in given] == [p.to_dict() for p in made]
