@@ -7,9 +7,9 @@ Checks, and prints each measure with its limit:
 - every module docstring of the package at most 15 lines;
 - no function longer than 100 lines in ``methods/sns/kernel.py``, 80 elsewhere (its
   docstring not counted);
-- no problem id (``hard-297``) or moved module name in the package's strings and comments,
-  and no measured time (``110 s``, ``0.48 us``) in its docstrings and comments: a time on a
-  line that calls it a setting, a limit or the paper's is not one.
+- no moved module name in the package's strings and comments, and no problem id
+  (``hard-297``) or measured time (``110 s``, ``0.48 us``) in its docstrings and comments: a
+  time on a line that calls it a setting, a limit or the paper's is not one.
 
 ``python scripts/check_house.py`` exits 1 and names every place that breaks one.
 """
@@ -36,7 +36,7 @@ PROBLEM_ID = re.compile(r"\b(?:random|lwr|hard|sweep|robot|humanoid)-\d+-\d+\b")
 #: A measured time: a number followed by a unit of seconds.
 TIMING = re.compile(r"(?<![\w.])\d+(?:\.\d+)?(?:e-?\d+)?\s?(?:s|ms|us|µs|ns|min)\b(?![-\w])")
 #: A time on a line that names it a setting, a limit or the paper's is not a measurement.
-SETTING = re.compile(r"limit|period|paper|Table I|Sect\\.|max_time|horizon|budget|setting", re.IGNORECASE)
+SETTING = re.compile(r"limit|period|paper|Table I|Sect\.|max_time|horizon|budget|setting", re.IGNORECASE)
 #: Modules that moved (CHANGELOG.md): their old names must not be written anywhere.
 MOVED_MODULES = re.compile(
     r"\bsns_vs_qp\.(?:scenarios|simulation|summary|shgeom|bench|run|qp_backends|qp_cascade|qp_lexls|daqp_hier|sns_fast"
@@ -70,7 +70,8 @@ def code_text(path: Path) -> tuple[list[tuple[int, str]], list[tuple[int, str]]]
     comments = [(i, line.split("#", 1)[1]) for i, line in enumerate(source.splitlines(), 1) if "#" in line]
     strings = [(node.lineno, node.value) for node in ast.walk(tree)
                if isinstance(node, ast.Constant) and isinstance(node.value, str)]
-    return lines_of(docstrings(tree)) + comments, lines_of(strings) + comments
+    prose = sorted(set(lines_of(docstrings(tree)) + comments))
+    return prose, sorted(set(lines_of(strings) + comments))
 
 
 def function_lengths(path: Path):
@@ -111,10 +112,10 @@ def main() -> int:
                 problems.append(f"{where}:{line}: {name} has {length} lines, limit {limit}")
         prose, text = code_text(path)
         for line, words in prose:
+            problems += [f"{where}:{line}: a problem id: {m.group(0)!r}" for m in PROBLEM_ID.finditer(words)]
             if not SETTING.search(words):
                 problems += [f"{where}:{line}: a timing: {m.group(0)!r}" for m in TIMING.finditer(words)]
         for line, words in text:
-            problems += [f"{where}:{line}: a problem id: {m.group(0)!r}" for m in PROBLEM_ID.finditer(words)]
             problems += [f"{where}:{line}: a moved name: {m.group(0)!r}" for m in MOVED_MODULES.finditer(words)]
     print(f"longest module docstring: {longest_doc} lines; longest function: {longest_function} lines")
     for problem in problems:

@@ -117,40 +117,37 @@ def box_slack(bound):
 #: and duality gap (qpbenchmark's "high accuracy" mapping), relative tolerances 0.
 QP_EPS_ABS = 1e-9
 
-#: Wall-clock limit of one backend solve [s]: 100 times the period of a 1 kHz loop (a
-#: level QP slower than that is of no use there; the solved level QPs of the random and
-#: LWR sets take under 0.25 s with proxqp, the slowest backend, and under 1 ms at the
-#: median). Passed as the backend's own time-limit option where it has one (osqp,
-#: clarabel, daqp); a solve stopped there is a level of status "timeout".
+#: Wall-clock limit of one backend solve [s]: 100 times the period of a 1 kHz loop, beyond
+#: what a level QP of use there takes (docs/qp.md). Passed as the backend's own time-limit
+#: option where it has one (osqp, clarabel, daqp); a solve stopped there is a level of status
+#: "timeout".
 QP_TIME_LIMIT = 0.1
 
-#: proxqp has no time limit: its outer and inner iteration caps bound it instead. With its
-#: defaults (10,000 and 1,500) a level QP of the LWR set ran 6 million inner iterations,
-#: 110 s; with these the slowest of 1,935 level QPs of the random and LWR sets took 0.15 s,
-#: about QP_TIME_LIMIT. The solved ones need at most a few hundred outer iterations (one
-#: in about 2,000 more); what the caps cut are proofs of infeasibility after 5,000 to
-#: 10,000 outer iterations (0.2 to 0.7 s each), which become failed levels (scale 0 either way).
+#: proxqp has no time limit: its outer and inner iteration caps bound it instead, at about
+#: QP_TIME_LIMIT for the slowest level QP of the sets (its defaults, 10,000 and 1,500, let one
+#: run for minutes). The solved level QPs need a few hundred outer iterations at most; what
+#: the caps cut are slow proofs of infeasibility, which become failed levels (scale 0 either
+#: way; docs/qp.md).
 PROXQP_MAX_ITER = 1_000
 PROXQP_MAX_ITER_IN = 100
 
 #: The benchmark runner's hard time limit of one call [s]: one method on one problem, its
 #: timing repeats and its cut stacks included, run in the runner's worker process, which is
-#: killed past it (the call's rows then say "timeout"; benchmark/isolation.py). A call takes
-#: under 1 s on the default sets (the slowest: the reference's fallback through every
-#: backend, about 0.5 s); the first call of a method in a new worker also loads its
-#: compiled code (sns-fast: about 1 s, 5 s on a loaded machine). 30 s leaves room for both
-#: and a hang still costs only half a minute.
+#: killed past it (the call's rows then say "timeout"; benchmark/isolation.py). It leaves
+#: room, many times over, for the slowest call of the default sets (the reference's fallback
+#: through every backend) and for the first call of a method in a new worker, which loads its
+#: compiled code, while a hang costs only half a minute (docs/benchmark.md).
 CALL_TIME_LIMIT = 30.0
 
 #: Longest wait [s] for a worker process of the benchmark's isolation to start and warm
 #: up: a fresh interpreter that imports numpy, the package, its plug-ins and the QP
 #: backends, and warms up the methods it will run (sns-fast compiles its kernel the first
-#: time on a machine: 42 s on an idle 2-core machine, over a minute under load).
+#: time on a machine, which takes up to minutes; docs/library.md).
 WORKER_STARTUP_LIMIT = 300.0
 
 #: The benchmark runner's timing repeats of a method on a problem stop once its whole calls
 #: add up to this [s]: a call of two periods of a 1 kHz loop or more is timed well enough by
-#: one call (a 0.5 ms call by three), the set's statistics are over hundreds of problems, and
+#: one call (a call of half a period by three), the set's statistics are over hundreds of problems, and
 #: the slow methods' repeats would otherwise be a third of the default run (benchmark/runner.py,
 #: timed_solve; docs/benchmark.md).
 REPEAT_BUDGET = 0.002

@@ -8,7 +8,7 @@ takes the process with it). A caller who needs one runs the call here:
 
     try:
         solution = isolated_call(solve, (problem, "qp-cascade"), time_limit=1.0)
-    except WorkerLost as lost:  # killed after 1 s (lost.timed_out) or crashed
+    except WorkerLost as lost:  # killed at its time limit (lost.timed_out) or crashed
         ...
 
 The function and its arguments go to the worker by pickle (a function by its importable

@@ -38,7 +38,7 @@ AXES = {"n": ("n",), "levels": ("levels_min", "levels_max"), "task size": ("task
 #: Which of the sweep's methods run on a point: all of them, all but :data:`SLOW`, only :data:`SLOW`.
 METHOD_GROUPS = ("all", "fast", "slow")
 #: The slowest methods at large n (labels): the numpy ``sns`` and ``sns-optimal``, and the
-#: cascades on the interior-point and ADMM backends proxqp and osqp (0.3 to 1 s a call at n = 56).
+#: cascades on the interior-point and ADMM backends proxqp and osqp (docs/sweep.md).
 SLOW = ("sns", "sns-optimal", "qp-cascade[proxqp]", "qp-cascade[osqp]")
 #: From this n on, :data:`SLOW` runs on the first :data:`SUBSET_COUNT` problems of a point only;
 #: in ``--quick``, on the first :data:`QUICK_SUBSET_COUNT` at every n.

@@ -48,7 +48,7 @@ TABLE_PRESETS = ("paper", "paper-calibrated")
 #: The preset Figs. 1-4 are drawn from.
 FIGURE_PRESET = "paper-calibrated"
 #: Horizon of the as-stated runs [s]: at the paper's settings no run of any controller reaches
-#: its last point in 8 s (docs/closed_loop.md, with the 8-s numbers), and the default run must
+#: its last point within the paper's 8 s (docs/closed_loop.md), and the default run must
 #: stay short; the as-stated means are over the first second (the first leg and its overshoot).
 AS_STATED_HORIZON = 1.0
 #: The folder of the run folder that holds the closed-loop files.
@@ -122,7 +122,7 @@ def table_one_runs(presets: dict[str, Settings] | None = None, jobs: int = 2) ->
 
     On processes, the slowest runs start first (those of the controllers other than ``sns-fast``,
     the longest horizon first) so that the processes end together, and the first task compiles ``sns-fast``:
-    on a machine without numba's cache one process compiles it (about 20 s, once) while the
+    on a machine without numba's cache one process compiles it (once) while the
     others run the controllers that do not need it, and every later process (the main
     job's benchmark runs after this) loads it from the cache."""
     plan = table_one_plan(presets)

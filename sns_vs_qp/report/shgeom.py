@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Shift [s] added to solve times before the geometric mean: 10 us, the order of the
-#: fastest methods here, so that sub-microsecond noise does not dominate the ranking.
+#: Shift [s] added to solve times before the geometric mean, of the order of the fastest
+#: methods' own times, so that sub-microsecond noise does not dominate the ranking.
 TIME_SHIFT = 1e-5
 
 

@@ -36,7 +36,7 @@ LOCKED_WORDS = ("finger", "gripper")
 DEFAULT_VELOCITY = 1.0
 #: The time a joint takes from rest to its velocity limit at its acceleration limit [s]:
 #: ``A_max = v_max / ACCELERATION_TIME``. The LWR IV of Sect. VII takes 0.33 to 0.6 s
-#: (100 to 180 deg/s at 300 deg/s^2); 0.25 s is a brisker industrial arm.
+#: (100 to 180 deg/s at 300 deg/s^2); this setting is a brisker industrial arm's.
 ACCELERATION_TIME = 0.25
 
 

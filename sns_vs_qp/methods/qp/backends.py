@@ -239,7 +239,7 @@ def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nda
     (``G``, ``h`` of :meth:`LevelQP.one_sided`) as qpsolvers builds them, the infinite
     bounds left out, and its multipliers split back into ``y`` and ``z``. quadprog says
     "infeasible" (and "not positive definite") only by raising a ValueError."""
-    import quadprog  # (the module, not ``from quadprog import solve_qp``, whose look-up costs 2.5 us a call)
+    import quadprog
 
     start = time.perf_counter()
     n, meq, m = len(qp.q), qp.equalities, qp.rows

@@ -3,12 +3,12 @@
 An interior-point or first-order backend (clarabel, piqp, proxqp, osqp) stops within its
 tolerance of the optimum, a distance that the levels below see amplified where a level's
 Jacobian is ill-conditioned: a joint left 1.5e-5 inside the bound it is held at moved the
-next level's task error by 7e-4 (random-2028-196), a largest scale 1.8e-10 short let the
-level below gain 1.6e-6 (random-0-350). The polish reads the active set from the
-backend's multipliers (a constraint holds at the side its multiplier's sign says when the
-multiplier exceeds both ``POLISH_MULTIPLIER`` and the constraint's slack: an interior point
-keeps their product near its barrier parameter, so the two are far apart) and solves the
-KKT system of the QP with those constraints as equalities,
+next level's task error by 7e-4, a largest scale 1.8e-10 short let the level below gain
+1.6e-6. The polish reads the active set from the backend's multipliers (a constraint holds
+at the side its multiplier's sign says when the multiplier exceeds both
+``POLISH_MULTIPLIER`` and the constraint's slack: an interior point keeps their product
+near its barrier parameter, so the two are far apart) and solves the KKT system of the QP
+with those constraints as equalities,
 
     [P  M^T] [x]   [-q]
     [M   0 ] [l] = [ r ],     M, r: the rows of A x = b and of the active constraints,
