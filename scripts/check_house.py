@@ -24,8 +24,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "sns_vs_qp"
 
-DOCS_LIMIT = 60_000
-README_LIMIT = 15_000
+DOCS_LIMIT = 60 * 1024  # 60 KB
+README_LIMIT = 15 * 1024  # 15 KB
 MODULE_DOCSTRING_LINES = 15
 FUNCTION_LINES = 80
 KERNEL_FUNCTION_LINES = 100
