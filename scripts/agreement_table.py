@@ -35,6 +35,7 @@ from sns_vs_qp.methods.qp.backends import BACKENDS, installed_backends
 from sns_vs_qp.methods.qp.cascade import REFERENCE_BACKEND, comparable_levels, reference_solution
 from sns_vs_qp.metrics import agrees, lexicographic_gap, task_errors
 from sns_vs_qp.problem_sets.random import random_set
+from sns_vs_qp.solution import NO_COMMAND
 from sns_vs_qp.tolerances import AGREE_TOL, QP_TIME_LIMIT
 
 SCALE_TOL = 1e-4
@@ -71,11 +72,11 @@ def method_runs() -> list[tuple[str, str, dict]]:
 def failed_where_solved(solution, reference) -> bool:
     """``failed`` or ``timeout`` on a level the reference solved (the whole problem for a
     method without levels in its extras)."""
-    if solution.status not in ("failed", "timeout"):
+    if solution.has_command:
         return False
     levels = solution.extras.get("levels")
     return levels is None or any(
-        level["status"] in ("failed", "timeout") and ref["status"] == "optimal"
+        level["status"] in NO_COMMAND and ref["status"] == "optimal"
         for level, ref in zip(levels, reference.extras["levels"])
     )
 

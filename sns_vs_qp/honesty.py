@@ -122,7 +122,7 @@ def check(
         least-squares clause; None to skip it.
     """
     levels = problem.levels
-    if solution.status in ("failed", "timeout"):
+    if not solution.has_command:
         return [HONEST] * levels
     qdd, scales = solution.qdd, solution.scales
     if not (np.all(np.isfinite(qdd)) and np.all(np.isfinite(scales))):

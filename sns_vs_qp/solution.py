@@ -2,19 +2,37 @@
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
 
 import numpy as np
 
-#: Statuses a :class:`Solution` may carry.
-#:
-#: - ``optimal``: every level executed at scale 1;
-#: - ``scaled``: some level executed at a scale below 1, or not executed (scale 0);
-#: - ``clipped``: the command was computed without the box and then clipped to it (``tp-clip``);
-#: - ``infeasible``: no level could be executed;
-#: - ``failed``: a solver failed (see ``extras``);
-#: - ``timeout``: a solver ran out of its time limit.
-STATUSES = ("optimal", "scaled", "clipped", "infeasible", "failed", "timeout")
+from .errors import MethodError
+
+
+class Status(enum.StrEnum):
+    """The statuses a :class:`Solution` may carry; each equals its value as a string.
+
+    - ``optimal``: every level executed at scale 1;
+    - ``scaled``: some level executed at a scale below 1, or not executed (scale 0);
+    - ``clipped``: the command was computed without the box and then clipped to it (``tp-clip``);
+    - ``infeasible``: no level could be executed;
+    - ``failed``: a solver failed (see ``extras``);
+    - ``timeout``: a solver ran out of its time limit.
+    """
+
+    OPTIMAL = "optimal"
+    SCALED = "scaled"
+    CLIPPED = "clipped"
+    INFEASIBLE = "infeasible"
+    FAILED = "failed"
+    TIMEOUT = "timeout"
+
+
+#: The statuses of an answer without a command (:attr:`Solution.has_command` false), for a
+#: status column of a frame (``frame["status"].isin(NO_COMMAND)``) or a level's status; where
+#: levels end in both, the first one present is the answer's (a time limit over a failure).
+NO_COMMAND = (Status.TIMEOUT, Status.FAILED)
 
 
 @dataclass
@@ -25,7 +43,7 @@ class Solution:
     ----------
     qdd : (n,) joint acceleration command; inside ``[lower, upper]`` for methods that promise it.
     scales : (l,) task scaling factor s_k per level; 0 means the level is not executed.
-    status : one of :data:`STATUSES`.
+    status : a :class:`Status` (a string of one is taken as it).
     method : registered name of the method (with backend, e.g. ``qp-cascade[proxqp]``).
     solve_time : seconds of the method's own work, problem conversion excluded.
     iterations : inner iterations (SNS: saturation steps over all levels).
@@ -37,7 +55,7 @@ class Solution:
 
     qdd: np.ndarray
     scales: np.ndarray
-    status: str
+    status: Status
     method: str
     solve_time: float
     iterations: int | None = None
@@ -45,19 +63,28 @@ class Solution:
     extras: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.status not in STATUSES:
-            raise ValueError(f"Solution.status: {self.status!r} is not one of {STATUSES}")
+        if not isinstance(self.status, Status):
+            try:
+                self.status = Status(self.status)
+            except ValueError:
+                raise MethodError(f"Solution.status: {self.status!r} is not one of "
+                                  f"{', '.join(Status)}") from None
         self.qdd = np.asarray(self.qdd, dtype=float)
         self.scales = np.asarray(self.scales, dtype=float)
 
+    @property
+    def has_command(self) -> bool:
+        """Whether the method gave an answer: false for a status of :data:`NO_COMMAND`."""
+        return self.status not in NO_COMMAND
 
-def status_from_scales(scales) -> str:
+
+def status_from_scales(scales) -> Status:
     """The status of the scales ``(s_1, ..., s_l)``: ``optimal`` when every scale is 1,
     ``infeasible`` when none is positive, else ``scaled`` (NaN is neither 1 nor positive).
     Compared as Python floats: a few scales cost less so than through numpy's reductions."""
     values = np.asarray(scales, dtype=float).tolist()
     if values.count(1.0) == len(values):
-        return "optimal"
+        return Status.OPTIMAL
     if not any(map((0.0).__lt__, values)):
-        return "infeasible"
-    return "scaled"
+        return Status.INFEASIBLE
+    return Status.SCALED

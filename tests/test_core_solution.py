@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from sns_vs_qp.solution import status_from_scales
+from sns_vs_qp.errors import MethodError
+from sns_vs_qp.solution import Solution, Status, status_from_scales
 
 
 @pytest.mark.parametrize("scales, status", [
@@ -20,3 +21,15 @@ from sns_vs_qp.solution import status_from_scales
 def test_status_from_scales(scales, status):
     assert status_from_scales(np.array(scales, dtype=float)) == status
     assert status_from_scales(scales) == status  # any sequence of numbers
+
+
+def test_a_status_string_is_taken_as_its_status():
+    solution = Solution(qdd=[0.0], scales=[1.0], status="timeout", method="m", solve_time=0.0)
+    assert solution.status is Status.TIMEOUT and solution.status == "timeout"
+    assert not solution.has_command
+    assert Solution(qdd=[0.0], scales=[0.5], status=Status.SCALED, method="m", solve_time=0.0).has_command
+
+
+def test_an_unknown_status_is_a_method_error_naming_it():
+    with pytest.raises(MethodError, match="Solution.status: 'done' is not one of optimal, scaled"):
+        Solution(qdd=[0.0], scales=[1.0], status="done", method="m", solve_time=0.0)

@@ -25,6 +25,7 @@ from sns_vs_qp.methods.registry import method_info
 from sns_vs_qp.metrics import lexicographic_gap, priority_kept, task_error
 from sns_vs_qp.problem import Problem
 from sns_vs_qp.problem_sets import make_set
+from sns_vs_qp.solution import NO_COMMAND
 
 pytestmark = pytest.mark.slow
 
@@ -71,10 +72,10 @@ def _answer(problem: Problem, reference, method: str, options: dict) -> Answer:
         cut = [solve(_cut(problem, k), method, **options).qdd for k in range(problem.levels - 1)] + [sol.qdd]
     errors = [task_error(t, sol.qdd) for t in problem.tasks]
     sizes = [np.linalg.norm(t.xdd) + np.linalg.norm(t.drift) for t in problem.tasks]
-    priority = sol.status in ("failed", "timeout") or all(
+    priority = not sol.has_command or all(
         priority_kept(errors[k], task_error(problem.tasks[k], cut[k]), sizes[k]) for k in range(problem.levels))
     gap = np.nan
-    if sol.status not in ("failed", "timeout") and reference.status not in ("failed", "timeout"):
+    if sol.has_command and reference.has_command:
         compared = np.arange(comparable_levels(problem, reference))
         gap, _ = lexicographic_gap(sol.scales[compared], reference.scales[compared])
     info = method_info(method)
@@ -132,8 +133,8 @@ def test_the_sets_are_solved_by_every_method_on_enough_problems(answers):
 def test_every_backend_of_the_cascade_solves_the_sets(answers, name, label):
     backend = label[len("qp-cascade[") : -1]
     given = answers[name][label]
-    failed = _examples(given, lambda a: a.status in ("failed", "timeout"))
-    solved = 1.0 - sum(a.status in ("failed", "timeout") for a in given) / len(given)
+    failed = _examples(given, lambda a: a.status in NO_COMMAND)
+    solved = 1.0 - sum(a.status in NO_COMMAND for a in given) / len(given)
     if backend == "osqp":
         assert solved >= OSQP_MEASURED, (solved, failed)
         if solved < MIN_SOLVED[backend]:

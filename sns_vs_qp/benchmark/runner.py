@@ -59,7 +59,7 @@ from ..metrics import (
 )
 from ..problem import Problem
 from ..problem_sets import ProblemSet
-from ..solution import Solution
+from ..solution import Solution, Status
 from ..tolerances import CALL_TIME_LIMIT, REPEAT_BUDGET
 from .environment import host_name, pinv_yardstick, versions
 from .executors import Executor, sequential
@@ -152,7 +152,7 @@ def _truncated(problem: Problem, levels: int) -> Problem:
     return Problem(tasks=problem.tasks[:levels], lower=problem.lower, upper=problem.upper, name=problem.name)
 
 
-def _failed(problem: Problem, label: str, error: str, status: str = "failed") -> Solution:
+def _failed(problem: Problem, label: str, error: str, status: Status = Status.FAILED) -> Solution:
     """The answer recorded for a call that gave none."""
     return Solution(qdd=np.full(problem.n, np.nan), scales=np.zeros(problem.levels), status=status, method=label,
                     solve_time=np.nan, extras={"error": error})
@@ -193,7 +193,7 @@ def timed_solve(spec: MethodSpec, problem: Problem, repeats: int) -> Measured:
     solution, call_time = _timed_run(spec, problem)
     times, call_times = [solution.solve_time], [call_time]
     builds = [solution.extras.get("build_time", np.nan)]
-    if solution.status not in ("failed", "timeout"):
+    if solution.has_command:
         while len(times) < repeats and sum(call_times) < REPEAT_BUDGET:
             again, call_time = _timed_run(spec, problem)
             times.append(again.solve_time)
@@ -214,7 +214,7 @@ def measure(spec: MethodSpec, problem: Problem, repeats: int) -> Measured:
     return measured
 
 
-def lost_call(problem: Problem, label: str, status: str, error: str) -> Measured:
+def lost_call(problem: Problem, label: str, status: Status, error: str) -> Measured:
     """What is recorded for a call lost with its worker: ``status`` and ``error``, no answer."""
     return Measured(_failed(problem, label, error, status), np.nan, np.nan, np.nan, 0,
                     np.full((problem.levels - 1, problem.n), np.nan))
@@ -229,7 +229,7 @@ def comparable_with_reference(solution: Solution, reference: Solution) -> bool:
     level (``cascade.comparable_levels``): SNS executes only the projection of such a
     level (Algorithm 4), the cascade asks ``qdd = s xdd`` of all n rows.
     """
-    return solution.status not in ("failed", "timeout", "clipped") and reference.status not in ("failed", "timeout")
+    return solution.has_command and solution.status != Status.CLIPPED and reference.has_command
 
 
 def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: Solution,
@@ -267,7 +267,7 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
             "lex_gap": lex_gap,
             "lex_level": lex_level,
             "agree": agree,
-            "box_violation": bound_violation(problem, sol.qdd) if sol.status != "failed" else np.nan,
+            "box_violation": bound_violation(problem, sol.qdd) if sol.status != Status.FAILED else np.nan,
             "solve_time": call.solve_time,
             "call_time": call.call_time,
             "build_time": call.build_time,
@@ -359,7 +359,7 @@ def isolated_chunk(set_name: str, items: Items, specs: list[MethodSpec], repeats
     within ``call_time_limit`` seconds (module docstring). A lost call is warned about
     (RuntimeWarning) and recorded in its rows."""
     rows: dict[int, list[dict]] = {}
-    lost: dict[tuple[int, str], tuple[str, str]] = {}
+    lost: dict[tuple[int, str], tuple[Status, str]] = {}
     while len(rows) < len(items):
         todo = [(i, p) for i, p in items if i not in rows]
         current = None
@@ -375,7 +375,7 @@ def isolated_chunk(set_name: str, items: Items, specs: list[MethodSpec], repeats
             if current is None:
                 raise RuntimeError(f"{set_name} problems {todo[0][0]}-{todo[-1][0]}: the chunk worker was lost "
                                    f"outside any method's call: {loss}") from loss
-            status = "timeout" if loss.timed_out else "failed"
+            status = Status.TIMEOUT if loss.timed_out else Status.FAILED
             lost[current] = (status, f"{loss}, the runner's time limit of one call" if loss.timed_out
                              else f"{loss} during the call")
             warnings.warn(f"{set_name} problem {current[0]}, {current[1]}: {loss}; recorded as {status}, the "

@@ -37,13 +37,12 @@ from ..metrics import angle
 from ..problem import Problem, Task
 from ..robots import ELBOW_Y, LWR4, POSITION, damping_task, frame_task, state_box
 from ..robots.lwr4 import Q0
+from ..solution import NO_COMMAND
 from ..tolerances import JOINT_RANGE_ATOL, box_slack
 from .scenarios import SETTINGS, Scenario, Settings, scenario, waypoints
 
 #: The frames the scenarios use: the end effector (primary task) and the elbow.
 FRAMES = ("ee", "elbow")
-#: Statuses that mean the method gave no answer at a sample.
-FAILED_STATUSES = ("failed", "timeout")
 #: Torque boxes of the torque-limited variant (:func:`~sns_vs_qp.robots.state_box`).
 TORQUE_BOXES = ("torque-paper", "torque-guaranteed")
 
@@ -428,7 +427,7 @@ def summarise(trajectory: pd.DataFrame, spec: Scenario, method: str, finished: b
         "clipped_steps": int(trajectory["clipped"].sum()),
         "stopped_steps": int(trajectory["stopped"].sum()),
         "scaled_steps": int((trajectory["scale_1"] < 1.0).sum()),
-        "failed_steps": int(trajectory["status"].isin(FAILED_STATUSES).sum()),
+        "failed_steps": int(trajectory["status"].isin(NO_COMMAND).sum()),
         "solve_time_median_us": float(np.median(solve_us)),
         "solve_time_p99_us": float(np.percentile(solve_us, 99)),
         "solve_time_max_us": float(solve_us.max()),

@@ -7,7 +7,7 @@ import numpy as np
 
 from ..linalg import null_space_update, pinv_rank, spectral_norm
 from ..problem import Problem
-from ..solution import Solution, status_from_scales
+from ..solution import Solution, Status, status_from_scales
 from ..tolerances import SNS_ACCURACY
 from .registry import Stopwatch, register
 from .sns.scaling import followed_scales, keeps_levels, read_line, task_scaling_factor
@@ -76,7 +76,7 @@ def solve_tp_clip(problem: Problem) -> Solution:
     return Solution(
         qdd=applied,
         scales=scales,
-        status="clipped" if clipped else "optimal",
+        status=Status.CLIPPED if clipped else Status.OPTIMAL,
         method="tp-clip",
         solve_time=sw.seconds,
         level_qdd=level_qdd,

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..solution import NO_COMMAND
 from . import summary
 from .tables import svg_data_uri
 
@@ -22,7 +23,7 @@ def figures(results: pd.DataFrame) -> list[dict]:
     import matplotlib.pyplot as plt
 
     problems = summary.per_problem(results)
-    ok = problems[~problems["status"].isin(summary.FAILED)]
+    ok = problems[~problems["status"].isin(NO_COMMAND)]
     methods = list(dict.fromkeys(problems["method"]))
     out = []
 
@@ -83,7 +84,7 @@ def _errors_figure(results: pd.DataFrame, methods: list[str]):
     rows_of_panels = -(-len(methods) // columns)
     fig, axes = plt.subplots(rows_of_panels, columns, figsize=(3.0 * columns, 2.6 * rows_of_panels), squeeze=False,
                              sharex=True, sharey=True)
-    answered = results[~results["status"].isin(summary.FAILED)]
+    answered = results[~results["status"].isin(NO_COMMAND)]
     sets = list(dict.fromkeys(results["set"]))
     for ax, method in zip(axes.flat, methods):
         for name in sets:

@@ -5,10 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..solution import NO_COMMAND
 from ..tolerances import AGREE_TOL
 from .shgeom import shifted_geometric_mean
-
-FAILED = ("failed", "timeout")
 
 
 def per_problem(results: pd.DataFrame) -> pd.DataFrame:
@@ -39,7 +38,7 @@ def method_summary(results: pd.DataFrame) -> pd.DataFrame:
     problems = per_problem(results)
     rows = []
     for method, group in problems.groupby("method", sort=False):
-        ok = ~group["status"].isin(FAILED)
+        ok = ~group["status"].isin(NO_COMMAND)
         times = group.loc[ok, "solve_time"].to_numpy(dtype=float)
         calls = group.loc[ok, "call_time"].to_numpy(dtype=float)
         rows.append(
@@ -82,7 +81,7 @@ def scale_gap_summary(results: pd.DataFrame) -> pd.DataFrame:
 def disagreements(results: pd.DataFrame, limit: int = 20) -> pd.DataFrame:
     """The worst cases: problems where a method's lexicographic gap is largest in size."""
     problems = per_problem(results)
-    bad = problems[(problems["lex_gap"].abs() > AGREE_TOL) | problems["status"].isin(FAILED)]
+    bad = problems[(problems["lex_gap"].abs() > AGREE_TOL) | problems["status"].isin(NO_COMMAND)]
     bad = bad.assign(size=bad["lex_gap"].abs()).sort_values("size", ascending=False, kind="stable")
     return bad.head(limit)[["set", "problem_id", "problem", "method", "status", "lex_gap", "lex_level"]]
 
@@ -151,7 +150,7 @@ def errors_by_level(results: pd.DataFrame) -> pd.DataFrame:
     ``|J_k qdd + drift_k - xdd_k|`` (what the least-squares hierarchies make smallest) and the
     direction error (the angle between achieved and desired task acceleration, what the
     scaling methods keep at 0), medians and p90 over the problems the method answered."""
-    rows = results[~results["status"].isin(FAILED)]
+    rows = results[~results["status"].isin(NO_COMMAND)]
     grouped = rows.groupby(["method", "level"], sort=False)
     table = pd.DataFrame({
         "problems": grouped.size(),
@@ -199,7 +198,7 @@ def verdict(results: pd.DataFrame, period: float = PERIOD) -> pd.DataFrame:
     rows = []
     for (group, size), members in problems.groupby(["group", "size"], sort=False):
         for method, calls in members.groupby("method", sort=False):
-            answered = ~calls["status"].isin(FAILED)
+            answered = ~calls["status"].isin(NO_COMMAND)
             times = calls.loc[answered, "call_time"].to_numpy(dtype=float)
             p99 = float(np.percentile(times, VERDICT_PERCENTILE)) if times.size else np.nan
             rows.append({

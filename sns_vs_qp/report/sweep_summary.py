@@ -7,8 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..solution import NO_COMMAND
 from ..tolerances import AGREE_TOL
-from .summary import FAILED, per_problem
+from .summary import per_problem
 
 #: The keys of a curve's point: a source, an axis, the value on it; and the method.
 CURVE_KEYS = ["source", "axis", "value", "method"]
@@ -32,7 +33,7 @@ def curves(results: pd.DataFrame, points: list[dict]) -> pd.DataFrame:
     problems = per_problem(results).merge(points_frame(points), on="set", how="inner")
     rows = []
     for key, group in problems.groupby(CURVE_KEYS, sort=False, dropna=False):
-        ok = group[~group["status"].isin(FAILED)]
+        ok = group[~group["status"].isin(NO_COMMAND)]
         times, calls = ok["solve_time"].to_numpy(dtype=float), ok["call_time"].to_numpy(dtype=float)
         rows.append({
             **dict(zip(CURVE_KEYS, key)),

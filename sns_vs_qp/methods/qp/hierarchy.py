@@ -50,7 +50,7 @@ import numpy as np
 from ...errors import MethodError
 from ...linalg import orthogonal_complement, svd
 from ...problem import Problem, Task
-from ...solution import Solution, status_from_scales
+from ...solution import NO_COMMAND, Solution, Status, status_from_scales
 from ...tolerances import (
     AGREE_TOL,
     CERTIFIED_FEASIBILITY,
@@ -406,7 +406,7 @@ def _fitted(achieved: list, xdd: list) -> float:
 
 
 def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
-                         level_statuses: list[str]) -> tuple[np.ndarray, str]:
+                         level_statuses: list[str]) -> tuple[np.ndarray, Status]:
     """The scales (:func:`fitted_scale`, 0 for a level not ``solved``) and the status of a
     least-squares answer: ``timeout`` or ``failed`` when a level was; ``optimal`` only when
     every task error is within ``QP_ACCURACY (1 + |xdd_k|)`` (every task met, to the
@@ -418,12 +418,12 @@ def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
         if met:
             met = math.dist(achieved, xdd) <= QP_ACCURACY * (1.0 + math.hypot(*xdd))
     scales = np.array(fitted)
-    for status in ("timeout", "failed"):
+    for status in NO_COMMAND:
         if status in level_statuses:
             return scales, status
     if met:
-        return scales, "optimal"
-    return scales, "infeasible" if not any(s > 0.0 for s in fitted) else "scaled"
+        return scales, Status.OPTIMAL
+    return scales, Status.INFEASIBLE if not any(s > 0.0 for s in fitted) else Status.SCALED
 
 
 def nearest_to_zero(problem: Problem | UnitProblem) -> np.ndarray:
@@ -431,11 +431,11 @@ def nearest_to_zero(problem: Problem | UnitProblem) -> np.ndarray:
     return np.minimum(np.maximum(problem.lower, 0.0), problem.upper)
 
 
-def snapped_status(scales: np.ndarray, level_statuses: list[str]) -> str:
+def snapped_status(scales: np.ndarray, level_statuses: list[str]) -> Status:
     """``timeout`` or ``failed`` when a level was, else the status of the scales, a scale
     within ``AGREE_TOL`` of 1 counting as 1 (a QP answers to its accuracy; the scales
     themselves are reported as solved)."""
-    for status in ("timeout", "failed"):
+    for status in NO_COMMAND:
         if status in level_statuses:
             return status
     return status_from_scales([1.0 if s >= 1.0 - AGREE_TOL else s for s in np.asarray(scales).tolist()])
@@ -573,7 +573,7 @@ def solve_one_qp_per_level(
             guess = warm_guess(frozen, x_previous, form.guess(level, x_previous, previous.scales[k]))
         built = time.perf_counter() - start
         result = solve_level_qp(qp, backend, time_limit, guess)
-        if result.status in ("failed", "timeout") and proved_infeasible(qp, result):
+        if result.status in NO_COMMAND and proved_infeasible(qp, result):
             result.status = "infeasible"
         outcome = LevelOutcome(result.status, solve_time=result.solve_time, build_time=built + result.build_time,
                                info=level_info(result, backend))
