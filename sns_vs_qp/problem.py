@@ -100,8 +100,9 @@ class Task:
 
     J: np.ndarray
     xdd: np.ndarray
-    drift: np.ndarray | None
+    drift: np.ndarray
     name: str
+    is_configuration_space: bool = field(init=False, repr=False)
 
     def __init__(self, J: Any, xdd: Any, drift: Any = None, name: str = "") -> None:
         if type(name) is not str:
@@ -123,7 +124,7 @@ class Task:
         xdd.setflags(write=False)
         drift.setflags(write=False)
         configuration_space = m == n and J_values == _identity(n)
-        # frozen: not through __setattr__
+        # frozen: one update of the instance dict, cheaper than object.__setattr__ field by field
         vars(self).update(J=J, xdd=xdd, drift=drift, name=name, is_configuration_space=configuration_space)
 
     @property
@@ -152,6 +153,7 @@ class Problem:
     upper: np.ndarray
     name: str
     meta: dict = field(default_factory=dict)
+    sizes: tuple[int, ...] = field(init=False, repr=False)
 
     def __init__(self, tasks: Any, lower: Any, upper: Any, name: str = "", meta: dict | None = None) -> None:
         if type(tasks) is not tuple:
@@ -192,6 +194,7 @@ class Problem:
             meta = dict(meta)
         else:
             raise ProblemError(f"meta: expected a dict (or None), got {describe(meta)}")
+        # frozen: one update of the instance dict, cheaper than object.__setattr__ field by field
         vars(self).update(tasks=tasks, lower=lower, upper=upper, name=name, meta=meta, sizes=tuple(sizes))
 
     @property

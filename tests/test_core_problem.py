@@ -1,5 +1,6 @@
 """The data shape: validation, files, errors that name the field and the value."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -24,6 +25,15 @@ def test_configuration_space_task_is_identity():
     assert Task(J=np.eye(3), xdd=np.ones(3)).is_configuration_space
     assert not Task(J=np.eye(3)[:2], xdd=np.ones(2)).is_configuration_space
     assert not Task(J=2 * np.eye(3), xdd=np.ones(3)).is_configuration_space
+
+
+def test_the_derived_attributes_are_declared_fields():
+    task = Task(J=np.eye(3), xdd=np.ones(3))
+    problem = Problem((task, Task(J=np.ones((1, 3)), xdd=[1.0])), -np.ones(3), np.ones(3))
+    assert [f.name for f in dataclasses.fields(Task)] == ["J", "xdd", "drift", "name", "is_configuration_space"]
+    assert [f.name for f in dataclasses.fields(Problem)] == ["tasks", "lower", "upper", "name", "meta", "sizes"]
+    assert problem.sizes == (3, 1)
+    assert dataclasses.replace(problem, name="renamed").sizes == (3, 1)
 
 
 def test_drift_defaults_to_zero():
