@@ -219,8 +219,8 @@ def shape_bounds(
     if not isinstance(limits, JointLimits):
         raise ProblemError(f"limits: expected a JointLimits, got {describe(limits)}")
     n = limits.n
-    q = _floats(q, "q", n)
-    qdot = _floats(qdot, "qdot", n)
+    q_values = _floats(q, "q", n)
+    qdot_values = _floats(qdot, "qdot", n)
     if not (type(T) is float and SMALLEST <= T <= VALUE_LIMIT):  # NaN fails
         T = bounded(T, "T")
         if not SMALLEST <= T <= VALUE_LIMIT:
@@ -239,9 +239,11 @@ def shape_bounds(
     # min / max as numpy's (``np.minimum(a, b)`` is ``a if a < b else b``: on a tie, the
     # second, so that even the sign of a zero bound is numpy's).
     T2 = T**2
-    lower, upper, empty = [], [], False
+    lower_values: list[float] = []
+    upper_values: list[float] = []
+    empty = False
     for qi, vi, lo_i, hi_i, (q_hi, q_lo, v_max, A_up, ATT_up, A_down, ATT_down, far_up, far_down) in zip(
-        q, qdot, acc_lo, acc_hi, limits._joint_constants(T)
+        q_values, qdot_values, acc_lo, acc_hi, limits._joint_constants(T)
     ):
         # Velocity limit that still allows the joint to stop inside its range (discrete time).
         half = 0.5 * vi * T
@@ -263,13 +265,13 @@ def shape_bounds(
         bound, velocity, reach = lo_i, (-v_down - vi) / T, 2.0 * (q_lo - qi - vi * T) / T2
         bound = bound if bound > velocity else velocity
         lo_i = bound if bound > reach else reach
-        upper.append(up_i)
-        lower.append(lo_i)
+        upper_values.append(up_i)
+        lower_values.append(lo_i)
         empty = empty or lo_i > up_i
-    lower, upper = np.array(lower), np.array(upper)
+    lower, upper = np.array(lower_values), np.array(upper_values)
     if not (apply_empty_rule and empty):
         return lower, upper
     wrong = lower > upper
-    acc_lo, acc_hi = np.array(acc_lo), np.array(acc_hi)
-    braking = np.where(np.array(qdot) >= 0, np.clip(upper, acc_lo, acc_hi), np.clip(lower, acc_lo, acc_hi))
+    a_lo, a_hi = np.array(acc_lo), np.array(acc_hi)
+    braking = np.where(np.array(qdot_values) >= 0, np.clip(upper, a_lo, a_hi), np.clip(lower, a_lo, a_hi))
     return np.where(wrong, braking, lower), np.where(wrong, braking, upper)

@@ -55,8 +55,10 @@ def parse(text: str, where: str, error: type[Exception] = ProblemError, one_line
         obj = dict(pairs)
         if len(obj) != len(pairs):
             seen: set[str] = set()
-            key = next(k for k, _ in pairs if k in seen or seen.add(k))
-            raise error(f"{where}: field {key!r} appears twice in one object")
+            for key, _ in pairs:
+                if key in seen:
+                    raise error(f"{where}: field {key!r} appears twice in one object")
+                seen.add(key)
         return obj
 
     try:

@@ -71,7 +71,7 @@ class MethodInfo:
     aim: str
     keeps_box: bool
     accuracy: float
-    prepare: Callable[[], None] | None = None
+    prepare: Callable[[], object] | None = None
 
     @functools.cached_property
     def options(self) -> dict:
@@ -149,7 +149,7 @@ _PLUGINS_LOADED = False
 
 
 def register(
-    name: str, *, aim: str, keeps_box: bool, accuracy: float, prepare: Callable[[], None] | None = None
+    name: str, *, aim: str, keeps_box: bool, accuracy: float, prepare: Callable[[], object] | None = None
 ) -> Callable[[MethodFunction], MethodFunction]:
     """Decorator: register ``func`` as the method ``name``, with what it promises and how it
     warms up (:class:`MethodInfo`).

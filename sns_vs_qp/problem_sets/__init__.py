@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 from ..errors import ProblemError
 from ..robots.catalogue import HUMANOID
 from ..values import describe
@@ -14,7 +17,7 @@ from .robot import RobotSetParameters, robot_set
 from .sweep import SweepSetParameters, sweep_set
 
 #: The seeded generators by set name, with their parameter classes.
-GENERATORS = {
+GENERATORS: dict[str, tuple[Callable[..., ProblemSet], type]] = {
     "random": (random_set, RandomSetParameters),
     "lwr": (lwr_set, LWRSetParameters),
     "hard": (hard_set, HardSetParameters),
@@ -23,7 +26,7 @@ GENERATORS = {
 }
 #: Named sets of the robot generator: the parameters they fix (the humanoid with its kind's
 #: default stack, docs/robots.md); count, seed and the other parameters as for ``robot``.
-ROBOT_SETS = {"humanoid": {"robot": HUMANOID}}
+ROBOT_SETS: dict[str, dict[str, Any]] = {"humanoid": {"robot": HUMANOID}}
 #: Every set :func:`make_set` can build.
 SET_NAMES = (*GENERATORS, *ROBOT_SETS, "paper-4r")
 

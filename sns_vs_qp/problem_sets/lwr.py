@@ -80,7 +80,7 @@ def lwr_state(
     free = np.zeros(n, dtype=bool) if unbounded is None else unbounded
     q = rng.uniform(np.where(free, -np.pi, limits.q_min), np.where(free, np.pi, limits.q_max))
     qdot = params.speed * limits.v_max * rng.uniform(-1.0, 1.0, n)
-    kind = {"kind": "plain", "near_limit": [], "fast": []}
+    kind: dict[str, str | list[int]] = {"kind": "plain", "near_limit": [], "fast": []}
     bounded = np.flatnonzero(~free)
     u = rng.random()
     if u < params.share_near_limit and bounded.size:

@@ -11,7 +11,7 @@ after this check.
 from __future__ import annotations
 
 from dataclasses import fields, replace
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from ..errors import ProblemError
 from ..values import check_kinds, short
@@ -20,7 +20,11 @@ from ..values import check_kinds, short
 #: costs a method about a second, and the sets are benchmarks of many problems.
 MAX_JOINTS = 1000
 
-P = TypeVar("P")
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+#: A generator's parameters (a dataclass).
+P = TypeVar("P", bound="DataclassInstance")
 
 
 def check_parameters(params: Any, set_name: str, fractions: tuple[str, ...] = ()) -> None:

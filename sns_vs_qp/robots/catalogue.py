@@ -66,7 +66,7 @@ def example_robot_data_dir() -> Path:
     """The models folder of the installed ``example-robot-data`` package; ProblemError if there is none."""
     roots = [Path(sys.prefix)]
     try:
-        roots.insert(0, Path(metadata.distribution("example-robot-data").locate_file("")))
+        roots.insert(0, Path(str(metadata.distribution("example-robot-data").locate_file(""))))
     except metadata.PackageNotFoundError:
         pass
     for root in roots:

@@ -88,7 +88,7 @@ def stack_levels(stack: str, robot=None) -> tuple[Level, ...]:
     return levels
 
 
-def level_terms(robot, q, qdot, level: Level) -> tuple[np.ndarray, np.ndarray]:
+def level_terms(robot, q, qdot, level: Level) -> tuple[np.ndarray, np.ndarray | None]:
     """``(J, Jdot qdot)`` of ``level`` at the state ``(q, qdot)`` (no drift, None, for the posture)."""
     if level.kind == "posture":
         return np.eye(robot.n), None

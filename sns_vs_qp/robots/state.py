@@ -38,7 +38,7 @@ BOXES = ("kinematic", "torque-paper", "torque-guaranteed")
 
 def frame_rows(robot, q, qdot, frame: str, rows) -> tuple[np.ndarray, np.ndarray]:
     """``(J, Jdot qdot)`` of eq. (1) on the given ``rows`` (linear 0-2, angular 3-5) of ``frame``'s motion."""
-    index = _ROW_SLICES.get(rows) if type(rows) is tuple else None
+    index: slice | list[int] | None = _ROW_SLICES.get(rows) if type(rows) is tuple else None
     if index is None:
         index = list(rows)
     return robot.jacobian(q, frame)[index], robot.drift(q, qdot, frame)[index]

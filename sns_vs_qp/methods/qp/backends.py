@@ -142,6 +142,7 @@ class LevelQP:
         """``G x <= h`` for the two-sided rows: ``G = [C; -C]``, ``h = [c_upper; -c_lower]``."""
         if self.C is None:
             return None, None
+        assert self.c_lower is not None and self.c_upper is not None  # given with C
         return np.vstack([self.C, -self.C]), np.concatenate([self.c_upper, -self.c_lower])
 
     def to_qpsolvers(self, sparse: bool) -> qpsolvers.Problem:
@@ -254,9 +255,11 @@ def _quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nda
     rows = np.empty((at + n_low + n_up, n))  # R, row by row
     c = np.empty(len(rows))
     if meq:
+        assert qp.A is not None and qp.b is not None  # meq = len(A)
         np.negative(qp.A, out=rows[:meq])
         np.negative(qp.b, out=c[:meq])
     if m:  # -G x >= -h with G = [C; -C], h = [c_upper; -c_lower] (LevelQP.one_sided)
+        assert qp.C is not None and qp.c_lower is not None and qp.c_upper is not None  # m = len(C)
         np.negative(qp.C, out=rows[meq : meq + m])
         rows[meq + m : at] = qp.C
         np.negative(qp.c_upper, out=c[meq : meq + m])
@@ -302,6 +305,7 @@ def _proxqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarr
     n, m = len(qp.q), qp.rows
     C, lower, upper = np.eye(n), qp.lb, qp.ub
     if m:
+        assert qp.C is not None and qp.c_lower is not None and qp.c_upper is not None  # m = len(C)
         C = np.vstack([qp.C, C])
         lower, upper = np.concatenate([qp.c_lower, qp.lb]), np.concatenate([qp.c_upper, qp.ub])
     solve_start = time.perf_counter()
@@ -352,7 +356,12 @@ def _daqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray
     immutable), warm-started at ``initvals``."""
     start = time.perf_counter()
     n, m, meq = len(qp.q), qp.rows, qp.equalities
-    A = qp.C if not meq else qp.A if not m else np.concatenate((qp.C, qp.A))
+    A: np.ndarray | None
+    if m and meq:
+        assert qp.C is not None and qp.A is not None  # m = len(C), meq = len(A)
+        A = np.concatenate((qp.C, qp.A))
+    else:
+        A = qp.C if not meq else qp.A
     if A is None:
         A = np.empty((0, n))
     upper = np.concatenate([v for v in (qp.ub, qp.c_upper, qp.b) if v is not None])
@@ -418,6 +427,7 @@ def _through_qpsolvers(backend: Backend, qp: LevelQP, time_limit: float, initval
     if backend.time_limit_option is not None:
         options[backend.time_limit_option] = time_limit
     build_time = time.perf_counter() - start
+    error: Exception | None = None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -425,14 +435,15 @@ def _through_qpsolvers(backend: Backend, qp: LevelQP, time_limit: float, initval
                 problem, solver=backend.name, initvals=initvals if backend.warm_start else None, **options
             )
         except Exception as exc:  # a backend that raises is a failed level, with its message
-            solution = exc
+            error = exc
     for warning in caught:
         if warning.category is not UserWarning:
             warnings.warn(warning.message, warning.category, stacklevel=4)
-    if isinstance(solution, Exception):
+    if error is not None:
         return BackendResult(status="failed", build_time=build_time,
-                             raw_status=f"{type(solution).__name__}: {solution}",
+                             raw_status=f"{type(error).__name__}: {error}",
                              solve_time=time.perf_counter() - start - build_time)
+    assert backend.raw_status is not None  # a backend called through qpsolvers reads its status (Backend)
     raw = backend.raw_status(solution)
     solve_time = solution.solve_time or 0.0
     build_time += solution.build_time or 0.0

@@ -136,6 +136,7 @@ def _exact_attempt(level: Level, frozen: Frozen, backend: str, guess, time_limit
             outcome.status = "infeasible"
             return outcome, None
         return outcome, f"largest scale: {r1.status} ({r1.raw_status}), no Farkas certificate"
+    assert r1.x is not None  # an optimal result has its x (BackendResult)
     bad = violation(first, r1.x)
     if bad > CERTIFIED_FEASIBILITY:
         return outcome, f"largest scale: the command violates the constraints by {bad:.3g}"
@@ -154,6 +155,7 @@ def _exact_attempt(level: Level, frozen: Frozen, backend: str, guess, time_limit
                         scale_interval=(kappa * sigma_lo, kappa * sigma_hi))
     if r2.status != "optimal":
         return outcome, f"smallest command: {r2.status} ({r2.raw_status})"
+    assert r2.x is not None  # an optimal result has its x (BackendResult)
     bad = violation(second, r2.x)
     if bad > CERTIFIED_FEASIBILITY:
         return outcome, f"smallest command: violates the constraints by {bad:.3g}"
@@ -173,8 +175,10 @@ def solve_exact(problem: Problem, backend: str, time_limit: float, warm_start: S
     x_previous = None if previous is None else unit.unit(previous.qdd)
 
     def solve_level(k: int, level: Level, frozen: Frozen) -> LevelOutcome:
-        guess = None if x_previous is None else warm_guess(frozen, x_previous,
-                                                            _sigma_guess(level, x_previous, previous.scales[k]))
+        guess = None
+        if x_previous is not None:
+            assert previous is not None  # x_previous is its command
+            guess = warm_guess(frozen, x_previous, _sigma_guess(level, x_previous, previous.scales[k]))
         attempts, solve_time, build_time = [], 0.0, 0.0
         for name in order:
             outcome, reason = _exact_attempt(level, frozen, name, guess, time_limit)

@@ -69,6 +69,7 @@ def _lagrangian_bounds(qp: LevelQP, c: np.ndarray, y, z) -> list[tuple[float, fl
                 if y is None:
                     parts.append(np.zeros(m_eq))
                 else:
+                    assert qp.A is not None and qp.b is not None  # m_eq = len(A)
                     ys = y if sign > 0.0 else -y
                     r = r + qp.A.T @ ys
                     parts.append(-qp.b * ys)
@@ -76,6 +77,7 @@ def _lagrangian_bounds(qp: LevelQP, c: np.ndarray, y, z) -> list[tuple[float, fl
                 if z is None:
                     parts.append(np.zeros(m))
                 else:
+                    assert qp.C is not None and qp.c_lower is not None and qp.c_upper is not None  # m = len(C)
                     zs = z if sign > 0.0 else -z
                     r = r + qp.C.T @ zs
                     parts.append(-qp.c_upper * np.maximum(zs, 0.0) + qp.c_lower * np.maximum(-zs, 0.0))

@@ -106,8 +106,8 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> t
         rot_i, rot_j = rotation[i], rotation[j]
         rotation[i] = [cs * x + sn * y for x, y in zip(rot_i, rot_j)]
         rotation[j] = [cs * y - sn * x for x, y in zip(rot_i, rot_j)]
-    rotation = np.array(rotation)
-    return rotation @ J, rotation @ b
+    Q_T = np.array(rotation)
+    return Q_T @ J, Q_T @ b
 
 
 @register("daqp-hier", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends)
@@ -131,7 +131,7 @@ def solve_daqp_hier(
     unit = UnitProblem(problem)
     n = unit.size
     start = time.perf_counter()
-    rows, rhs, lhs, break_points = [], [unit.upper], [unit.lower], [n]
+    rows, rhs, lhs, breaks = [], [unit.upper], [unit.lower], [n]
     for task in problem.tasks:
         J, b = unit.least_squares_rows(task)
         gram = (J @ J.T).tolist()
@@ -144,10 +144,10 @@ def solve_daqp_hier(
             rows.append(J)
             rhs.append(b)
             lhs.append(b)
-            break_points.append(break_points[-1] + len(J))
+            breaks.append(breaks[-1] + len(J))
     A = np.concatenate(rows) if rows else np.zeros((0, n))
     bupper, blower = np.concatenate(rhs), np.concatenate(lhs)
-    break_points = np.array(break_points, dtype=np.intc)
+    break_points = np.array(breaks, dtype=np.intc)
     sense = np.zeros(len(bupper), dtype=np.intc)
     build_time = time.perf_counter() - start
     result = daqp_call(np.eye(n), np.zeros(n), A, bupper, blower, sense, time_limit,
@@ -156,7 +156,11 @@ def solve_daqp_hier(
     if result.status == "infeasible":  # every level is soft over a box that is not empty: DAQP failed
         result.status = "failed"
     solved = result.status == "optimal"
-    x, projection = unit.into_box(result.x) if solved else (nearest_to_zero(unit), 0.0)
+    if solved:
+        assert result.x is not None  # an optimal result has its x (BackendResult)
+        x, projection = unit.into_box(result.x)
+    else:
+        x, projection = nearest_to_zero(unit), 0.0
     qdd = unit.command(x)
     scales, status = least_squares_answer(problem, qdd, [solved] * problem.levels, [result.status])
     level = {"status": result.status, "backend": "daqp", "raw_status": result.raw_status,

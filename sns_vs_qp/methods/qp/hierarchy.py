@@ -145,7 +145,7 @@ class UnitProblem:
 
     def command(self, x: np.ndarray) -> np.ndarray:
         """``qdd`` (n,) of a unit-size command of the free joints."""
-        if self.all_free:
+        if self.qdd_fixed is None:  # all_free
             return self.B * x
         qdd = self.qdd_fixed.copy()
         qdd[self.free] = self.B * x
@@ -317,6 +317,7 @@ def independent_equalities(qp: LevelQP) -> LevelQP:
     certificate (certificates.farkas_margin), the rows are inconsistent: the QP is
     marked ``infeasible`` and no backend is called.
     """
+    assert qp.A is not None and qp.b is not None  # level_qp's rows J x + E v = rhs
     reduced = independent_rows(qp.A, qp.b)
     if reduced is None:
         return qp
@@ -477,6 +478,7 @@ def solve_hierarchy(
         solved.append(executed)
         start = time.perf_counter()
         if executed:
+            assert outcome.x is not None  # an optimal level has its command (LevelOutcome)
             frozen.move(outcome.x)
         if k + 1 < problem.levels:
             rows = level.J
@@ -570,6 +572,7 @@ def solve_one_qp_per_level(
         qp = level_qp(level, frozen, *form.build(level))
         guess = None
         if x_previous is not None:
+            assert previous is not None  # x_previous is its command
             guess = warm_guess(frozen, x_previous, form.guess(level, x_previous, previous.scales[k]))
         built = time.perf_counter() - start
         result = solve_level_qp(qp, backend, time_limit, guess)
@@ -578,6 +581,7 @@ def solve_one_qp_per_level(
         outcome = LevelOutcome(result.status, solve_time=result.solve_time, build_time=built + result.build_time,
                                info=level_info(result, backend))
         if result.status == "optimal":
+            assert result.x is not None  # an optimal result has its x (BackendResult)
             outcome.x = frozen.to_x(result.x[: frozen.dimension])
             if k + 1 < problem.levels:  # the last level freezes nothing
                 outcome.pinned = pinned_joints(result, frozen)

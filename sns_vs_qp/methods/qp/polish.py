@@ -36,6 +36,7 @@ def polish(qp: LevelQP, result: BackendResult) -> bool:
     """Replace ``result.x`` and its multipliers by the exact optimum on the active set
     (module docstring) when it passes the checks; True when it did."""
     x, n = result.x, len(qp.q)
+    assert x is not None  # polished only when optimal (backends.solve_level_qp)
     parts, rhs, sides, masks = [], [], [], []  # sides: +1 upper, -1 lower, 0 equality
     if qp.A is not None and len(qp.A):
         parts.append(qp.A)
@@ -43,6 +44,7 @@ def polish(qp: LevelQP, result: BackendResult) -> bool:
         sides.append(np.zeros(len(qp.A)))
     groups = []  # (multipliers, rows, lower, upper, values)
     if qp.C is not None and result.z is not None:
+        assert qp.c_lower is not None and qp.c_upper is not None  # given with C (LevelQP)
         groups.append((result.z, qp.C, qp.c_lower, qp.c_upper, qp.C @ x))
     if result.z_box is not None:
         groups.append((result.z_box, np.eye(n), qp.lb, qp.ub, x))
@@ -59,8 +61,8 @@ def polish(qp: LevelQP, result: BackendResult) -> bool:
     K[:n, :n], K[:n, n:], K[n:, :n] = qp.P, M.T, M
     solution = np.linalg.lstsq(K, np.concatenate([-qp.q, *rhs]), rcond=None)[0]
     xp, multipliers = solution[:n], solution[n:]
-    side = np.concatenate(sides) if sides else np.zeros(0)
-    if not np.all(np.isfinite(xp)) or np.any(side * multipliers < -POLISH_MULTIPLIER):
+    signs = np.concatenate(sides) if sides else np.zeros(0)
+    if not np.all(np.isfinite(xp)) or np.any(signs * multipliers < -POLISH_MULTIPLIER):
         return False
     if violation(qp, xp) > QP_EPS_ABS or _cost(qp, xp) > _cost(qp, x) + QP_EPS_ABS * max(1.0, abs(_cost(qp, x))):
         return False

@@ -22,6 +22,7 @@ from __future__ import annotations
 import operator
 import threading
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -33,7 +34,7 @@ from .reference import default_max_passes
 
 #: The kernel's entry point once compiled or loaded (:func:`load_kernel`), and the work spaces
 #: of each thread by shape of problem.
-_KERNEL = None
+_KERNEL: Callable[..., int] | None = None
 _LOCAL = threading.local()
 
 
@@ -83,6 +84,7 @@ def solve_sns_fast(problem: Problem, optimal: bool = False, max_passes: int | No
     """
     if _KERNEL is None:
         load_kernel()
+    assert _KERNEL is not None  # load_kernel sets it or raises
     start = time.perf_counter_ns()
     space = _workspace(problem)
     space.load(problem)

@@ -74,6 +74,8 @@ old value). What differs is how each quantity is computed:
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 
@@ -94,7 +96,7 @@ _EPS = float(np.finfo(np.float64).eps)
 #: ... which takes a handful of sweeps on these sizes; the bound only guards the loop.
 _JACOBI_SWEEPS = 60
 #: How every function of the kernel is compiled (module docstring).
-_JIT = {"cache": True, "error_model": "numpy", "fastmath": {"reassoc", "contract"}}
+_JIT: dict[str, Any] = {"cache": True, "error_model": "numpy", "fastmath": {"reassoc", "contract"}}
 
 
 # The work space of one call (:class:`Workspace`), addressed by name, never by views

@@ -69,7 +69,7 @@ def wrong_sign_joint(
     """
     xdd = task.xdd
     y = xdd - JP_bar @ (JP_bar_pinv @ xdd)
-    if np.linalg.norm(y) <= RANK_RTOL * max(1.0, np.linalg.norm(xdd)):
+    if np.linalg.norm(y) <= RANK_RTOL * max(1.0, float(np.linalg.norm(xdd))):
         return -1
     lam = -y / (y @ xdd)
     S_pinv = pinv_rank(np.where(W[:, None], 0.0, P_prev)).pinv  # ((I - W) P_{k-1})^#

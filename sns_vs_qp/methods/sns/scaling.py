@@ -98,7 +98,7 @@ def task_scaling_factor(
     return scale, critical
 
 
-def followed_scales(task: Task, qdd_prev: np.ndarray, JP: Pseudoinverse, diameter: float):
+def followed_scales(task: Task, qdd_prev: np.ndarray, JP: Pseudoinverse, diameter: float | np.floating):
     """The scales ``s`` at which the commands of eq. (9) follow the task, ``J_k qdd + drift_k =
     s xdd_k`` (eq. 1), as an interval ``(lo, hi)``; None when no ``s > 0`` does (the level is
     not executed). The direction rule of :mod:`.reference`; ``JP`` is :func:`~sns_vs_qp.linalg.pinv_rank`
