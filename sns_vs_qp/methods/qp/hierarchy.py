@@ -50,7 +50,7 @@ import numpy as np
 from ...errors import MethodError
 from ...linalg import orthogonal_complement, svd
 from ...problem import Problem, Task
-from ...solution import Solution, status_from_scales
+from ...solution import NO_COMMAND, Solution, Status, status_from_scales
 from ...tolerances import (
     AGREE_TOL,
     CERTIFIED_FEASIBILITY,
@@ -145,7 +145,7 @@ class UnitProblem:
 
     def command(self, x: np.ndarray) -> np.ndarray:
         """``qdd`` (n,) of a unit-size command of the free joints."""
-        if self.all_free:
+        if self.qdd_fixed is None:  # all_free
             return self.B * x
         qdd = self.qdd_fixed.copy()
         qdd[self.free] = self.B * x
@@ -317,6 +317,7 @@ def independent_equalities(qp: LevelQP) -> LevelQP:
     certificate (certificates.farkas_margin), the rows are inconsistent: the QP is
     marked ``infeasible`` and no backend is called.
     """
+    assert qp.A is not None and qp.b is not None  # level_qp's rows J x + E v = rhs
     reduced = independent_rows(qp.A, qp.b)
     if reduced is None:
         return qp
@@ -406,7 +407,7 @@ def _fitted(achieved: list, xdd: list) -> float:
 
 
 def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
-                         level_statuses: list[str]) -> tuple[np.ndarray, str]:
+                         level_statuses: list[str]) -> tuple[np.ndarray, Status]:
     """The scales (:func:`fitted_scale`, 0 for a level not ``solved``) and the status of a
     least-squares answer: ``timeout`` or ``failed`` when a level was; ``optimal`` only when
     every task error is within ``QP_ACCURACY (1 + |xdd_k|)`` (every task met, to the
@@ -418,12 +419,12 @@ def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
         if met:
             met = math.dist(achieved, xdd) <= QP_ACCURACY * (1.0 + math.hypot(*xdd))
     scales = np.array(fitted)
-    for status in ("timeout", "failed"):
+    for status in NO_COMMAND:
         if status in level_statuses:
             return scales, status
     if met:
-        return scales, "optimal"
-    return scales, "infeasible" if not any(s > 0.0 for s in fitted) else "scaled"
+        return scales, Status.OPTIMAL
+    return scales, Status.INFEASIBLE if not any(s > 0.0 for s in fitted) else Status.SCALED
 
 
 def nearest_to_zero(problem: Problem | UnitProblem) -> np.ndarray:
@@ -431,11 +432,11 @@ def nearest_to_zero(problem: Problem | UnitProblem) -> np.ndarray:
     return np.minimum(np.maximum(problem.lower, 0.0), problem.upper)
 
 
-def snapped_status(scales: np.ndarray, level_statuses: list[str]) -> str:
+def snapped_status(scales: np.ndarray, level_statuses: list[str]) -> Status:
     """``timeout`` or ``failed`` when a level was, else the status of the scales, a scale
     within ``AGREE_TOL`` of 1 counting as 1 (a QP answers to its accuracy; the scales
     themselves are reported as solved)."""
-    for status in ("timeout", "failed"):
+    for status in NO_COMMAND:
         if status in level_statuses:
             return status
     return status_from_scales([1.0 if s >= 1.0 - AGREE_TOL else s for s in np.asarray(scales).tolist()])
@@ -477,6 +478,7 @@ def solve_hierarchy(
         solved.append(executed)
         start = time.perf_counter()
         if executed:
+            assert outcome.x is not None  # an optimal level has its command (LevelOutcome)
             frozen.move(outcome.x)
         if k + 1 < problem.levels:
             rows = level.J
@@ -570,14 +572,16 @@ def solve_one_qp_per_level(
         qp = level_qp(level, frozen, *form.build(level))
         guess = None
         if x_previous is not None:
+            assert previous is not None  # x_previous is its command
             guess = warm_guess(frozen, x_previous, form.guess(level, x_previous, previous.scales[k]))
         built = time.perf_counter() - start
         result = solve_level_qp(qp, backend, time_limit, guess)
-        if result.status in ("failed", "timeout") and proved_infeasible(qp, result):
+        if result.status in NO_COMMAND and proved_infeasible(qp, result):
             result.status = "infeasible"
         outcome = LevelOutcome(result.status, solve_time=result.solve_time, build_time=built + result.build_time,
                                info=level_info(result, backend))
         if result.status == "optimal":
+            assert result.x is not None  # an optimal result has its x (BackendResult)
             outcome.x = frozen.to_x(result.x[: frozen.dimension])
             if k + 1 < problem.levels:  # the last level freezes nothing
                 outcome.pinned = pinned_joints(result, frozen)
