@@ -24,7 +24,7 @@ from .figures import figures
 from .read import read_meta
 from .shgeom import TIME_SHIFT
 from .sweep import Sweep, is_sweep, read_sweep, sweep_section, verdict_rows
-from .tables import Section, html_table
+from .tables import Section, html_table, matrix_html
 
 #: What the report says of a results file whose run.json is missing or lacks a field.
 UNKNOWN = "unknown"
@@ -63,6 +63,19 @@ def _rate_formats(frame: pd.DataFrame) -> dict:
     return fmt
 
 
+def gap_matrix(gaps: pd.DataFrame) -> str:
+    """:func:`summary.scale_gap_summary` as a matrix: a row per method (in its order), per
+    level (numbered from 1) its columns ``gap_rate``, ``mean_abs_gap``, ``max_abs_gap``."""
+    columns = ["gap_rate", "mean_abs_gap", "max_abs_gap"]
+    levels = sorted(gaps["level"].unique())
+    wide = gaps.pivot(index="method", columns="level", values=columns).reindex(dict.fromkeys(gaps["method"]))
+    wide = wide[[(c, k) for k in levels for c in columns]]
+    wide.columns = pd.MultiIndex.from_tuples([(f"level {k + 1}", c) for c, k in wide.columns])
+    formats = _rate_formats(gaps)
+    table = wide.reset_index()
+    return html_table(table, formatters={key: formats[key[1]] for key in table.columns if key[1] in formats})
+
+
 def opening_command(set_name: str, problem_id, method: str, reference: str) -> str:
     """The command that opens a problem of the run folder with ``method`` and the reference
     (run in the folder; every word quoted for the shell)."""
@@ -71,16 +84,33 @@ def opening_command(set_name: str, problem_id, method: str, reference: str) -> s
     return " ".join(shlex.quote(w) for w in words)
 
 
+def honesty_matrix(counts: pd.DataFrame, sets: list[str]) -> str:
+    """:func:`summary.honesty_counts` as a matrix: a row per method, a column per set (in the
+    order of ``sets``), each cell the honest problems over the problems with the count of each
+    clause that failed, highlighted where not every problem is honest."""
+    clauses = [c for c in counts.columns if c not in ("method", "set", "problems", "honest")]
+
+    def text(row) -> str:
+        failed = ", ".join(f"{c} {row[c]}" for c in clauses if row[c])
+        return f"{row['honest']}/{row['problems']}" + (f" ({failed})" if failed else "")
+
+    cells = counts.assign(text=counts.apply(text, axis=1), flag=counts["honest"] < counts["problems"])
+    return matrix_html(cells, "method", "set", corner="method \\ set", columns=sets)
+
+
 def honesty_sections(results: pd.DataFrame, reference: str) -> list[Section]:
-    """Honest answers: the count per method and set of problems with a level that is not
-    honest, by the clause that failed, then the worst levels with the command that opens each."""
+    """Honest answers: per method and set, the problems whose every level is honest and those
+    with a level that is not, by the clause that failed, then the worst levels with the
+    command that opens each."""
     counts = summary.honesty_counts(results)
     text = ("<p>A level is honest when it achieves what its method reports, as the method declares "
             "(docs/honesty.md): the command in the box within the method's accuracy; each level reported "
             "executed at scale s &gt; 0 achieving s xdd (direction-keeping methods); a status optimal only when "
             "every task error is within the accuracy, and the first level no worse than the reference "
-            "(least-squares methods). Columns: problems, the honest ones, and those with a failed clause.</p>")
-    body = text + html_table(counts)
+            "(least-squares methods). Each cell: the honest problems over the problems of the set, and in "
+            "brackets the problems whose first failed clause is each one; highlighted where not every problem "
+            "is honest.</p>")
+    body = text + honesty_matrix(counts, list(dict.fromkeys(results["set"])))
     cases = summary.dishonest_cases(results)
     if len(cases):
         commands = [opening_command(r["set"], r["problem_id"], r["method"], reference) for _, r in cases.iterrows()]
@@ -243,7 +273,7 @@ def _run_report(folder: Path, results: pd.DataFrame, meta: dict, side) -> str:
         repeat_budget_ms=f"{meta.get('repeat_budget_s', float('nan')) * 1e3:g}",
         summary_table=Markup(html_table(table, formatters=_rate_formats(table))),
         per_set=[(n, Markup(t)) for n, t in per_set],
-        gap_table=Markup(html_table(gaps, formatters=_rate_formats(gaps))),
+        gap_table=Markup(gap_matrix(gaps)),
         figures=figures_html,
         paper_table=Markup(paper_table(results)),
         sections=[Section(s.title, Markup(s.html)) for s in sections],

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .style import PAGE_WIDTH, method_style
 from .tables import Section, html_table, svg_data_uri
 
 #: Table I's columns as printed: the paper's name and unit.
@@ -126,11 +127,15 @@ def _plot_path(ax, run: pd.DataFrame, points: pd.DataFrame, elbow_colour: str, l
 
 
 def _plot_time(ax, runs: list[tuple[str, str, pd.DataFrame]], column: str, ylabel: str, named: bool) -> None:
-    for (scenario, method, run), style in zip(runs, ("-", "--", "-.", ":")):
+    """``column`` over time, a line per run in its method's colour and marker (a line style
+    per run, for two scenarios of one method)."""
+    for (scenario, method, run), ls in zip(runs, ("-", "--", "-.", ":", (0, (5, 1, 1, 1)), (0, (1, 1)))):
         tr = run.iloc[::PLOT_STRIDE]
-        ax.plot(tr["t"], tr[column], style, lw=0.8, label=f"{scenario} {method}" if named else method)
+        style = {**method_style(method), "ls": ls}
+        ax.plot(tr["t"], tr[column], lw=1.0, ms=5, markevery=max(1, len(tr) // 10),
+                label=f"{scenario} {method}" if named else method, **style)
     ax.set_ylabel(ylabel)
-    ax.legend(fontsize=7)
+    ax.grid(True, lw=0.3, alpha=0.5)
 
 
 def figures(table: pd.DataFrame, trajectories: pd.DataFrame, targets: pd.DataFrame,
@@ -155,18 +160,22 @@ def figures(table: pd.DataFrame, trajectories: pd.DataFrame, targets: pd.DataFra
         rows = table[table["scenario"].isin(names)]
         if set(rows["scenario"]) != set(names):
             continue
-        fig = plt.figure(figsize=(10, 4))
-        ax3d = fig.add_subplot(1, 2, 1, projection="3d")
+        fig = plt.figure(figsize=(PAGE_WIDTH, 5.5))
+        grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.2), left=0.0, right=0.78, wspace=0.35, hspace=0.08)
+        ax3d = fig.add_subplot(grid[:, 0], projection="3d")
         for name, colour in zip(names[::-1], ("b", "r")):
             paper = rows[(rows["scenario"] == name) & (rows["role"] == "paper")].iloc[0]
             _plot_path(ax3d, by_run[(name, paper["method"])], targets[targets["scenario"] == name], colour,
                        f"elbow, {name}")
-        ax3d.legend(fontsize=7)
-        top, bottom = fig.add_subplot(2, 2, 2), fig.add_subplot(2, 2, 4)
+        ax3d.legend()
+        top = fig.add_subplot(grid[0, 1])
+        bottom = fig.add_subplot(grid[1, 1], sharex=top)
+        top.tick_params(labelbottom=False)
         group = [(r["scenario"], r["method"], by_run[(r["scenario"], r["method"])]) for _, r in rows.iterrows()]
         _plot_time(top, group, "e_d", "e_d [rad]", len(names) > 1)
         _plot_time(bottom, group, column, ylabel, len(names) > 1)
         bottom.set_xlabel("t [s]")
+        top.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
         out.append((f"{caption} (preset {preset})", svg_data_uri(fig)))
     return out
 

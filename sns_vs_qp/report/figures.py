@@ -1,6 +1,7 @@
 """The report's figures of the benchmark results: solve times, scale gaps of the SNS
 variants, their scales against the reference's, task error against direction error,
-priority preservation."""
+priority preservation. Each spans the page (style.PAGE_WIDTH), its legend outside its axes,
+every method drawn in its family's colour and marker (style.method_style)."""
 
 from __future__ import annotations
 
@@ -8,66 +9,113 @@ import numpy as np
 import pandas as pd
 
 from . import summary
+from .style import PAGE_WIDTH, family_legend, method_style, ordered
 from .tables import svg_data_uri
 
 #: The SNS variants whose scale gaps get a histogram.
 SNS_VARIANTS = ("sns", "sns-fast", "sns-optimal", "tp-scaled")
+#: Panels per row of the figures of one panel per method or per level.
+COLUMNS = 4
 
 
-def figures(results: pd.DataFrame) -> list[dict]:
-    """The report's figures, as ``{"title", "src"}`` with an SVG data URI."""
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def figures(results: pd.DataFrame) -> list[dict]:
+    """The report's figures, as ``{"title", "src"}`` with an SVG data URI."""
     problems = summary.per_problem(results)
     ok = problems[~problems["status"].isin(summary.FAILED)]
-    methods = list(dict.fromkeys(problems["method"]))
-    out = []
-
-    fig, ax = plt.subplots(figsize=(7, 0.35 * len(methods) + 1.2))
-    data = [ok.loc[ok["method"] == m, "solve_time"].dropna().to_numpy() * 1e6 for m in methods]
-    ax.boxplot([d if d.size else [np.nan] for d in data], orientation="horizontal", whis=(1, 99), showfliers=False)
-    ax.set_yticks(range(1, len(methods) + 1), methods)
-    ax.set_xscale("log")
-    ax.set_xlabel("solve time [us] (box: quartiles, whiskers: p1-p99)")
-    out.append({"title": "Solve-time distribution per method", "src": svg_data_uri(fig)})
+    methods = ordered(problems["method"])
+    out = [{"title": "Solve-time distribution per method (box: quartiles, whiskers: p1-p99, marker: median)",
+            "src": svg_data_uri(_times_figure(ok, methods))}]
 
     variants = [m for m in methods if m in SNS_VARIANTS]
     if variants:
-        fig, axes = plt.subplots(1, len(variants), figsize=(3.2 * len(variants), 2.8), squeeze=False)
-        for ax, m in zip(axes[0], variants):
-            gaps = results.loc[results["method"] == m, "scale_gap"].to_numpy()
-            ax.hist(gaps, bins=40, range=(-1, 1), log=True)
-            ax.set_title(m)
-            ax.set_xlabel("scale - reference scale")
-        out.append({"title": "Scale gap of each SNS variant (all levels)", "src": svg_data_uri(fig)})
+        out.append({"title": "Scale gap of each SNS variant (all levels)",
+                    "src": svg_data_uri(_gaps_figure(results, variants))})
+        out.append({"title": "SNS scale against the reference scale, per level",
+                    "src": svg_data_uri(_scales_figure(results, variants))})
 
-        levels = sorted(results["level"].unique())
-        fig, axes = plt.subplots(1, len(levels), figsize=(3.2 * len(levels), 3.0), squeeze=False)
-        for ax, k in zip(axes[0], levels):
-            for m in variants:
-                rows = results[(results["method"] == m) & (results["level"] == k)]
-                ax.scatter(rows["reference_scale"], rows["scale"], s=6, alpha=0.5, label=m, rasterized=True)
-            ax.plot([0, 1], [0, 1], color="k", lw=0.8)
-            ax.set_title(f"level {k + 1}")
-            ax.set_xlabel("reference scale")
-            ax.set_ylabel("method scale")
-        axes[0][0].legend(fontsize=7)
-        out.append({"title": "SNS scale against the reference scale, per level", "src": svg_data_uri(fig)})
-
-    out.append({"title": "Task error against direction error, per method (every level; colours: sets)",
+    out.append({"title": "Task error against direction error, per method (every level)",
                 "src": svg_data_uri(_errors_figure(results, methods))})
 
     rates = results.groupby(["method", "level"], sort=False)["priority_kept"].mean().unstack("level")
-    fig, ax = plt.subplots(figsize=(7, 0.35 * len(methods) + 1.2))
-    rates.loc[methods].plot.barh(ax=ax, width=0.8)
-    ax.set_xlim(0, 1.0)
-    ax.set_xlabel("share of problems where the lower levels did not worsen the level")
-    ax.legend([f"level {k + 1}" for k in rates.columns], fontsize=7, loc="lower left")
-    out.append({"title": "Priority preservation per method", "src": svg_data_uri(fig)})
+    rates = rates[sorted(rates.columns)]
+    rates.columns = [f"level {k + 1}" for k in rates.columns]
+    out.append({"title": "Priority preservation per method and level",
+                "src": svg_data_uri(share_figure(rates.loc[methods], "share of problems where the lower levels did "
+                                                                     "not worsen the level"))})
     return out
+
+
+def _times_figure(ok: pd.DataFrame, methods: list[str]):
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(PAGE_WIDTH, 0.38 * len(methods) + 1.4), layout="constrained")
+    data = [ok.loc[ok["method"] == m, "solve_time"].dropna().to_numpy() * 1e6 for m in methods]
+    boxes = ax.boxplot([d if d.size else [np.nan] for d in data], orientation="horizontal", whis=(1, 99),
+                       showfliers=False, patch_artist=True, medianprops={"color": "k"})
+    for k, (box, method, times) in enumerate(zip(boxes["boxes"], methods, data)):
+        style = method_style(method)
+        box.set(facecolor=style["color"], alpha=0.6)
+        if times.size:
+            ax.plot(np.median(times), k + 1, ls="none", marker=style["marker"], color=style["color"], mec="k", ms=7)
+    ax.set_yticks(range(1, len(methods) + 1), methods)
+    ax.invert_yaxis()
+    ax.set_xscale("log")
+    ax.set_xlabel("solve time [us]")
+    ax.grid(True, axis="x", which="both", lw=0.3, alpha=0.5)
+    family_legend(fig, methods)
+    return fig
+
+
+def _panels(count: int, height: float, **kw):
+    """A figure of ``count`` panels, :data:`COLUMNS` per row, spanning the page; the unused
+    axes hidden."""
+    plt = _pyplot()
+    columns = min(COLUMNS, count)
+    rows = -(-count // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(PAGE_WIDTH, height * rows + 0.8), squeeze=False,
+                             layout="constrained", **kw)
+    for ax in axes.flat[count:]:
+        ax.set_visible(False)
+    return fig, axes
+
+
+def _gaps_figure(results: pd.DataFrame, variants: list[str]):
+    fig, axes = _panels(len(variants), 3.0, sharey=True)
+    for ax, m in zip(axes.flat, variants):
+        gaps = results.loc[results["method"] == m, "scale_gap"].to_numpy()
+        ax.hist(gaps, bins=40, range=(-1, 1), log=True, color=method_style(m)["color"])
+        ax.set_title(m)
+        ax.set_xlabel("scale - reference scale")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("levels")
+    return fig
+
+
+def _scales_figure(results: pd.DataFrame, variants: list[str]):
+    levels = sorted(results["level"].unique())
+    fig, axes = _panels(len(levels), 3.2, sharex=True, sharey=True)
+    for ax, k in zip(axes.flat, levels):
+        for m in variants:
+            rows = results[(results["method"] == m) & (results["level"] == k)]
+            style = method_style(m)
+            ax.scatter(rows["reference_scale"], rows["scale"], s=14, alpha=0.5, label=m, color=style["color"],
+                       marker=style["marker"], rasterized=True)
+        ax.plot([0, 1], [0, 1], color="k", lw=0.8)
+        ax.set_title(f"level {k + 1}")
+        ax.set_xlabel("reference scale")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("method scale")
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(variants), markerscale=1.5, frameon=False)
+    return fig
 
 
 #: The smallest task error drawn (an error of 0 is drawn there, on the log axis).
@@ -77,26 +125,43 @@ ERROR_FLOOR = 1e-16
 def _errors_figure(results: pd.DataFrame, methods: list[str]):
     """One panel per method: each answered level as a point (task error, direction error),
     the two axes the least-squares and the scaling families aim at."""
-    import matplotlib.pyplot as plt
+    from matplotlib.ticker import LogLocator
 
-    columns = 4
-    rows_of_panels = -(-len(methods) // columns)
-    fig, axes = plt.subplots(rows_of_panels, columns, figsize=(3.0 * columns, 2.6 * rows_of_panels), squeeze=False,
-                             sharex=True, sharey=True)
+    fig, axes = _panels(len(methods), 2.6, sharex=True, sharey=True)
     answered = results[~results["status"].isin(summary.FAILED)]
-    sets = list(dict.fromkeys(results["set"]))
     for ax, method in zip(axes.flat, methods):
-        for name in sets:
-            rows = answered[(answered["method"] == method) & (answered["set"] == name)]
-            ax.scatter(np.maximum(rows["task_error"], ERROR_FLOOR), rows["direction_error"], s=4, alpha=0.4,
-                       label=name, rasterized=True)
+        rows = answered[answered["method"] == method]
+        style = method_style(method)
+        ax.scatter(np.maximum(rows["task_error"], ERROR_FLOOR), rows["direction_error"], s=10, alpha=0.4,
+                   color=style["color"], marker=style["marker"], rasterized=True)
         ax.set_xscale("log")
-        ax.set_title(method, fontsize=8)
-    for ax in axes.flat[len(methods):]:
-        ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("task error")
+        ax.xaxis.set_major_locator(LogLocator(numticks=5))
+        ax.set_title(method)
+    columns = axes.shape[1]
+    for k, ax in enumerate(axes.flat[:len(methods)]):
+        if k + columns >= len(methods):  # the lowest panel of its column
+            ax.set_xlabel("task error")
+            ax.xaxis.set_tick_params(labelbottom=True)
     for ax in axes[:, 0]:
         ax.set_ylabel("direction error [rad]")
-    axes[0][0].legend(fontsize=6, markerscale=2)
+    family_legend(fig, methods)
+    return fig
+
+
+def share_figure(shares: pd.DataFrame, xlabel: str):
+    """One panel per column of ``shares`` (a share in [0, 1] per method, its index), each a
+    bar per method in its family's colour."""
+    fig, axes = _panels(len(shares.columns), 0.3 * len(shares) + 0.9, sharey=True)
+    methods = list(shares.index)
+    for ax, column in zip(axes.flat, shares.columns):
+        ax.barh(range(len(methods)), shares[column].to_numpy(dtype=float),
+                color=[method_style(m)["color"] for m in methods])
+        ax.set_xlim(0, 1.0)
+        ax.set_title(column)
+        ax.grid(True, axis="x", lw=0.3, alpha=0.5)
+    for ax in axes[:, 0]:
+        ax.set_yticks(range(len(methods)), methods)
+    axes.flat[0].invert_yaxis()
+    fig.supxlabel(xlabel)
+    family_legend(fig, methods, below=False)
     return fig

@@ -12,8 +12,10 @@ import numpy as np
 import pandas as pd
 
 from . import summary, sweep_summary
+from .figures import share_figure
 from .read import read_meta, read_results
-from .tables import html_table, svg_bytes, svg_uri
+from .style import PAGE_WIDTH, method_style, ordered
+from .tables import html_table, matrix_html, svg_bytes, svg_uri
 
 #: The two methods whose crossover the section gives.
 CROSSING = ("sns-fast", "daqp-hier")
@@ -63,12 +65,17 @@ def verdict_rows(sweep: Sweep) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True) if frames else sweep.results.iloc[:0].assign(group="", size="")
 
 
-def _style(k: int) -> dict:
-    """The line of the k-th curve: ten colours, then the same with dashes and squares."""
-    return {"color": f"C{k % 10}", "ls": "-" if k < 10 else "--", "marker": "o" if k < 10 else "s"}
+def _n_axis(ax, n: pd.Series) -> None:
+    """The x axis of joints n (log scale set), ticked at the swept n, not at powers of ten."""
+    sizes = sorted(n.unique())
+    ax.set_xticks(sizes, [f"{v:g}" for v in sizes])
+    ax.set_xticks([], minor=True)
+    ax.set_xlabel("joints n")
 
 
 def _time_figure(table: pd.DataFrame, fits: pd.DataFrame):
+    """One panel per source of the n axis, one above the other, each with its legend (the
+    methods and their fitted exponents) on its right."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -76,72 +83,84 @@ def _time_figure(table: pd.DataFrame, fits: pd.DataFrame):
 
     along = table[table["axis"] == "n"]
     sources = list(dict.fromkeys(along["source"]))
-    # constrained: each panel's legend, outside it on the right, gets its room (not the next panel's)
-    fig, axes = plt.subplots(1, max(1, len(sources)), figsize=(9.5 * max(1, len(sources)), 5.0), squeeze=False,
-                             layout="constrained")
+    fig, axes = plt.subplots(max(1, len(sources)), 1, figsize=(PAGE_WIDTH, 5.0 * max(1, len(sources))),
+                             squeeze=False, layout="constrained")
     exponent = {(r["source"], r["method"]): r["exponent"] for _, r in fits.iterrows()}
-    for ax, source in zip(axes[0], sources):
+    for ax, source in zip(axes[:, 0], sources):
         curves = along[along["source"] == source]
-        for k, (method, curve) in enumerate(curves.groupby("method", sort=False)):
-            curve = curve.sort_values("n")
-            style = _style(k)
+        for method in ordered(curves["method"]):
+            curve = curves[curves["method"] == method].sort_values("n")
+            style = method_style(method)
             p = exponent.get((source, method), np.nan)
             label = f"{method} (n^{p:.2f})" if np.isfinite(p) else method
             kept = curve[~curve["cut"]]
-            ax.plot(kept["n"], kept["median_us"], label=label, ms=4, lw=1.2, **style)
+            ax.plot(kept["n"], kept["median_us"], label=label, ms=5, lw=1.2, **style)
             cut = curve[curve["cut"]]
             if len(cut):
-                ax.plot(cut["n"], cut["median_us"], ls="none", mfc="none", ms=8,
+                ax.plot(cut["n"], cut["median_us"], ls="none", mfc="none", ms=9,
                         **{k: v for k, v in style.items() if k != "ls"})
         ax.set_xscale("log")
         ax.set_yscale("log")
-        sizes = sorted(curves["n"].unique())
-        ax.set_xticks(sizes, [f"{n:g}" for n in sizes])  # the swept n, not powers of ten
-        ax.set_xticks([], minor=True)
-        ax.set_xlabel("joints n")
+        _n_axis(ax, curves["n"])
         ax.set_ylabel("median own solve time [us]")
-        ax.set_title(f"{source} (hollow: cut by the time limit, not fitted)", fontsize=9)
+        ax.set_title(f"{source} (hollow: cut by the time limit, not fitted)")
         ax.grid(True, which="both", lw=0.3, alpha=0.5)
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), title="method (fitted exponent)")
     return fig
 
 
 def _quality_figure(table: pd.DataFrame):
+    """Per source of the n axis, a row: the share agreeing with the reference, and the mean
+    lexicographic scale gap, against n; one legend of the methods on the right."""
     import matplotlib.pyplot as plt
 
     along = table[table["axis"] == "n"]
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
-    for k, (key, curve) in enumerate(along.groupby(["source", "method"], sort=False)):
-        curve = curve.sort_values("n")
-        label = key[1] if along["source"].nunique() == 1 else f"{key[1]} ({key[0]})"
-        style = {**_style(k), "ms": 3, "lw": 1.0}
-        axes[0].plot(curve["n"], curve["agree_rate"], label=label, **style)
-        axes[1].plot(curve["n"], np.maximum(curve["mean_abs_lex_gap"].fillna(np.nan), GAP_FLOOR), **style)
-    axes[0].set_ylabel("share agreeing with the reference")
-    axes[0].set_ylim(-0.02, 1.02)
-    axes[1].set_ylabel(f"mean |lexicographic scale gap| (0 drawn at {GAP_FLOOR:g})")
-    axes[1].set_yscale("log")
-    for ax in axes:
-        ax.set_xscale("log")
-        ax.set_xlabel("joints n")
-        ax.grid(True, which="both", lw=0.3, alpha=0.5)
-    axes[0].legend(fontsize=7, ncol=2)
+    sources = list(dict.fromkeys(along["source"]))
+    fig, axes = plt.subplots(max(1, len(sources)), 2, figsize=(PAGE_WIDTH, 3.8 * max(1, len(sources)) + 0.4),
+                             squeeze=False, layout="constrained")
+    for row, source in zip(axes, sources):
+        curves = along[along["source"] == source]
+        for method in ordered(curves["method"]):
+            curve = curves[curves["method"] == method].sort_values("n")
+            style = {**method_style(method), "ms": 5, "lw": 1.0}
+            row[0].plot(curve["n"], curve["agree_rate"], label=method, **style)
+            row[1].plot(curve["n"], np.maximum(curve["mean_abs_lex_gap"], GAP_FLOOR), **style)
+        row[0].set_ylabel("share agreeing with the reference")
+        row[0].set_ylim(-0.02, 1.02)
+        row[1].set_ylabel(f"mean |lexicographic scale gap|\n(0 drawn at {GAP_FLOOR:g})")
+        row[1].set_yscale("log")
+        for ax in row:
+            ax.set_xscale("log")
+            _n_axis(ax, curves["n"])
+            ax.set_title(source)
+            ax.grid(True, which="both", lw=0.3, alpha=0.5)
+    handles = {label: handle for ax in axes[:, 0] for handle, label in zip(*ax.get_legend_handles_labels())}
+    fig.legend(handles.values(), handles.keys(), loc="outside right upper", title="method")
     return fig
 
 
-def _levels_figure(levels: pd.DataFrame):
-    import matplotlib.pyplot as plt
+def exponent_matrix(fits: pd.DataFrame, table: pd.DataFrame) -> str:
+    """:func:`sweep_summary.exponents` as a matrix: a row per method, a column per source
+    headed by its n (of :func:`sweep_summary.curves` ``table``), each cell the exponent ('-'
+    with fewer than two n), the n fitted when they are not all the source's, and the n cut
+    by the time limit (highlighted)."""
+    if fits.empty:
+        return ""
+    along = table[table["axis"] == "n"]
+    sizes = {s: ", ".join(f"{n:g}" for n in sorted(g["n"].unique())) for s, g in along.groupby("source", sort=False)}
 
-    fig, ax = plt.subplots(figsize=(7, 0.35 * len(levels) + 1.2))
-    levels.set_index("method").plot.barh(ax=ax, width=0.8)
-    ax.set_xlim(0, 1.0)
-    ax.set_xlabel("share of problems where every level kept its priority")
-    ax.legend(fontsize=7, loc="lower left")
-    return fig
+    def text(row) -> str:
+        notes = ([f"fitted n = {row['n_fitted']}"] if row["n_fitted"] != sizes[row["source"]] else []) + (
+            [f"cut n = {row['cut']}"] if row["cut"] else [])
+        return _fmt(row["exponent"], "{:.2f}") + (f" ({'; '.join(notes)})" if notes else "")
+
+    cells = fits.assign(text=fits.apply(text, axis=1), flag=fits["cut"] != "",
+                        column=[f"{s} (n = {sizes[s]})" for s in fits["source"]])
+    return matrix_html(cells, "method", "column", corner="method \\ source")
 
 
-def _fmt(value) -> str:
-    return "-" if value is None or (isinstance(value, float) and not np.isfinite(value)) else f"{value:.3g}"
+def _fmt(value, form: str = "{:.3g}") -> str:
+    return "-" if value is None or (isinstance(value, float) and not np.isfinite(value)) else form.format(value)
 
 
 def sweep_section(sweep: Sweep) -> dict:
@@ -161,8 +180,10 @@ def sweep_section(sweep: Sweep) -> dict:
                {"title": "Agreement with the reference and scale gap against n",
                 "src": svg_uri(svg_bytes(_quality_figure(table)))}]
     if len(levels):
+        shares = levels.set_index("method").loc[ordered(levels["method"])]
         figures.append({"title": "Priority kept against the number of levels (random stacks, every point)",
-                        "src": svg_uri(svg_bytes(_levels_figure(levels)))})
+                        "src": svg_uri(svg_bytes(share_figure(shares, "share of problems where every level kept its "
+                                                                      "priority")))})
     others = table[~table["axis"].isin(["n"])]
     wide = others.pivot_table(index=["axis", "value", "source"], columns="method", values="median_us", sort=False)
     agree = others.pivot_table(index=["axis", "value", "source"], columns="method", values="agree_rate", sort=False)
@@ -179,7 +200,7 @@ def sweep_section(sweep: Sweep) -> dict:
         "figures": figures,
         "crossing": CROSSING,
         "crossings": crossing_text,
-        "exponents": html_table(fits, float_format="{:.2f}".format),
+        "exponents": exponent_matrix(fits, table),
         "ratios": html_table(ratios, formatters={c: _fmt for c in ratios.columns if c not in ("source",)}),
         "levels": html_table(levels, float_format="{:.3f}".format) if len(levels) else "",
         "others": html_table(wide.reset_index(), float_format="{:.1f}".format) if len(wide) else "",
