@@ -49,7 +49,7 @@ class JointLimits:
 
     Five (n,) arrays of real numbers, each at most VALUE_LIMIT in size, with ``q_min <
     q_max``, ``a_min < 0 < a_max`` and ``v_max``, ``-a_min``, ``a_max`` at least
-    :data:`SMALLEST`; the object keeps read-only float copies. ProblemError names the field,
+    :data:`~sns_vs_qp.bounds.SMALLEST`; the object keeps read-only float copies. ProblemError names the field,
     the joint and the value.
     """
 
@@ -97,9 +97,9 @@ class JointLimits:
     def _joint_constants(self, T: float) -> list[tuple[float, ...]]:
         """Per joint, the numbers :func:`shape_bounds` takes from the limits at the sampling
         time ``T``, as floats: ``q_max``, ``q_min``, ``v_max`` and, of the braking towards
-        ``q_max`` and towards ``q_min``, ``A``, ``A T^2`` (computed as :func:`braking_velocity`
-        computes it, ``A * T * T``) and the room :func:`_far_room` beyond which the braking
-        velocity exceeds ``v_max``."""
+        ``q_max`` and towards ``q_min``, ``A``, ``A T^2`` (computed as
+        :func:`~sns_vs_qp.bounds.braking_velocity` computes it, ``A * T * T``) and the room
+        :func:`~sns_vs_qp.bounds._far_room` beyond which the braking velocity exceeds ``v_max``."""
         constants = self._steps.get(T)
         if constants is None:
             constants = self._steps[T] = [
@@ -189,16 +189,16 @@ def shape_bounds(
       the velocity limit tightened so that the joint can still stop inside its range, in
       discrete time: ``V_up = min(v_max, braking_velocity(q_max - q - qdot T/2, -a_min, T))``,
       ``V_down = min(v_max, braking_velocity(q - q_min + qdot T/2, a_max, T))``
-      (:func:`braking_velocity`: from the next sample on the joint brakes at the limits'
-      ``a_min`` / ``a_max``, the command held for T and integrated as
+      (:func:`~sns_vs_qp.bounds.braking_velocity`: from the next sample on the joint brakes at
+      the limits' ``a_min`` / ``a_max``, the command held for T and integrated as
       ``q += qdot T + qdd T^2/2``, ``qdot += qdd T``, and comes to rest inside the range);
     - the range bound of eq. (6), ``2 (q_min - q - qdot T)/T^2 <= qdd <= 2 (q_max - q - qdot T)/T^2``
       (implied by the velocity bound; kept as the paper writes it).
 
     **Viability.** Call a state viable when ``|qdot| <= v_max``, ``q`` is in the range and
     braking as above from it stops inside the range (``q + D(qdot) <= q_max`` when moving
-    up, :func:`braking_velocity`'s ``D``). From a viable state the braking command
-    ``-min(-a_min, qdot/T)`` (moving up; ``0`` at rest; mirrored when moving down) lies in
+    up, :func:`~sns_vs_qp.bounds.braking_velocity`'s ``D``). From a viable state the braking
+    command ``-min(-a_min, qdot/T)`` (moving up; ``0`` at rest; mirrored when moving down) lies in
     the box, and every command of the box leads to a viable state: with the limits' own
     acceleration limits the box is never empty along a run that follows it, and every
     command in it keeps range, velocity and acceleration limits (up to round-off).

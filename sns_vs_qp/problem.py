@@ -87,15 +87,15 @@ def _identity(n: int) -> list[float]:
 class Task:
     """One level of the stack: ``J qdd + drift = xdd`` (eq. 1).
 
+    The task keeps read-only float copies of the arrays it is given, and
+    ``is_configuration_space``: True for a configuration-space task, ``J = I`` (eq. 11).
+
     Parameters
     ----------
     J : (m, n) task Jacobian. A configuration-space task (eq. 11) has ``J = I`` (n, n).
     xdd : (m,) desired task acceleration.
     drift : (m,) the term ``Jdot qdot`` of eq. (1); zeros when absent.
     name : label used in tables.
-
-    The task keeps read-only float copies of the arrays it is given, and
-    ``is_configuration_space``: True for a configuration-space task, ``J = I`` (eq. 11).
     """
 
     J: np.ndarray
@@ -136,6 +136,8 @@ class Task:
 class Problem:
     """One control instant: the task stack (highest priority first) and the box (eq. 7).
 
+    ``sizes`` holds the task dimensions ``(m_1, ..., m_l)``.
+
     Parameters
     ----------
     tasks : the :class:`Task` s, highest priority first; each ``m_k <= n``.
@@ -143,8 +145,6 @@ class Problem:
     name : label used in tables.
     meta : a dict of anything that says where the problem comes from (a shallow copy is
         kept; :func:`save_problem` needs it to be JSON-ready).
-
-    ``sizes`` holds the task dimensions ``(m_1, ..., m_l)``.
     """
 
     tasks: tuple[Task, ...]

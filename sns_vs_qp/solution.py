@@ -25,7 +25,7 @@ class Solution:
     ----------
     qdd : (n,) joint acceleration command; inside ``[lower, upper]`` for methods that promise it.
     scales : (l,) task scaling factor s_k per level; 0 means the level is not executed.
-    status : one of :data:`STATUSES`.
+    status : one of :data:`~sns_vs_qp.solution.STATUSES`.
     method : registered name of the method (with backend, e.g. ``qp-cascade[proxqp]``).
     solve_time : seconds of the method's own work, problem conversion excluded.
     iterations : inner iterations (SNS: saturation steps over all levels).

@@ -29,7 +29,7 @@ RANK_RTOL = 1e-10
 #: (of ``(I - W) P`` for the saturations) counts, and is inverted, when ``sigma >
 #: SNS_RANK_RTOL * max(1, |J_k|)``. The condition number the rule keeps, ``max(1, |J_k|) /
 #: sigma_min``, is then at most 1 / SNS_RANK_RTOL = 1e4, so that a command of a kept
-#: direction is at most 1e4 |xdd_k| and two factorizations of the same matrix (the SVD of
+#: direction is at most ``1e4 |xdd_k|`` and two factorizations of the same matrix (the SVD of
 #: ``sns``, the Gram-Schmidt and Jacobi of ``sns-fast``) give commands that differ by
 #: ``eps cond^2 |xdd_k|``, far below SNS_ACCURACY (docs/methods.md, *The rank rule*).
 SNS_RANK_RTOL = 1e-4
@@ -155,7 +155,7 @@ WORKER_STARTUP_LIMIT = 300.0
 #: timed_solve; docs/benchmark.md).
 REPEAT_BUDGET = 0.002
 
-#: A joint whose box is at most QP_FIXED_WIDTH times the largest |bound| of the problem
+#: A joint whose box is at most QP_FIXED_WIDTH times the largest ``|bound|`` of the problem
 #: wide is fixed at the middle of its box and leaves the level QPs (methods/qp/hierarchy.py,
 #: UnitProblem): a box of width 0 makes some backends stall, and the backends, asked for
 #: QP_EPS_ABS in the unit size, could not place the joint inside a box this narrow anyway.
@@ -197,7 +197,7 @@ EXACT_REGULARIZATION = 1e-10
 #: The exact cascade's certificate: a level's scale is certified when the largest scale
 #: bounded by LP duality exceeds the scale of a verified command by at most
 #: CERTIFIED_SCALE_GAP; a command is verified when it satisfies the level's constraints to
-#: CERTIFIED_FEASIBILITY (relative to max(1, |data|)), and an infeasible level is certified
+#: CERTIFIED_FEASIBILITY (relative to ``max(1, |data|)``), and an infeasible level is certified
 #: by a Farkas bound positive with a relative margin CERTIFIED_FEASIBILITY.
 CERTIFIED_SCALE_GAP = 1e-7
 CERTIFIED_FEASIBILITY = 1e-8
@@ -232,7 +232,7 @@ LIMIT_VIOLATION_TOL = 1e-9
 #: A run's T_tot reproduces the paper's when within this fraction of Table I's.
 T_TOT_RTOL = 0.2
 
-#: S4 keeps the elbow in the (X, Z) plane when its mean |x2| is below this [m].
+#: S4 keeps the elbow in the (X, Z) plane when its mean ``|x2|`` is below this [m].
 ELBOW_PLANE_TOL = 1e-3
 
 

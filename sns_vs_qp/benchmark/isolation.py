@@ -2,7 +2,7 @@
 
 The library's methods run in the caller's process and have no hard time limit of their
 own (a C loop that never returns cannot be stopped from inside the process, and a crash
-takes the process with it). A caller who needs one runs the call here:
+takes the process with it). A caller who needs one runs the call here::
 
     from sns_vs_qp.benchmark.isolation import WorkerLost, isolated_call
 

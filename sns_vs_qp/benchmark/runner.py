@@ -13,8 +13,8 @@ Results are tidy: **one row per (set, problem, method, level)**; the columns are
 with their meaning, in :data:`COLUMNS`. Rows are written in chunks of problems
 (``parts/part-*.parquet`` under the output folder) as soon as a chunk is done, so an
 interrupted run keeps every finished chunk and ``resume=True`` goes on from there;
-:meth:`ChunkStore.finalize` gathers the chunks into ``results.parquet``. A method that
-raises on a problem is a ``failed`` status in its rows; the run goes on.
+:meth:`RunFolder.finalize <.store.RunFolder.finalize>` gathers the chunks into
+``results.parquet``. A method that raises on a problem is a ``failed`` status in its rows; the run goes on.
 
 Isolation (docs/isolation.md). A chunk runs in a worker process
 (:class:`~sns_vs_qp.benchmark.isolation.Isolation`), every method in that worker's process

@@ -2,8 +2,8 @@
 
 A run folder holds
 
-- ``run-settings.json``: what the run is (:func:`run_identity`: the sets with their counts,
-  seeds and generator parameters, the methods with their options, the timing repeats, the
+- ``run-settings.json``: what the run is (:func:`~.runner.run_identity`: the sets with their
+  counts, seeds and generator parameters, the methods with their options, the timing repeats, the
   reference, the package's and the backends' versions), written before any result;
 - ``parts/<set>-<first>-<last>.parquet``: the rows of the problems ``first`` to ``last`` of a
   set, one file a chunk, each written to a temporary name and linked into place (a chunk is

@@ -1,6 +1,6 @@
 """Which points the LWR IV's flange can reach inside its joint ranges, by inverse kinematics.
 
-The hexagon of Sect. VII is placed by :class:`~sns_vs_qp.scenarios.Settings`
+The hexagon of Sect. VII is placed by :class:`~sns_vs_qp.closed_loop.scenarios.Settings`
 (``hexagon_centre`` and ``hexagon_shift``); a placement is *reachable* when every vertex has
 an inverse-kinematics solution with every joint at least ``margin`` inside its range
 (docs/closed_loop.md, the study). The search is bounded least squares on the flange position

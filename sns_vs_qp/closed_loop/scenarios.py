@@ -2,8 +2,8 @@
 
 A :class:`Scenario` fixes the task stack, the path of the end effector and the box the
 controller is given; the method that drives it is a parameter of
-:func:`~sns_vs_qp.simulation.run_scenario` (each scenario names the paper's as default).
-Every constant of the paper and every choice it leaves open is a field of
+:func:`~sns_vs_qp.closed_loop.simulation.run_scenario` (each scenario names the paper's as
+default). Every constant of the paper and every choice it leaves open is a field of
 :class:`Settings`, with the reason for the choice, and nowhere else.
 """
 
@@ -24,8 +24,11 @@ DEG = np.pi / 180.0
 class Settings:
     """The paper's settings (Sect. VII-VIII) and the choices it leaves open.
 
-    The paper's numbers
-    -------------------
+    The entries from ``T`` to ``q_preferred`` below are the paper's numbers (``A_max`` is
+    the robot's, not a field); those after them, the choices the paper leaves open.
+
+    Attributes
+    ----------
     T : sampling time [s], also the T of the box shaping (eqs. 5-7).
     k_P, k_D : gains of the hexagon's speed profile, eq. (15).
     k_d : self-motion damping gain, eq. (14).
@@ -39,9 +42,6 @@ class Settings:
     V : Experiment 1-2 speed [m/s].
     alpha_beta, alpha_plus_beta : eq. (13)'s gains, ``alpha beta = 0.5``, ``alpha + beta = 10``.
     q_preferred : Sect. VIII's preferred configuration q0 of ``H(q) = -|q - q0|^2 / 2`` [rad].
-
-    The choices the paper leaves open
-    ---------------------------------
     first_angle, turn : vertex order. The first point is at angle ``first_angle`` in the
         (Y, Z) plane, ``x = centre + radius (0, cos a, sin a)`` (90 deg: the top vertex), the
         next ones ``turn * 360/points`` deg further (-1: clockwise seen from +X, i.e. the
@@ -67,6 +67,8 @@ class Settings:
         1.5 times the longest T_tot of Table I (5.286 s), whichever comes first; a run stopped by it is not finished
         (T_tot NaN, ``finished = False``) [s].
 
+    Notes
+    -----
     Fixed choices, not fields: the start ``f_1(q(0))`` is not on the hexagon, the end
     effector first goes to the first vertex with the same law (15)-(16), and T_tot counts
     that leg (T_tot is the time from ``t = 0`` until the last point is reached). Eqs.
@@ -197,6 +199,7 @@ class Scenario:
 #: Table I's columns, in its order, as named in the run summary.
 TABLE_I_COLUMNS = ("T_tot", "mean_direction_error", "mean_elbow_speed", "mean_abs_x2")
 
+#: The scenarios by name: S1-S4 (with S2-damp, S2 with the damping of eq. 14) and E1, E2.
 SCENARIOS: dict[str, Scenario] = {
     s.name: s
     for s in (

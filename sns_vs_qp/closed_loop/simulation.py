@@ -16,7 +16,7 @@ At each sample ``t_h = h T``, with the state ``(q_h, qdot_h)``:
 6. the command is held for T: ``q += qdot T + qdd T^2 / 2``, ``qdot += qdd T``, the
    double integrator that eqs. (5)-(7) assume.
 
-The choices the paper leaves open are the fields of :class:`~sns_vs_qp.scenarios.Settings`.
+The choices the paper leaves open are the fields of :class:`~sns_vs_qp.closed_loop.scenarios.Settings`.
 """
 
 from __future__ import annotations
@@ -102,12 +102,12 @@ class RobotAtSample:
         return self._position[frame]
 
     def jacobian(self, q, frame: str = "ee") -> np.ndarray:
-        """Jacobian of ``frame``, (6, n), as :meth:`~sns_vs_qp.robots.LWR4.jacobian`."""
+        """Jacobian of ``frame``, (6, n), as :meth:`Robot.jacobian <sns_vs_qp.robots.robot.Robot.jacobian>`."""
         self._check(q, frame)
         return self._J[frame]
 
     def drift(self, q, qdot, frame: str = "ee") -> np.ndarray:
-        """``Jdot qdot`` of ``frame``, (6,), as :meth:`~sns_vs_qp.robots.LWR4.drift`."""
+        """``Jdot qdot`` of ``frame``, (6,), as :meth:`Robot.drift <sns_vs_qp.robots.robot.Robot.drift>`."""
         self._check(q, frame)
         if qdot is not self.qdot:
             raise ProblemError("RobotAtSample: asked at another velocity than the one of update()")
@@ -133,7 +133,7 @@ class RobotAtSample:
 
 def stronger_robot(robot: LWR4, factor: float) -> LWR4:
     """``robot`` with its acceleration limits ``A_min, A_max`` multiplied by ``factor``
-    (:class:`~sns_vs_qp.scenarios.Settings`' ``a_max_factor``); ``robot`` itself when 1."""
+    (:class:`~sns_vs_qp.closed_loop.scenarios.Settings`' ``a_max_factor``); ``robot`` itself when 1."""
     if factor == 1.0:
         return robot
     stronger = copy.copy(robot)
@@ -191,10 +191,10 @@ class SimulationResult:
 
     Attributes
     ----------
-    scenario : the :class:`~sns_vs_qp.scenarios.Scenario`.
+    scenario : the :class:`~sns_vs_qp.closed_loop.scenarios.Scenario`.
     method : the controller (registered method name).
     options : the method's options.
-    settings : the :class:`~sns_vs_qp.scenarios.Settings` of the run.
+    settings : the :class:`~sns_vs_qp.closed_loop.scenarios.Settings` of the run.
     targets : (k, 3) the points ``x_r`` in the order visited [m].
     trajectory : one row per sample: time ``t`` [s], ``target`` (index into ``targets``),
         ``e_d`` (eq. 17) [rad], ``ee_speed`` and ``V_h`` (the desired speed, eq. 15) [m/s],
@@ -251,7 +251,7 @@ def run_scenario(
 
     Parameters
     ----------
-    name : a key of :data:`~sns_vs_qp.scenarios.SCENARIOS`.
+    name : a key of :data:`~sns_vs_qp.closed_loop.scenarios.SCENARIOS`.
     method : any registered method; default the scenario's (the paper's).
     settings : the paper's constants and the open choices.
     torque_box : None for the kinematic model of Sect. VII; ``"torque-paper"`` or

@@ -7,8 +7,8 @@ scenario, the QP cascade and ``sns-optimal`` (its answers computed by ``sns-fast
 
 - ``table_one.parquet``: one row per run, the columns of :data:`TABLE_COLUMNS`;
 - ``trajectories.parquet``: every sample of every run of the preset the figures are drawn
-  from (:data:`FIGURE_PRESET`; the columns of
-  :class:`~sns_vs_qp.closed_loop.simulation.SimulationResult.trajectory`, with the run's
+  from (:data:`FIGURE_PRESET`; the columns of the ``trajectory`` of
+  :class:`~sns_vs_qp.closed_loop.simulation.SimulationResult`, with the run's
   ``scenario`` and ``method``);
 - ``targets.parquet``: the points of each scenario's path at that preset, in the order visited.
 

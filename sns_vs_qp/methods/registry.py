@@ -152,7 +152,7 @@ def register(
     name: str, *, aim: str, keeps_box: bool, accuracy: float, prepare: Callable[[], None] | None = None
 ) -> Callable[[MethodFunction], MethodFunction]:
     """Decorator: register ``func`` as the method ``name``, with what it promises and how it
-    warms up (:class:`MethodInfo`).
+    warms up (:class:`~sns_vs_qp.methods.registry.MethodInfo`).
 
     Example::
 
@@ -204,7 +204,8 @@ def method_names() -> list[str]:
 
 
 def method_info(name: str) -> MethodInfo:
-    """The :class:`MethodInfo` of method ``name``; MethodError listing the methods when unknown."""
+    """The :class:`~sns_vs_qp.methods.registry.MethodInfo` of method ``name``; MethodError
+    listing the methods when unknown."""
     if not isinstance(name, str):
         raise MethodError(f"method: expected a method name (a string), got {describe(name)}")
     info = _REGISTRY.get(name)
@@ -223,7 +224,8 @@ def method_options(name: str) -> dict:
 
 def solve(problem: Problem, method: str = "sns", **options) -> Solution:
     """Solve ``problem`` with the registered ``method`` in this process; ``options`` go to the
-    method, each checked first (:func:`option_check`: MethodError naming the option and the value)."""
+    method, each checked first (:func:`~sns_vs_qp.methods.registry.option_check`: MethodError
+    naming the option and the value)."""
     info = method_info(method)
     if not isinstance(problem, Problem):
         raise MethodError(f"solve: expected a Problem, got {describe(problem)}")

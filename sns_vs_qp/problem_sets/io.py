@@ -3,7 +3,7 @@
 Line 1 is the header ``{"format": "sns-vs-qp/set", "version": 1, "name": ..., "generator":
 {...}, "count": N}``, carrying the generator's parameters (``generator`` is free-form, like a
 problem's ``meta``); each following line is one problem in the format of
-:meth:`Problem.to_dict`. Floats are written by ``json`` (shortest round-trip repr), so
+:meth:`~.problem.Problem.to_dict`. Floats are written by ``json`` (shortest round-trip repr), so
 loading gives back the same numbers bit for bit. Reading is as strict as for one problem
 (:func:`~sns_vs_qp.problem.load_problem`): exactly the header's fields, numbers where
 numbers belong; every error names the file and the line.

@@ -21,5 +21,5 @@ PAPER_4R_ANSWERS = {
 
 
 def paper_4r_set() -> ProblemSet:
-    """The one-problem set holding :data:`PAPER_4R_FILE`."""
+    """The one-problem set holding :data:`~sns_vs_qp.problem_sets.paper_4r.PAPER_4R_FILE`."""
     return ProblemSet(name="paper-4r", problems=[load_problem(PAPER_4R_FILE)], generator={"generator": "paper-4r"})

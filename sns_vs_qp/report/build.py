@@ -128,7 +128,7 @@ def optimal_shortfalls(results: pd.DataFrame) -> list[Section]:
 
 def verdict_context(results: pd.DataFrame, parallel: str, sweep: bool) -> dict:
     """What templates/_verdict.html.j2 shows: the picks and every method's row of
-    :func:`summary.verdict` over ``results`` (a column ``group`` names the groups)."""
+    :func:`~sns_vs_qp.report.summary.verdict` over ``results`` (a column ``group`` names the groups)."""
     table = summary.verdict(results)
     return {
         "picks": summary.verdict_picks(table).to_dict("records"),

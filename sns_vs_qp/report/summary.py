@@ -67,7 +67,7 @@ def method_summary(results: pd.DataFrame) -> pd.DataFrame:
 
 
 def scale_gap_summary(results: pd.DataFrame) -> pd.DataFrame:
-    """Per method and level: rate of a scale gap beyond AGREE_TOL, mean and max |gap|."""
+    """Per method and level: rate of a scale gap beyond AGREE_TOL, mean and max ``|gap|``."""
     gap = results.assign(abs_gap=results["scale_gap"].abs())
     grouped = gap.groupby(["method", "level"], sort=False)
     return pd.DataFrame(
@@ -167,6 +167,7 @@ def errors_by_level(results: pd.DataFrame) -> pd.DataFrame:
 #: The verdict's control period [s]: a 1 kHz loop; a method fits it when the 99th percentile
 #: (:data:`VERDICT_PERCENTILE`) of its whole calls is within it (docs/sweep.md).
 PERIOD = 1e-3
+#: The percentile of a method's whole calls that must be within :data:`PERIOD`.
 VERDICT_PERCENTILE = 99
 
 

@@ -19,7 +19,7 @@ from .tables import html_table, svg_bytes, svg_uri
 CROSSING = ("sns-fast", "daqp-hier")
 #: The file the time-against-n figure is also written to, in the sweep folder.
 TIME_FIGURE_FILE = "time-against-n.svg"
-#: The smallest mean |lexicographic gap| drawn (a gap of 0 is drawn there, on the log axis).
+#: The smallest mean ``|lexicographic gap|`` drawn (a gap of 0 is drawn there, on the log axis).
 GAP_FLOOR = 1e-12
 
 

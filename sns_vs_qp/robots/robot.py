@@ -23,7 +23,7 @@ from ..tolerances import JOINT_RANGE_ATOL
 class Robot:
     """Kinematics and dynamics of a fixed-base robot (Pinocchio), and its joint limits.
 
-    Frames are named by the robot's own short names (:attr:`frames`, e.g. ``"ee"``,
+    Frames are named by the robot's own short names (``frames``, e.g. ``"ee"``,
     ``"left_foot"``) or by any frame name of its Pinocchio model. Every method checks its
     arguments and raises :class:`~sns_vs_qp.errors.ProblemError` naming the bad one.
 
@@ -40,7 +40,9 @@ class Robot:
 
     Attributes
     ----------
-    n, limits, torque_limits (read-only), model, frames, name, label, kind, unbounded (read-only),
+    n : the number of joints, ``model.nv``.
+    limits, torque_limits, model, frames, name, label, kind, unbounded : as given (``label``
+        by default ``name``; ``torque_limits`` and ``unbounded`` read-only).
     q_reference : (n,) the middle of each joint's range, 0 for a joint without one (the
         posture task's reference, :mod:`sns_vs_qp.robots.stacks`).
     """

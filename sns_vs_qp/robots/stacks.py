@@ -100,7 +100,7 @@ def level_terms(robot, q, qdot, level: Level) -> tuple[np.ndarray, np.ndarray]:
 
 def posture_acceleration(robot, q, qdot, k_p: float, k_d: float) -> np.ndarray:
     """The posture level's desired acceleration ``k_p (q_ref - q) - k_d qdot``, ``q_ref`` the
-    middle of the joint ranges (:attr:`~sns_vs_qp.robots.robot.Robot.q_reference`)."""
+    middle of the joint ranges (``q_reference`` of :class:`~sns_vs_qp.robots.robot.Robot`)."""
     return k_p * (robot.q_reference - np.asarray(q, dtype=float)) - k_d * np.asarray(qdot, dtype=float)
 
 

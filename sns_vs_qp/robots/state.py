@@ -52,7 +52,7 @@ def frame_task(robot, q, qdot, frame: str, rows, xdd, name: str = "") -> Task:
     robot : the robot model.
     q, qdot : (n,) state.
     frame : a frame of the robot (``"ee"``, ``"elbow"`` for the LWR IV).
-    rows : indices into the 6 rows (linear 0-2, angular 3-5), e.g. :data:`POSITION`.
+    rows : indices into the 6 rows (linear 0-2, angular 3-5), e.g. :data:`~sns_vs_qp.robots.state.POSITION`.
     xdd : (len(rows),) desired task acceleration.
     name : label of the level.
     """

@@ -1,7 +1,7 @@
 """Acceleration boxes from torque limits (Sect. IV-A): the paper's, and a guaranteed one.
 
 With symmetric torque limits ``|tau_i| <= T_max,i`` and ``tau = M(q) qdd + n(q, qdot)``, the
-accelerations the robot can realise form the polytope
+accelerations the robot can realise form the polytope ::
 
     P = {qdd : -T_max <= M qdd + n <= T_max},
 
@@ -55,7 +55,7 @@ def guaranteed_torque_box(M: np.ndarray, n: np.ndarray, T_max: np.ndarray) -> tu
     polytope ``P``. The box ``c +- t w`` lies in ``P`` iff, for every joint i,
     ``|M_i c + n_i| + t (|M| w)_i <= T_max,i`` (the worst corner, see
     :func:`worst_case_torque`). ``P`` is symmetric about ``c0 = -M^{-1} n``, so the centre
-    ``c0`` is optimal and the linear program ``max t`` has the closed form
+    ``c0`` is optimal and the linear program ``max t`` has the closed form ::
 
         t = min_i T_max,i / (|M| w)_i,       box = c0 -+ t w.
 

@@ -1,6 +1,6 @@
 """The QP backends behind ``qp-cascade``, ``qp-lexls`` and ``daqp-hier``: one table, one call.
 
-Every level of a QP hierarchy is one QP (:class:`LevelQP`),
+Every level of a QP hierarchy is one QP (:class:`LevelQP`), ::
 
     minimize    1/2 x^T P x + q^T x
     subject to  A x = b,   c_lower <= C x <= c_upper,   lb <= x <= ub,
@@ -59,9 +59,11 @@ QUADPROG_INFEASIBLE = "constraints are inconsistent, no solution"
 #: DAQP's exit flags (https://darnstrom.github.io/daqp/parameters, ``DAQP_EXIT_*``): 1
 #: optimal, 2 soft optimal (a hierarchy's usual answer), -1 infeasible, -7 time limit;
 #: the other negatives (cycling, unbounded, iteration limit, non-convex, overdetermined
-#: initial set, unsupported) are failures.
+#: initial set, unsupported) are failures. These: the solved ones.
 DAQP_SOLVED = (1, 2)
+#: DAQP's exit flag of an infeasible QP.
 DAQP_INFEASIBLE = -1
+#: DAQP's exit flag of a QP stopped by its time limit.
 DAQP_TIME_LIMIT = -7
 
 #: DAQP's infinity: a bound beyond it is no bound.

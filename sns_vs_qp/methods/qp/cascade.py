@@ -2,7 +2,7 @@
 form, the reference answer of the metrics (docs/qp.md).
 
 Level k, in the unit size and the null space of the levels above of hierarchy.py,
-variables ``(u, t)``, scale ``s_k = 1 - t``:
+variables ``(u, t)``, scale ``s_k = 1 - t``::
 
     minimize    t + alpha/2 (|x|^2 + t^2),   x = x_{k-1} + Z u
     subject to  J_k x + t xdd_k = r_k        i.e. J_k qdd + drift_k = s_k xdd_k (eq. 1)
@@ -86,9 +86,10 @@ from .hierarchy import (
     warm_guess,
 )
 
-#: The backend of :func:`reference_solution`, and the order in which the exact cascade
-#: falls back to the others when a level is not certified.
+#: The backend of :func:`reference_solution`.
 REFERENCE_BACKEND = "clarabel"
+#: The order in which the exact cascade falls back to the other backends when a level is
+#: not certified.
 CERTIFYING_BACKENDS = ("clarabel", "piqp", "proxqp", "daqp", "quadprog", "osqp")
 
 def _scale_bounds(level: Level, low: float = 0.0, high: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -211,8 +212,9 @@ def solve_qp_cascade(
     time_limit : seconds per backend solve, passed to the backends that have a time limit
         (osqp, clarabel, daqp); a solve stopped there is a ``timeout`` level. No hard limit:
         see ``sns_vs_qp.benchmark.isolation.isolated_call``.
-    warm_start : a previous :class:`Solution` of a problem of the same shape; its command
-        and scales start the backends that take a warm start (proxqp, osqp, daqp).
+    warm_start : a previous :class:`~sns_vs_qp.solution.Solution` of a problem of the same
+        shape; its command and scales start the backends that take a warm start (proxqp,
+        osqp, daqp).
     """
     if exact:
         if alpha is not None:

@@ -22,7 +22,7 @@ def _scale(*arrays) -> float:
 
 
 def violation(qp: LevelQP, x: np.ndarray) -> float:
-    """Largest constraint violation of ``x`` in ``qp``, each kind relative to max(1, |its data|)."""
+    """Largest constraint violation of ``x`` in ``qp``, each kind relative to ``max(1, |its data|)``."""
     parts = [float(np.max(np.maximum(qp.lb - x, x - qp.ub))) / _scale(qp.lb, qp.ub)]
     if qp.A is not None:
         parts.append(float(np.max(np.abs(qp.A @ x - qp.b), initial=0.0)) / _scale(qp.b))

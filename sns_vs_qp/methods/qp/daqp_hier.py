@@ -122,8 +122,8 @@ def solve_daqp_hier(
     ----------
     time_limit : seconds for the one DAQP call, DAQP's own ``time_limit``; over it, the
         status is ``timeout``.
-    warm_start : a previous :class:`Solution` of a problem of the same shape; its command is
-        DAQP's ``primal_start``.
+    warm_start : a previous :class:`~sns_vs_qp.solution.Solution` of a problem of the same
+        shape; its command is DAQP's ``primal_start``.
     """
     check_backend("daqp")
     check_time_limit(time_limit)

@@ -13,7 +13,7 @@ box can give).
 *Levels.* Level k is one QP (two for the exact cascade) over ``(u, v)``: the command
 moves from ``x_{k-1}``, the command after the levels above, only in the null space of their
 Jacobians, ``x = x_{k-1} + Z_{k-1} u`` with ``Z_{k-1}`` an orthonormal basis of it; ``v`` are
-the level's own variables (the cascade's ``t``, the least-squares slack ``w``):
+the level's own variables (the cascade's ``t``, the least-squares slack ``w``)::
 
     J_k Z u + E_k v = rhs_k - J_k x_{k-1}                   the level's task (eq. 1), unit size
     lower - x_{k-1} <= Z u <= upper - x_{k-1}               the box (eq. 7), unit size
@@ -313,7 +313,7 @@ def independent_equalities(qp: LevelQP) -> LevelQP:
     stall). A direction of singular value below the cut moves its row by less than
     ``QP_RANK_RTOL`` times the size of the variables (a few units, every one is bounded),
     within the backends' accuracy. When the dropped part of ``b``,
-    ``u = U_0 U_0^T b``, exceeds QP_EPS_ABS * max(1, |b|) and ``-u`` is a Farkas
+    ``u = U_0 U_0^T b``, exceeds ``QP_EPS_ABS * max(1, |b|)`` and ``-u`` is a Farkas
     certificate (certificates.farkas_margin), the rows are inconsistent: the QP is
     marked ``infeasible`` and no backend is called.
     """

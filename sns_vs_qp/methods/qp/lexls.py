@@ -1,7 +1,7 @@
 """``qp-lexls``: the classic hierarchical least squares, level by level on a QP backend.
 
 Level k, in the unit size and the null space of the levels above of hierarchy.py,
-variables ``(u, w_k)``, the slack ``w_k`` being the task error of eq. (1) in unit size:
+variables ``(u, w_k)``, the slack ``w_k`` being the task error of eq. (1) in unit size::
 
     minimize    1/2 (|w_k|^2 + LEXLS_REGULARIZATION |x|^2),   x = x_{k-1} + Z u
     subject to  J_k x - w_k = r_k           i.e. w_k = (J_k qdd + drift_k - xdd_k) / c_k
@@ -56,7 +56,7 @@ def solve_qp_lexls(
         ``daqp-hier`` level by level, which proxqp's are not always).
     time_limit : seconds per backend solve, passed to the backends that have a time limit;
         a solve stopped there is a ``timeout`` level.
-    warm_start : a previous :class:`Solution` of a problem of the same shape.
+    warm_start : a previous :class:`~sns_vs_qp.solution.Solution` of a problem of the same shape.
     """
     return solve_one_qp_per_level(problem, LEXLS_FORM, backend, time_limit, warm_start, f"qp-lexls[{backend}]",
                                   least_squares=True)

@@ -8,14 +8,14 @@ level below gain 1.6e-6 (random-0-350). The polish reads the active set from the
 backend's multipliers (a constraint holds at the side its multiplier's sign says when the
 multiplier exceeds both ``POLISH_MULTIPLIER`` and the constraint's slack: an interior point
 keeps their product near its barrier parameter, so the two are far apart) and solves the
-KKT system of the QP with those constraints as equalities,
+KKT system of the QP with those constraints as equalities, ::
 
     [P  M^T] [x]   [-q]
     [M   0 ] [l] = [ r ],     M, r: the rows of A x = b and of the active constraints,
 
 by least squares (dependent active rows allowed). The solution is taken only when it is the
-QP's optimum to round-off: every constraint within ``QP_EPS_ABS`` (relative to max(1,
-|data|)), every multiplier of the sign of its side to ``POLISH_MULTIPLIER``, and a cost no
+QP's optimum to round-off: every constraint within ``QP_EPS_ABS`` (relative to ``max(1,
+|data|)``), every multiplier of the sign of its side to ``POLISH_MULTIPLIER``, and a cost no
 larger than the backend's; otherwise the backend's answer stands, as OSQP's own polish does.
 """
 

@@ -1106,7 +1106,7 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
 # --------------------------------------------------------------------------- the work space
 class Workspace:
     """The kernel's arrays for one shape of problem: ``n`` joints, levels of ``sizes`` rows,
-    ``flags`` the configuration-space ones (:attr:`~sns_vs_qp.problem.Task.is_configuration_space`).
+    ``flags`` the configuration-space ones (``is_configuration_space`` of :class:`~sns_vs_qp.problem.Task`).
 
     ``real = [SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, RANK_RTOL,
     MULTIPLIER_RTOL, lower, upper, xdd_1, ..., xdd_l, drift_1, ..., drift_l]``; ``J`` the task

@@ -20,7 +20,7 @@ at its bound while the scale grows.
 *The check* is the KKT condition of ``max s`` over that set at the vertex, with the bounds
 of the saturated joints active: ``lambda`` for eq. (1) and ``mu`` for the saturated joints
 must satisfy ``P_{k-1} (J_k^T lambda + mu) = 0`` and ``lambda^T xdd_k = -1``. With ``y`` the
-part of ``xdd_k`` outside ``range(J_k P_bar_k)`` (the direction the rank test lost),
+part of ``xdd_k`` outside ``range(J_k P_bar_k)`` (the direction the rank test lost), ::
 
     lambda = -y / (y^T xdd_k),    mu = -((I - W_k) P_{k-1})^{#T} P_{k-1} J_k^T lambda,
 
