@@ -43,7 +43,7 @@ class Solution:
     ----------
     qdd : (n,) joint acceleration command; inside ``[lower, upper]`` for methods that promise it.
     scales : (l,) task scaling factor s_k per level; 0 means the level is not executed.
-    status : a :class:`Status` (a string of one is taken as it).
+    status : a :class:`~sns_vs_qp.solution.Status` (a string of one is taken as it).
     method : registered name of the method (with backend, e.g. ``qp-cascade[proxqp]``).
     solve_time : seconds of the method's own work, problem conversion excluded.
     iterations : inner iterations (SNS: saturation steps over all levels).
@@ -74,7 +74,7 @@ class Solution:
 
     @property
     def has_command(self) -> bool:
-        """Whether the method gave an answer: false for a status of :data:`NO_COMMAND`."""
+        """Whether the method gave an answer: false for a status of :data:`~sns_vs_qp.solution.NO_COMMAND`."""
         return self.status not in NO_COMMAND
 
 

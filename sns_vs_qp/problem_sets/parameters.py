@@ -23,7 +23,7 @@ MAX_JOINTS = 1000
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
 
-#: A generator's parameters (a dataclass).
+# A generator's parameters (a dataclass).
 P = TypeVar("P", bound="DataclassInstance")
 
 

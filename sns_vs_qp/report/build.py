@@ -64,7 +64,7 @@ def _rate_formats(frame: pd.DataFrame) -> dict:
 
 
 def gap_matrix(gaps: pd.DataFrame) -> str:
-    """:func:`summary.scale_gap_summary` as a matrix: a row per method (in its order), per
+    """:func:`~sns_vs_qp.report.summary.scale_gap_summary` as a matrix: a row per method (in its order), per
     level (numbered from 1) its columns ``gap_rate``, ``mean_abs_gap``, ``max_abs_gap``."""
     columns = ["gap_rate", "mean_abs_gap", "max_abs_gap"]
     levels = sorted(gaps["level"].unique())
@@ -85,7 +85,7 @@ def opening_command(set_name: str, problem_id, method: str, reference: str) -> s
 
 
 def honesty_matrix(counts: pd.DataFrame, sets: list[str]) -> str:
-    """:func:`summary.honesty_counts` as a matrix: a row per method, a column per set (in the
+    """:func:`~sns_vs_qp.report.summary.honesty_counts` as a matrix: a row per method, a column per set (in the
     order of ``sets``), each cell the honest problems over the problems with the count of each
     clause that failed, highlighted where not every problem is honest."""
     clauses = [c for c in counts.columns if c not in ("method", "set", "problems", "honest")]
@@ -158,7 +158,7 @@ def optimal_shortfalls(results: pd.DataFrame) -> list[Section]:
 
 def verdict_context(results: pd.DataFrame, parallel: str, sweep: bool) -> dict:
     """What templates/_verdict.html.j2 shows: the picks and every method's row of
-    :func:`summary.verdict` over ``results`` (a column ``group`` names the groups)."""
+    :func:`~sns_vs_qp.report.summary.verdict` over ``results`` (a column ``group`` names the groups)."""
     table = summary.verdict(results)
     return {
         "picks": summary.verdict_picks(table).to_dict("records"),

@@ -21,7 +21,7 @@ from .tables import html_table, matrix_html, svg_bytes, svg_uri
 CROSSING = ("sns-fast", "daqp-hier")
 #: The file the time-against-n figure is also written to, in the sweep folder.
 TIME_FIGURE_FILE = "time-against-n.svg"
-#: The smallest mean |lexicographic gap| drawn (a gap of 0 is drawn there, on the log axis).
+#: The smallest mean ``|lexicographic gap|`` drawn (a gap of 0 is drawn there, on the log axis).
 GAP_FLOOR = 1e-12
 
 
@@ -140,8 +140,8 @@ def _quality_figure(table: pd.DataFrame):
 
 
 def exponent_matrix(fits: pd.DataFrame, table: pd.DataFrame) -> str:
-    """:func:`sweep_summary.exponents` as a matrix: a row per method, a column per source
-    headed by its n (of :func:`sweep_summary.curves` ``table``), each cell the exponent ('-'
+    """:func:`~sns_vs_qp.report.sweep_summary.exponents` as a matrix: a row per method, a column per source
+    headed by its n (of :func:`~sns_vs_qp.report.sweep_summary.curves` ``table``), each cell the exponent ('-'
     with fewer than two n), the n fitted when they are not all the source's, and the n cut
     by the time limit (highlighted)."""
     if fits.empty:
