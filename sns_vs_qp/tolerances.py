@@ -1,7 +1,8 @@
 """Every numerical tolerance of the package, in one place.
 
-Each constant says what it compares. Methods, metrics and tests import from here; no
-other module writes a tolerance of its own.
+Each constant says what it compares and the rule that gives its value; the evidence is in
+the docs page it names. Methods, metrics and tests import from here; no other module
+writes a tolerance of its own.
 """
 
 import numpy as np
@@ -11,11 +12,9 @@ import numpy as np
 #: :func:`~sns_vs_qp.bounds.shape_bounds` (its sampling time T lies in ``[1 / VALUE_LIMIT,
 #: VALUE_LIMIT]``), and a number option of a method. Larger numbers are rejected with a
 #: ProblemError (MethodError for an option) naming the field, the index and the value, never
-#: solved. Why 1e12: no task acceleration, box bound or Jacobian entry of a physical robot is
-#: near it in SI units (the sets reach 1e6, the hard set's largest desired acceleration), and
-#: the methods' squares and products of such numbers (``J J^T``, ``|qdd|^2``, ``A T^2``) stay
-#: below 1e40, far from float64's overflow at 1.8e308, while a relative tolerance such as
-#: BOX_RTOL still means something at that size (an absolute error of 1 on 1e12).
+#: solved. The rule: far above any physical quantity in SI units (the sets reach 1e6), while
+#: products of such numbers (``J J^T``, ``|qdd|^2``) stay far from float64's overflow and
+#: BOX_RTOL still means something at that size (docs/library.md).
 VALUE_LIMIT = 1e12
 
 #: Relative cut-off on singular values: a singular value ``sigma`` counts for the rank of
@@ -24,14 +23,12 @@ VALUE_LIMIT = 1e12
 #: matrix the product comes from (``J_k`` for ``J_k P``, the identity for projectors).
 RANK_RTOL = 1e-10
 
-#: The rank rule of the SNS family and tp-scaled (``sns``, ``sns-fast``, ``sns-optimal``:
-#: linalg.pinv_rank and its mirror in methods/sns/kernel.py): a singular value of ``J_k P``
-#: (of ``(I - W) P`` for the saturations) counts, and is inverted, when ``sigma >
-#: SNS_RANK_RTOL * max(1, |J_k|)``. The condition number the rule keeps, ``max(1, |J_k|) /
-#: sigma_min``, is then at most 1 / SNS_RANK_RTOL = 1e4, so that a command of a kept
-#: direction is at most ``1e4 |xdd_k|`` and two factorizations of the same matrix (the SVD of
-#: ``sns``, the Gram-Schmidt and Jacobi of ``sns-fast``) give commands that differ by
-#: ``eps cond^2 |xdd_k|``, far below SNS_ACCURACY (docs/methods.md, *The rank rule*).
+#: The rank rule of the SNS family and tp-scaled (linalg.pinv_rank and its mirror in
+#: methods/sns/kernel.py): a singular value of ``J_k P`` (of ``(I - W) P`` for the
+#: saturations) counts, and is inverted, when ``sigma > SNS_RANK_RTOL * max(1, |J_k|)``. The
+#: rule: the condition number kept is at most 1e4, so that two factorizations of one matrix
+#: give commands ``eps cond^2 |xdd_k|`` apart, far below SNS_ACCURACY (docs/methods.md,
+#: *The rank rule* and *sns and sns-fast*).
 SNS_RANK_RTOL = 1e-4
 
 #: The direction rule of SNS and tp-scaled (methods/sns/scaling.followed_scales): a level is
@@ -71,11 +68,13 @@ QP_RANK_RTOL = 1e-7
 BOX_ATOL = 1e-10
 BOX_RTOL = 1e-12
 
-#: In Algorithm 2, a component ``a_i`` with ``|a_i| <= SCALE_ATOL * (1 + max|a|)`` is
-#: treated as exactly zero: joint i then sets no limit on the scale when ``b_i`` is inside
-#: its bounds, and makes the level infeasible when it is not. A scale factor at or below
-#: SCALE_ATOL is round-off: the level is not executed (scale 0). Two ``S_max,i`` within
-#: SCALE_ATOL of each other are a tie (the most critical joint is the first of the tie).
+#: In Algorithm 2, a component ``a_i`` with ``|a_i| <= SCALE_ATOL * max|a|`` is treated as
+#: exactly zero (methods/sns/scaling.read_line): joint i then sets no limit on the scale when
+#: ``b_i`` is inside its bounds, and makes the level infeasible when it is not. A scale factor
+#: at or below SCALE_ATOL is round-off: the level is not executed (scale 0). Two ``S_max,i``
+#: within SCALE_ATOL of each other are a tie (the most critical joint is the first of the
+#: tie), and a pass replaces the best command only when its scale is larger by more than
+#: SCALE_ATOL (docs/methods.md, *Where the paper is silent*).
 SCALE_ATOL = 1e-10
 
 #: sns-optimal: the multiplier ``mu_i`` of a saturated joint (KKT of the largest scale at
@@ -124,32 +123,29 @@ QP_EPS_ABS = 1e-9
 QP_TIME_LIMIT = 0.1
 
 #: proxqp has no time limit: its outer and inner iteration caps bound it instead, at about
-#: QP_TIME_LIMIT for the slowest level QP of the sets (its defaults, 10,000 and 1,500, let one
-#: run for minutes). The solved level QPs need a few hundred outer iterations at most; what
-#: the caps cut are slow proofs of infeasibility, which become failed levels (scale 0 either
-#: way; docs/qp.md).
+#: QP_TIME_LIMIT for the slowest level QP of the sets. The rule: the solved level QPs need a
+#: few hundred outer iterations at most; what the caps cut are slow proofs of infeasibility,
+#: which become failed levels (scale 0 either way; docs/qp.md, docs/results/qp-sets.md).
 PROXQP_MAX_ITER = 1_000
 PROXQP_MAX_ITER_IN = 100
 
 #: The benchmark runner's hard time limit of one call [s]: one method on one problem, its
 #: timing repeats and its cut stacks included, run in the runner's worker process, which is
-#: killed past it (the call's rows then say "timeout"; benchmark/isolation.py). It leaves
-#: room, many times over, for the slowest call of the default sets (the reference's fallback
-#: through every backend) and for the first call of a method in a new worker, which loads its
-#: compiled code, while a hang costs only half a minute (docs/benchmark.md).
+#: killed past it (the call's rows then say "timeout"; benchmark/isolation.py). The rule:
+#: many times the slowest call of the default sets (the reference's fallback through every
+#: backend) and a method's first call in a new worker (docs/benchmark.md, *Isolation*).
 CALL_TIME_LIMIT = 30.0
 
 #: Longest wait [s] for a worker process of the benchmark's isolation to start and warm
 #: up: a fresh interpreter that imports numpy, the package, its plug-ins and the QP
-#: backends, and warms up the methods it will run (sns-fast compiles its kernel the first
-#: time on a machine, which takes up to minutes; docs/library.md).
+#: backends, and warms up the methods it will run. The rule: room for sns-fast's first
+#: compilation of its kernel on a machine (docs/library.md, *Use in a 1 kHz loop*).
 WORKER_STARTUP_LIMIT = 300.0
 
 #: The benchmark runner's timing repeats of a method on a problem stop once its whole calls
-#: add up to this [s]: a call of two periods of a 1 kHz loop or more is timed well enough by
-#: one call (a call of half a period by three), the set's statistics are over hundreds of problems, and
-#: the slow methods' repeats would otherwise be a third of the default run (benchmark/runner.py,
-#: timed_solve; docs/benchmark.md).
+#: add up to this [s] (benchmark/runner.py, timed_solve). The rule: a call of two periods of a
+#: 1 kHz loop or more is timed well enough by one call (half a period by three), as the set's
+#: statistics are over hundreds of problems (docs/benchmark.md).
 REPEAT_BUDGET = 0.002
 
 #: A joint whose box is at most QP_FIXED_WIDTH times the largest ``|bound|`` of the problem
@@ -201,20 +197,17 @@ CERTIFIED_FEASIBILITY = 1e-8
 
 #: qp-lexls: ``min 1/2 (|w_k|^2 + LEXLS_REGULARIZATION |x|^2)`` in unit size, the damping
 #: that makes each level's QP strictly convex and picks the smallest command on the last one.
-#: It trades task error for command size along a direction of the level's Jacobian of
-#: singular value ``sigma`` by ``eps / (sigma^2 + eps)``: at 1e-9 the ill-conditioned tasks of
-#: the hard set (singular values to 8e-6 in unit size, above QP_RANK_RTOL) kept task errors
-#: of 3e-6 and 3e-5 that the reference does not have (hard-297, hard-894: the ``first level``
-#: clause of docs/honesty.md broken); at 1e-12 they are 6e-8 and 2e-7, and quadprog, an
-#: exact active set, takes the Hessian ``diag(eps I, I)`` without loss on the three sets.
+#: It trades task error along a direction of singular value ``sigma`` by ``eps / (sigma^2 +
+#: eps)``. The rule: below the square of the smallest singular value the hard set keeps in
+#: unit size (8e-6, above QP_RANK_RTOL), so that the ``first level`` clause holds, and large
+#: enough for quadprog's Hessian ``diag(eps I, I)`` (docs/results/qp-sets.md).
 LEXLS_REGULARIZATION = 1e-12
 
 #: daqp-hier: DAQP's ``rho_soft``, the weight of the command ``|x|^2`` against the soft rows'
-#: violation in its hierarchical least squares (its default 1e-6 trades task error along a
-#: direction of singular value ``sigma`` of the normalised rows by ``rho / (sigma^2 + rho)``:
-#: 2e-5 and 3e-5 of task error on hard-250 and hard-894, the ``first level`` clause broken).
-#: Smaller is not better: at 1e-10 DAQP fails 21 of the 3,000 problems of the three sets and
-#: breaks priority on random-146 and random-558, at 1e-11 it fails 359 (docs/qp.md).
+#: violation in its hierarchical least squares; it trades task error along a direction of
+#: singular value ``sigma`` of the normalised rows by ``rho / (sigma^2 + rho)``. The rule:
+#: small enough for the ``first level`` clause on the hard set (DAQP's default 1e-6 is not),
+#: and no smaller, where DAQP fails problems and breaks priority (docs/results/qp-sets.md).
 DAQP_SOFT_WEIGHT = 1e-9
 
 

@@ -1,32 +1,18 @@
 """Isolated calls: a function run in a worker process under a hard time limit.
 
-The library's methods run in the caller's process and have no hard time limit of their
-own (a C loop that never returns cannot be stopped from inside the process, and a crash
-takes the process with it). A caller who needs one runs the call here::
-
-    from sns_vs_qp.benchmark.isolation import WorkerLost, isolated_call
+The library's methods run in the caller's process with no hard time limit of their own (a
+C loop that never returns cannot be stopped from inside the process, and a crash takes the
+process with it). A caller who needs one runs the call here::
 
     try:
         solution = isolated_call(solve, (problem, "qp-cascade"), time_limit=1.0)
     except WorkerLost as lost:  # killed at its time limit (lost.timed_out) or crashed
         ...
 
-The function and its arguments go to the worker by pickle (a function by its importable
-name), its value or exception comes back. :class:`Isolation` is the worker behind it,
-with :meth:`Isolation.stream` for a generator whose every item must come within the time
-limit of the previous one (the benchmark runner's chunks, docs/isolation.md).
-
-The worker is a fresh interpreter running :mod:`sns_vs_qp.benchmark.worker` and talking
-over two pipes: not a ``multiprocessing`` child, which a daemonic process (a Dask worker,
-a joblib or multiprocessing pool worker) may not start, and no fork of the caller. It dies
-with its caller, whatever kills the caller: it exits when its request pipe closes, and on
-Linux it asks the kernel at its start for SIGKILL when its parent goes
-(``prctl(PR_SET_PDEATHSIG)``). The kernel sends that when the *thread* that started the
-child ends, so every worker is started by one long-lived thread of this module. After a
-worker is lost (killed or dead) a spare is kept started and warmed up, so that the next
-call does not wait for a new interpreter and its imports. Workers import from the
-caller's ``sys.path``; their standard output goes to the null device (some solvers print
-from C), their standard error is the caller's.
+:class:`Isolation` is the worker behind it, with :meth:`Isolation.stream` for the benchmark
+runner's chunks. The worker is a fresh interpreter running :mod:`sns_vs_qp.benchmark.worker`
+over two pipes (not a ``multiprocessing`` child, which a Dask or pool worker may not start)
+and dies with its caller (docs/benchmark.md, *Isolation*).
 """
 
 from __future__ import annotations
@@ -62,7 +48,11 @@ class WorkerLost(Exception):
 
 
 class _Spawner:
-    """Starts the worker processes from one long-lived daemon thread (module docstring)."""
+    """Starts the worker processes from one long-lived daemon thread.
+
+    A worker asks the kernel for SIGKILL when its parent goes (``prctl(PR_SET_PDEATHSIG)``),
+    which the kernel sends when the *thread* that started it ends: hence one thread for all.
+    """
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
@@ -157,11 +147,20 @@ _OPEN: weakref.WeakSet = weakref.WeakSet()
 
 
 class Isolation:
-    """A worker process for calls under a hard time limit (module docstring).
+    """A worker process for calls under a hard time limit.
 
-    ``warm_up``, a ``(func, args)`` pair, is called in every new worker before its first
-    call (imports, plug-ins), outside any call's time limit, within WORKER_STARTUP_LIMIT.
-    Not for concurrent use by several threads: give each thread its own.
+    The function goes to the worker by its importable name, its arguments by pickle; the
+    worker imports from the caller's ``sys.path``. After a worker is lost (killed or dead) a
+    spare is kept started and warmed up, so that the next call does not wait for a new
+    interpreter and its imports. Not for concurrent use by several threads: give each
+    thread its own.
+
+    Parameters
+    ----------
+    warm_up : tuple of (callable, tuple), optional
+        ``(func, args)``, called in every new worker before its first call (imports,
+        plug-ins), outside any call's time limit, within
+        :data:`~sns_vs_qp.tolerances.WORKER_STARTUP_LIMIT`.
     """
 
     def __init__(self, warm_up: tuple[Callable, tuple] | None = None) -> None:
