@@ -1,31 +1,17 @@
 """The benchmark runner: problem sets x methods (x backends) -> one tidy pandas DataFrame.
 
-Each problem is solved by each method once for the results; the same call and up to
-``repeats - 1`` more are timed (:func:`timed_solve`): the median of the method's own
-``solve_time`` (``time.perf_counter_ns`` inside the method) and the median wall time of
-the whole ``solve()`` call, ``call_time``. The exact QP cascade (:data:`REFERENCE`, "the
-best certified answer") is solved once per problem and every method is compared with it.
-For the priority metric each method also solves the stack cut after each level (untimed),
-unless it reports its command after each level (``Solution.level_qdd``: the QP
-hierarchies, ``sns``, ``sns-optimal``).
+Each problem is solved by each method once for the results and timed over up to ``repeats``
+calls (:func:`timed_solve`); the exact QP cascade (:data:`REFERENCE`) is solved once per
+problem and every method is compared with it. For the priority metric each method also
+solves the stack cut after each level (untimed), unless it reports its command after each
+level (``Solution.level_qdd``: ``qp-cascade``, ``qp-lexls``, the SNS family, ``tp-clip``
+and ``tp-scaled``). Rows, one per (set, problem, method, level), are :data:`COLUMNS`.
 
-Results are tidy: **one row per (set, problem, method, level)**; the columns are listed,
-with their meaning, in :data:`COLUMNS`. Rows are written in chunks of problems
-(``parts/part-*.parquet`` under the output folder) as soon as a chunk is done, so an
-interrupted run keeps every finished chunk and ``resume=True`` goes on from there;
-:meth:`RunFolder.finalize <.store.RunFolder.finalize>` gathers the chunks into
-``results.parquet``. A method that raises on a problem is a ``failed`` status in its rows; the run goes on.
-
-Isolation (docs/isolation.md). A chunk runs in a worker process
-(:class:`~sns_vs_qp.benchmark.isolation.Isolation`), every method in that worker's process
-as a controller would call it. Before each call (the reference or one method on one
-problem, its timing repeats and cut stacks included) the worker says which call it starts,
-and after each problem it sends the problem's rows; each message must come within
-:data:`~sns_vs_qp.tolerances.CALL_TIME_LIMIT` of the previous one. When the worker dies
-(a crash in a method) or overruns, that call is recorded as ``failed`` or ``timeout`` with
-the reason in ``error``, and the problems of the chunk not yet done go to a fresh worker
-(the spare) with that call marked, so that it is not run again: a crash or a hang in any
-method costs only that (problem, method) call, never the run.
+A chunk of problems runs in a worker process (:func:`isolated_chunk`), each call within
+:data:`~sns_vs_qp.tolerances.CALL_TIME_LIMIT`; its rows go to the run folder
+(:class:`~sns_vs_qp.benchmark.store.RunFolder`, ``parts/<set>-<first>-<last>.parquet``) as
+soon as it is done, so that ``resume=True`` goes on from there. A method that raises, crashes
+or hangs costs only its own rows (docs/benchmark.md).
 """
 
 from __future__ import annotations
@@ -331,7 +317,7 @@ def chunk_rows(set_name: str, items: Items, specs: list[MethodSpec], repeats: in
 def prepare_worker(methods: tuple[str, ...]) -> list[str]:
     """The warm-up of a chunk worker, before any call's time limit runs: the registry with
     its plug-ins, the QP backends, and each of ``methods`` warmed up (``sns-fast`` compiles or
-    loads its kernel, tens of seconds the first time on a machine)."""
+    loads its kernel)."""
     installed_backends()
     for method in methods:
         warm_up(method)
@@ -356,8 +342,34 @@ def _isolation(methods: tuple[str, ...]) -> Isolation:
 def isolated_chunk(set_name: str, items: Items, specs: list[MethodSpec], repeats: int,
                    call_time_limit: float) -> list[dict]:
     """The rows of a chunk, solved in the calling thread's worker process, each call
-    within ``call_time_limit`` seconds (module docstring). A lost call is warned about
-    (RuntimeWarning) and recorded in its rows."""
+    within ``call_time_limit`` seconds.
+
+    Before each call (the reference or one method on one problem, its timing repeats and
+    cut stacks included) the worker says which call it starts, and after each problem it
+    sends the problem's rows; each message must come within ``call_time_limit`` of the
+    previous one. When the worker dies or overruns, that call is recorded as ``failed`` or
+    ``timeout`` with the reason in ``error`` (and warned about, RuntimeWarning), and the
+    problems not yet done go to a fresh worker with that call marked, so that it is not run
+    again.
+
+    Parameters
+    ----------
+    set_name : str
+        The set the problems belong to.
+    items : list of (int, Problem)
+        The chunk: each problem with its index in the set.
+    specs : list of MethodSpec
+        The methods to run on each problem, after the reference.
+    repeats : int
+        Timed calls per method and problem (:func:`timed_solve`).
+    call_time_limit : float
+        The hard limit [s] of one call.
+
+    Returns
+    -------
+    list of dict
+        The rows of :data:`COLUMNS`, problem by problem in the order of ``items``.
+    """
     rows: dict[int, list[dict]] = {}
     lost: dict[tuple[int, str], tuple[Status, str]] = {}
     while len(rows) < len(items):

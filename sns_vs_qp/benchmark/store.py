@@ -1,20 +1,9 @@
-"""The run folder as a small database: nothing in it is ever overwritten (docs/benchmark.md).
+"""The run folder as a small database: nothing in it is ever overwritten.
 
-A run folder holds
-
-- ``run-settings.json``: what the run is (:func:`~.runner.run_identity`: the sets with their
-  counts, seeds and generator parameters, the methods with their options, the timing repeats, the
-  reference, the package's and the backends' versions), written before any result;
-- ``parts/<set>-<first>-<last>.parquet``: the rows of the problems ``first`` to ``last`` of a
-  set, one file a chunk, each written to a temporary name and linked into place (a chunk is
-  whole or absent, and an existing chunk is never replaced);
-- ``parts/damaged/``: chunks that could not be read back, moved aside (never deleted);
-- ``results.parquet``: every chunk gathered (:meth:`RunFolder.finalize`);
-- ``.lock``: held (``flock``) while a run is alive, so that a second run stays off the folder.
-
-A resume (:meth:`RunFolder.open` with ``resume=True``) refuses a folder without a run, and a
-run whose settings differ in what changes which rows exist or their values, naming the
-difference; it re-solves exactly the problems no readable chunk holds.
+:class:`RunFolder` claims a folder for one run (its lock, its settings file), writes the
+rows chunk by chunk, each file whole or absent, moves unreadable chunks aside, and gathers
+the chunks into ``results.parquet``; a resume re-solves exactly the problems no readable
+chunk holds (docs/benchmark.md, *The run folder* and *Nothing is overwritten; resume*).
 """
 
 from __future__ import annotations
@@ -74,8 +63,24 @@ def differences(stored: dict, asked: dict, prefix: str = "") -> list[str]:
 
 
 class RunFolder:
-    """One run folder (module docstring). Use :meth:`open`; it holds the folder's lock until
-    :meth:`close` (or the process ends)."""
+    """One run folder. Use :meth:`open`; it holds the folder's lock until :meth:`close` (or
+    the process ends).
+
+    A run folder holds
+
+    - ``run-settings.json``: what the run is (:func:`~sns_vs_qp.benchmark.runner.run_identity`),
+      written before any result;
+    - ``parts/<set>-<first>-<last>.parquet``: the rows of the problems ``first`` to ``last`` of a
+      set, one file a chunk, each written to a temporary name and linked into place (a chunk is
+      whole or absent, and an existing chunk is never replaced);
+    - ``parts/damaged/``: chunks that could not be read back, moved aside (never deleted);
+    - ``results.parquet``: every chunk gathered (:meth:`finalize`);
+    - ``.lock``: held (``flock``) while a run is alive, so that a second run stays off the folder.
+
+    A resume (:meth:`open` with ``resume=True``) refuses a folder without a run, and a run
+    whose settings differ in what changes which rows exist or their values, naming the
+    difference.
+    """
 
     def __init__(self, folder: Path, lock) -> None:
         self.folder = folder

@@ -4,16 +4,11 @@ size of the problem (docs/sweep.md).
 The grid is a list of :class:`SweepPoint`: a generator of ``problem_sets.GENERATORS`` with its
 parameters and a count, placed on an axis (n, the number of levels, the task sizes, the box
 width, or a ``source`` of its own such as a robot). Each point is one set of the run folder,
-named by its label, and the points are solved by the benchmark runner (runner.run_benchmark:
-isolated chunks with a time limit per call, joblib or Dask, the run folder's chunks and
-``--resume``), every row with its host and the host's ``pinv`` yardstick. A new source (a
-robot, a generated chain) is one more point, ``SweepPoint("robot", {"robot": "chain-28"},
-40)``: no code here knows the generators.
-
-The slowest methods (:data:`SLOW`) run on every problem up to n = 56 and on the first
-:data:`SUBSET_COUNT` problems of the points from :data:`SUBSET_N` joints on (a point of its
-own, ``methods="slow"``, on the same problems: a problem depends only on its seed and index);
-in ``--quick``, on the first :data:`QUICK_SUBSET_COUNT` problems at every n.
+named by its label, solved by :func:`~sns_vs_qp.benchmark.runner.run_benchmark`. A new source
+is one more point, ``SweepPoint("robot", {"robot": "chain-28"}, 40)``: no code here knows the
+generators. The slowest methods (:data:`SLOW`) run on the first :data:`SUBSET_COUNT` problems
+of the points from :data:`SUBSET_N` joints on (in ``--quick``, the first
+:data:`QUICK_SUBSET_COUNT` at every n), as a point of its own on the same problems.
 """
 
 from __future__ import annotations
@@ -54,7 +49,7 @@ LEVELS, TASK_SIZES, BOX_WIDTHS = (2, 3, 4), (1, 2, 4), (0.5, 1.5, 5.0)
 SOURCES = (("lwr-3-1", "lwr [3, 1]", "lwr", {"share_damping": 0.0}),)
 #: Generated serial chains (docs/robots.md) on the n axis, with their default stack: the n of
 #: the full grid and of ``--quick``. Every method runs up to CHAIN_ALL_N; above it the slow
-#: methods are left out (they take seconds a call there).
+#: methods are left out.
 CHAIN_N, QUICK_CHAIN_N, CHAIN_ALL_N, CHAIN_COUNT = (14, 28, 56, 100), (14,), 28, 20
 #: The humanoid (Talos, its default stack) as a source of its own: its problems in the full grid
 #: (in ``--quick`` QUICK_COUNT, the slow methods on the first QUICK_SUBSET_COUNT).

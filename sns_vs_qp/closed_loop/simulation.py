@@ -1,22 +1,18 @@
-"""Closed-loop runs on the KUKA LWR IV at T = 1 ms (Sect. VII-VIII).
+"""Closed-loop runs on the KUKA LWR IV at T = 1 ms (Sect. VII-VIII), :func:`run_scenario`.
 
 At each sample ``t_h = h T``, with the state ``(q_h, qdot_h)``:
 
-1. the robot model is evaluated once (:class:`RobotAtSample`: positions, Jacobians and
-   drifts of the end effector and the elbow in one Pinocchio pass);
+1. the robot model is evaluated once (:class:`RobotAtSample`, one Pinocchio pass);
 2. the target ``x_r`` switches to the next point when it is reached within epsilon;
-3. the tasks of the scenario are built: the end-effector position (eqs. 15-16), then
-   the elbow y (eqs. 18-19), the self-motion damping (eq. 14) or the projected gradient
-   (eq. 13); the box is shaped (eqs. 5-7) or is only ``+-A_max``;
-4. the method solves the :class:`~sns_vs_qp.problem.Problem`;
-5. the hardware applies the command clipped to the robot's limits, the box of eq. (7)
-   (a no-op for a method that respects it, what ``max_bound_violation`` checks); with
-   ``torque_box``, it also saturates the torque ``M qdd + n`` at ``T_max`` (the
-   acceleration is then the one of the saturated torque);
-6. the command is held for T: ``q += qdot T + qdd T^2 / 2``, ``qdot += qdd T``, the
-   double integrator that eqs. (5)-(7) assume.
+3. the tasks: the end-effector position (eqs. 15-16), then the elbow y (eqs. 18-19), the
+   self-motion damping (eq. 14) or the projected gradient (eq. 13); the box is shaped
+   (eqs. 5-7) or is only ``+-A_max``; the method solves the :class:`~sns_vs_qp.problem.Problem`;
+4. the hardware clips the command to the box of eq. (7) (with ``torque_box``, it also
+   saturates the torque ``M qdd + n`` at ``T_max``) and holds it for T:
+   ``q += qdot T + qdd T^2 / 2``, ``qdot += qdd T``, the double integrator of eqs. (5)-(7).
 
-The choices the paper leaves open are the fields of :class:`~sns_vs_qp.closed_loop.scenarios.Settings`.
+The choices the paper leaves open are the fields of
+:class:`~sns_vs_qp.closed_loop.scenarios.Settings` (docs/closed_loop.md).
 """
 
 from __future__ import annotations
