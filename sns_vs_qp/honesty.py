@@ -1,26 +1,16 @@
 """An honest answer: what a method reports, its command does (docs/honesty.md).
 
-One definition, checked by the benchmark runner on every answer it stores. A method states
-what it promises when it registers (``MethodInfo``: its ``aim``, whether it keeps the box,
-and its ``accuracy``, the ``tol`` below); an answer is honest when each clause that applies
-to it holds:
+One definition, checked by the benchmark runner on every answer it stores, against what the
+method promises when it registers (:class:`~sns_vs_qp.methods.registry.MethodInfo`: ``aim``,
+``keeps_box``, ``accuracy``, the ``tol`` below). Each of :data:`CLAUSES` that applies holds:
 
-- ``box`` (a method that keeps the box): every joint within ``tol (1 + |bound|)`` of
-  ``[lower, upper]`` (eq. 7);
-- ``scale`` (every method that reports scales): each ``s_k`` in [0, 1];
-- ``direction`` (aim ``direction``): each level reported executed, ``s_k > 0``, achieves its
-  scaled task, ``|J_k qdd + drift_k - s_k xdd_k| <= tol (1 + |xdd_k|)`` (eq. 1). A
-  configuration-space level under other levels (eq. 11, ``J_k = I``) may instead achieve it
-  in the null space of the levels above: as eqs. (2)-(3) do, ``|P_{k-1} (qdd + drift_k - s_k
-  xdd_k)|`` within the same tolerance, ``P_{k-1}`` the projector onto the null space of the
-  levels above; or as Algorithm 4 does, its change of command ``qdd - qdd_{k-1}`` equal to
-  ``P_bar (s_k xdd_k - drift_k)``, ``P_bar`` the projector onto the null space of the levels
-  above and of the joints they left at a bound;
-- ``optimal`` (aim ``least-squares``): a status ``optimal`` only when every level's task
-  error is within ``tol (1 + |xdd_k|)``;
-- ``first level`` (aim ``least-squares``): the first level's task error no larger than the
-  reference's plus ``tol (1 + |xdd_1|)`` (a least-squares optimum over the same box can only
-  do better there than the direction-keeping reference).
+- ``box`` (keeps the box): every joint within ``tol (1 + |bound|)`` of the box (eq. 7);
+- ``scale``: each ``s_k`` in [0, 1], the answer finite;
+- ``direction`` (aim ``direction``): each level with ``s_k > 0`` has ``|J_k qdd + drift_k -
+  s_k xdd_k| <= tol (1 + |xdd_k|)`` (eq. 1), or for a configuration-space level under others
+  its null-space form (:func:`_direction_verdict`);
+- ``optimal``, ``first level`` (aim ``least-squares``): status ``optimal`` only when every task
+  error is within ``tol (1 + |xdd_k|)``; the first level's error at most the reference's plus it.
 
 An answer without a command (status ``failed`` or ``timeout``) claims nothing and is honest.
 """
@@ -55,6 +45,7 @@ class Verdict:
         return not self.clause
 
 
+#: The verdict of an honest level.
 HONEST = Verdict()
 
 
@@ -78,8 +69,37 @@ def _box_verdict(problem: Problem, qdd: np.ndarray, tol: float) -> Verdict:
 
 def _direction_verdict(problem: Problem, k: int, qdd: np.ndarray, scale: float, before: np.ndarray | None,
                        tol: float) -> Verdict:
-    """Level k of an answer that keeps the direction (module docstring); ``before`` is the
-    command after level k - 1 (None for the first level)."""
+    """The ``direction`` clause at level k of an answer that keeps the direction.
+
+    The level achieves its scaled task, ``|J_k qdd + drift_k - s_k xdd_k| <= tol (1 +
+    |xdd_k|)`` (eq. 1). A configuration-space level under other levels (eq. 11, ``J_k = I``)
+    may instead achieve it in the null space of the levels above: as eqs. (2)-(3) do,
+    ``|P_{k-1} (qdd + drift_k - s_k xdd_k)|`` within the same bound, ``P_{k-1}`` the projector
+    onto the null space of the levels above; or as Algorithm 4 does, its change of command
+    ``qdd - qdd_{k-1}`` equal to ``P_bar (s_k xdd_k - drift_k)``, ``P_bar`` the projector onto
+    the null space of the levels above and of the joints they left at a bound.
+
+    Parameters
+    ----------
+    problem : Problem
+        The problem answered.
+    k : int
+        The level.
+    qdd : numpy.ndarray
+        (n,) the answer's command.
+    scale : float
+        The level's reported scale ``s_k > 0``.
+    before : numpy.ndarray or None
+        (n,) the command after level k - 1, ``qdd_{k-1}``; None for the first level or when
+        not known.
+    tol : float
+        The method's accuracy.
+
+    Returns
+    -------
+    Verdict
+        :data:`HONEST`, or the ``direction`` clause with the smaller of the two misses.
+    """
     task = problem.tasks[k]
     bound = tol * (1.0 + float(np.linalg.norm(task.xdd)))
     residual = float(np.linalg.norm(achieved(task, qdd) - scale * task.xdd))
@@ -110,7 +130,7 @@ def check(
     before: np.ndarray | None = None,
     reference_first_error: float | None = None,
 ) -> list[Verdict]:
-    """The :class:`Verdict` of each level of ``solution`` (module docstring).
+    """The :class:`Verdict` of each level of ``solution``, by the clauses of the module docstring.
 
     Parameters
     ----------
@@ -119,7 +139,13 @@ def check(
     before : (l - 1, n) the command after each level but the last (the answer to the stack cut
         after it), for the configuration-space clause; None when not known.
     reference_first_error : the reference's task error at the first level, for the
-        least-squares clause; None to skip it.
+        least-squares clause (a least-squares optimum over the same box can only do better
+        there than the direction-keeping reference); None to skip it.
+
+    Returns
+    -------
+    list of Verdict
+        One per level, highest first.
     """
     levels = problem.levels
     if not solution.has_command:

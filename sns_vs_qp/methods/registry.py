@@ -6,17 +6,10 @@ registered under one name with :func:`register`, which also records what the met
 promises (:class:`MethodInfo`): the benchmark's honesty check and the report read it.
 
 Methods of other packages are found through the entry-point group
-:data:`ENTRY_POINT_GROUP` (``sns_vs_qp.methods``): each entry point names a module (or an
-object in one) whose import registers its methods with :func:`register`. They are loaded
-the first time the registry is consulted, in every process alike (the benchmark's worker
-processes included), so ``method_names()``, ``solve``, ``run --methods``, ``bench`` and
-``simulate --method`` see them. ``docs/methods.md`` shows a plug-in from start to end.
-
-:func:`solve` checks each option it passes against the option's annotation in the
-method's signature, or else its default's type (:func:`option_check`), so that a method
-receives options of the types it declares: a MethodError names the method, the option
-and the value otherwise. Ranges (a time limit above 0, a pass count of at least 1) are the
-method's own to check.
+:data:`ENTRY_POINT_GROUP`: each entry point names a module whose import registers its
+methods. They are loaded the first time the registry is consulted, in every process alike
+(the benchmark's worker processes included). :func:`solve` checks each option against the
+method's signature (:func:`option_check`). docs/methods.md, *A method of your own (plug-in)*.
 """
 
 from __future__ import annotations
@@ -223,9 +216,28 @@ def method_options(name: str) -> dict:
 
 
 def solve(problem: Problem, method: str = "sns", **options) -> Solution:
-    """Solve ``problem`` with the registered ``method`` in this process; ``options`` go to the
-    method, each checked first (:func:`~sns_vs_qp.methods.registry.option_check`: MethodError
-    naming the option and the value)."""
+    """Solve ``problem`` with the registered ``method`` in this process.
+
+    Each option is checked first against its annotation in the method's signature, or else
+    its default's type (:func:`option_check`), so that a method receives options of the
+    types it declares; ranges (a time limit above 0, a pass count of at least 1) are the
+    method's own to check.
+
+    Parameters
+    ----------
+    problem : Problem
+        The problem to solve.
+    method : str
+        A registered name (:func:`method_names`).
+    **options
+        The method's keyword options (:func:`method_options`).
+
+    Returns
+    -------
+    Solution
+        The method's answer; MethodError names an unknown method or option, or an option
+        of the wrong type, with its value.
+    """
     info = method_info(method)
     if not isinstance(problem, Problem):
         raise MethodError(f"solve: expected a Problem, got {describe(problem)}")

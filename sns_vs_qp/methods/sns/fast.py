@@ -1,20 +1,17 @@
 """``sns-fast``: the multi-task SNS of :mod:`.reference` (Algorithms 1-4), compiled with numba.
 
 The same algorithm, the same choices and the same tolerances as ``sns``; the kernel that
-computes them differently, and faster, is :mod:`.kernel`. ``tests/library/test_sns_fast.py`` checks
-that the answers equal those of ``sns`` to 1e-9 on 10,000 seeded problems. With
-``optimal=True`` the kernel adds the vertex step of ``sns-optimal`` (:mod:`.optimal`) and
-gives its answers, ``extras["releases"]`` included (``tests/library/test_sns_fast_optimal.py``).
+computes them differently, and faster, is :mod:`.kernel` (docs/speed.md). The tests hold its
+answers to those of ``sns`` (``tests/library/test_sns_fast.py``; the bounds: docs/methods.md,
+*sns and sns-fast*). With ``optimal=True`` the kernel adds the vertex step of ``sns-optimal``
+(:mod:`.optimal`) and gives its answers, ``extras["releases"]`` included.
 
 Registering the method imports nothing of numba: the kernel is compiled, or loaded from
-numba's cache, the first time it is needed, which takes from a fraction of a second (the
-cache) to tens of seconds (an empty cache). A controller pays that before its loop with
-``sns_vs_qp.warm_up("sns-fast", problem)`` (``docs/library.md``, "Use in a 1 kHz loop").
-
-A call copies the problem's numbers into a work space kept per shape of problem (the
-number of joints, the levels' sizes, which are configuration-space tasks) and per thread,
-``extras["build_time"]``, then runs the kernel, ``solve_time``: it writes the command
-after each level, so that the answer carries ``level_qdd``.
+numba's cache, the first time it is needed; a controller pays that before its loop with
+``sns_vs_qp.warm_up("sns-fast", problem)`` (docs/library.md, *Use in a 1 kHz loop*). A call
+copies the problem into a work space kept per shape of problem and per thread
+(``extras["build_time"]``), then runs the kernel (``solve_time``), which writes the command
+after each level (``level_qdd``).
 """
 
 from __future__ import annotations
@@ -40,11 +37,10 @@ _LOCAL = threading.local()
 
 def load_kernel() -> None:
     """Compile ``sns-fast``'s kernel, or load it from numba's cache (the method's ``prepare``,
-    run by ``sns_vs_qp.warm_up("sns-fast")``). The first call takes from about a second
-    (numba's cache) to tens of seconds (an empty cache: the kernel is compiled and the cache
-    written); later calls cost nothing. ``warm_up("sns-fast", problem)`` also solves the
-    problem once, which allocates the work space of its shape, what the first solve of each
-    new shape would do."""
+    run by ``sns_vs_qp.warm_up("sns-fast")``). With an empty cache the kernel is compiled
+    and the cache written; later calls cost nothing. ``warm_up("sns-fast", problem)`` also
+    solves the problem once, which allocates the work space of its shape, what the first
+    solve of each new shape would do."""
     global _KERNEL
     if _KERNEL is None:
         from . import kernel  # numba is imported here, not with sns_vs_qp
