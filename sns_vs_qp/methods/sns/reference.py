@@ -2,65 +2,16 @@
 level loop ``sns-optimal`` shares with it.
 
 Written to be read beside the paper: the names are the paper's (``W``, ``qdd_N``,
-``P_bar``, ``s_star`` ...), each step cites its equation. Plain numpy; ``sns-fast`` is
-the compiled twin. One level loop (:func:`sns_task_level`) and one stack loop
-(:func:`sns_solve`) serve ``sns`` and ``sns-optimal``: ``sns-optimal``
-(:mod:`~sns_vs_qp.methods.sns.optimal`) adds a *vertex step* to the loop, below.
+``P_bar``, ``s_star`` ...), each step cites its equation. Plain numpy; ``sns-fast`` is the
+compiled twin. One level loop (:func:`sns_task_level`: Algorithm 3 with Algorithms 1 and 2,
+eqs. 9-10) and one stack loop (:func:`sns_solve`, eq. 3) serve ``sns`` and ``sns-optimal``
+(:mod:`~sns_vs_qp.methods.sns.optimal`), which adds a *vertex step* to the level loop;
+:func:`sns_configuration_space_level` is Algorithm 4 (eq. 11).
 
-Choices where the paper is silent, each kept in this module:
-
-- *Rank test.* A level stops saturating joints when ``rank(J_k P_bar_k)`` drops below
-  ``rank(J_k P_{k-1})`` (the paper writes ``< m_k``, the same thing for a level of full
-  rank; the generalisation lets a rank-deficient ``J_k`` saturate joints too).
-- *Vertex step.* Where the rank test would stop the loop after a pass whose scale is the
-  best one so far (within ``SCALE_ATOL``: a pass that repeats the best scale up to round-off
-  is a tie, and at a vertex too, so that round-off does not decide whether the check runs),
-  that pass's command is a vertex of the level's feasible set. ``sns``
-  stops there (Algorithm 1). ``sns-optimal`` asks its optimality check whether a saturated
-  joint should be enabled again (the KKT multipliers of the largest scale, in its module);
-  if so it enables that joint, recomputes ``P_bar_k`` (eq. 10) and the rank test, and the
-  loop goes on.
-- *Most critical joint.* Algorithm 2's ``argmin S_max`` taken over the joints that are
-  still enabled and exceed their bounds (for a feasible scale this is the paper's choice;
-  it keeps the choice defined when the scale is 0). No such joint: the level stops.
-- *Box guarantee.* Algorithm 2 runs over all joints, disabled ones included (their
-  ``a_i`` is 0): a saturation that the null space of the levels above cannot realise
-  yields scale 0 and is never kept.
-- *The rank rule.* Every pseudoinverse keeps the singular values above ``SNS_RANK_RTOL
-  max(1, |J_k|)`` (:func:`~sns_vs_qp.linalg.pinv_rank`), the one cut-off of ``sns``,
-  ``sns-fast``, ``sns-optimal`` and ``tp-scaled``; a task whose ``J_k P_{k-1}`` is 0 or
-  below it keeps nothing (docs/methods.md, *The rank rule*).
-- *The direction rule.* A level is executed only at scales where its command follows the
-  scaled task, ``J_k qdd + drift_k = s xdd_k`` (eq. 1), within ``DIRECTION_RTOL``
-  (:func:`~.scaling.followed_scales`); Algorithm 2 takes its scale within them. A task the
-  null space of the levels above cannot move (``J_k P_{k-1} = 0`` with ``xdd_k != 0``) has
-  none and gets scale 0.
-- *The priority guard.* A level's command is taken only when every executed level above
-  and the level itself still meet their scaled tasks within ``PRIORITY_RTOL``
-  (:func:`~.scaling.keeps_levels`); else the level is not executed.
-- *A level not executed* (best scale 0) leaves the command of the levels above; for the
-  first level that command is the point of the box nearest to 0 (0 itself whenever the
-  box holds it). It still restricts the levels below by eq. (3), in ``sns`` and in
-  ``sns-optimal`` alike, so that lower levels never change ``J_k qdd`` of a level above,
-  executed or not (strict priority: the error of the level stays the error of the stack
-  cut after it).
-- *Iterations.* A pass is one evaluation of eq. (9) and Algorithm 2. In ``sns`` each pass
-  either stops or disables one more joint, so a level takes at most ``n + 1`` passes:
-  ``iterations <= l (n + 1)``. A vertex step enables a joint again, so ``sns-optimal``
-  caps a level at ``max_passes`` passes (default ``2 (n + 1)``).
-- *Round-off takes no decision.* While ``(I - W) P_{k-1}`` has full rank, eq. (9) puts every
-  disabled joint exactly at its saturation value and ``a_i = 0`` there: the command holds
-  them so, where an ill-conditioned ``(J_k P_bar_k)^#`` would move them off by more than
-  the box tolerance. Algorithm 2 reads the near-ties of round-off as ties
-  (:func:`~.scaling.task_scaling_factor`). A pass replaces the best command
-  ``b + s_k^* a`` only when its scale is larger by more than ``SCALE_ATOL`` (a gain within
-  round-off is a tie, kept by the earlier pass) and its command lies in the box: as joints
-  saturate, ``J_k P_bar_k`` can come within a few ulps of the rank cut-off, and then ``b``
-  and ``a`` reach ~1e10 and ``b + s a`` cancels to a command that is off the box by 1e-6
-  (S2, scale ~3.5e-4, at no gain of scale). In exact arithmetic neither rule changes the
-  answer (Algorithm 2's command is in the box, and an equal scale keeps the first pass).
-  This is what lets ``sns-fast``, whose arithmetic differs, take the same decisions, and
-  what keeps ``sns-optimal`` in the box in closed loop.
+The choices where the paper is silent (the rank test, the vertex step, the most critical
+joint, the box guarantee, the rank rule, the direction rule, the priority guard, a level not
+executed, the cap on passes, no decision left to round-off) are made here, each in the
+function that makes it; docs/methods.md, *Where the paper is silent*, lists them.
 """
 
 from __future__ import annotations
@@ -133,13 +84,29 @@ class LevelResult(NamedTuple):
 
 
 def default_max_passes(n: int, vertex_step: bool) -> int:
-    """The cap on a task level's passes when none is given (module docstring, *Iterations*):
-    ``n + 1``, which the loop without a vertex step never reaches; ``2 (n + 1)`` with one,
-    which enables joints again (sns_ik caps its loop at ``2 n``)."""
+    """The cap on a task level's passes when none is given.
+
+    A pass is one evaluation of eq. (9) and Algorithm 2. Without a vertex step each pass
+    either stops or disables one more joint, so a level takes at most ``n + 1`` passes, a
+    cap never reached (``iterations <= l (n + 1)``); a vertex step enables joints again, so
+    the cap is ``2 (n + 1)`` (sns_ik caps its loop at ``2 n``).
+
+    Parameters
+    ----------
+    n : int
+        The number of joints.
+    vertex_step : bool
+        Whether the level loop runs a vertex step (``sns-optimal``).
+
+    Returns
+    -------
+    int
+        The cap on the passes of one task level.
+    """
     return (2 if vertex_step else 1) * (n + 1)
 
 
-#: The vertex step (module docstring): ``(task, P_{k-1}, W, at_upper, J_k P_bar_k,
+#: The vertex step (:func:`sns_task_level`): ``(task, P_{k-1}, W, at_upper, J_k P_bar_k,
 #: (J_k P_bar_k)^#) -> i``, a saturated joint to enable again, or -1 to stop at the vertex.
 #: ``at_upper[i]`` says which bound a disabled joint i is saturated at.
 VertexStep = Callable[[Task, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], int]
@@ -159,10 +126,31 @@ def sns_task_level(
     """The k-th loop of Algorithm 3 (Algorithm 1 when k = 1) for a task level.
 
     Each pass evaluates eq. (9) and scales it by Algorithm 2; the loop ends when the command
-    is in the box (scale 1), when no enabled joint exceeds its bounds, or when saturating
-    the most critical joint loses the rank of ``J_k P_{k-1}`` (module docstring: *Rank test*,
-    where a vertex step may go on instead). It returns the best command kept (*Round-off
-    takes no decision*), or ``qdd_{k-1}`` at scale 0 when there is none.
+    is in the box (scale 1), when no enabled joint exceeds its bounds, or by the rank test.
+    It returns the best command kept, or ``qdd_{k-1}`` at scale 0 when there is none. The
+    choices where the paper is silent (docs/methods.md):
+
+    - *Rank test*: the level stops saturating joints when ``rank(J_k P_bar_k)`` drops below
+      ``rank(J_k P_{k-1})`` (the paper's ``< m_k``, the same for a level of full rank), so
+      that a rank-deficient ``J_k`` saturates joints too.
+    - *Vertex step*: where the rank test would stop after a pass whose scale is the best so
+      far (within ``SCALE_ATOL``, so that round-off does not decide whether the check runs),
+      that pass's command is a vertex of the level's feasible set. ``sns`` stops there
+      (Algorithm 1); ``vertex_step`` may enable a saturated joint again, and the loop goes
+      on with ``P_bar_k`` (eq. 10) and the rank test recomputed.
+    - *Most critical joint*: Algorithm 2's ``argmin S_max`` over the enabled joints that
+      exceed their bounds (the paper's choice for a feasible scale, and defined at scale 0);
+      no such joint: the level stops.
+    - *Box guarantee*: Algorithm 2 runs over all joints, disabled ones included (their
+      ``a_i`` is 0), so that a saturation the null space above cannot realise gives scale 0.
+    - *The direction rule*: the scale is taken within :func:`~.scaling.followed_scales`.
+    - *Round-off takes no decision*: a pass replaces the best command ``b + s_k^* a`` only
+      when its scale is larger by more than ``SCALE_ATOL`` (a gain within round-off is a tie,
+      kept by the earlier pass) and its command lies in the box: as joints saturate, ``J_k
+      P_bar_k`` can come within a few ulps of the rank cut-off, where ``b`` and ``a`` grow
+      large and ``b + s a`` cancels to a command off the box. In exact arithmetic neither
+      rule changes the answer; they let ``sns-fast``, whose arithmetic differs, take the
+      same decisions.
 
     Parameters
     ----------
@@ -172,7 +160,7 @@ def sns_task_level(
     JP, J_norm : ``pinv_rank(J_k P_{k-1}, |J_k|)`` and ``|J_k|`` (the stack loop computes
         them once for the level and for eq. (3)).
     vertex_step : None for ``sns`` (stop where the rank is lost); the optimality check of
-        ``sns-optimal`` otherwise (module docstring, *Vertex step*).
+        ``sns-optimal`` otherwise (*Vertex step* above).
     max_passes : cap on the passes; default :func:`default_max_passes`.
     """
     n = len(lower)
@@ -281,9 +269,25 @@ def sns_solve(
     ``level_qdd[k]`` is the command after task k, the answer to the stack cut after k (the
     loop over tasks never goes back). ``vertex_step`` and ``max_passes`` go to
     :func:`sns_task_level`. A level's command is taken only when it keeps the levels above
-    (:func:`~.scaling.keeps_levels`, the priority guard), else the level is not executed; a
-    level not executed still restricts the levels below by eq. (3) (module docstring, *A
-    level not executed*).
+    (:func:`~.scaling.keeps_levels`, the priority guard), else the level is not executed. A
+    level not executed (best scale 0) leaves the command of the levels above (for the first
+    level, the point of the box nearest to 0) and still restricts the levels below by eq.
+    (3), so that lower levels never change ``J_k qdd`` of a level above, executed or not:
+    the error of a level stays the error of the stack cut after it.
+
+    Parameters
+    ----------
+    problem : Problem
+        The stack and its box.
+    vertex_step : VertexStep, optional
+        The vertex step of ``sns-optimal``; None for ``sns``.
+    max_passes : int, optional
+        Cap on the passes of one task level; default :func:`default_max_passes`.
+
+    Returns
+    -------
+    StackResult
+        The command, the scales, the passes and releases, and the command after each level.
     """
     n, lower, upper = problem.n, problem.lower, problem.upper
     P = np.eye(n)
