@@ -1,24 +1,11 @@
-"""The ``hard`` set: seeded stacks built to be hard for every method.
+"""The ``hard`` set: seeded stacks built to be hard for every method (docs/robots.md).
 
 Each problem ``i`` draws from its own generator ``numpy.random.default_rng([seed, i])``, so any
 single problem can be rebuilt from ``(seed, i)``; its category is ``meta["kind"]``, one of
-:data:`KINDS`, drawn with equal shares:
-
-- ``ill-conditioned``: every Jacobian ``U diag(sigma) V^T`` with singular values spread
-  log-uniformly from 1 down to ``sigma_min`` (1e-12);
-- ``rank-deficient``: Jacobians of rank below their row count (``A B`` with a short inner
-  dimension), their ``xdd`` in their range or not;
-- ``duplicated-rows``: a level whose rows repeat one of its own rows or a row of a level above;
-- ``conflicting``: a lower level asks the opposite of a higher one on the rows they share;
-- ``zero-width``: boxes of width 0 (``lower = upper``) on some joints, on all of them in a
-  quarter of these problems;
-- ``box-without-zero``: boxes that do not hold 0 (``lower > 0`` or ``upper < 0``) on some joints;
-- ``huge``: desired accelerations of magnitude ``10^3`` to ``xdd_max`` (1e6);
-- ``tiny-task``: a level whose Jacobian is 0 or of norm 1e-9 while its ``xdd`` is not.
-
-The rest follows the ``random`` set (``problem_sets/random.py``): n, the level sizes, boxes of
-width 0.5 to 5, half of the stacks feasible at a known scale, half conflicting, a share with a
-drift. docs/honesty.md says how each method fares on each category.
+:data:`KINDS`, drawn with equal shares (:func:`hard_problem` says what each one makes). The
+rest follows the ``random`` set (:mod:`~sns_vs_qp.problem_sets.random`): n from 3 to 12, 2 to
+4 levels, boxes of width 0.5 to 5, half of the stacks feasible at a known scale, half
+conflicting, a share with a drift.
 """
 
 from __future__ import annotations
@@ -113,7 +100,34 @@ def _box(kind: str, n: int, params: HardSetParameters, rng) -> tuple[np.ndarray,
 
 
 def hard_problem(params: HardSetParameters, index: int) -> Problem:
-    """Problem ``index`` of the hard set with ``params`` (independent of the others)."""
+    """Problem ``index`` of the hard set with ``params`` (independent of the others).
+
+    Its category, drawn first, makes:
+
+    - ``ill-conditioned``: every Jacobian ``U diag(sigma) V^T`` with singular values spread
+      log-uniformly from 1 down to ``sigma_min``;
+    - ``rank-deficient``: Jacobians of rank below their row count (``A B`` with a short inner
+      dimension), their ``xdd`` in their range or not;
+    - ``duplicated-rows``: a level whose rows repeat one of its own rows or a row of a level above;
+    - ``conflicting``: a lower level asks the opposite of a higher one on the rows they share;
+    - ``zero-width``: boxes of width 0 (``lower = upper``) on some joints, on all of them in a
+      quarter of these problems;
+    - ``box-without-zero``: boxes that do not hold 0 (``lower > 0`` or ``upper < 0``) on some joints;
+    - ``huge``: desired accelerations of magnitude ``10^3`` to ``xdd_max``;
+    - ``tiny-task``: a level whose Jacobian is 0 or of norm 1e-9 while its ``xdd`` is not.
+
+    Parameters
+    ----------
+    params : HardSetParameters
+        The set's parameters (its seed included).
+    index : int
+        The problem's index in the set.
+
+    Returns
+    -------
+    Problem
+        The problem, named ``hard-<seed>-<index>``, its category in ``meta["kind"]``.
+    """
     rng = np.random.default_rng([params.seed, index])
     kind = KINDS[int(rng.integers(0, len(KINDS)))]
     n = int(rng.integers(params.n_min, params.n_max + 1))

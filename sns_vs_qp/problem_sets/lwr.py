@@ -1,21 +1,14 @@
-"""The ``lwr`` set: KUKA LWR IV states and the tasks of Sect. VII.
+"""The ``lwr`` set: KUKA LWR IV states and the tasks of Sect. VII (docs/robots.md).
 
 Each problem ``i`` draws from its own generator ``numpy.random.default_rng([seed, i])``, so
 any single problem can be rebuilt from ``(seed, i)``; its state is kept in ``meta["q"]``
 and ``meta["qdot"]``, its kind of state in ``meta["kind"]``.
 
-- **State** (:func:`lwr_state`): ``q`` uniform in the joint range and ``|qdot_i| <=
-  speed * V_max,i``. In a share of the states 1 to 3 joints are near a range limit (within
-  ``near_limit_margin``, a quarter of them exactly on it) and move towards it at up to 1.1
-  times the speed from which the acceleration limit can still stop them there (so about one
-  in eleven cannot stop: the box then follows the rule of
-  :func:`~sns_vs_qp.bounds.shape_bounds`); in another share 1 to 3 joints move at 90-100 %
-  of their velocity limit. Every state is inside the limits.
-- **Levels**: end-effector position (3 rows), ``xdd_1 = a u`` with ``u`` a random unit
-  vector; elbow y (1 row, Sect. VII), ``xdd_2 = a v`` with ``v`` uniform in [-1, 1]; in a share
-  of the problems, self-motion damping ``xdd_3 = -k_d qdot`` (eq. 14). The magnitude ``a``
-  is drawn from ``magnitudes`` (m/s^2), from easily feasible to far beyond what the box
-  allows, so that some problems are feasible and some need scaling.
+- **State** (:func:`lwr_state`): inside the limits, some joints near a range limit or near
+  their velocity limit.
+- **Levels** (:func:`lwr_problem`): end-effector position (3 rows), elbow y (1 row, Sect.
+  VII) and, in a share of the problems, self-motion damping (eq. 14), their desired
+  accelerations from easily feasible to far beyond what the box allows.
 - **Box**: eq. (7) with the paper's limits and ``T`` (``box="kinematic"``), or torque-shaped
   (``"torque-paper"``, ``"torque-guaranteed"``; :mod:`sns_vs_qp.robots.torque_box`).
 """
@@ -73,9 +66,34 @@ def lwr_state(
     """A state ``(q, qdot)`` inside ``limits``, and what it is: ``{"kind": "plain" | "near-limit" |
     "fast", "near_limit": joints, "fast": joints}`` (0-based joint indices).
 
-    ``params`` has the fields ``speed``, ``share_near_limit``, ``near_limit_margin`` and
-    ``share_fast`` of :class:`LWRSetParameters`. A joint of ``unbounded`` (no range bound,
-    :class:`~sns_vs_qp.robots.robot.Robot`) draws its angle in ``[-pi, pi]`` and is never near a limit."""
+    ``q`` is uniform in the joint range and ``|qdot_i| <= speed * V_max,i``. In a share of the
+    states 1 to 3 joints are near a range limit (within ``near_limit_margin``, a quarter of
+    them exactly on it) and move towards it at up to 1.1 times the speed from which the
+    acceleration limit can still stop them there (so about one in eleven cannot stop: the
+    box then follows the rule of :func:`~sns_vs_qp.bounds.shape_bounds`); in another share 1
+    to 3 joints move at 90-100 % of their velocity limit.
+
+    Parameters
+    ----------
+    params : LWRSetParameters or alike
+        Has the fields ``speed``, ``share_near_limit``, ``near_limit_margin`` and
+        ``share_fast`` of :class:`LWRSetParameters`.
+    limits : JointLimits
+        The robot's limits (eq. 4).
+    rng : numpy.random.Generator
+        The problem's generator.
+    unbounded : numpy.ndarray, optional
+        (n,) bool, joints without a range bound (:class:`~sns_vs_qp.robots.robot.Robot`): they
+        draw their angle in ``[-pi, pi]`` and are never near a limit.
+
+    Returns
+    -------
+    q, qdot : numpy.ndarray
+        The state.
+    kind : dict
+        ``{"kind": "plain" | "near-limit" | "fast", "near_limit": joints, "fast": joints}``
+        (0-based joint indices).
+    """
     n = limits.n
     free = np.zeros(n, dtype=bool) if unbounded is None else unbounded
     q = rng.uniform(np.where(free, -np.pi, limits.q_min), np.where(free, np.pi, limits.q_max))
@@ -102,7 +120,28 @@ def lwr_state(
 
 
 def lwr_problem(params: LWRSetParameters, index: int, robot: LWR4) -> Problem:
-    """Problem ``index`` of the lwr set with ``params`` (independent of the others)."""
+    """Problem ``index`` of the lwr set with ``params`` (independent of the others).
+
+    The levels: end-effector position (3 rows), ``xdd_1 = a u`` with ``u`` a random unit
+    vector; elbow y (1 row, Sect. VII), ``xdd_2 = a v`` with ``v`` uniform in [-1, 1]; in a
+    share ``share_damping`` of the problems, self-motion damping ``xdd_3 = -k_d qdot`` (eq.
+    14). The magnitude ``a`` [m/s^2] is drawn from ``magnitudes``, from easily feasible to far
+    beyond what the box allows, so that some problems are feasible and some need scaling.
+
+    Parameters
+    ----------
+    params : LWRSetParameters
+        The set's parameters (its seed included).
+    index : int
+        The problem's index in the set.
+    robot : LWR4
+        The robot model.
+
+    Returns
+    -------
+    Problem
+        The problem, named ``lwr-<seed>-<index>``, its state in ``meta``.
+    """
     rng = np.random.default_rng([params.seed, index])
     q, qdot, kind = lwr_state(params, robot.limits, rng)
     a = float(params.magnitudes[int(rng.integers(len(params.magnitudes)))])

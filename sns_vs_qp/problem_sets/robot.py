@@ -5,17 +5,10 @@ The robot is a name of :func:`~sns_vs_qp.robots.load_robot` (``panda``, ``talos`
 that fits it (by default the one of its kind, :data:`~sns_vs_qp.robots.stacks.DEFAULT_STACKS`).
 Each problem ``i`` draws from its own generator ``numpy.random.default_rng([seed, i])``, so
 any single problem can be rebuilt from ``(seed, i)``; its state is kept in ``meta["q"]`` and
-``meta["qdot"]``.
-
-- **State**: as the lwr set's (:func:`~sns_vs_qp.problem_sets.lwr.lwr_state`): inside the
-  limits, some joints near a range limit or near their velocity limit; a joint without a
-  range draws its angle in ``[-pi, pi]``.
-- **Levels**: a frame or centre-of-mass level wants ``a u`` per frame (3 rows: ``u`` a random
-  unit vector, in m/s^2 for a position, rad/s^2 for an orientation), ``a`` drawn once per
-  problem from ``magnitudes``; a held level (the feet) wants ``-k_d J qdot``, its velocity
-  damped; the posture level
-  ``k_p (q_ref - q) - k_d qdot`` (:func:`~sns_vs_qp.robots.stacks.posture_acceleration`).
-- **Box**: eq. (7) from the robot's limits (``box="kinematic"``) or torque-shaped.
+``meta["qdot"]``. The state is drawn as the lwr set's
+(:func:`~sns_vs_qp.problem_sets.lwr.lwr_state`), the levels' desired accelerations as
+:func:`robot_set_problem` says, and the box is eq. (7) from the robot's limits
+(``box="kinematic"``) or torque-shaped.
 """
 
 from __future__ import annotations
@@ -74,7 +67,33 @@ class RobotSetParameters:
 
 
 def robot_set_problem(params: RobotSetParameters, index: int, robot, stack: str, set_name: str = "robot") -> Problem:
-    """Problem ``index`` of the robot set with ``params`` on ``robot`` (independent of the others)."""
+    """Problem ``index`` of the robot set with ``params`` on ``robot`` (independent of the others).
+
+    The state is the lwr set's (:func:`~sns_vs_qp.problem_sets.lwr.lwr_state`; a joint without
+    a range draws its angle in ``[-pi, pi]``). A frame or centre-of-mass level wants ``a u`` per
+    frame (3 rows: ``u`` a random unit vector, in m/s^2 for a position, rad/s^2 for an
+    orientation), ``a`` drawn once per problem from ``magnitudes``; a held level (the feet)
+    wants ``-k_d J qdot``, its velocity damped; the posture level ``k_p (q_ref - q) - k_d qdot``
+    (:func:`~sns_vs_qp.robots.stacks.posture_acceleration`).
+
+    Parameters
+    ----------
+    params : RobotSetParameters
+        The set's parameters (its seed included).
+    index : int
+        The problem's index in the set.
+    robot : Robot
+        The robot, loaded once for the set.
+    stack : str
+        A stack of :data:`~sns_vs_qp.robots.stacks.STACKS` that fits the robot.
+    set_name : str
+        The set's name, in the problem's name ``<set_name>-<seed>-<index>`` and ``meta``.
+
+    Returns
+    -------
+    Problem
+        The problem, its state in ``meta``.
+    """
     rng = np.random.default_rng([params.seed, index])
     q, qdot, kind = lwr_state(params, robot.limits, rng, robot.unbounded)
     a = float(params.magnitudes[int(rng.integers(len(params.magnitudes)))])
