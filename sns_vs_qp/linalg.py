@@ -1,4 +1,8 @@
-"""Pseudoinverse and rank from one SVD, with the package's one rank tolerance."""
+"""Pseudoinverse and rank from one SVD, with the package's one rank tolerance.
+
+:func:`pinv_rank` is the rank rule of the SNS family (``SNS_RANK_RTOL``; docs/methods.md,
+*The rank rule*); :func:`null_space_update` is eq. (3).
+"""
 
 from __future__ import annotations
 
@@ -20,13 +24,24 @@ class Pseudoinverse(NamedTuple):
 
 
 def pinv_rank(A: np.ndarray, reference_norm: float = 1.0) -> Pseudoinverse:
-    """Return ``(A^#, rank A, dropped, range_basis)``.
+    """The pseudoinverse of ``A`` under the rank rule, its rank and what it dropped.
 
     Singular values at or below ``SNS_RANK_RTOL * max(1, reference_norm)`` are treated as zero
-    (not inverted, not counted); ``dropped`` is the largest of them. ``reference_norm`` is
-    the spectral norm of the unprojected matrix ``A`` comes from (``|J_k|`` for ``A = J_k
-    P``), so that a projection that kills a direction is seen as rank loss whatever the scale
-    of ``J_k``.
+    (not inverted, not counted); ``dropped`` is the largest of them.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        (m, n) the matrix, ``J_k P`` or ``(I - W) P``.
+    reference_norm : float
+        The spectral norm of the unprojected matrix ``A`` comes from (``|J_k|`` for ``A = J_k
+        P``), so that a projection that kills a direction is seen as rank loss whatever the
+        scale of ``J_k``.
+
+    Returns
+    -------
+    Pseudoinverse
+        ``(A^#, rank A, dropped, range_basis)``.
     """
     if A.size == 0:
         return Pseudoinverse(np.zeros(A.T.shape), 0, 0.0, np.zeros((A.shape[0], 0)))
@@ -51,8 +66,7 @@ def null_space_update(P: np.ndarray, JP: np.ndarray, JP_pinv: np.ndarray) -> np.
 
 @functools.cache
 def _lapack():
-    """``scipy.linalg.lapack``, imported at the first factorisation (not with the package) and
-    kept: an import statement costs microseconds at every call."""
+    """``scipy.linalg.lapack``, imported at the first factorisation (not with the package) and kept."""
     from scipy.linalg import lapack
 
     return lapack
@@ -60,8 +74,8 @@ def _lapack():
 
 def svd(A: np.ndarray, full_matrices: bool = True, compute_uv: bool = True) -> tuple[np.ndarray, ...]:
     """``U, sigma, Vt`` with ``A = U diag(sigma) Vt``: LAPACK's ``gesdd`` called through
-    ``scipy.linalg.lapack``, which numpy's ``svd`` also calls, without numpy's wrapper (half
-    the time of a small SVD, the same numbers). ``U`` and ``Vt`` are empty without
+    ``scipy.linalg.lapack``, which numpy's ``svd`` also calls, without numpy's wrapper (the
+    same numbers, less overhead on a small matrix). ``U`` and ``Vt`` are empty without
     ``compute_uv``. Raises ``np.linalg.LinAlgError`` when it does not converge, as numpy's does."""
     U, sigma, Vt, info = _lapack().dgesdd(A, compute_uv=int(compute_uv), full_matrices=int(full_matrices))
     if info != 0:
@@ -73,9 +87,8 @@ def orthogonal_complement(A: np.ndarray) -> np.ndarray:
     """An orthonormal basis (n, n - m) of the null space of ``A`` (m, n), ``m < n``, whose
     rows are independent: the last ``n - m`` columns of the full ``Q`` of the QR
     factorisation ``A^T = Q R`` (LAPACK's ``geqrf`` and ``orgqr`` through
-    ``scipy.linalg.lapack``, a third of the time of the SVD of a small matrix). The caller
-    has proved the rows independent; the null space is then the one the SVD would give, in
-    another basis."""
+    ``scipy.linalg.lapack``, cheaper than an SVD). The caller has proved the rows
+    independent; the null space is then the one the SVD would give, in another basis."""
     lapack = _lapack()
     m, n = A.shape
     qr, tau, _, info = lapack.dgeqrf(A.T)

@@ -1,19 +1,10 @@
 """Generated serial chains of n revolute joints, for robots of any size (docs/robots.md).
 
-The chain ``chain-n`` stands straight up along the base's z axis at ``q = 0``: n links of
-length ``l = CHAIN_LENGTH / n``, joint ``i`` (1-based) at height ``(i - 1) l``, the tip at
-``CHAIN_LENGTH``. The joint axes cycle through z (a twist of the chain), y and x (two
-bends), starting with z. Each link is a solid cylinder of mass ``CHAIN_MASS / n`` and radius
-``CHAIN_RADIUS`` along its length. Limits, in the model and read by the rules of
-:mod:`sns_vs_qp.robots.models`:
-
-- range ``+-170 deg`` for a twist, ``+-120 deg`` for a bend (the LWR IV's, Sect. VII);
-- velocity ``100 deg/s`` (the LWR IV's slowest joints), acceleration by ``ACCELERATION_TIME``;
-- torque ``T_max,i = g CHAIN_MASS CHAIN_LENGTH ((n - i + 1) / n)^2``: twice the largest static
-  gravity torque of joint i, that of the chain stretched horizontally (the ``n - i + 1``
-  links beyond it, their centre of mass ``(n - i + 1) l / 2`` away).
-
-Frames: ``"ee"`` (the tip) and ``"elbow"`` (the end of link ``ceil(n / 2)``: the middle of the chain).
+The chain ``chain-n`` (:func:`serial_chain`) stands straight up along the base's z axis at
+``q = 0``, ``CHAIN_LENGTH`` long and ``CHAIN_MASS`` heavy whatever n, its joint axes cycling
+through z (a twist), y and x (two bends); :func:`chain_model` gives its links and its limits,
+which the rules of :mod:`sns_vs_qp.robots.models` read (the acceleration limit included).
+Frames: ``"ee"`` (the tip) and ``"elbow"`` (the middle of the chain).
 """
 
 from __future__ import annotations
@@ -45,7 +36,28 @@ AXES = ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0))
 
 
 def chain_model(n: int) -> pin.Model:
-    """The ``pinocchio.Model`` of the n-joint chain described above."""
+    """The ``pinocchio.Model`` of the n-joint chain.
+
+    n links of length ``l = CHAIN_LENGTH / n``, joint ``i`` (1-based) at height ``(i - 1) l``,
+    the tip at ``CHAIN_LENGTH``; the axes z, y, x in turn, starting with z. Each link is a
+    solid cylinder of mass ``CHAIN_MASS / n`` and radius ``CHAIN_RADIUS`` along its length.
+    Limits: range ``+-170 deg`` for a twist, ``+-120 deg`` for a bend (the LWR IV's, Sect. VII);
+    velocity ``100 deg/s`` (the LWR IV's slowest joints); torque ``T_max,i = g CHAIN_MASS
+    CHAIN_LENGTH ((n - i + 1) / n)^2``, twice the largest static gravity torque of joint i,
+    that of the chain stretched horizontally (the ``n - i + 1`` links beyond it, their centre
+    of mass ``(n - i + 1) l / 2`` away). The frame ``"elbow"`` is the end of link
+    ``ceil(n / 2)``, ``"ee"`` the tip.
+
+    Parameters
+    ----------
+    n : int
+        The number of joints, at least 1.
+
+    Returns
+    -------
+    pinocchio.Model
+        The chain's model, named ``chain-n``.
+    """
     model = pin.Model()
     model.name = f"chain-{n}"
     length, mass = CHAIN_LENGTH / n, CHAIN_MASS / n

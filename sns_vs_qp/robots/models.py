@@ -1,20 +1,10 @@
 """A :class:`~sns_vs_qp.robots.robot.Robot` from a Pinocchio model: which joints move, and their limits.
 
-The rules (docs/robots.md):
-
-- **Locked joints** (``pin.buildReducedModel``, at the neutral configuration clipped into the
-  range): gripper fingers (a joint whose name holds one of :data:`LOCKED_WORDS`) and every
-  joint of more than one velocity coordinate (a free-flyer, planar or spherical joint: a
-  floating base is fixed). A URDF's root link is fixed to the world anyway: Pinocchio adds no
-  free-flyer unless asked. Tasks on the feet of a fixed-base humanoid are not balance.
-- **Range**: the model's ``lowerPositionLimit, upperPositionLimit``. A continuous joint (Pinocchio's
-  ``(cos q, sin q)``) and a joint whose range is missing (``lower >= upper``, not finite, or beyond
-  VALUE_LIMIT) have no range bound: ``q_min, q_max = -+VALUE_LIMIT``, which never binds.
-- **Velocity**: the model's ``velocityLimit``; where it is missing (0 or not finite),
-  :data:`DEFAULT_VELOCITY`.
-- **Acceleration** (a URDF has none): ``A_max = -A_min = v_max / ACCELERATION_TIME``.
-- **Torque**: the model's ``effortLimit``; where it is missing (0 or not finite), ``inf``: the
-  torque-shaped boxes (:func:`~sns_vs_qp.robots.state.state_box`) then refuse the robot.
+The rules (docs/robots.md): grippers' joints and every joint of more than one velocity
+coordinate are locked (:func:`locked_joints`: a floating base is fixed, so tasks on the feet
+of a fixed-base humanoid are not balance); the limits are the model's where it has them,
+and otherwise no range bound, :data:`DEFAULT_VELOCITY`, no torque limit; the acceleration
+limit, which a URDF lacks, is ``v_max / ACCELERATION_TIME`` (:func:`model_limits`).
 """
 
 from __future__ import annotations
@@ -42,7 +32,9 @@ ACCELERATION_TIME = 0.25
 
 def locked_joints(model: pin.Model) -> list[int]:
     """The ids of the joints that are locked: grippers' (:data:`LOCKED_WORDS`) and those of
-    more than one velocity coordinate."""
+    more than one velocity coordinate (a free-flyer, planar or spherical joint: a floating
+    base is fixed). A URDF's root link is fixed to the world anyway: Pinocchio adds no
+    free-flyer unless asked."""
     return [
         j for j in range(1, model.njoints)
         if model.joints[j].nv != 1 or any(word in model.names[j].lower() for word in LOCKED_WORDS)
@@ -59,7 +51,22 @@ def reduced_model(model: pin.Model) -> pin.Model:
 
 
 def model_limits(model: pin.Model) -> tuple[JointLimits, np.ndarray, np.ndarray]:
-    """The limits of a model whose every joint has one velocity coordinate, by the rules above.
+    """The limits of a model whose every joint has one velocity coordinate.
+
+    - Range: the model's ``lowerPositionLimit, upperPositionLimit``. A continuous joint
+      (Pinocchio's ``(cos q, sin q)``) and a joint whose range is missing (``lower >= upper``,
+      not finite, or beyond VALUE_LIMIT) have no range bound: ``q_min, q_max = -+VALUE_LIMIT``,
+      which never binds.
+    - Velocity: the model's ``velocityLimit``; where it is missing (0 or not finite),
+      :data:`DEFAULT_VELOCITY`.
+    - Acceleration (a URDF has none): ``A_max = -A_min = v_max / ACCELERATION_TIME``.
+    - Torque: the model's ``effortLimit``; where it is missing (0 or not finite), ``inf``: the
+      torque-shaped boxes (:func:`~sns_vs_qp.robots.state.state_box`) then refuse the robot.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        The reduced model (:func:`reduced_model`).
 
     Returns
     -------

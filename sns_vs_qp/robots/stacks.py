@@ -1,19 +1,17 @@
 """Task stacks from a robot state: named stacks of 1 to 6 levels, each a task of eq. (1).
 
-A level controls one of (docs/robots.md):
+A level controls one of (docs/robots.md, *Task stacks*):
 
-- ``position``, ``orientation`` or ``pose`` of one or more frames of the robot (its short
-  names: ``"ee"``, ``"elbow"`` (a point on the arm), ``"left_hand"``, ``"left_foot"``,
-  ``"torso"``, ...): the rows of :func:`~sns_vs_qp.robots.state.frame_rows`, 3, 3 or 6 per
-  frame, the frames' rows stacked in one task;
+- ``position``, ``orientation`` or ``pose`` of one or more frames of the robot, by their
+  short names (``"ee"``, ``"elbow"``, ``"left_hand"``, ...): the rows of
+  :func:`~sns_vs_qp.robots.state.frame_rows`, 3, 3 or 6 per frame, stacked in one task;
 - ``com``: the centre of mass (3 rows), ``J_c qdd + Jdot_c qdot = xdd``;
 - ``posture``: the configuration-space task ``qdd = xdd`` (``J = I``, eq. 11), whose desired
   acceleration :func:`posture_acceleration` pulls towards the middle of the joint ranges.
 
-:data:`STACKS` holds the named stacks; a stack fits a robot that names all its frames
-(``arm-*`` for arms and generated chains, ``humanoid-*`` for humanoids). :func:`stack_tasks`
-builds the tasks at a state; the box is the robot's, shaped from the state by
-:func:`~sns_vs_qp.robots.state.robot_problem`.
+:data:`STACKS` holds the named stacks (``arm-*``, ``humanoid-*``); a stack fits a robot that
+names all its frames. :func:`stack_tasks` builds the tasks at a state; the box is the
+robot's, shaped from the state by :func:`~sns_vs_qp.robots.state.robot_problem`.
 """
 
 from __future__ import annotations

@@ -5,18 +5,11 @@ accelerations the robot can realise form the polytope ::
 
     P = {qdd : -T_max <= M qdd + n <= T_max},
 
-centrally symmetric about ``c0 = -M^{-1} n`` (the acceleration of zero torque). A box is
-what eq. (7) can use; two are given here:
-
-- :func:`paper_torque_box`, the paper's ``A_min = -M^{-1}(T_max + n)``,
-  ``A_max = M^{-1}(T_max - n)``. It is exact only for a diagonal ``M``: with the full inertia
-  matrix of a real arm a command inside it can ask for more torque than ``T_max`` (it is an
-  approximation), and a component may come out with ``A_min > A_max`` (it is sorted).
-- :func:`guaranteed_torque_box`, a box inside ``P``: every command in it respects the
-  torque limits.
-
-Both return ``(a_min, a_max)`` for :func:`~sns_vs_qp.bounds.shape_bounds`, which
-intersects them with eqs. (5)-(6) and keeps the result inside them.
+centrally symmetric about ``c0 = -M^{-1} n``. :func:`paper_torque_box` is the paper's box,
+exact only for a diagonal ``M`` (with the full inertia matrix of a real arm a command inside
+it can ask for more torque than ``T_max``); :func:`guaranteed_torque_box` is a box inside
+``P``. Both return ``(a_min, a_max)`` for :func:`~sns_vs_qp.bounds.shape_bounds`, which
+intersects them with eqs. (5)-(6) (docs/robots.md, *The torque-shaped boxes*).
 """
 
 from __future__ import annotations
