@@ -219,18 +219,18 @@ def solve(problem: Problem, method: str = "sns", **options) -> Solution:
     """Solve ``problem`` with the registered ``method`` in this process.
 
     Each option is checked first against its annotation in the method's signature, or else
-    its default's type (:func:`option_check`), so that a method receives options of the
-    types it declares; ranges (a time limit above 0, a pass count of at least 1) are the
-    method's own to check.
+    its default's type (:func:`~sns_vs_qp.methods.registry.option_check`), so that a method
+    receives options of the types it declares; ranges (a time limit above 0, a pass count of
+    at least 1) are the method's own to check.
 
     Parameters
     ----------
     problem : Problem
         The problem to solve.
     method : str
-        A registered name (:func:`method_names`).
+        A registered name (:func:`~sns_vs_qp.methods.registry.method_names`).
     **options
-        The method's keyword options (:func:`method_options`).
+        The method's keyword options (:func:`~sns_vs_qp.methods.registry.method_options`).
 
     Returns
     -------
