@@ -48,7 +48,7 @@ DIRECTION_RTOL = 1e-10
 #: half of SNS_ACCURACY, so that the answer is honest (docs/honesty.md) by construction.
 PRIORITY_RTOL = 5e-10
 
-#: The QP presolve's shortcut (methods/qp/hierarchy.independent_equalities): the m rows of
+#: The QP presolve's shortcut (methods/qp/presolve.independent_equalities): the m rows of
 #: ``A`` are independent by RANK_RTOL, without an SVD, when ``det(S) / tr(S)^(m-1) >
 #: FULL_RANK_MARGIN * max(1, tr(S))``, ``S = A A^T``. The left side is a lower bound on
 #: ``sigma_min(A)^2`` and ``sigma_max(A)^2 <= tr(S)``, so this says ``sigma_min >= 1e-6
@@ -56,7 +56,7 @@ PRIORITY_RTOL = 5e-10
 #: of its determinant there.
 FULL_RANK_MARGIN = 1e-12
 
-#: The QP presolve's rank cut (methods/qp/hierarchy.independent_equalities), relative to
+#: The QP presolve's rank cut (methods/qp/presolve.independent_equalities), relative to
 #: ``max(1, sigma_max)`` of a level's equality rows in unit size: a singular value at or
 #: below it is a dependent direction. Looser than RANK_RTOL because a level QP's variables
 #: are bounded by a few units, so that such a direction moves the rows by about 1e-7, a
@@ -153,13 +153,13 @@ WORKER_STARTUP_LIMIT = 300.0
 REPEAT_BUDGET = 0.002
 
 #: A joint whose box is at most QP_FIXED_WIDTH times the largest ``|bound|`` of the problem
-#: wide is fixed at the middle of its box and leaves the level QPs (methods/qp/hierarchy.py,
+#: wide is fixed at the middle of its box and leaves the level QPs (methods/qp/unit_size.py,
 #: UnitProblem): a box of width 0 makes some backends stall, and the backends, asked for
 #: QP_EPS_ABS in the unit size, could not place the joint inside a box this narrow anyway.
 QP_FIXED_WIDTH = QP_EPS_ABS
 
 #: The box rows of the level QPs below the first are widened by QP_BOX_MARGIN on each side
-#: (unit size, methods/qp/hierarchy.py): the command after a level limited by the box lies
+#: (unit size, methods/qp/level_qp.py): the command after a level limited by the box lies
 #: on some bounds, and rows through the starting point with no slack at all make an exact
 #: active set (quadprog) call a feasible level inconsistent. A thousandth of QP_EPS_ABS: what
 #: the levels below can gain from it is below the backends' own accuracy; the command is
@@ -167,7 +167,7 @@ QP_FIXED_WIDTH = QP_EPS_ABS
 QP_BOX_MARGIN = 1e-12
 
 #: A level pins a joint at a bound when the bound's multiplier in the level's QP exceeds
-#: this (unit size, where the cascade's scale has cost 1; methods/qp/hierarchy.py,
+#: this (unit size, where the cascade's scale has cost 1; methods/qp/frozen.py,
 #: pinned_joints). A hundred times CASCADE_ALPHA: the shortest-command term alone moves the
 #: multipliers by about CASCADE_ALPHA.
 QP_PINNED_MULTIPLIER = 1e-3

@@ -16,7 +16,7 @@ from helpers import make_problem
 from proxsuite import proxqp
 
 from sns_vs_qp import MethodError, solve
-from sns_vs_qp.methods.qp import hierarchy
+from sns_vs_qp.methods.qp import one_qp_per_level
 from sns_vs_qp.methods.qp.backends import (
     BACKENDS,
     DAQP_INFEASIBLE,
@@ -25,6 +25,9 @@ from sns_vs_qp.methods.qp.backends import (
     installed_backends,
     solve_level_qp,
 )
+from sns_vs_qp.methods.qp.frozen import Frozen
+from sns_vs_qp.methods.qp.level_qp import level_qp
+from sns_vs_qp.methods.qp.unit_size import UnitProblem
 from sns_vs_qp.problem_sets import make_set
 from sns_vs_qp.tolerances import QP_EPS_ABS, QP_TIME_LIMIT
 
@@ -131,13 +134,13 @@ def _level_qps(count: int) -> list[LevelQP]:
         asked.append(qp)
         return solve_level_qp(qp, backend, time_limit, initvals)
 
-    original, hierarchy.solve_level_qp = hierarchy.solve_level_qp, record
+    original, one_qp_per_level.solve_level_qp = one_qp_per_level.solve_level_qp, record
     try:
         for problem in [*make_set("random", count, 7), *make_set("lwr", count, 7)]:
             for method in ("qp-cascade", "qp-lexls"):
                 solve(problem, method, backend="clarabel")
     finally:
-        hierarchy.solve_level_qp = original
+        one_qp_per_level.solve_level_qp = original
     return asked
 
 
@@ -185,10 +188,10 @@ def test_proxqp_called_directly_gives_what_qpsolvers_gives(level_qps):
 
 def test_proxqp_stops_at_its_iteration_caps(monkeypatch):
     p = make_set("lwr", 1, 3)[0]
-    unit = hierarchy.UnitProblem(p)
+    unit = UnitProblem(p)
     level = unit.level(p.tasks[0], least_squares=False)
-    qp = hierarchy.level_qp(level, hierarchy.Frozen(unit), level.g, 1.0, -level.xdd[:, None], np.eye(1), np.zeros(1),
-                            np.zeros(1), np.ones(1))
+    qp = level_qp(level, Frozen(unit), level.g, 1.0, -level.xdd[:, None], np.eye(1), np.zeros(1),
+                  np.zeros(1), np.ones(1))
     assert solve_level_qp(qp, "proxqp", QP_TIME_LIMIT).status == "optimal"
     monkeypatch.setitem(BACKENDS, "proxqp", replace(BACKENDS["proxqp"], fixed={"max_iter": 1, "max_iter_in": 1}))
     capped = solve_level_qp(qp, "proxqp", QP_TIME_LIMIT)

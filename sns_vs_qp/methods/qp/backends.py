@@ -115,7 +115,7 @@ class LevelQP:
 
     ``C x`` in ``[c_lower, c_upper]`` are two-sided rows with finite sides; the bounds
     ``lb``, ``ub`` may be infinite. ``infeasible`` is set when the equality rows were proved
-    inconsistent before any backend is called (hierarchy.independent_equalities);
+    inconsistent before any backend is called (presolve.independent_equalities);
     :func:`solve_level_qp` then calls none.
     """
 
@@ -218,14 +218,6 @@ def all_finite(x: np.ndarray) -> bool:
     """Whether every entry of ``x`` is finite: its sum is (the usual case; in Python floats,
     cheaper than numpy's for a few entries), else entry by entry."""
     return math.isfinite(sum(x.tolist())) or bool(np.isfinite(x).all())
-
-
-@functools.lru_cache(maxsize=32)
-def identity(n: int) -> np.ndarray:
-    """``I_n``, read only (cached per size: rows are taken from it, it is never written)."""
-    eye = np.eye(n)
-    eye.flags.writeable = False
-    return eye
 
 
 @functools.lru_cache(maxsize=32)

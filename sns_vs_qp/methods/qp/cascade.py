@@ -1,7 +1,7 @@
 """``qp-cascade``: the lexicographic cascade of QPs with slack-based scaling, and its exact
 form, the reference answer of the metrics (docs/qp.md).
 
-Level k, in the unit size and the null space of the levels above of hierarchy.py,
+Level k, in the unit size and the null space of the levels above (unit_size.py, level_qp.py),
 variables ``(u, t)``, scale ``s_k = 1 - t``::
 
     minimize    t + alpha/2 (|x|^2 + t^2),   x = x_{k-1} + Z u
@@ -19,10 +19,10 @@ regularisation ``alpha`` (``CASCADE_ALPHA``, 1e-3) makes the Hessian ``alpha I``
 number 1, which every backend takes), picks the shortest command, and leaves the cost of
 size 1 so that the backends' absolute duality-gap tolerance means the same at every level.
 
-*Freezing* is hierarchy.py's: the levels below move in the null space of the levels above,
+*Freezing* is level_loop.py's: the levels below move in the null space of the levels above,
 at the value the command after each of them gives it (no back-off); a level not executed
 keeps its value at the command before it. ``Solution.scales`` are read from the final
-command (hierarchy.fitted_scale): a level reports the scale it is executed at.
+command (answer.fitted_scale): a level reports the scale it is executed at.
 
 *Exact form* (``exact=True``), per level: first the largest scale,
 ``min t + eps/2 |(u, t)|^2`` (``eps = EXACT_REGULARIZATION``: an LP made strictly convex so
@@ -69,22 +69,12 @@ from ...tolerances import (
 )
 from ..registry import register
 from .backends import check_backend, check_time_limit, installed_backends, solve_level_qp
-from .certificates import dual_bound, violation
-from .hierarchy import (
-    Frozen,
-    Level,
-    LevelForm,
-    LevelOutcome,
-    UnitProblem,
-    level_info,
-    level_qp,
-    pinned_joints,
-    previous_solution,
-    proved_infeasible,
-    solve_hierarchy,
-    solve_one_qp_per_level,
-    warm_guess,
-)
+from .certificates import dual_bound, proved_infeasible, violation
+from .frozen import Frozen, pinned_joints
+from .level_loop import LevelOutcome, level_info, previous_solution, solve_hierarchy, warm_guess
+from .level_qp import level_qp
+from .one_qp_per_level import LevelForm, solve_one_qp_per_level
+from .unit_size import Level, UnitProblem
 
 #: The backend of :func:`reference_solution`.
 REFERENCE_BACKEND = "clarabel"

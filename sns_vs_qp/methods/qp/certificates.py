@@ -3,7 +3,8 @@
 Pure numpy on a :class:`~sns_vs_qp.methods.qp.backends.LevelQP`
 (``A x = b``, ``c_lower <= C x <= c_upper``, ``lb <= x <= ub``), whatever backend produced
 the numbers: a backend's answer is checked, never trusted. Used by the exact cascade
-(cascade.py) and by the presolve of the equality rows (hierarchy.py).
+(cascade.py), by the presolve of the equality rows (presolve.py) and by
+:func:`proved_infeasible`.
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ import math
 
 import numpy as np
 
-from .backends import LevelQP, all_finite
+from ...tolerances import CERTIFIED_FEASIBILITY
+from .backends import BackendResult, LevelQP, all_finite
 
 
 def _scale(*arrays) -> float:
@@ -101,3 +103,13 @@ def farkas_margin(qp: LevelQP, y, z) -> float:
         for bound, size in _lagrangian_bounds(qp, np.zeros(len(qp.q)), y, z)
     ]
     return float(max(ratios))
+
+
+def proved_infeasible(qp: LevelQP, result: BackendResult) -> bool:
+    """Whether a level QP that ``result`` did not solve is infeasible: marked so by the
+    presolve, or the backend's multipliers are a Farkas certificate with the relative margin
+    CERTIFIED_FEASIBILITY (certificates.farkas_margin). The multipliers of a backend that
+    stopped early (iteration limit, time limit) often diverge along such a certificate: the
+    level is then ``infeasible`` whatever status the backend gave."""
+    return qp.infeasible or farkas_margin(qp, result.y, result.z) > CERTIFIED_FEASIBILITY
+

@@ -20,7 +20,7 @@ What makes the comparison with ``qp-lexls`` fair:
   normalisation scales the whole level, so DAQP then minimises exactly qp-lexls' task
   error. On a level whose rows already have equal norms (unit rows) ``Q_k = I``.
 - *Dependent rows.* A level's rows are first reduced to independent ones
-  (hierarchy.independent_rows, rank at ``QP_RANK_RTOL``): ``S_r V_r^T qdd = U_r^T b`` keeps
+  (presolve.independent_rows, rank at ``QP_RANK_RTOL``): ``S_r V_r^T qdd = U_r^T b`` keeps
   the level's least squares, and the part of ``b`` no command reaches is a constant of its
   error. DAQP cannot normalise a row of norm 0 (a task whose Jacobian is 0, or rows that
   repeat one another) and reports the whole hierarchy infeasible (exit flag -1); a level
@@ -34,7 +34,7 @@ What makes the comparison with ``qp-lexls`` fair:
   error for a shorter command along the weak directions of ill-conditioned tasks), picks
   the smallest command among the least-squares ones, which is what qp-lexls'
   ``LEXLS_REGULARIZATION |qdd|^2`` does.
-- *Units.* The problem is put in the unit size of hierarchy.py (fixed joints out, the
+- *Units.* The problem is put in the unit size of unit_size.py (fixed joints out, the
   free ones scaled to a box within ``[-1, 1]``, each level's rows divided by its size), so
   that DAQP's absolute tolerances mean the same at every magnitude of the data; the row
   weighting above is applied to the unit-size rows (a common factor per level changes no
@@ -43,9 +43,9 @@ What makes the comparison with ``qp-lexls`` fair:
   ``time_limit``), the same per-solve time limit as every backend. The command is
   projected into the box (a move of DAQP's accuracy at most, ``extras["projection"]``).
 
-``Solution.scales`` are the executed scales (hierarchy.fitted_scale), the status is
+``Solution.scales`` are the executed scales (answer.fitted_scale), the status is
 ``optimal`` only when every task is met to ``QP_ACCURACY``
-(hierarchy.least_squares_answer); ``solve_time`` is the wall time of the ``daqp.solve``
+(answer.least_squares_answer); ``solve_time`` is the wall time of the ``daqp.solve``
 call, ``extras["build_time"]`` the time to stack the rows.
 """
 
@@ -60,14 +60,11 @@ from ...problem import Problem
 from ...solution import Solution
 from ...tolerances import DAQP_SOFT_WEIGHT, QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import register
+from .answer import least_squares_answer
 from .backends import check_backend, check_time_limit, daqp_call, installed_backends
-from .hierarchy import (
-    UnitProblem,
-    independent_rows,
-    least_squares_answer,
-    nearest_to_zero,
-    previous_solution,
-)
+from .level_loop import previous_solution
+from .presolve import independent_rows
+from .unit_size import UnitProblem, nearest_to_zero
 
 
 def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> tuple[np.ndarray, np.ndarray]:

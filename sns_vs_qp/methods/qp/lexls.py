@@ -1,6 +1,6 @@
 """``qp-lexls``: the classic hierarchical least squares, level by level on a QP backend.
 
-Level k, in the unit size and the null space of the levels above of hierarchy.py,
+Level k, in the unit size and the null space of the levels above (unit_size.py, level_qp.py),
 variables ``(u, w_k)``, the slack ``w_k`` being the task error of eq. (1) in unit size::
 
     minimize    1/2 (|w_k|^2 + LEXLS_REGULARIZATION |x|^2),   x = x_{k-1} + Z u
@@ -11,11 +11,11 @@ Unlike the cascade, the direction of ``xdd_k`` is not kept: a level that cannot 
 met as closely as the box and the levels above allow, in the least-squares sense. The
 regularisation makes each QP strictly convex and, on the last level, picks the smallest
 command among the least-squares ones. Each level keeps the value ``J_k qdd`` its command
-reaches; a level its backend fails keeps the value at the command before it (hierarchy.py).
+reaches; a level its backend fails keeps the value at the command before it (level_loop.py).
 ``Solution.scales`` are the executed scales of
-:func:`~sns_vs_qp.methods.qp.hierarchy.fitted_scale` (the component of the achieved task
+:func:`~sns_vs_qp.methods.qp.answer.fitted_scale` (the component of the achieved task
 acceleration along the desired one); the status is ``optimal`` only when every task is met
-to ``QP_ACCURACY`` (hierarchy.least_squares_answer).
+to ``QP_ACCURACY`` (answer.least_squares_answer).
 """
 
 from __future__ import annotations
@@ -27,7 +27,8 @@ from ...solution import Solution
 from ...tolerances import LEXLS_REGULARIZATION, QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import register
 from .backends import installed_backends
-from .hierarchy import Level, LevelForm, solve_one_qp_per_level
+from .one_qp_per_level import LevelForm, solve_one_qp_per_level
+from .unit_size import Level
 
 
 def _build(level: Level):

@@ -1,0 +1,62 @@
+"""The answer of a QP hierarchy: the scales its command executes and its status."""
+
+from __future__ import annotations
+
+import math
+import operator
+
+import numpy as np
+
+from ...problem import Problem, Task
+from ...solution import NO_COMMAND, Status, status_from_scales
+from ...tolerances import AGREE_TOL, QP_ACCURACY
+
+
+def fitted_scale(task: Task, qdd: np.ndarray, achieved: np.ndarray | None = None) -> float:
+    """The scale the command executes: ``s = <J qdd + drift, xdd> / |xdd|^2`` clipped to
+    [0, 1], the component of the achieved task acceleration along the desired one (eq. 1);
+    1 when ``xdd = 0``. Exact for the cascade, whose command keeps the direction.
+    ``achieved``, ``J qdd + drift``, is computed when not given."""
+    achieved = task.J @ qdd + task.drift if achieved is None else achieved
+    return _fitted(achieved.tolist(), task.xdd.tolist())
+
+
+def _fitted(achieved: list, xdd: list) -> float:
+    """:func:`fitted_scale` of Python floats (a task has a few rows)."""
+    norm2 = sum(map(operator.mul, xdd, xdd))
+    if norm2 == 0.0:
+        return 1.0
+    return min(max(sum(map(operator.mul, achieved, xdd)) / norm2, 0.0), 1.0)
+
+
+def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
+                         level_statuses: list[str]) -> tuple[np.ndarray, Status]:
+    """The scales (:func:`fitted_scale`, 0 for a level not ``solved``) and the status of a
+    least-squares answer: ``timeout`` or ``failed`` when a level was; ``optimal`` only when
+    every task error is within ``QP_ACCURACY (1 + |xdd_k|)`` (every task met, to the
+    methods' accuracy); else ``infeasible`` when no scale is positive, ``scaled`` otherwise."""
+    fitted, met = [], True
+    for task, ok in zip(problem.tasks, solved):  # in Python floats: a task has a few rows
+        achieved, xdd = (task.J @ qdd + task.drift).tolist(), task.xdd.tolist()
+        fitted.append(_fitted(achieved, xdd) if ok else 0.0)
+        if met:
+            met = math.dist(achieved, xdd) <= QP_ACCURACY * (1.0 + math.hypot(*xdd))
+    scales = np.array(fitted)
+    for status in NO_COMMAND:
+        if status in level_statuses:
+            return scales, status
+    if met:
+        return scales, Status.OPTIMAL
+    return scales, Status.INFEASIBLE if not any(s > 0.0 for s in fitted) else Status.SCALED
+
+
+
+def snapped_status(scales: np.ndarray, level_statuses: list[str]) -> Status:
+    """``timeout`` or ``failed`` when a level was, else the status of the scales, a scale
+    within ``AGREE_TOL`` of 1 counting as 1 (a QP answers to its accuracy; the scales
+    themselves are reported as solved)."""
+    for status in NO_COMMAND:
+        if status in level_statuses:
+            return status
+    return status_from_scales([1.0 if s >= 1.0 - AGREE_TOL else s for s in np.asarray(scales).tolist()])
+

@@ -1,0 +1,150 @@
+"""The level loop of ``qp-cascade`` and ``qp-lexls``: each level solved, then frozen (docs/qp.md).
+
+Level by level, in unit size (unit_size.py): a level executed moves the command to its
+solution projected into the box (a move of the backend's accuracy, at most; its largest
+size is ``extras["projection"]``), and its Jacobian joins those of the levels above
+(frozen.py), whether it was executed or not. A level that its backend reports
+infeasible, fails or times out keeps ``J_k qdd`` at its value at the command after level
+``k - 1`` and gets scale 0, so that no level below changes it (priority holds, as eq. (3)
+does for SNS). ``level_qdd[k]`` is the command after level k.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...errors import MethodError
+from ...problem import Problem
+from ...solution import Solution
+from ...tolerances import QP_ACCURACY
+from .answer import _fitted, fitted_scale, least_squares_answer, snapped_status
+from .backends import BackendResult
+from .frozen import Frozen
+from .unit_size import Level, UnitProblem
+
+
+@functools.lru_cache(maxsize=32)
+def identity(n: int) -> np.ndarray:
+    """``I_n``, read only (cached per size: rows are taken from it, it is never written)."""
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
+
+
+@dataclass
+class LevelOutcome:
+    """One level's result: ``x``, the unit-size command of the level's solution, is
+    meaningful when ``status == "optimal"``, and ``pinned`` (free joints, or None) marks the
+    joints it holds at a bound (:func:`~sns_vs_qp.methods.qp.frozen.pinned_joints`; None at
+    the last level of :func:`~sns_vs_qp.methods.qp.one_qp_per_level.solve_one_qp_per_level`,
+    which freezes nothing); ``info`` goes to ``Solution.extras["levels"][k]``."""
+
+    status: str
+    x: np.ndarray | None = None
+    pinned: np.ndarray | None = None
+    solve_time: float = 0.0
+    build_time: float = 0.0
+    info: dict = field(default_factory=dict)
+
+
+def solve_hierarchy(
+    unit: UnitProblem,
+    solve_level: Callable[[int, Level, Frozen], LevelOutcome],
+    method: str,
+    extras: dict,
+    least_squares: bool = False,
+) -> Solution:
+    """Run ``solve_level(k, level, frozen)`` level by level, freezing each level (module docstring).
+
+    A level is executed when its backend solved it and, for the cascade (not
+    ``least_squares``), its command executes it at a scale above ``QP_ACCURACY``: a
+    smaller scale is 0 to the method's accuracy (``|s xdd_k|`` within the tolerance of the
+    direction, ``QP_ACCURACY (1 + |xdd_k|)``), and moving the command for it would take
+    freedom from the levels below for nothing. The scale of a level executed is read from
+    the final command by :func:`~sns_vs_qp.methods.qp.answer.fitted_scale` (what is executed, the levels below
+    included); a level not executed has scale 0.
+    ``Solution.solve_time`` is the sum of the backends' own times, ``extras["build_time"]``
+    the sum of the time spent building their matrices and the null spaces; the status is
+    :func:`~sns_vs_qp.methods.qp.answer.snapped_status`
+    (:func:`~sns_vs_qp.methods.qp.answer.least_squares_answer` when ``least_squares``).
+    ``level_qdd[k]`` is the command after level k, the answer to the stack cut after k.
+    """
+    problem = unit.problem
+    frozen = Frozen(unit)
+    solved, levels, solve_time, build_time = [], [], 0.0, 0.0
+    level_qdd = np.empty((problem.levels, problem.n))
+    for k, task in enumerate(problem.tasks):
+        start = time.perf_counter()
+        level = unit.level(task, least_squares)
+        build_time += time.perf_counter() - start
+        outcome = solve_level(k, level, frozen)
+        executed = outcome.status == "optimal"
+        if executed and not least_squares:  # the scale in unit size: every row of the level divided alike
+            executed = _fitted((level.J @ outcome.x - level.g).tolist(), level.xdd.tolist()) > QP_ACCURACY
+        solved.append(executed)
+        start = time.perf_counter()
+        if executed:
+            assert outcome.x is not None  # an optimal level has its command (LevelOutcome)
+            frozen.move(outcome.x)
+        if k + 1 < problem.levels:
+            rows = level.J
+            if executed and outcome.pinned is not None and outcome.pinned.any():
+                rows = np.concatenate((rows, identity(unit.size)[outcome.pinned]))
+            frozen.freeze(rows)
+        level_qdd[k] = unit.command(frozen.x)
+        solve_time += outcome.solve_time
+        build_time += outcome.build_time + time.perf_counter() - start
+        levels.append({"status": outcome.status, **outcome.info})
+    qdd = level_qdd[-1]
+    statuses = [level["status"] for level in levels]
+    if least_squares:
+        scales, status = least_squares_answer(problem, qdd, solved, statuses)
+    else:
+        scales = np.array([fitted_scale(task, qdd) if ok else 0.0 for task, ok in zip(problem.tasks, solved)])
+        status = snapped_status(scales, statuses)
+    return Solution(
+        qdd=qdd,
+        scales=scales,
+        status=status,
+        method=method,
+        solve_time=solve_time,
+        level_qdd=level_qdd,
+        extras={
+            **extras,
+            "build_time": build_time,
+            "levels": levels,
+            "projection": unit.B * frozen.projection,
+            "fixed_joints": unit.fixed_joints,
+        },
+    )
+
+
+def previous_solution(problem: Problem, warm_start: Solution | None) -> Solution | None:
+    """Check that a warm start fits ``problem`` (one command of n joints, one scale per level)."""
+    if warm_start is None:
+        return None
+    if not isinstance(warm_start, Solution):
+        raise MethodError(f"warm_start: expected a Solution, got {type(warm_start).__name__}")
+    if warm_start.qdd.shape != (problem.n,) or warm_start.scales.shape != (problem.levels,):
+        raise MethodError(
+            f"warm_start: qdd {warm_start.qdd.shape} and scales {warm_start.scales.shape} do not fit "
+            f"a problem of n = {problem.n} joints and {problem.levels} levels"
+        )
+    return warm_start
+
+
+def level_info(result: BackendResult, backend: str) -> dict:
+    """The per-level extras of one backend solve."""
+    return {"backend": backend, "raw_status": result.raw_status, "solve_time": result.solve_time,
+            "polished": result.polished}
+
+
+def warm_guess(frozen: Frozen, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The warm start ``(u, v)`` of a level from a previous unit-size command ``x``."""
+    return np.concatenate([frozen.to_u(x), v])
+
