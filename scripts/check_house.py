@@ -40,7 +40,7 @@ SETTING = re.compile(r"limit|period|paper|Table I|Sect\.|max_time|horizon|budget
 #: Modules that moved (CHANGELOG.md): their old names must not be written anywhere.
 MOVED_MODULES = re.compile(
     r"\bsns_vs_qp\.(?:scenarios|simulation|summary|shgeom|bench|run|qp_backends|qp_cascade|qp_lexls|daqp_hier|sns_fast"
-    r"|sns_optimal)\b|\bqp_backends\b|\bChunkStore\b|\bqp[./]hierarchy\b")
+    r"|sns_optimal)\b|\bqp_backends\b|\bChunkStore\b|\bqp[./]hierarchy\b|\bqp/backends\.py\b")
 
 
 def docstring_node(node: ast.AST) -> ast.Expr | None:

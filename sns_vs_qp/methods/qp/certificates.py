@@ -1,6 +1,6 @@
 """Certificates for one level QP: feasibility of a point, LP weak duality, Farkas.
 
-Pure numpy on a :class:`~sns_vs_qp.methods.qp.backends.LevelQP`
+Pure numpy on a :class:`~sns_vs_qp.methods.qp.backends.types.LevelQP`
 (``A x = b``, ``c_lower <= C x <= c_upper``, ``lb <= x <= ub``), whatever backend produced
 the numbers: a backend's answer is checked, never trusted. Used by the exact cascade
 (cascade.py), by the presolve of the equality rows (presolve.py) and by

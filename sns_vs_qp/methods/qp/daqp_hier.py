@@ -6,47 +6,8 @@ qpsolvers does not pass break points) with the constraints ordered by priority: 
 (eq. 1); ``break_points`` holds the index one past the last constraint of each level,
 ``[n, n + m_1, n + m_1 + m_2, ...]``. DAQP makes each level soft in turn, minimises its
 violation in the least-squares sense with the levels above hardened at their optimal
-violation, and returns the command and one exit flag for the whole hierarchy.
-
-What makes the comparison with ``qp-lexls`` fair:
-
-- *Row weighting.* DAQP normalises every constraint row, so a level's violation is
-  measured as ``sum_i (r_i / |a_i|)^2`` instead of ``|J_k qdd + drift_k - xdd_k|^2``: the two
-  differ on a level that cannot be met whose rows have different norms. Each level is
-  therefore handed to DAQP as ``Q_k^T J_k qdd = Q_k^T (xdd_k - drift_k)`` with ``Q_k``
-  orthogonal and chosen so that all rows of ``Q_k^T J_k`` have the same norm
-  (:func:`equal_row_norms`; any symmetric matrix ``J J^T`` is orthogonally similar to one
-  with a constant diagonal). The residual norm is unchanged by ``Q_k`` and the common
-  normalisation scales the whole level, so DAQP then minimises exactly qp-lexls' task
-  error. On a level whose rows already have equal norms (unit rows) ``Q_k = I``.
-- *Dependent rows.* A level's rows are first reduced to independent ones
-  (presolve.independent_rows, rank at ``QP_RANK_RTOL``): ``S_r V_r^T qdd = U_r^T b`` keeps
-  the level's least squares, and the part of ``b`` no command reaches is a constant of its
-  error. DAQP cannot normalise a row of norm 0 (a task whose Jacobian is 0, or rows that
-  repeat one another) and reports the whole hierarchy infeasible (exit flag -1); a level
-  left with no row is not passed. DAQP's "infeasible" (exit flag -1) is reported as
-  ``failed``: every level is soft and the box is not empty, so the hierarchy has a
-  solution (it still happens when ``|xdd|`` is about 1e6 times what the box reaches, the
-  ``huge`` problems of the hard set, hard-205: DAQP normalises the rows, so no row
-  scaling changes it).
-- *Hessian.* DAQP needs ``H`` positive definite. ``H = I``, weighed against the soft rows'
-  violation by DAQP's ``rho_soft = DAQP_SOFT_WEIGHT`` (1e-9; its default 1e-6 gave up task
-  error for a shorter command along the weak directions of ill-conditioned tasks), picks
-  the smallest command among the least-squares ones, which is what qp-lexls'
-  ``LEXLS_REGULARIZATION |qdd|^2`` does.
-- *Units.* The problem is put in the unit size of unit_size.py (fixed joints out, the
-  free ones scaled to a box within ``[-1, 1]``, each level's rows divided by its size), so
-  that DAQP's absolute tolerances mean the same at every magnitude of the data; the row
-  weighting above is applied to the unit-size rows (a common factor per level changes no
-  level's least squares).
-- *Accuracy and limits.* DAQP's row of the backend table (``primal_tol``, ``dual_tol``,
-  ``time_limit``), the same per-solve time limit as every backend. The command is
-  projected into the box (a move of DAQP's accuracy at most, ``extras["projection"]``).
-
-``Solution.scales`` are the executed scales (answer.fitted_scale), the status is
-``optimal`` only when every task is met to ``QP_ACCURACY``
-(answer.least_squares_answer); ``solve_time`` is the wall time of the ``daqp.solve``
-call, ``extras["build_time"]`` the time to stack the rows.
+violation, and returns the command and one exit flag for the whole hierarchy. What makes
+the comparison with ``qp-lexls`` fair: :func:`solve_daqp_hier` (Notes).
 """
 
 from __future__ import annotations
@@ -121,8 +82,50 @@ def solve_daqp_hier(
         status is ``timeout``.
     warm_start : a previous :class:`~sns_vs_qp.solution.Solution` of a problem of the same
         shape; its command is DAQP's ``primal_start``.
+
+    Notes
+    -----
+    What makes the comparison with ``qp-lexls`` fair:
+
+    - *Row weighting.* DAQP normalises every constraint row, so a level's violation is
+      measured as ``sum_i (r_i / |a_i|)^2`` instead of ``|J_k qdd + drift_k - xdd_k|^2``: the two
+      differ on a level that cannot be met whose rows have different norms. Each level is
+      therefore handed to DAQP as ``Q_k^T J_k qdd = Q_k^T (xdd_k - drift_k)`` with ``Q_k``
+      orthogonal and chosen so that all rows of ``Q_k^T J_k`` have the same norm
+      (:func:`equal_row_norms`; any symmetric matrix ``J J^T`` is orthogonally similar to one
+      with a constant diagonal). The residual norm is unchanged by ``Q_k`` and the common
+      normalisation scales the whole level, so DAQP then minimises exactly qp-lexls' task
+      error. On a level whose rows already have equal norms (unit rows) ``Q_k = I``.
+    - *Dependent rows.* A level's rows are first reduced to independent ones
+      (presolve.independent_rows, rank at ``QP_RANK_RTOL``): ``S_r V_r^T qdd = U_r^T b`` keeps
+      the level's least squares, and the part of ``b`` no command reaches is a constant of its
+      error. DAQP cannot normalise a row of norm 0 (a task whose Jacobian is 0, or rows that
+      repeat one another) and reports the whole hierarchy infeasible (exit flag -1); a level
+      left with no row is not passed. DAQP's "infeasible" (exit flag -1) is reported as
+      ``failed``: every level is soft and the box is not empty, so the hierarchy has a
+      solution (it still happens when ``|xdd|`` is about 1e6 times what the box reaches, the
+      ``huge`` problems of the hard set: DAQP normalises the rows, so no row
+      scaling changes it).
+    - *Hessian.* DAQP needs ``H`` positive definite. ``H = I``, weighed against the soft rows'
+      violation by DAQP's ``rho_soft = DAQP_SOFT_WEIGHT`` (1e-9; its default 1e-6 gave up task
+      error for a shorter command along the weak directions of ill-conditioned tasks), picks
+      the smallest command among the least-squares ones, which is what qp-lexls'
+      ``LEXLS_REGULARIZATION |qdd|^2`` does.
+    - *Units.* The problem is put in the unit size of unit_size.py (fixed joints out, the
+      free ones scaled to a box within ``[-1, 1]``, each level's rows divided by its size), so
+      that DAQP's absolute tolerances mean the same at every magnitude of the data; the row
+      weighting above is applied to the unit-size rows (a common factor per level changes no
+      level's least squares).
+    - *Accuracy and limits.* DAQP's row of the backend table (``primal_tol``, ``dual_tol``,
+      ``time_limit``), the same per-solve time limit as every backend. The command is
+      projected into the box (a move of DAQP's accuracy at most, ``extras["projection"]``).
+
+    ``Solution.scales`` are the executed scales (answer.fitted_scale), the status is
+    ``optimal`` only when every task is met to ``QP_ACCURACY``
+    (answer.least_squares_answer); ``solve_time`` is the wall time of the ``daqp.solve``
+    call, ``extras["build_time"]`` the time to stack the rows.
     """
-    check_backend("daqp")
+    daqp = check_backend("daqp")
     check_time_limit(time_limit)
     previous = previous_solution(problem, warm_start)
     unit = UnitProblem(problem)
@@ -133,7 +136,7 @@ def solve_daqp_hier(
         J, b = unit.least_squares_rows(task)
         gram = (J @ J.T).tolist()
         reduced = independent_rows(J, b, gram)
-        if reduced is not None:  # the rows no command moves are dropped (module docstring)
+        if reduced is not None:  # the rows no command moves are dropped (Notes)
             J, b, _ = reduced
             gram = None
         if len(J):
@@ -147,7 +150,7 @@ def solve_daqp_hier(
     break_points = np.array(breaks, dtype=np.intc)
     sense = np.zeros(len(bupper), dtype=np.intc)
     build_time = time.perf_counter() - start
-    result = daqp_call(np.eye(n), np.zeros(n), A, bupper, blower, sense, time_limit,
+    result = daqp_call(daqp, np.eye(n), np.zeros(n), A, bupper, blower, sense, time_limit,
                        None if previous is None else unit.unit(previous.qdd), break_points=break_points,
                        rho_soft=DAQP_SOFT_WEIGHT)
     if result.status == "infeasible":  # every level is soft over a box that is not empty: DAQP failed

@@ -1,0 +1,44 @@
+"""OSQP called through its own ``OSQP`` object.
+
+Not through qpsolvers: the certificate of an infeasible QP (``prim_inf_cert``) is kept as
+the multipliers, for the Farkas proof (qp/certificates.py).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .types import Backend, BackendResult, LevelQP, all_finite
+
+
+def solve_osqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
+    """OSQP's own ``OSQP`` object on ``qp``, ``l <= A' x <= u`` with ``A' = [A; C; I]``,
+    ``l = [b; c_lower; lb]``, ``u = [b; c_upper; ub]`` (CSC, the upper triangle of ``P``),
+    its settings from the table, warm-started at ``initvals``; for an infeasible QP its
+    certificate is returned as the multipliers."""
+    import osqp
+    import scipy.sparse as spa
+
+    start = time.perf_counter()
+    n, m, meq = len(qp.q), qp.rows, qp.equalities
+    rows = np.vstack([M for M in (qp.A, qp.C, np.eye(n)) if M is not None])
+    lower = np.concatenate([v for v in (qp.b, qp.c_lower, qp.lb) if v is not None])
+    upper = np.concatenate([v for v in (qp.b, qp.c_upper, qp.ub) if v is not None])
+    solver = osqp.OSQP()
+    solver.setup(P=spa.triu(qp.P, format="csc"), q=qp.q, A=spa.csc_matrix(rows), l=lower, u=upper, verbose=False,
+                 time_limit=time_limit, **backend.accuracy, **backend.fixed)
+    if initvals is not None:
+        solver.warm_start(x=initvals)
+    solve_start = time.perf_counter()
+    results = solver.solve(raise_error=False)
+    end = time.perf_counter()
+    raw = results.info.status
+    found = raw == "solved" and all_finite(results.x)
+    status = ("optimal" if found else "infeasible" if raw in backend.infeasible
+              else "timeout" if raw == "run time limit reached" else "failed")
+    y = results.prim_inf_cert if status == "infeasible" else results.y
+    return BackendResult(status=status, x=results.x if found else None, y=y[:meq], z=y[meq : meq + m] if m else None,
+                         z_box=y[meq + m :], solve_time=end - solve_start, build_time=solve_start - start,
+                         raw_status=raw)

@@ -1,0 +1,164 @@
+"""The types every backend shares: the level QP, a backend's row of the table, a solve's result.
+
+A level QP (:class:`LevelQP`) is ::
+
+    minimize    1/2 x^T P x + q^T x
+    subject to  A x = b,   c_lower <= C x <= c_upper,   lb <= x <= ub.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import qpsolvers
+
+
+@dataclass(frozen=True)
+class Backend:
+    """How one backend is called.
+
+    Attributes
+    ----------
+    name : the qpsolvers name.
+    accuracy : the options that set its accuracy, in its own names.
+    sparse : True when it takes ``scipy.sparse`` CSC matrices, False for dense numpy.
+    time_limit_option : the name of its wall-clock limit [s], or None when it has none.
+    warm_start : True when it is passed a primal initial guess.
+    raw_status : reads the backend's own status from a ``qpsolvers.Solution``; None for a
+        backend called directly.
+    infeasible : the raw statuses that mean "primal infeasible".
+    fixed : other options passed on every call (not accuracy): iteration caps, errors.
+    direct : ``direct(backend, qp, time_limit, initvals) -> BackendResult``, the backend's
+        own API called instead of qpsolvers (quadprog, proxqp, osqp, daqp), or None.
+    active_set : True for an exact active set (quadprog, DAQP), whose answer is the optimum
+        on its active set already; the others' answers are polished (qp/polish.py).
+    """
+
+    name: str
+    accuracy: dict
+    sparse: bool
+    time_limit_option: str | None
+    warm_start: bool
+    raw_status: Callable[[qpsolvers.Solution], str] | None
+    infeasible: frozenset
+    fixed: dict = field(default_factory=dict)
+    direct: Callable[..., BackendResult] | None = None
+    active_set: bool = False
+
+
+
+@dataclass
+class LevelQP:
+    """One level QP, dense numpy; absent constraints are None.
+
+    ``C x`` in ``[c_lower, c_upper]`` are two-sided rows with finite sides; the bounds
+    ``lb``, ``ub`` may be infinite. ``infeasible`` is set when the equality rows were proved
+    inconsistent before any backend is called (presolve.independent_equalities);
+    :func:`~sns_vs_qp.methods.qp.backends.table.solve_level_qp` then calls none.
+    """
+
+    P: np.ndarray
+    q: np.ndarray
+    A: np.ndarray | None
+    b: np.ndarray | None
+    C: np.ndarray | None
+    c_lower: np.ndarray | None
+    c_upper: np.ndarray | None
+    lb: np.ndarray
+    ub: np.ndarray
+    infeasible: bool = False
+
+    @property
+    def equalities(self) -> int:
+        """Number of rows of ``A``."""
+        return 0 if self.A is None else len(self.A)
+
+    @property
+    def rows(self) -> int:
+        """Number of two-sided rows ``C``."""
+        return 0 if self.C is None else len(self.C)
+
+    def one_sided(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """``G x <= h`` for the two-sided rows: ``G = [C; -C]``, ``h = [c_upper; -c_lower]``."""
+        if self.C is None:
+            return None, None
+        assert self.c_lower is not None and self.c_upper is not None  # given with C
+        return np.vstack([self.C, -self.C]), np.concatenate([self.c_upper, -self.c_lower])
+
+    def to_qpsolvers(self, sparse: bool) -> qpsolvers.Problem:
+        """The qpsolvers problem, with CSC matrices when ``sparse``.
+
+        The sparse backends (OSQP, Clarabel) take no box: the finite bounds are stacked
+        under ``G`` here, densely, as the rows ``-x <= -lb``, ``x <= ub`` that qpsolvers would
+        add in sparse form at several times the cost; their ``z`` then ends with the
+        multipliers of those rows (:func:`split_rows` keeps C's).
+        """
+        import qpsolvers
+
+        G, h = self.one_sided()
+        if not sparse:
+            return qpsolvers.Problem(self.P, self.q, G, h, self.A, self.b, self.lb, self.ub)
+        import scipy.sparse as spa
+
+        eye = np.eye(self.q.size)
+        low, up = np.isfinite(self.lb), np.isfinite(self.ub)
+        G = np.vstack([M for M in (G, -eye[low], eye[up]) if M is not None])
+        h = np.concatenate([v for v in (h, -self.lb[low], self.ub[up]) if v is not None])
+        P, A = (None if M is None else spa.csc_matrix(M) for M in (self.P, self.A))
+        return qpsolvers.Problem(P, self.q, spa.csc_matrix(G), h, A, self.b)
+
+    def bound_multipliers(self, z: np.ndarray | None) -> np.ndarray | None:
+        """The multipliers of the bounds, from those of the sparse backends' ``G`` of
+        :meth:`to_qpsolvers` (the rows ``-x <= -lb`` and ``x <= ub`` after ``C``'s)."""
+        if z is None:
+            return None
+        low, up = np.isfinite(self.lb), np.isfinite(self.ub)
+        at, n_low = 2 * self.rows, int(np.count_nonzero(low))
+        z_box = np.zeros(len(self.q))
+        z_box[low] -= z[at : at + n_low]
+        z_box[up] += z[at + n_low :]
+        return z_box
+
+    def split_rows(self, z: np.ndarray | None) -> np.ndarray | None:
+        """The multipliers of the two-sided rows, ``z_upper - z_lower``, from those of
+        :meth:`one_sided`'s ``G`` (and whatever follows it)."""
+        if z is None or self.C is None:
+            return None
+        m = self.rows
+        return z[:m] - z[m : 2 * m]
+
+
+@dataclass
+class BackendResult:
+    """What one backend solve gave, whatever happened.
+
+    ``x`` is None unless ``status == "optimal"``; ``y``, ``z``, ``z_box`` are the
+    multipliers of ``A x = b``, of the two-sided rows ``C x`` and of the bounds (positive
+    where the upper side holds, negative where the lower side does), stationarity
+    ``P x + q + A^T y + C^T z + z_box = 0``, and for an infeasible QP whatever the backend
+    returned (a Farkas certificate for some). ``solve_time`` is the backend call itself,
+    ``build_time`` the conversion to its format (and the polish); ``raw_status`` is the
+    backend's own word; ``polished`` says whether ``x`` is the polished one (polish.py).
+    """
+
+    status: str
+    x: np.ndarray | None = None
+    y: np.ndarray | None = None
+    z: np.ndarray | None = None
+    z_box: np.ndarray | None = None
+    solve_time: float = 0.0
+    build_time: float = 0.0
+    raw_status: str = ""
+    polished: bool = False
+
+
+def all_finite(x: np.ndarray) -> bool:
+    """Whether every entry of ``x`` is finite: its sum is (the usual case; in Python floats,
+    cheaper than numpy's for a few entries), else entry by entry."""
+    return math.isfinite(sum(x.tolist())) or bool(np.isfinite(x).all())
