@@ -110,7 +110,7 @@ def box_slack(bound):
 
 
 # --------------------------------------------------------------------------- QP hierarchies
-# qp-cascade, qp-lexls and daqp-hier (methods/qp/backends.py holds the table that passes
+# qp-cascade, qp-lexls and daqp-hier (methods/qp/backends/table.py holds the table that passes
 # these to each backend in its own option names).
 
 #: The one accuracy every QP backend is asked for: absolute primal residual, dual residual
@@ -179,16 +179,16 @@ QP_PINNED_MULTIPLIER = 1e-3
 #: that are not active, under it for any slack above 1e-2.
 POLISH_MULTIPLIER = 1e-7
 
-#: qp-cascade: the regularisation ``alpha`` of the cost ``t + alpha/2 (|x|^2 + t^2)`` in unit
-#: size (methods/qp/cascade.py). The linear ``t`` is an exact penalty: the level's largest
-#: scale is kept exactly while ``alpha (|phi'| + 1) < 1``, ``phi`` half the squared length of
-#: the shortest command as a function of ``t``; ``alpha`` is large enough for the backends,
+#: qp-cascade: the regularisation ``alpha`` of the cost ``-sigma + alpha/2 (|x|^2 + sigma^2)``
+#: in unit size (methods/qp/cascade.py, cascade_form). The linear ``sigma`` is an exact
+#: penalty: the level's largest scale is kept exactly while ``alpha (phi' + sigma) < 1``,
+#: ``phi`` half the squared length of the shortest command as a function of ``sigma``; ``alpha`` is large enough for the backends,
 #: asked for a duality gap of QP_EPS_ABS, to choose the shortest command to about
 #: ``sqrt(QP_EPS_ABS / alpha)`` of the box.
 CASCADE_ALPHA = 1e-5
 
-#: Regularisation of the exact cascade's first stage, ``min t + eps/2 |(x, t)|^2`` in unit
-#: size (a QP every backend accepts, quadprog included), and of ``t`` in its second stage.
+#: Regularisation of the exact cascade's first stage, ``min -sigma + eps/2 |(x, sigma)|^2`` in
+#: unit size (a QP every backend accepts, quadprog included), and of ``sigma`` in its second stage.
 EXACT_REGULARIZATION = 1e-10
 
 #: The exact cascade's certificate: a level's scale is certified when the largest scale

@@ -1,54 +1,18 @@
 """``qp-cascade``: the lexicographic cascade of QPs with slack-based scaling, and its exact
-form, the reference answer of the metrics (docs/qp.md).
+form, the reference answer of the metrics (docs/qp.md, *qp-cascade*).
 
-Level k, in the unit size and the null space of the levels above (unit_size.py, level_qp.py),
-variables ``(u, t)``, scale ``s_k = 1 - t``::
+Level k, in unit size (unit_size.py) and the null space of the levels above (level_qp.py),
+over ``(u, sigma)``, the scale ``s_k = kappa_k sigma`` (``kappa_k``: unit_size.Level)::
 
-    minimize    t + alpha/2 (|x|^2 + t^2),   x = x_{k-1} + Z u
-    subject to  J_k x + t xdd_k = r_k        i.e. J_k qdd + drift_k = s_k xdd_k (eq. 1)
-                the box (eq. 7),  0 <= t <= 1
+    minimize    -sigma + alpha/2 (|x|^2 + sigma^2),   x = x_{k-1} + Z u
+    subject to  J_k x - kappa_k sigma xdd_k = g_k     i.e. J_k qdd + drift_k = s_k xdd_k (eq. 1)
+                the box (eq. 7),  0 <= sigma <= 1 / kappa_k
 
-The scale multiplies ``xdd_k`` only, so the direction of the task is kept and the drift is
-always compensated, as in SNS.
-
-*The cost.* ``t`` enters linearly: an exact penalty. With ``phi(t)``, half the smallest
-``|x|^2`` at scale ``1 - t``, the optimum is the largest scale ``t*`` itself whenever
-``alpha (|phi'(t*)| + 1) < 1``, and ``x`` is then the shortest command at that scale: no
-scale is given away for a shorter command, as a quadratic penalty of ``t`` would. The
-regularisation ``alpha`` (``CASCADE_ALPHA``, 1e-3) makes the Hessian ``alpha I`` (condition
-number 1, which every backend takes), picks the shortest command, and leaves the cost of
-size 1 so that the backends' absolute duality-gap tolerance means the same at every level.
-
-*Freezing* is level_loop.py's: the levels below move in the null space of the levels above,
-at the value the command after each of them gives it (no back-off); a level not executed
-keeps its value at the command before it. ``Solution.scales`` are read from the final
-command (answer.fitted_scale): a level reports the scale it is executed at.
-
-*Exact form* (``exact=True``), per level: first the largest scale,
-``min t + eps/2 |(u, t)|^2`` (``eps = EXACT_REGULARIZATION``: an LP made strictly convex so
-that every backend takes it), then the shortest command at that scale,
-``min 1/2 (|x|^2 + eps t^2)`` with ``t`` held in the certified interval. The scale is
-*certified*, not trusted (certificates.py):
-
-- from above, by LP weak duality: for any multipliers ``y`` of the equalities and ``z`` of
-  the box rows, ``t >= -b^T y - c_upper^T z_up + c_lower^T z_lo + sum_j min(r_j lb_j, r_j ub_j)``,
-  ``r = e_t + A^T y + C^T z`` (every variable is bounded), evaluated with the multipliers
-  the backend returned (both sign conventions tried);
-- from below, by a command that satisfies the level's constraints to
-  ``CERTIFIED_FEASIBILITY``;
-- an infeasible level by the same bound without ``e_t`` (a Farkas certificate) being
-  positive with the relative margin ``CERTIFIED_FEASIBILITY``; the multipliers of a backend
-  that stopped early (iteration limit, numerical error) are tried too, they often diverge
-  along such a certificate.
-
-A level is accepted when the two bounds are within ``CERTIFIED_SCALE_GAP``; otherwise the
-next backend is tried, the one asked for first, then :data:`CERTIFYING_BACKENDS` in order.
-A level no backend certifies is ``failed`` (and frozen as any level not executed).
-``extras["levels"][k]`` says which backend certified the level, its scale interval and every
-attempt. :func:`reference_solution` is this exact cascade on :data:`REFERENCE_BACKEND`, the
-"best certified answer" every method of the benchmark is compared with.
+The scale multiplies ``xdd_k`` only: the direction of the task is kept and the drift always
+compensated, as in SNS. Levels are frozen as in level_loop.py; ``Solution.scales`` are read
+from the final command (answer.fitted_scale). :func:`cascade_form` is this QP, why its cost
+is linear in ``sigma``; :func:`solve_exact` the exact form, certified level by level.
 """
-
 from __future__ import annotations
 
 import functools
@@ -100,7 +64,17 @@ def _scale_column(level: Level) -> np.ndarray:
 @functools.lru_cache(maxsize=8)
 def cascade_form(alpha: float) -> LevelForm:
     """The level QP of the (non-exact) cascade with regularisation ``alpha`` (module docstring);
-    one per ``alpha``, kept (its arrays are only read)."""
+    one per ``alpha``, kept (its arrays are only read).
+
+    ``sigma`` enters the cost linearly: an exact penalty. With ``phi(sigma)``, half the
+    smallest ``|x|^2`` at ``sigma``, the optimum is the largest ``sigma*`` itself whenever
+    ``alpha (phi'(sigma*) + sigma*) < 1``, and ``x`` is then the shortest command at that
+    scale: no scale is given away for a shorter command, as a quadratic penalty would. The
+    regularisation ``alpha`` (``CASCADE_ALPHA``, 1e-5) makes the Hessian ``alpha I``
+    (condition number 1, which every backend takes), picks the shortest command, and leaves
+    the cost of size 1 so that the backends' absolute duality-gap tolerance means the same
+    at every level.
+    """
     q_sigma, P_sigma = -np.ones(1), np.array([[alpha]])
 
     def build(level: Level):
@@ -156,8 +130,33 @@ def _exact_attempt(level: Level, frozen: Frozen, backend: str, guess, time_limit
 
 
 def solve_exact(problem: Problem, backend: str, time_limit: float, warm_start: Solution | None) -> Solution:
-    """The exact cascade with certificates and fallback (module docstring): each level
-    certified by the first backend of the order that can, or ``failed``."""
+    """The exact cascade with certificates and fallback: each level certified by the first
+    backend of the order that can, or ``failed``.
+
+    Per level (:func:`_exact_attempt`): first the largest scale,
+    ``min -sigma + eps/2 (|x|^2 + sigma^2)`` (``eps = EXACT_REGULARIZATION``: an LP made
+    strictly convex so that every backend takes it), then the shortest command at that
+    scale, ``min 1/2 (|x|^2 + eps sigma^2)`` with ``sigma`` held in the certified interval.
+    The scale is *certified*, not trusted (certificates.py):
+
+    - from above, by LP weak duality: the multipliers the backend returned give a lower
+      bound on ``min -sigma`` (certificates.dual_bound; every variable is bounded, both sign
+      conventions tried);
+    - from below, by a command that satisfies the level's constraints to
+      ``CERTIFIED_FEASIBILITY``;
+    - an infeasible level by the same bound without the cost (a Farkas certificate) being
+      positive with the relative margin ``CERTIFIED_FEASIBILITY``; the multipliers of a
+      backend that stopped early (iteration limit, numerical error) are tried too, they
+      often diverge along such a certificate.
+
+    A level is accepted when the two bounds are within ``CERTIFIED_SCALE_GAP``; otherwise the
+    next backend is tried, the one asked for first, then :data:`CERTIFYING_BACKENDS` in
+    order. A level no backend certifies is ``failed`` (and frozen as any level not executed).
+    ``extras["levels"][k]`` says which backend certified the level, its scale interval and
+    every attempt. :func:`reference_solution` is this exact cascade on
+    :data:`REFERENCE_BACKEND`, the "best certified answer" every method of the benchmark is
+    compared with.
+    """
     check_backend(backend)
     check_time_limit(time_limit)
     previous = previous_solution(problem, warm_start)
@@ -200,7 +199,7 @@ def solve_qp_cascade(
 
     Parameters
     ----------
-    backend : one of :data:`~sns_vs_qp.methods.qp.backends.BACKENDS` (qpsolvers name).
+    backend : one of :data:`~sns_vs_qp.methods.qp.backends.table.BACKENDS` (qpsolvers name).
     exact : the certified two-stage form (largest scale, then shortest command).
     alpha : the regularisation of the cost, in (0, 1); default ``CASCADE_ALPHA``; not with ``exact``.
     time_limit : seconds per backend solve, passed to the backends that have a time limit
@@ -225,7 +224,7 @@ def solve_qp_cascade(
 
 def reference_solution(problem: Problem) -> Solution:
     """The best certified answer: the exact cascade on :data:`REFERENCE_BACKEND`, falling
-    back through :data:`CERTIFYING_BACKENDS` level by level (module docstring).
+    back through :data:`CERTIFYING_BACKENDS` level by level (:func:`solve_exact`).
 
     The same as ``solve(problem, "qp-cascade", backend=REFERENCE_BACKEND, exact=True)``.
     Its status is ``failed`` only if some level could not be certified with any backend;

@@ -10,12 +10,9 @@ variables ``(u, w_k)``, the slack ``w_k`` being the task error of eq. (1) in uni
 Unlike the cascade, the direction of ``xdd_k`` is not kept: a level that cannot be met is
 met as closely as the box and the levels above allow, in the least-squares sense. The
 regularisation makes each QP strictly convex and, on the last level, picks the smallest
-command among the least-squares ones. Each level keeps the value ``J_k qdd`` its command
-reaches; a level its backend fails keeps the value at the command before it (level_loop.py).
-``Solution.scales`` are the executed scales of
-:func:`~sns_vs_qp.methods.qp.answer.fitted_scale` (the component of the achieved task
-acceleration along the desired one); the status is ``optimal`` only when every task is met
-to ``QP_ACCURACY`` (answer.least_squares_answer).
+command among the least-squares ones. Levels are frozen as in level_loop.py;
+``Solution.scales`` are the executed scales (answer.fitted_scale), the status ``optimal``
+only when every task is met to ``QP_ACCURACY`` (answer.least_squares_answer).
 """
 
 from __future__ import annotations
@@ -52,7 +49,7 @@ def solve_qp_lexls(
 
     Parameters
     ----------
-    backend : one of :data:`~sns_vs_qp.methods.qp.backends.BACKENDS` (qpsolvers name); by
+    backend : one of :data:`~sns_vs_qp.methods.qp.backends.table.BACKENDS` (qpsolvers name); by
         default quadprog, an exact active set (bounded, deterministic, and the answers of
         ``daqp-hier`` level by level, which proxqp's are not always).
     time_limit : seconds per backend solve, passed to the backends that have a time limit;

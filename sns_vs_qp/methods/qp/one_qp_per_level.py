@@ -27,9 +27,9 @@ from .unit_size import Level, UnitProblem
 class LevelForm:
     """A one-QP-per-level formulation: what the cascade and the least squares differ in.
 
-    ``build(level) -> (rhs, weight, E, P_v, q_v, v_lower, v_upper)`` for :func:`~sns_vs_qp.methods.qp.level_qp.level_qp`;
-    ``guess(level, x, scale) -> v`` the warm start of the level's own variables from a
-    previous unit-size command ``x`` and scale.
+    ``build(level) -> (rhs, weight, E, P_v, q_v, v_lower, v_upper)`` for
+    :func:`~sns_vs_qp.methods.qp.level_qp.level_qp`; ``guess(level, x, scale) -> v`` the warm
+    start of the level's own variables from a previous unit-size command ``x`` and scale.
     """
 
     build: Callable[[Level], tuple]

@@ -2,21 +2,8 @@
 
 An interior-point or first-order backend (clarabel, piqp, proxqp, osqp) stops within its
 tolerance of the optimum, a distance that the levels below see amplified where a level's
-Jacobian is ill-conditioned: a joint left 1.5e-5 inside the bound it is held at moved the
-next level's task error by 7e-4, a largest scale 1.8e-10 short let the level below gain
-1.6e-6. The polish reads the active set from the backend's multipliers (a constraint holds
-at the side its multiplier's sign says when the multiplier exceeds both
-``POLISH_MULTIPLIER`` and the constraint's slack: an interior point keeps their product
-near its barrier parameter, so the two are far apart) and solves the KKT system of the QP
-with those constraints as equalities, ::
-
-    [P  M^T] [x]   [-q]
-    [M   0 ] [l] = [ r ],     M, r: the rows of A x = b and of the active constraints,
-
-by least squares (dependent active rows allowed). The solution is taken only when it is the
-QP's optimum to round-off: every constraint within ``QP_EPS_ABS`` (relative to ``max(1,
-|data|)``), every multiplier of the sign of its side to ``POLISH_MULTIPLIER``, and a cost no
-larger than the backend's; otherwise the backend's answer stands, as OSQP's own polish does.
+Jacobian is ill-conditioned; :func:`polish` solves the QP on the active set the backend's
+multipliers show, and keeps that solution only when it checks out.
 """
 
 from __future__ import annotations
@@ -33,8 +20,25 @@ def _cost(qp: LevelQP, x: np.ndarray) -> float:
 
 
 def polish(qp: LevelQP, result: BackendResult) -> bool:
-    """Replace ``result.x`` and its multipliers by the exact optimum on the active set
-    (module docstring) when it passes the checks; True when it did."""
+    """Replace ``result.x`` and its multipliers by the exact optimum on the active set when it
+    passes the checks; True when it did.
+
+    A joint left 1.5e-5 inside the bound it is held at moved the
+    next level's task error by 7e-4, a largest scale 1.8e-10 short let the level below gain
+    1.6e-6. The polish reads the active set from the backend's multipliers (a constraint holds
+    at the side its multiplier's sign says when the multiplier exceeds both
+    ``POLISH_MULTIPLIER`` and the constraint's slack: an interior point keeps their product
+    near its barrier parameter, so the two are far apart) and solves the KKT system of the QP
+    with those constraints as equalities, ::
+
+        [P  M^T] [x]   [-q]
+        [M   0 ] [l] = [ r ],     M, r: the rows of A x = b and of the active constraints,
+
+    by least squares (dependent active rows allowed). The solution is taken only when it is the
+    QP's optimum to round-off: every constraint within ``QP_EPS_ABS`` (relative to ``max(1,
+    |data|)``), every multiplier of the sign of its side to ``POLISH_MULTIPLIER``, and a cost no
+    larger than the backend's; otherwise the backend's answer stands, as OSQP's own polish does.
+    """
     x, n = result.x, len(qp.q)
     assert x is not None  # polished only when optimal (backends.solve_level_qp)
     parts, rhs, sides, masks = [], [], [], []  # sides: +1 upper, -1 lower, 0 equality
