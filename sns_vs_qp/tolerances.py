@@ -182,9 +182,9 @@ POLISH_MULTIPLIER = 1e-7
 #: qp-cascade: the regularisation ``alpha`` of the cost ``-sigma + alpha/2 (|x|^2 + sigma^2)``
 #: in unit size (methods/qp/cascade.py, cascade_form). The linear ``sigma`` is an exact
 #: penalty: the level's largest scale is kept exactly while ``alpha (phi' + sigma) < 1``,
-#: ``phi`` half the squared length of the shortest command as a function of ``sigma``; ``alpha`` is large enough for the backends,
-#: asked for a duality gap of QP_EPS_ABS, to choose the shortest command to about
-#: ``sqrt(QP_EPS_ABS / alpha)`` of the box.
+#: ``phi`` half the squared length of the shortest command as a function of ``sigma``;
+#: ``alpha`` is large enough for the backends, asked for a duality gap of QP_EPS_ABS, to
+#: choose the shortest command to about ``sqrt(QP_EPS_ABS / alpha)`` of the box.
 CASCADE_ALPHA = 1e-5
 
 #: Regularisation of the exact cascade's first stage, ``min -sigma + eps/2 |(x, sigma)|^2`` in
