@@ -8,8 +8,9 @@ import numpy as np
 from ..linalg import null_space_update, pinv_rank, spectral_norm
 from ..problem import Problem
 from ..solution import Solution, Status, status_from_scales
+from ..timing import Stopwatch
 from ..tolerances import SNS_ACCURACY
-from .registry import Stopwatch, register
+from .registry import register
 from .sns.scaling import followed_scales, keeps_levels, read_line, task_scaling_factor
 
 

@@ -24,7 +24,6 @@ from __future__ import annotations
 import functools
 import inspect
 import numbers
-import time
 import types
 import typing
 from collections.abc import Callable
@@ -252,14 +251,3 @@ def warm_up(method: str, problem: Problem | None = None, **options) -> None:
         info.prepare()
     if problem is not None:
         solve(problem, method, **options)
-
-
-class Stopwatch:
-    """Times a block with ``time.perf_counter_ns``: ``with Stopwatch() as sw: ...; sw.seconds``."""
-
-    def __enter__(self) -> Stopwatch:
-        self._start = time.perf_counter_ns()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.seconds = (time.perf_counter_ns() - self._start) * 1e-9

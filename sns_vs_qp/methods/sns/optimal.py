@@ -47,8 +47,9 @@ import numpy as np
 from ...linalg import pinv_rank
 from ...problem import Problem, Task
 from ...solution import Solution
+from ...timing import Stopwatch
 from ...tolerances import MULTIPLIER_RTOL, RANK_RTOL, SNS_ACCURACY
-from ..registry import Stopwatch, register
+from ..registry import register
 from .reference import sns_solve, stack_solution
 
 

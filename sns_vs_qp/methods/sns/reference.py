@@ -73,8 +73,9 @@ import numpy as np
 from ...linalg import Pseudoinverse, null_space_update, pinv_rank, spectral_norm
 from ...problem import Problem, Task
 from ...solution import Solution, status_from_scales
+from ...timing import Stopwatch
 from ...tolerances import BOX_ATOL, SCALE_ATOL, SNS_ACCURACY, box_slack
-from ..registry import Stopwatch, register
+from ..registry import register
 from .scaling import followed_scales, keeps_levels, read_line, task_scaling_factor
 
 
