@@ -13,7 +13,6 @@ import argparse
 import json
 import shlex
 import sys
-import time
 from collections import Counter
 from dataclasses import replace
 from pathlib import Path
@@ -34,6 +33,7 @@ from .report.build import build_report
 from .report.read import read_meta, read_results, run_paths
 from .robots.catalogue import robot_names
 from .robots.stacks import STACKS
+from .timing import Stopwatch
 
 #: Exit status of an error, and of an interrupted command (128 + SIGINT).
 ERROR_STATUS, INTERRUPTED_STATUS = 2, 130
@@ -81,6 +81,7 @@ def _fmt(values: np.ndarray) -> str:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    """``solve``: each method on one problem (a problem file, or one of a set file), as a table."""
     if args.index is None:
         problem = load_problem(args.file)
     else:
@@ -123,21 +124,19 @@ def _resume_command(args: argparse.Namespace, folder: Path) -> str:
     return shlex.join([*words, "--resume", "--out", str(folder)])
 
 
-def _run_and_report(args: argparse.Namespace, settings, run, start: float) -> int:
+def _run_and_report(args: argparse.Namespace, settings, run) -> None:
     """``run(settings)`` into ``settings.out`` (Ctrl-C names the command that resumes), then
-    its report; prints where they are and the time since ``start``."""
+    its report; prints where they are."""
     args.kept = (f"what was finished is kept in {settings.out}; resume with: "
                  f"{_resume_command(args, settings.out)}")
     folder = run(settings)
     report = build_report(folder)
     print(f"results: {folder / 'results.parquet'}")
     print(f"report:  {report}")
-    print(f"took {time.perf_counter() - start:.1f} s")
-    return 0
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    start = time.perf_counter()
+    """``run``: the default benchmark (``benchmark.main_job.main_run``) and its report."""
     if args.resume and args.out is None:
         raise SnsVsQpError("run --resume: give the folder of the run to resume with --out")
     settings = RunSettings(
@@ -154,13 +153,16 @@ def cmd_run(args: argparse.Namespace) -> int:
         closed_loop=False if args.no_closed_loop else None,
         sweep=not args.no_sweep,
     )
-    return _run_and_report(args, settings, main_run, start)
+    with Stopwatch() as sw:
+        _run_and_report(args, settings, main_run)
+    print(f"took {sw.seconds:.1f} s")
+    return 0
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    """``sweep``: the sweep (``benchmark.sweep.run_sweep``) and its report."""
     from .benchmark.sweep import run_sweep
 
-    start = time.perf_counter()
     if args.resume and args.out is None:
         raise SnsVsQpError("sweep --resume: give the folder of the sweep to resume with --out")
     settings = ExecutionSettings(
@@ -173,10 +175,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         resume=args.resume,
         progress=not args.no_progress,
     )
-    return _run_and_report(args, settings, run_sweep, start)
+    with Stopwatch() as sw:
+        _run_and_report(args, settings, run_sweep)
+    print(f"took {sw.seconds:.1f} s")
+    return 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    """``report``: the HTML report of a run folder, rebuilt from that folder only."""
     results, folder = run_paths(args.folder)
     read_meta(folder)  # both checked before the report is drawn
     read_results(results)
@@ -187,18 +193,20 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    """``bench``: the methods timed interleaved in one process (``benchmark.bench.run_bench``)."""
     from .benchmark.bench import run_bench
 
-    start = time.perf_counter()
-    for label, table in run_bench(args.count, args.rounds, args.seed).items():
-        print(f"{label}: {args.count} problems x {args.rounds} interleaved rounds")
-        print(table.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
-        print()
-    print(f"took {time.perf_counter() - start:.1f} s")
+    with Stopwatch() as sw:
+        for label, table in run_bench(args.count, args.rounds, args.seed).items():
+            print(f"{label}: {args.count} problems x {args.rounds} interleaved rounds")
+            print(table.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+            print()
+    print(f"took {sw.seconds:.1f} s")
     return 0
 
 
 def cmd_methods(args: argparse.Namespace) -> int:
+    """``methods``: the registered methods, one a line."""
     for name in method_names():
         print(name)
     return 0
@@ -216,6 +224,7 @@ def _param(text: str) -> tuple[str, object]:
 
 
 def cmd_problems_make(args: argparse.Namespace) -> int:
+    """``problems make``: a seeded problem set, saved as JSON Lines."""
     params = dict(args.param or [])
     for key in ("count", "seed", "robot", "stack"):
         if key in params:
@@ -223,11 +232,10 @@ def cmd_problems_make(args: argparse.Namespace) -> int:
     params.update({key: getattr(args, key) for key in ("robot", "stack") if getattr(args, key) is not None})
     out = _output_file(args.out, "--out")
     args.kept = f"{out} was not written"
-    start = time.perf_counter()
-    problem_set = make_set(args.name, args.count, args.seed, **params)
-    seconds = time.perf_counter() - start
+    with Stopwatch() as sw:
+        problem_set = make_set(args.name, args.count, args.seed, **params)
     save_set(problem_set, out)
-    print(f"{args.out}: set {problem_set.name!r}, {len(problem_set)} problems, made in {seconds:.2f} s")
+    print(f"{args.out}: set {problem_set.name!r}, {len(problem_set)} problems, made in {sw.seconds:.2f} s")
     return 0
 
 
@@ -237,6 +245,7 @@ def _counts(counter: Counter) -> str:
 
 
 def cmd_problems_show(args: argparse.Namespace) -> int:
+    """``problems show``: a set file's sizes, and its statuses with ``--method``."""
     problem_set = load_set(args.file)
     generator = dict(problem_set.generator)
     name = generator.pop("generator", problem_set.name)
@@ -279,6 +288,7 @@ def _json_value(value):
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """``simulate``: one closed-loop scenario, its summary (text or JSON) and trajectory file."""
     settings = simulate_settings(args)
     path = _output_file(args.trajectory, "--trajectory") if args.trajectory else None
     if path is not None:
@@ -309,65 +319,31 @@ def _print_summary(result, settings: Settings) -> None:
         print("  paper (Table I): " + ", ".join(f"{k} {v:g}" for k, v in zip(TABLE_I_COLUMNS, spec.paper)))
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m sns_vs_qp", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--debug", action="store_true", help="on an error, show the traceback")
-    # --debug after the command too; SUPPRESS: not given there, it keeps the value given before
-    debug = argparse.ArgumentParser(add_help=False)
-    debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
-    sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("solve", parents=[debug], help="solve one problem file with each method and print a table")
-    p.add_argument("file", help="problem file (JSON, format sns-vs-qp/problem)")
-    p.add_argument("--method", action="append", help="method name (repeatable); default: all")
-    p.add_argument("--index", type=_natural, help="with a set file (JSON Lines): the problem's index in the set")
-    p.set_defaults(func=cmd_solve)
-    p = sub.add_parser("run", parents=[debug],
-                       help="the default benchmark: every method on every set, results and HTML report")
-    p.add_argument("--quick", action="store_true", help=f"sets of {QUICK_COUNT} problems, no closed loop")
-    p.add_argument("--out", help="output folder (default reports/<run-id>)")
-    p.add_argument("--sets", action="append", choices=SET_NAMES,
-                   help=f"set to run (repeatable); default: {', '.join(DEFAULT_SETS)}")
-    p.add_argument("--methods", action="append", choices=method_names(),
-                   help="method to run (repeatable); default: all")
-    p.add_argument("--count", type=_count,
-                   help=f"problems per generated set (default {FULL_COUNT}, --quick {QUICK_COUNT})")
-    p.add_argument("--repeats", type=_count, help=f"timed calls per problem and method (default {TIMED_REPEATS})")
-    p.add_argument("--jobs", type=_jobs, default=DEFAULT_JOBS,
-                   help=f"local processes (joblib: -1 every core, -2 all but one; default {DEFAULT_JOBS}, one per "
-                        "core); 1: quieter timings")
-    p.add_argument("--dask", metavar="ADDRESS", help="run on the Dask scheduler at ADDRESS")
-    p.add_argument("--resume", action="store_true", help="go on with the interrupted run in --out")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--no-closed-loop", action="store_true", help="leave out Table I and Figs. 1-4 (closed-loop runs)")
-    p.add_argument("--no-sweep", action="store_true", help="leave out the quick sweep (sweep --quick into OUT/sweep)")
-    p.set_defaults(func=cmd_run)
-    p = sub.add_parser("sweep", parents=[debug],
-                       help="the sweep: every method over n, levels, task sizes and box widths (docs/sweep.md)")
-    p.add_argument("--quick", action="store_true",
-                   help="n in 7, 14, 28, 8 problems a point, the slow methods on 3 (docs/sweep.md)")
-    p.add_argument("--out", help="output folder (default reports/sweep-<run-id>)")
-    p.add_argument("--methods", action="append", choices=method_names(),
-                   help="method to run (repeatable); default: all")
-    p.add_argument("--repeats", type=_count, help=f"timed calls per problem and method (default {TIMED_REPEATS})")
-    p.add_argument("--jobs", type=_jobs, default=DEFAULT_JOBS,
-                   help=f"local processes (joblib: -1 every core; default {DEFAULT_JOBS})")
-    p.add_argument("--dask", metavar="ADDRESS", help="run on the Dask scheduler at ADDRESS (README: a cluster)")
-    p.add_argument("--resume", action="store_true", help="go on with the interrupted sweep in --out")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=cmd_sweep)
-    p = sub.add_parser("bench", parents=[debug],
-                       help="speed: methods timed interleaved in one process, ratios to sns-fast")
-    p.add_argument("--count", type=_count, default=200, help="problems per set (default 200)")
-    p.add_argument("--rounds", type=_count, default=3, help="interleaved rounds per problem (default 3)")
-    p.add_argument("--seed", type=_natural, default=0, help="seed of the sets (default 0)")
-    p.set_defaults(func=cmd_bench)
-    p = sub.add_parser("report", parents=[debug], help="rebuild the HTML report of a run folder")
-    p.add_argument("folder", help="the run folder (or its results.parquet); the report reads only that folder")
-    p.add_argument("--out", help="HTML file to write (default: report.html beside the results)")
-    p.set_defaults(func=cmd_report)
-    p = sub.add_parser("methods", parents=[debug], help="list the registered methods")
-    p.set_defaults(func=cmd_methods)
+def _benchmark_options(what: str, quick: str, out: str, jobs: str, dask: str) -> argparse.ArgumentParser:
+    """The options ``run`` and ``sweep`` share, as a parent parser; ``what`` is ``run`` or
+    ``sweep``, the other arguments the help texts that differ between the two. ``run``'s
+    ``--sets`` and ``--count`` are placed among them, where its help lists them."""
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument("--quick", action="store_true", help=quick)
+    parent.add_argument("--out", help=out)
+    if what == "run":
+        parent.add_argument("--sets", action="append", choices=SET_NAMES,
+                            help=f"set to run (repeatable); default: {', '.join(DEFAULT_SETS)}")
+    parent.add_argument("--methods", action="append", choices=method_names(),
+                        help="method to run (repeatable); default: all")
+    if what == "run":
+        parent.add_argument("--count", type=_count,
+                            help=f"problems per generated set (default {FULL_COUNT}, --quick {QUICK_COUNT})")
+    parent.add_argument("--repeats", type=_count, help=f"timed calls per problem and method (default {TIMED_REPEATS})")
+    parent.add_argument("--jobs", type=_jobs, default=DEFAULT_JOBS, help=jobs)
+    parent.add_argument("--dask", metavar="ADDRESS", help=dask)
+    parent.add_argument("--resume", action="store_true", help=f"go on with the interrupted {what} in --out")
+    parent.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parent
+
+
+def _add_problems(sub, debug: argparse.ArgumentParser) -> None:
+    """The ``problems`` command and its ``make`` and ``show``."""
     p = sub.add_parser("problems", parents=[debug], help="make a problem set, or summarise a set file")
     problems = p.add_subparsers(dest="problems_command", required=True)
     p = problems.add_parser("make", parents=[debug], help="make a seeded problem set and save it as JSON Lines")
@@ -382,10 +358,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="other generator parameter, e.g. box=torque-guaranteed (repeatable)")
     p.set_defaults(func=cmd_problems_make)
     p = problems.add_parser("show", parents=[debug],
-                       help="summarise a set file: sizes, and how many are feasible/scaled/infeasible")
+                            help="summarise a set file: sizes, and how many are feasible/scaled/infeasible")
     p.add_argument("file", help="set file (JSON Lines, format sns-vs-qp/set)")
     p.add_argument("--method", default="sns", help="method that decides feasible/scaled/infeasible (default sns)")
     p.set_defaults(func=cmd_problems_show)
+
+
+def _add_simulate(sub, debug: argparse.ArgumentParser) -> None:
+    """The ``simulate`` command."""
     p = sub.add_parser("simulate", parents=[debug],
                        help="run a closed-loop scenario of Sect. VII-VIII and print its summary")
     p.add_argument("scenario", choices=list(SCENARIOS), help="S1, S2, S2-damp, S3, S4 (Sect. VII), E1, E2 (Sect. VIII)")
@@ -405,6 +385,54 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object (NaN as null)")
     p.add_argument("--trajectory", help="write the trajectory to this file (.parquet, else CSV)")
     p.set_defaults(func=cmd_simulate)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every command (their options: docs/cli.md)."""
+    parser = argparse.ArgumentParser(prog="python -m sns_vs_qp", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--debug", action="store_true", help="on an error, show the traceback")
+    # --debug after the command too; SUPPRESS: not given there, it keeps the value given before
+    debug = argparse.ArgumentParser(add_help=False)
+    debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("solve", parents=[debug], help="solve one problem file with each method and print a table")
+    p.add_argument("file", help="problem file (JSON, format sns-vs-qp/problem)")
+    p.add_argument("--method", action="append", help="method name (repeatable); default: all")
+    p.add_argument("--index", type=_natural, help="with a set file (JSON Lines): the problem's index in the set")
+    p.set_defaults(func=cmd_solve)
+    run = _benchmark_options(
+        "run", quick=f"sets of {QUICK_COUNT} problems, no closed loop", out="output folder (default reports/<run-id>)",
+        jobs=f"local processes (joblib: -1 every core, -2 all but one; default {DEFAULT_JOBS}, one per core); "
+             "1: quieter timings",
+        dask="run on the Dask scheduler at ADDRESS")
+    p = sub.add_parser("run", parents=[debug, run],
+                       help="the default benchmark: every method on every set, results and HTML report")
+    p.add_argument("--no-closed-loop", action="store_true", help="leave out Table I and Figs. 1-4 (closed-loop runs)")
+    p.add_argument("--no-sweep", action="store_true", help="leave out the quick sweep (sweep --quick into OUT/sweep)")
+    p.set_defaults(func=cmd_run)
+    sweep = _benchmark_options(
+        "sweep", quick="n in 7, 14, 28, 8 problems a point, the slow methods on 3 (docs/sweep.md)",
+        out="output folder (default reports/sweep-<run-id>)",
+        jobs=f"local processes (joblib: -1 every core; default {DEFAULT_JOBS})",
+        dask="run on the Dask scheduler at ADDRESS (README: a cluster)")
+    p = sub.add_parser("sweep", parents=[debug, sweep],
+                       help="the sweep: every method over n, levels, task sizes and box widths (docs/sweep.md)")
+    p.set_defaults(func=cmd_sweep)
+    p = sub.add_parser("bench", parents=[debug],
+                       help="speed: methods timed interleaved in one process, ratios to sns-fast")
+    p.add_argument("--count", type=_count, default=200, help="problems per set (default 200)")
+    p.add_argument("--rounds", type=_count, default=3, help="interleaved rounds per problem (default 3)")
+    p.add_argument("--seed", type=_natural, default=0, help="seed of the sets (default 0)")
+    p.set_defaults(func=cmd_bench)
+    p = sub.add_parser("report", parents=[debug], help="rebuild the HTML report of a run folder")
+    p.add_argument("folder", help="the run folder (or its results.parquet); the report reads only that folder")
+    p.add_argument("--out", help="HTML file to write (default: report.html beside the results)")
+    p.set_defaults(func=cmd_report)
+    p = sub.add_parser("methods", parents=[debug], help="list the registered methods")
+    p.set_defaults(func=cmd_methods)
+    _add_problems(sub, debug)
+    _add_simulate(sub, debug)
     return parser
 
 
@@ -426,9 +454,7 @@ def main(argv: list[str] | None = None) -> int:
         if debug:
             raise
         print(f"interrupted: {args.kept}", file=sys.stderr)
-        # CPython marks a KeyboardInterrupt that passed through exec() of a string (some imports
-        # do that, scipy's among them) as unhandled, and ends the process by SIGINT at exit
-        # despite the status returned; the next exec() of a string clears the mark.
+        # an interrupt that passed an exec() (scipy's imports) ends CPython by SIGINT; this exec() clears that
         exec("None")
         return INTERRUPTED_STATUS
     except SnsVsQpError as exc:
