@@ -158,7 +158,7 @@ def gradient_task(q, qdot, q_preferred, alpha_beta: float, alpha_plus_beta: floa
     return Task(J=np.eye(len(q)), xdd=xdd, name="gradient")
 
 
-def direction_error(direction: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+def path_direction_error(direction: np.ndarray, velocity: np.ndarray) -> np.ndarray:
     """Eq. (17) per sample: the :func:`~sns_vs_qp.metrics.angle` between the desired direction
     ``x_r - f_1(q)`` and the velocity ``J_1(q) qdot`` [rad]; NaN where the end effector is at rest.
 
@@ -237,6 +237,11 @@ def _secondary_tasks(kinds, robot: RobotAtSample, q, qdot, settings: Settings) -
     return tasks
 
 
+#: The quantities a run logs, one entry per sample each (arrays or floats, stacked after the loop).
+LOGGED = ("direction", "ee", "ee_velocity", "elbow", "elbow_velocity", "q", "qdot", "command", "clipped_command",
+          "qdd", "V_h", "solve_time", "target", "status", "scales")
+
+
 def run_scenario(
     name: str,
     method: str | None = None,
@@ -276,51 +281,53 @@ def run_scenario(
     methods that leave the box (``S1``, ``S3``: ``+-A_max`` only) and the torque-limited
     robot. ``max_bound_violation`` measures the commands, before the hardware.
     """
+    spec, method = _checked(name, method, torque_box)
+    warm = "warm_start" in method_options(method) and "warm_start" not in options
+    robot = stronger_robot(robot or LWR4(), settings.a_max_factor)
+    targets = waypoints(spec.path, settings)
+    log, stopped, k, finished, wall = _closed_loop(spec, method, options, warm, settings, torque_box, robot, targets)
+    trajectory = _trajectory(log, stopped, k, 1 + len(spec.secondary), robot.limits, settings.T)
+    options = {key: value for key, value in options.items() if key != "warm_start"}
+    summary = summarise(trajectory, spec, method, finished, k * settings.T, max(k - 1, 0) * settings.T, wall)
+    return SimulationResult(spec, method, options, settings, targets, trajectory, summary)
+
+
+def _checked(name: str, method: str | None, torque_box: str | None) -> tuple[Scenario, str]:
+    """The scenario ``name`` and the controller (``method``, or the scenario's), checked with
+    ``torque_box``: a MethodError or ProblemError names what is unknown."""
     spec = scenario(name)
     method = method or spec.method
     if method not in method_names():
         raise MethodError(f"unknown method {method!r}; registered methods: {', '.join(method_names())}")
     if torque_box is not None and torque_box not in TORQUE_BOXES:
         raise ProblemError(f"torque_box: {torque_box!r} is not one of {', '.join(TORQUE_BOXES)} (or None)")
-    warm = "warm_start" in method_options(method) and "warm_start" not in options
-    robot = stronger_robot(robot or LWR4(), settings.a_max_factor)
+    return spec, method
+
+
+def _closed_loop(spec: Scenario, method: str, options: dict, warm: bool, settings: Settings, torque_box: str | None,
+                 robot: LWR4, targets: np.ndarray) -> tuple[dict, np.ndarray, int, bool, float]:
+    """The samples of one run (module docstring): ``(log, stopped, k, finished, wall)``, the
+    lists of :data:`LOGGED`, which samples a joint stopped at its range limit, the number of
+    samples ``k``, whether the last point was reached, and the wall time of the samples after
+    the first [s]. ``options["warm_start"]`` is the previous sample's solution when ``warm``."""
     at = RobotAtSample(robot)
-    limits, T, n = robot.limits, settings.T, robot.n
-    targets = waypoints(spec.path, settings)
+    limits, T = robot.limits, settings.T
     points = list(targets)  # the rows, as arrays
     constant_speed = spec.path != "hexagon"
-    levels = 1 + len(spec.secondary)
-
     steps = int(round(settings.max_time / T))
-    # One list per logged quantity: each sample appends its own new arrays (or floats), the
-    # arrays are stacked after the loop.
-    log = {key: [] for key in ("direction", "ee", "ee_velocity", "elbow", "elbow_velocity", "q", "qdot", "command",
-                               "clipped_command", "qdd", "V_h", "solve_time", "target", "status", "scales")}
+    log: dict[str, list] = {key: [] for key in LOGGED}
     stopped = np.zeros(steps, dtype=bool)
-    (log_direction, log_ee, log_ee_velocity, log_elbow, log_elbow_velocity, log_q, log_qdot, log_command,
-     log_clipped_command, log_qdd, log_V_h, log_solve_time, log_target, log_status, log_scales) = (
-        rows.append for rows in log.values())
-
     q = (np.asarray(settings.q_preferred, dtype=float) if constant_speed else Q0).copy()
-    qdot = np.zeros(n)
+    qdot = np.zeros(robot.n)
     r, finished, h = 0, False, 0
     solution = None
-    # Per-run constants of the loop (the same numbers the formulas below would give each sample).
+    # Per-run constants of the loop (the same numbers the formulas would give each sample).
     q_high, q_low = (limits.q_max + JOINT_RANGE_ATOL).tolist(), (limits.q_min - JOINT_RANGE_ATOL).tolist()
-    T2 = T**2
     start = time.perf_counter()
     for h in range(steps):
         at.update(q, qdot)
         x = at.position(q, "ee")
-        e = points[r] - x
-        d = _norm(e)
-        while d < settings.epsilon:  # x_r reached within epsilon: head to the next point
-            r += 1
-            if r == len(points):
-                finished = True
-                break
-            e = points[r] - x
-            d = _norm(e)
+        r, e, d, finished = _next_target(points, r, x, settings.epsilon)
         if finished:
             break
         v = at.velocity("ee")
@@ -328,51 +335,91 @@ def run_scenario(
         xdd1 = (V_h * e / d - v) / T  # eq. (16)
         tasks = (frame_task(at, q, qdot, "ee", POSITION, xdd1, "ee"),
                  *_secondary_tasks(spec.secondary, at, q, qdot, settings))
-
         hw_lower, hw_upper = state_box(at, q, qdot, "kinematic", T)  # the robot's limits, eq. (7)
-        if spec.box == "acceleration":  # +-A_max only (S1, S3)
-            lower, upper = limits.a_min, limits.a_max
-        elif torque_box is None:
-            lower, upper = hw_lower, hw_upper
-        else:
-            lower, upper = state_box(at, q, qdot, torque_box, T)
+        lower, upper = _method_box(spec, at, q, qdot, torque_box, T, hw_lower, hw_upper)
         if warm:
             options["warm_start"] = solution
-        solution = solve(Problem(tasks, lower, upper, name), method, **options)
+        solution = solve(Problem(tasks, lower, upper, spec.name), method, **options)
         command = solution.qdd.copy()  # the method's array may be its own
-
-        # np.clip(command, hw_lower, hw_upper) as numpy computes it (max, then min), cheaper
-        qdd = clipped_command = np.minimum(np.maximum(command, hw_lower), hw_upper)
-        if torque_box is not None:
-            M, nle = robot.mass_matrix(q), robot.nonlinear_effects(q, qdot)
-            tau = M @ qdd + nle
-            if np.any(np.abs(tau) > robot.torque_limits):
-                qdd = np.linalg.solve(M, np.clip(tau, -robot.torque_limits, robot.torque_limits) - nle)
-
-        log_direction(e), log_ee(x), log_ee_velocity(v)
-        log_elbow(at.position(q, "elbow")), log_elbow_velocity(at.velocity("elbow"))
-        log_q(q), log_qdot(qdot), log_command(command), log_clipped_command(clipped_command), log_qdd(qdd)
-        log_V_h(V_h), log_solve_time(solution.solve_time), log_target(r), log_status(solution.status)
-        log_scales(solution.scales.tolist())
-
-        # The command held for T (eqs. 5-7), joint by joint in floats (the arithmetic of
-        # ``q + qdot T + 0.5 qdd T^2`` and ``qdot + qdd T`` on arrays, cheaper for n = 7).
-        velocities, accelerations = qdot.tolist(), qdd.tolist()
-        q_next = [qi + vi * T + 0.5 * ai * T2 for qi, vi, ai in zip(q.tolist(), velocities, accelerations)]
-        qdot_next = [vi + ai * T for vi, ai in zip(velocities, accelerations)]
-        q, qdot = np.array(q_next), np.array(qdot_next)
+        clipped_command, qdd = _hardware(robot, q, qdot, command, hw_lower, hw_upper, torque_box)
+        for key, value in (("direction", e), ("ee", x), ("ee_velocity", v), ("elbow", at.position(q, "elbow")),
+                           ("elbow_velocity", at.velocity("elbow")), ("q", q), ("qdot", qdot), ("command", command),
+                           ("clipped_command", clipped_command), ("qdd", qdd), ("V_h", V_h),
+                           ("solve_time", solution.solve_time), ("target", r), ("status", solution.status),
+                           ("scales", solution.scales.tolist())):
+            log[key].append(value)
+        q, qdot, stopped[h] = _held(q, qdot, qdd, T, q_high, q_low, limits)
         if h == 0:  # the first sample, where a method may compile or start a worker, is not timed
             start = time.perf_counter()
-        if any(map(operator.gt, q_next, q_high)) or any(map(operator.lt, q_next, q_low)):  # a joint at its limit stops
-            stopped[h] = True
-            beyond = (q > q_high) | (q < q_low)
-            q = np.clip(q, limits.q_min, limits.q_max)
-            qdot = np.where(beyond, 0.0, qdot)
     else:
         h = steps
-    wall = time.perf_counter() - start
+    return log, stopped, h, finished, time.perf_counter() - start
 
-    k = h
+
+def _next_target(points: list, r: int, x: np.ndarray, epsilon: float) -> tuple[int, np.ndarray, float, bool]:
+    """The target at a sample: ``x_r`` switches to the next point when it is reached within
+    ``epsilon``; ``(r, e, d, finished)`` with ``e = x_r - x``, ``d = |e|``, and ``finished``
+    when the last point is reached."""
+    e = points[r] - x
+    d = _norm(e)
+    while d < epsilon:  # x_r reached within epsilon: head to the next point
+        r += 1
+        if r == len(points):
+            return r, e, d, True
+        e = points[r] - x
+        d = _norm(e)
+    return r, e, d, False
+
+
+def _method_box(spec: Scenario, at: RobotAtSample, q, qdot, torque_box: str | None, T: float, hw_lower: np.ndarray,
+                hw_upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The box the method is given: ``+-A_max`` only (S1, S3), the robot's own (eq. 7,
+    ``hw_lower``, ``hw_upper``), or with ``torque_box`` that box of the torque-limited robot."""
+    if spec.box == "acceleration":  # +-A_max only (S1, S3)
+        return at.robot.limits.a_min, at.robot.limits.a_max
+    if torque_box is None:
+        return hw_lower, hw_upper
+    return state_box(at, q, qdot, torque_box, T)
+
+
+def _hardware(robot: LWR4, q, qdot, command: np.ndarray, hw_lower: np.ndarray, hw_upper: np.ndarray,
+              torque_box: str | None) -> tuple[np.ndarray, np.ndarray]:
+    """What the hardware applies: ``(clipped_command, qdd)``, the command clipped to the
+    robot's box (eq. 7) and, with ``torque_box``, the acceleration of the torque
+    ``M qdd + n`` saturated at ``T_max``."""
+    # np.clip(command, hw_lower, hw_upper) as numpy computes it (max, then min), cheaper
+    qdd = clipped_command = np.minimum(np.maximum(command, hw_lower), hw_upper)
+    if torque_box is not None:
+        M, nle = robot.mass_matrix(q), robot.nonlinear_effects(q, qdot)
+        tau = M @ qdd + nle
+        if np.any(np.abs(tau) > robot.torque_limits):
+            qdd = np.linalg.solve(M, np.clip(tau, -robot.torque_limits, robot.torque_limits) - nle)
+    return clipped_command, qdd
+
+
+def _held(q: np.ndarray, qdot: np.ndarray, qdd: np.ndarray, T: float, q_high: list, q_low: list,
+          limits) -> tuple[np.ndarray, np.ndarray, bool]:
+    """The command held for T (eqs. 5-7): ``(q, qdot)`` at the next sample, and whether a
+    joint ran past ``q_high`` or ``q_low`` and was stopped at its range limit (position
+    clamped, velocity zeroed).
+
+    Joint by joint in floats: the arithmetic of ``q + qdot T + 0.5 qdd T^2`` and
+    ``qdot + qdd T`` on arrays, cheaper for n = 7.
+    """
+    T2 = T**2
+    velocities, accelerations = qdot.tolist(), qdd.tolist()
+    q_next = [qi + vi * T + 0.5 * ai * T2 for qi, vi, ai in zip(q.tolist(), velocities, accelerations)]
+    qdot_next = [vi + ai * T for vi, ai in zip(velocities, accelerations)]
+    q, qdot = np.array(q_next), np.array(qdot_next)
+    if not (any(map(operator.gt, q_next, q_high)) or any(map(operator.lt, q_next, q_low))):
+        return q, qdot, False
+    beyond = (q > q_high) | (q < q_low)
+    return np.clip(q, limits.q_min, limits.q_max), np.where(beyond, 0.0, qdot), True
+
+
+def _trajectory(log: dict, stopped: np.ndarray, k: int, levels: int, limits, T: float) -> pd.DataFrame:
+    """The trajectory of :class:`SimulationResult` from the ``log`` of its ``k`` samples."""
+    n = len(limits.a_max)
     rows = {key: _stack(log[key], 3) for key in ("direction", "ee", "ee_velocity", "elbow", "elbow_velocity")}
     rows.update({key: _stack(log[key], n) for key in ("q", "qdot", "command", "clipped_command", "qdd")})
     command, box = rows["command"], rows["clipped_command"]
@@ -380,7 +427,7 @@ def run_scenario(
     clipped = np.any(box != command, axis=1) & np.any(np.abs(box - command) > box_slack(command), axis=1)
     scales = _stack(log["scales"], levels)
     columns = {"t": np.arange(k) * T, "target": np.array(log["target"], dtype=int),
-               "e_d": direction_error(rows["direction"], rows["ee_velocity"]),
+               "e_d": path_direction_error(rows["direction"], rows["ee_velocity"]),
                "ee_speed": np.linalg.norm(rows["ee_velocity"], axis=1), "V_h": np.array(log["V_h"], dtype=float),
                "elbow_speed": np.linalg.norm(rows["elbow_velocity"], axis=1)}
     columns.update({f"scale_{j + 1}": scales[:, j] for j in range(levels)})
@@ -393,10 +440,7 @@ def run_scenario(
         "violation": limit_violation(limits, rows["q"], rows["qdot"], command, T),
         "clipped": clipped, "stopped": stopped[:k],
     })
-    trajectory = pd.DataFrame(columns)
-    options = {key: value for key, value in options.items() if key != "warm_start"}
-    summary = summarise(trajectory, spec, method, finished, k * T, max(k - 1, 0) * T, wall)
-    return SimulationResult(spec, method, options, settings, targets, trajectory, summary)
+    return pd.DataFrame(columns)
 
 
 def summarise(trajectory: pd.DataFrame, spec: Scenario, method: str, finished: bool, duration: float,

@@ -22,9 +22,9 @@ from sns_vs_qp.closed_loop.scenarios import (
 )
 from sns_vs_qp.closed_loop.simulation import (
     RobotAtSample,
-    direction_error,
     gradient_task,
     limit_violation,
+    path_direction_error,
     run_scenario,
     stronger_robot,
 )
@@ -111,16 +111,16 @@ def test_gradient_task_is_eq13_for_the_distance_to_q0():
     np.testing.assert_allclose(task.xdd, expected, atol=FINITE_DIFFERENCE_ATOL)
 
 
-def test_direction_error_is_eq17():
+def test_path_direction_error_is_eq17():
     direction = np.array([[1.0, 0, 0], [1.0, 0, 0], [2.0, 0, 0], [1.0, 0, 0]])
     velocity = np.array([[0, 3.0, 0], [5.0, 0, 0], [-1.0, 0, 0], [0, 0, 0]])
-    errors = direction_error(direction, velocity)
+    errors = path_direction_error(direction, velocity)
     np.testing.assert_allclose(errors[:3], [np.pi / 2, 0.0, np.pi])
     assert np.isnan(errors[3])  # at rest: no direction
     # parallel vectors whose normalised dot product rounds below 1: arccos would give 1.5e-8 or more
     rng = np.random.default_rng(RNG_SEED)
     d = rng.normal(size=(1000, 3))
-    assert np.max(direction_error(d, d * rng.uniform(1e-9, 1e3, (1000, 1)))) <= 1e-15
+    assert np.max(path_direction_error(d, d * rng.uniform(1e-9, 1e3, (1000, 1)))) <= 1e-15
 
 
 def test_limit_violation_is_zero_inside_the_box_and_the_excess_outside():
