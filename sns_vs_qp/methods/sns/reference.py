@@ -293,7 +293,7 @@ def sns_solve(
     iterations = releases = 0
     free = n  # rank P_{k-1}
     for k, task in enumerate(problem.tasks):
-        J_norm = 1.0 if task.is_configuration_space else spectral_norm(task.J)  # |I| = 1: no SVD
+        J_norm = spectral_norm(task.J)
         JP = task.J @ P
         JP_split = pinv_rank(JP, J_norm)  # the level's, and eq. (3)'s
         if task.is_configuration_space:
