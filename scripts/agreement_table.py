@@ -81,7 +81,10 @@ def failed_where_solved(solution, reference) -> bool:
     )
 
 
-def row(label: str, backend: str, problems, references, solutions) -> str:
+def agreement_numbers(problems, references, solutions) -> dict:
+    """The shares of the columns (module docstring) over ``problems`` and the median time [us]:
+    keys ``agree``, ``agree_strict``, ``suboptimal``, ``above``, ``failed`` (shares in [0, 1])
+    and ``median_us``."""
     agree = agree_strict = suboptimal = above = failed = 0
     for p, ref, sol in zip(problems, references, solutions):
         agree += bool(np.max(np.abs(sol.scales - ref.scales)) <= SCALE_TOL)
@@ -95,18 +98,29 @@ def row(label: str, backend: str, problems, references, solutions) -> str:
         above += gap > 0.0
         failed += failed_where_solved(sol, ref)
     n = len(problems)
-    median = np.median([s.solve_time for s in solutions]) * 1e6
-    return (
-        f"| {label} | {backend} | {agree / n:.1%} | {agree_strict / n:.1%} | {suboptimal / n:.1%} "
-        f"| {above / n:.1%} | {failed / n:.1%} | {median:.0f} |"
-    )
+    return {"agree": agree / n, "agree_strict": agree_strict / n, "suboptimal": suboptimal / n, "above": above / n,
+            "failed": failed / n, "median_us": float(np.median([s.solve_time for s in solutions]) * 1e6)}
 
 
-def agreement_table(count: int, seed: int, log) -> str:
+def agreement_rows(count: int, seed: int, log) -> list[dict]:
+    """One row per method and backend (the reference's first): ``method``, ``backend`` and
+    :func:`agreement_numbers` on ``random_set(count, seed)``; ``log`` gets a line per method."""
     problems = list(random_set(count=count, seed=seed))
     start = time.perf_counter()
     references = [reference_solution(p) for p in problems]
     log(f"reference: {time.perf_counter() - start:.1f} s")
+    rows = [{"method": "qp-cascade (exact, reference)", "backend": REFERENCE_BACKEND,
+             **agreement_numbers(problems, references, references)}]
+    for name, backend, options in method_runs():
+        start = time.perf_counter()
+        solutions = [solve(p, name, **options) for p in problems]
+        log(f"{name} {backend}: {time.perf_counter() - start:.1f} s")
+        rows.append({"method": name, "backend": backend, **agreement_numbers(problems, references, solutions)})
+    return rows
+
+
+def agreement_markdown(rows: list[dict], count: int, seed: int) -> str:
+    """The rows of :func:`agreement_rows` as a Markdown table, under a line saying what they are."""
     lines = [
         f"{count} problems of `random_set(count={count}, seed={seed})`; reference: "
         f"`qp-cascade[{REFERENCE_BACKEND},exact]`; agree (1e-6): scales and task errors within "
@@ -115,13 +129,9 @@ def agreement_table(count: int, seed: int, log) -> str:
         "| method | backend | agree (scales 1e-4) | agree (1e-6) | suboptimal | above reference | failed | "
         "median time [us] |",
         "|---|---|---|---|---|---|---|---|",
-        row("qp-cascade (exact, reference)", REFERENCE_BACKEND, problems, references, references),
     ]
-    for name, backend, options in method_runs():
-        start = time.perf_counter()
-        solutions = [solve(p, name, **options) for p in problems]
-        log(f"{name} {backend}: {time.perf_counter() - start:.1f} s")
-        lines.append(row(name, backend, problems, references, solutions))
+    lines += [f"| {r['method']} | {r['backend']} | {r['agree']:.1%} | {r['agree_strict']:.1%} | {r['suboptimal']:.1%} "
+              f"| {r['above']:.1%} | {r['failed']:.1%} | {r['median_us']:.0f} |" for r in rows]
     return "\n".join(lines)
 
 
@@ -137,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
 
     text = "\n\n".join(
         ["### QP backends", accuracy_table(), "### Agreement with the exact reference",
-         agreement_table(args.count, args.seed, log)]
+         agreement_markdown(agreement_rows(args.count, args.seed, log), args.count, args.seed)]
     ) + "\n"
     if args.output:
         args.output.write_text(text)

@@ -101,53 +101,69 @@ def _spread(x) -> str:
     return f"min {np.nanmin(x):.2f}, median {np.nanmedian(x):.2f}, max {np.nanmax(x):.2f}"
 
 
+#: The isotropic capabilities [m/s^2] of the point mass beyond those measured on the arm, and
+#: the vertex tolerances [m] of the point mass that follows the law closely.
+POINT_MASS_CAPS, POINT_MASS_EPSILONS = (10.0, 20.0, 50.0, 100.0), (0.005, 0.01, 0.02, 0.03)
+
+
+def hexagon_numbers(seed: int = 0, restarts: int = 12, per_side: int = 8) -> dict:
+    """The measures of the module docstring. Keys: ``configurations`` (IK solutions kept);
+    ``a_side``, ``a_any``, ``v_any`` (arrays over them); ``path_length`` L [m], ``a_cap``,
+    ``v_cap`` and ``T_lower`` (the bound of step 3) [s]; ``point_mass`` (``(a, T_tot, e_d)``
+    for the arm's median and largest ``a_side``, ``a_cap`` and :data:`POINT_MASS_CAPS`);
+    ``a_for_paper`` (the smallest ``a`` finishing within Table I's S2 T_tot); ``close``
+    (``(epsilon, T_tot, e_d)`` at ``|xdd| <= 1000`` for :data:`POINT_MASS_EPSILONS`)."""
+    rng = np.random.default_rng(seed)
+    corners = waypoints("hexagon")[:6]
+    rows = []
+    for k in range(6):
+        start, end = corners[k], corners[(k + 1) % 6]
+        u = (end - start) / np.linalg.norm(end - start)
+        for f in np.linspace(0.0, 1.0, per_side, endpoint=False):
+            for _ in range(restarts):
+                q = ik(start + f * (end - start), rng.uniform(0.9 * LIM.q_min, 0.9 * LIM.q_max))
+                if q is not None:
+                    rows.append(capabilities(q, u))
+    a_side, a_any, v_any = np.array(rows).T
+    targets, x0, eps = waypoints("hexagon"), ROBOT.position(Q0), SETTINGS.epsilon
+    L = np.linalg.norm(targets[0] - x0) - eps + sum(np.linalg.norm(np.diff(targets, axis=0), axis=1) - 2 * eps)
+    a_cap, v_cap = np.nanmax(a_any), np.nanmax(v_any)
+    t_lb = (v_cap / a_cap + (L - v_cap**2 / (2 * a_cap)) / v_cap) if L > v_cap**2 / (2 * a_cap) \
+        else np.sqrt(2 * L / a_cap)
+    caps = (np.nanmedian(a_side), np.nanmax(a_side), a_cap, *POINT_MASS_CAPS)
+    paper = SCENARIOS["S2"].paper[0]
+    lo, hi = 0.5, 500.0
+    for _ in range(25):
+        mid = np.sqrt(lo * hi)
+        t, _ = point_mass(mid, v_cap, targets, x0)
+        lo, hi = (lo, mid) if t <= paper else (mid, hi)
+    close = [(e, *point_mass(1000.0, v_cap, targets, x0, replace(SETTINGS, epsilon=e))) for e in POINT_MASS_EPSILONS]
+    return {"configurations": len(rows), "a_side": a_side, "a_any": a_any, "v_any": v_any, "path_length": L,
+            "a_cap": a_cap, "v_cap": v_cap, "T_lower": t_lb,
+            "point_mass": [(a, *point_mass(a, v_cap, targets, x0)) for a in caps], "a_for_paper": hi, "close": close}
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--restarts", type=int, default=12)
     parser.add_argument("--per-side", type=int, default=8)
     args = parser.parse_args(argv)
-    rng = np.random.default_rng(args.seed)
-    corners = waypoints("hexagon")[:6]
-    rows = []
-    for k in range(6):
-        start, end = corners[k], corners[(k + 1) % 6]
-        u = (end - start) / np.linalg.norm(end - start)
-        for f in np.linspace(0.0, 1.0, args.per_side, endpoint=False):
-            for _ in range(args.restarts):
-                q = ik(start + f * (end - start), rng.uniform(0.9 * LIM.q_min, 0.9 * LIM.q_max))
-                if q is not None:
-                    rows.append(capabilities(q, u))
-    caps = np.array(rows)
-    a_side, a_any, v_any = caps.T
-    print(f"{len(caps)} IK configurations on the hexagon "
+    h = hexagon_numbers(args.seed, args.restarts, args.per_side)
+    print(f"{h['configurations']} IK configurations on the hexagon "
           f"({args.per_side} points per side x {args.restarts} restarts)")
-    print(f"  a_side (along the side, LP)   [m/s^2]: {_spread(a_side)}")
-    print(f"  a_any  (largest |J qdd|)       [m/s^2]: {_spread(a_any)}")
-    print(f"  v_any  (largest |J qdot|)      [m/s]:   {_spread(v_any)}")
-
-    targets, x0, eps = waypoints("hexagon"), ROBOT.position(Q0), SETTINGS.epsilon
-    L = np.linalg.norm(targets[0] - x0) - eps + sum(np.linalg.norm(np.diff(targets, axis=0), axis=1) - 2 * eps)
-    a_cap, v_cap = np.nanmax(a_any), np.nanmax(v_any)
-    t_lb = (v_cap / a_cap + (L - v_cap**2 / (2 * a_cap)) / v_cap) if L > v_cap**2 / (2 * a_cap) \
-        else np.sqrt(2 * L / a_cap)
-    print(f"lower bound, any controller: L = {L:.3f} m at |a| <= {a_cap:.2f} m/s^2, |v| <= {v_cap:.2f} m/s: "
-          f"T_tot >= {t_lb:.2f} s (Table I: 4.74-5.29 s)")
-
+    print(f"  a_side (along the side, LP)   [m/s^2]: {_spread(h['a_side'])}")
+    print(f"  a_any  (largest |J qdd|)       [m/s^2]: {_spread(h['a_any'])}")
+    print(f"  v_any  (largest |J qdot|)      [m/s]:   {_spread(h['v_any'])}")
+    print(f"lower bound, any controller: L = {h['path_length']:.3f} m at |a| <= {h['a_cap']:.2f} m/s^2, "
+          f"|v| <= {h['v_cap']:.2f} m/s: T_tot >= {h['T_lower']:.2f} s (Table I: 4.74-5.29 s)")
     paper = SCENARIOS["S2"].paper[0]
-    print(f"eqs. (15)-(16) on a point mass, |v| <= {v_cap:.2f} m/s (Table I's S2: T_tot {paper} s, e_d 0.0157):")
-    for a in (np.nanmedian(a_side), np.nanmax(a_side), a_cap, 10.0, 20.0, 50.0, 100.0):
-        t, e_d = point_mass(a, v_cap, targets, x0)
+    print(f"eqs. (15)-(16) on a point mass, |v| <= {h['v_cap']:.2f} m/s (Table I's S2: T_tot {paper} s, e_d 0.0157):")
+    for a, t, e_d in h["point_mass"]:
         print(f"  |xdd| <= {a:6.2f} m/s^2: T_tot {t:6.3f} s, mean e_d {e_d:.4f} rad")
-    lo, hi = 0.5, 500.0
-    for _ in range(25):
-        mid = np.sqrt(lo * hi)
-        t, _ = point_mass(mid, v_cap, targets, x0)
-        lo, hi = (lo, mid) if t <= paper else (mid, hi)
-    print(f"  smallest |xdd| bound with T_tot <= {paper} s: {hi:.2f} m/s^2")
+    print(f"  smallest |xdd| bound with T_tot <= {paper} s: {h['a_for_paper']:.2f} m/s^2")
     print("the vertex tolerance decides T_tot: a point mass that follows eq. (15) closely (|xdd| <= 1000 m/s^2):")
-    for eps in (0.005, 0.01, 0.02, 0.03):
-        t, e_d = point_mass(1000.0, v_cap, targets, x0, replace(SETTINGS, epsilon=eps))
+    for eps, t, e_d in h["close"]:
         print(f"  epsilon {eps * 100:.1f} cm: T_tot {t:.3f} s, mean e_d {e_d:.4f} rad")
 
 

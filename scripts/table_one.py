@@ -16,9 +16,9 @@ import math
 import time
 from dataclasses import replace
 
-from sns_vs_qp.closed_loop.scenarios import PRESETS, SCENARIOS
+from sns_vs_qp.closed_loop.scenarios import PRESETS, SCENARIOS, TABLE_I_COLUMNS
 from sns_vs_qp.closed_loop.simulation import run_scenario
-from sns_vs_qp.closed_loop.table_one import QP_CONTROLLER
+from sns_vs_qp.closed_loop.table_one import QP_CONTROLLER, run_label
 
 #: The rows of docs/closed_loop.md: (scenario, method).
 RUNS = (("S1", "tp-scaled"), ("S1", "qp-cascade"), ("S2", "sns"), ("S2", "sns-fast"), ("S2", "qp-cascade"),
@@ -32,6 +32,36 @@ def _cell(ours: float, paper: float) -> str:
     return f"{text} / {paper:g}"
 
 
+def _summary(name: str, method: str, options: dict, settings) -> dict:
+    start = time.perf_counter()
+    summary = run_scenario(name, method, settings=settings, **options).summary
+    return {**summary, "method": run_label(method, options), "run_s": time.perf_counter() - start}
+
+
+def summaries(runs, settings, jobs: int = 1) -> list[dict]:
+    """The summary of each run ``(scenario, method, options)`` at ``settings``
+    (closed_loop.simulation.summarise), its ``method`` the run's label
+    (closed_loop.table_one.run_label) and ``run_s`` its wall time [s]; on ``jobs`` processes."""
+    if jobs == 1:
+        return [_summary(name, method, options, settings) for name, method, options in runs]
+    from joblib import Parallel, delayed
+
+    return Parallel(n_jobs=jobs)(delayed(_summary)(name, method, options, settings) for name, method, options in runs)
+
+
+HEADER = ("| scenario | method | T_tot [s] ours / paper | mean e_d [rad] ours / paper | "
+          "mean \\|xdot_el\\| [m/s] ours / paper | mean \\|x2\\| [m] ours / paper | max violation | "
+          "clipped / stopped / failed samples |\n|---|---|---|---|---|---|---|---|")
+
+
+def markdown_row(s: dict) -> str:
+    """One row of the table (:data:`HEADER`) from a run's summary."""
+    paper = SCENARIOS[s["scenario"]].paper
+    cells = [_cell(s[key], paper[k]) for k, key in enumerate(TABLE_I_COLUMNS)]
+    return (f"| {s['scenario']} | {s['method']} | " + " | ".join(cells) + f" | {s['max_bound_violation']:.1e} | "
+            f"{s['clipped_steps']} / {s['stopped_steps']} / {s['failed_steps']} |")
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--preset", choices=list(PRESETS), default="paper")
@@ -42,20 +72,11 @@ def main(argv=None) -> None:
     runs = [tuple(item.split(":")) for item in args.runs.split(",")] if args.runs else RUNS
     given = {"max_time": args.max_time, "a_max_factor": args.a_max_factor}
     settings = replace(PRESETS[args.preset], **{key: value for key, value in given.items() if value is not None})
-    print("| scenario | method | T_tot [s] ours / paper | mean e_d [rad] ours / paper | "
-          "mean \\|xdot_el\\| [m/s] ours / paper | mean \\|x2\\| [m] ours / paper | max violation | "
-          "clipped / stopped / failed samples |")
-    print("|---|---|---|---|---|---|---|---|")
+    print(HEADER)
     for name, method in runs:
         options = QP_CONTROLLER[1] if method == QP_CONTROLLER[0] else {}
-        start = time.perf_counter()
-        s = run_scenario(name, method, settings=settings, **options).summary
-        paper = SCENARIOS[name].paper
-        cells = [_cell(s[key], paper[k]) for k, key in
-                 enumerate(("T_tot", "mean_direction_error", "mean_elbow_speed", "mean_abs_x2"))]
-        print(f"| {name} | {method} | " + " | ".join(cells) + f" | {s['max_bound_violation']:.1e} | "
-              f"{s['clipped_steps']} / {s['stopped_steps']} / {s['failed_steps']} |  "
-              f"<!-- {time.perf_counter() - start:.0f} s -->", flush=True)
+        s = summaries([(name, method, options)], settings)[0]
+        print(f"{markdown_row(s)}  <!-- {s['run_s']:.0f} s -->", flush=True)
 
 
 if __name__ == "__main__":

@@ -210,21 +210,19 @@ def figure(screen: pd.DataFrame, path: Path) -> None:
     fig.savefig(path, dpi=90)
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--shift", type=float, nargs=2, metavar=("DY", "DZ"), help="skip the scan [m]")
-    parser.add_argument("--out", default="docs")
-    args = parser.parse_args(argv)
-    command = "python scripts/table_one_study.py " + " ".join(sys.argv[1:] if argv is None else argv)
-    out, start = Path(args.out), time.perf_counter()
+def study(out: Path, jobs: int = 2, shift: tuple[float, float] | None = None, grid=GRID,
+          command: str = "python scripts/table_one_study.py") -> dict:
+    """The study (module docstring) on ``grid`` (:data:`GRID`'s layout), its files written in
+    ``out`` (the page says it was made by ``command``); ``shift`` [m] skips the scan.
+    Returns the preset found: ``shift``, ``epsilon``, ``a_max_factor`` and its ``fit`` with
+    ``sns``."""
     print("placement:", flush=True)
-    shift = tuple(args.shift) if args.shift else smallest_shift(args.jobs)
+    shift = tuple(shift) if shift else smallest_shift(jobs)
     placements = {"paper": (0.0, 0.0), "shifted": shift}
     store = out / "table_one_study.jsonl"
     runs = [(placements[p], eps, f, name, screening_method(name))
-            for p, eps, factors in GRID for f in factors for name in TABLE_I_SCENARIOS]
-    screen = run_all(runs, args.jobs, store)
+            for p, eps, factors in grid for f in factors for name in TABLE_I_SCENARIOS]
+    screen = run_all(runs, jobs, store)
     ranked = candidates(screen, shift)
     print(ranked.to_string(), flush=True)
     for _, best in ranked[ranked["qualifies"]].iterrows():
@@ -232,9 +230,9 @@ def main(argv=None) -> None:
         final_runs = [(shift, eps, f, name, SCENARIOS[name].method) for name in TABLE_I_SCENARIOS]
         final_runs += [(shift, eps, f, name, method) for method in (QP_CONTROLLER[0], "sns-optimal")
                        for name in TABLE_I_SCENARIOS]
-        final = run_all(final_runs[:len(TABLE_I_SCENARIOS)], args.jobs, store)
+        final = run_all(final_runs[:len(TABLE_I_SCENARIOS)], jobs, store)
         if qualifies(final):
-            final = run_all(final_runs, args.jobs, store)
+            final = run_all(final_runs, jobs, store)
             break
         print(f"epsilon {eps}, x{f:.3g}: with {PAPER_SNS} not every scenario but S2 finishes; next", flush=True)
     else:
@@ -242,8 +240,20 @@ def main(argv=None) -> None:
     screen.to_csv(out / "table_one_study.csv", index=False)
     (out / "table_one_study.md").write_text(markdown(screen, ranked, final, shift, command))
     figure(screen, out / "table_one_study.png")
-    print(f"preset: shift {shift}, epsilon {eps}, a_max_factor {f}; fit with {PAPER_SNS}: "
-          f"{log_fit(final.iloc[:len(TABLE_I_SCENARIOS)]):.4f} ({time.perf_counter() - start:.0f} s)")
+    return {"shift": shift, "epsilon": eps, "a_max_factor": f, "fit": log_fit(final.iloc[:len(TABLE_I_SCENARIOS)])}
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--shift", type=float, nargs=2, metavar=("DY", "DZ"), help="skip the scan [m]")
+    parser.add_argument("--out", default="docs")
+    args = parser.parse_args(argv)
+    command = "python scripts/table_one_study.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    start = time.perf_counter()
+    preset = study(Path(args.out), args.jobs, args.shift, command=command)
+    print(f"preset: shift {preset['shift']}, epsilon {preset['epsilon']}, a_max_factor {preset['a_max_factor']}; "
+          f"fit with {PAPER_SNS}: {preset['fit']:.4f} ({time.perf_counter() - start:.0f} s)")
 
 
 if __name__ == "__main__":

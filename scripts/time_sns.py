@@ -47,6 +47,17 @@ def interleaved(problem_list, repeat: int) -> dict[str, np.ndarray]:
     return medians
 
 
+def timed_set(set_name: str, count: int, seed: int, repeat: int) -> tuple[list, dict[str, np.ndarray]]:
+    """The problems of :func:`problems` and their :func:`interleaved` medians, ``sns-fast``
+    loaded and both methods warmed up on the first 20 problems beforehand."""
+    load_kernel()
+    problem_list = problems(set_name, count, seed)
+    for problem in problem_list[:20]:  # warm caches of both methods
+        for method in METHODS:
+            solve(problem, method)
+    return problem_list, interleaved(problem_list, repeat)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--set", choices=("random", "lwr"), default="random")
@@ -55,13 +66,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
 
-    load_kernel()
-    problem_list = problems(args.set, args.count, args.seed)
-    for problem in problem_list[:20]:  # warm caches of both methods
-        for method in METHODS:
-            solve(problem, method)
-    medians = interleaved(problem_list, args.repeat)
-
+    problem_list, medians = timed_set(args.set, args.count, args.seed, args.repeat)
     sizes = sorted({p.sizes for p in problem_list}, key=len)
     print(f"set {args.set}: {len(problem_list)} problems, n {min(p.n for p in problem_list)}-"
           f"{max(p.n for p in problem_list)}, {len(sizes)} level layouts, {args.repeat} repeats, interleaved")

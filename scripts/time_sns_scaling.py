@@ -56,6 +56,23 @@ def interleaved(problems, repeat: int) -> dict[str, np.ndarray]:
     return {m: np.median(t, axis=1) for m, t in times.items()}
 
 
+def scaling_row(n: int, count: int, seed: int, repeat: int, check: bool = False) -> dict:
+    """At n joints, over ``count`` problems: ``n``, the medians [us] of ``sns-fast`` and
+    ``daqp-hier`` (:func:`interleaved`, after three problems of warm-up), their ``ratio``,
+    the median ``passes`` of ``sns-fast`` and, with ``check``, ``gap``: the largest difference
+    of scales from ``sns`` (else NaN)."""
+    problems = [scaling_problem(n, i, seed) for i in range(count)]
+    for problem in problems[:3]:
+        for method in METHODS:
+            solve(problem, method)
+    medians = interleaved(problems, repeat)
+    fast, daqp = np.median(medians["sns-fast"]) * 1e6, np.median(medians["daqp-hier"]) * 1e6
+    passes = float(np.median([solve(p, "sns-fast").iterations for p in problems]))
+    gap = max(np.max(np.abs(solve(p, "sns").scales - solve(p, "sns-fast").scales)) for p in problems) if check \
+        else np.nan
+    return {"n": n, "sns-fast": fast, "daqp-hier": daqp, "ratio": fast / daqp, "passes": passes, "gap": gap}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, nargs="+", default=[7, 14, 28, 56, 100])
@@ -71,17 +88,10 @@ def main() -> None:
     header = f"{'n':>4}{'sns-fast us':>14}{'daqp-hier us':>14}{'ratio':>8}{'passes':>8}"
     print(header + "  max |ds| vs sns" * args.check)
     for n in args.n:
-        problems = [scaling_problem(n, i, args.seed) for i in range(args.count)]
-        for problem in problems[:3]:
-            for method in METHODS:
-                solve(problem, method)
-        medians = interleaved(problems, args.repeat)
-        fast, daqp = np.median(medians["sns-fast"]) * 1e6, np.median(medians["daqp-hier"]) * 1e6
-        passes = np.median([solve(p, "sns-fast").iterations for p in problems])
-        line = f"{n:>4}{fast:14.1f}{daqp:14.1f}{fast / daqp:8.2f}{passes:8.0f}"
+        row = scaling_row(n, args.count, args.seed, args.repeat, args.check)
+        line = f"{n:>4}{row['sns-fast']:14.1f}{row['daqp-hier']:14.1f}{row['ratio']:8.2f}{row['passes']:8.0f}"
         if args.check:
-            gap = max(np.max(np.abs(solve(p, "sns").scales - solve(p, "sns-fast").scales)) for p in problems)
-            line += f"  {gap:.1e}"
+            line += f"  {row['gap']:.1e}"
         print(line, flush=True)
 
 
