@@ -7,8 +7,8 @@ Each PAGE (none: all of them, in this order) is a module of ``scripts/results/``
 package's version and commit, and the ``pinv`` yardstick of the same process:
 
 - ``agreement``, ``qp-sets``, ``speed``, ``default-run``, ``sweep`` (and its figure
-  ``sweep-time-against-n.svg``), ``closed-loop``, ``table_one_study`` (and its csv, png,
-  jsonl), ``torque-box``: ``docs/results/<PAGE>.md``;
+  ``sweep-time-against-n.svg``), ``table_one_study`` (and its csv, png, jsonl),
+  ``closed-loop`` (which reads the study's files), ``torque-box``: ``docs/results/<PAGE>.md``;
 - ``report.png``: ``docs/report.png``, a quick run's report shot by headless Chromium.
 
 ``--quick`` runs every page on small counts, a check that the script works, and writes the
@@ -31,7 +31,8 @@ from results import agreement, closed_loop, default_run, qp_sets, report_png, sp
 from results.common import ROOT, Context
 
 #: The pages, by the name the command line gives, in the order made.
-PAGES = {module.NAME: module for module in (agreement, qp_sets, speed, default_run, sweep, closed_loop, study,
+#: table_one_study before closed-loop, which reads the study's files.
+PAGES = {module.NAME: module for module in (agreement, qp_sets, speed, default_run, sweep, study, closed_loop,
                                             torque_box, report_png)}
 
 

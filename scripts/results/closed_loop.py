@@ -100,7 +100,9 @@ def _at(frame: pd.DataFrame, settings) -> pd.DataFrame:
 
 def study_read(ctx: Context) -> str:
     folder, screen, runs = _study_files(ctx)
-    shift = CALIBRATED.hexagon_shift
+    placements = screen[["dy", "dz"]].drop_duplicates()
+    moved = placements[(placements["dy"] != 0) | (placements["dz"] != 0)].iloc[0]
+    shift = (moved["dy"], moved["dz"])  # the reachable placement the study found
     shifted = screen[np.isclose(screen["dy"], shift[0]) & np.isclose(screen["dz"], shift[1])]
     lines = [f"## The study, read ([table_one_study.md](table_one_study.md), read from "
              f"`{folder.relative_to(ROOT)}/table_one_study.csv` and `.jsonl`)\n"]
@@ -141,7 +143,8 @@ def study_read(ctx: Context) -> str:
         sns = by[by["method"] == "sns"]
         damping = 1 - by.loc["S2-damp", "mean_elbow_speed"] / by.loc["S2", "mean_elbow_speed"]
         paper_damping = 1 - SCENARIOS["S2-damp"].paper[2] / SCENARIOS["S2"].paper[2]
-        lines.append(f"- At the preset, the paper's method of each scenario (`sns` for SNS): T_tot against Table I "
+        lines.append(f"- At the preset `paper-calibrated`, the paper's method of each scenario (`sns` for SNS): "
+                     f"T_tot against Table I "
                      f"{dev}; mean e_d {min(ratio):.1f} x to {max(ratio):.1f} x Table I's; damping lowers the elbow "
                      f"speed by {damping:.0%} (Table I: {paper_damping:.0%}). The SNS runs' largest excess of the "
                      f"limits {sns['max_bound_violation'].max():.1e}, {int(sns['clipped_steps'].sum())} samples "

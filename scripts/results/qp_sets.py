@@ -54,7 +54,7 @@ def set_answers(name: str, count: int, cascades: int, jobs: int) -> tuple[pd.Dat
     return per_problem(pd.concat([frame for frame, _ in chunks], ignore_index=True)), sum(c for _, c in chunks)
 
 
-def cascade_section(answers: dict, certified: dict, cascades: int) -> str:
+def cascade_section(answers: dict, certified: dict, count: int, cascades: int) -> str:
     rows = []
     for label in [s.label for s in default_specs(["qp-cascade"])]:
         per = {name: a[a["method"] == label] for name, a in answers.items()}
@@ -68,13 +68,8 @@ def cascade_section(answers: dict, certified: dict, cascades: int) -> str:
         "Failed or timed out / priority kept / above the certified reference (lexicographic gap > 0 at the first "
         "level differing beyond `AGREE_TOL`), `qp-cascade` per backend:\n",
         table(["backend", *(f"{n} failed" for n in SETS), "priority kept", "above reference"], rows),
-        "\nThe reference certifies " + ", ".join(f"{certified[n]} of the {counts_of(answers, n)} {n}" for n in SETS)
-        + " problems.",
+        "\nThe reference certifies " + ", ".join(f"{certified[n]} of the {count} {n}" for n in SETS) + " problems.",
     ])
-
-
-def counts_of(answers: dict, name: str) -> int:
-    return int((answers[name]["method"] == DAQP.label).sum())
 
 
 def osqp_section(count: int, first: int) -> str:
@@ -152,7 +147,7 @@ def make(ctx: Context) -> None:
         "The measures of `tests/library/test_qp_hierarchies_on_the_sets.py` (which asserts the rates on 1,000 "
         "problems per set), as the benchmark runner takes them (`runner.problem_rows`). The times are of the "
         "machine's load of the day.",
-        cascade_section(answers, certified, cascades),
+        cascade_section(answers, certified, count, cascades),
         osqp_section(count, cascades),
         daqp_section(answers, count),
     ])
