@@ -209,7 +209,8 @@ def test_one_work_space_serves_every_problem_of_a_shape(lwr_one_shape):
     space = fast._workspace(problems[0])
     assert all(fast._workspace(p) is space for p in problems)
     space.mats[...] = np.nan
-    space.index[3 + 2 * space.levels :] = 10**9
+    space.index[kernel._INDEX_OPTIMAL : kernel._INDEX_ROWS] = 10**9  # the options and the releases
+    space.index[kernel._INDEX_ROWS + 2 * space.levels + 1 :] = 10**9  # the saturated joints
     poisoned = solve(problems[0], "sns-fast")
     for sol in (again, poisoned):
         assert sol.qdd.tobytes() == first.qdd.tobytes() and sol.scales.tobytes() == first.scales.tobytes()

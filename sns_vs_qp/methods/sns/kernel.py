@@ -1,75 +1,15 @@
 """The compiled kernel of ``sns-fast`` (:mod:`.fast`): the multi-task SNS of :mod:`.reference`
-(Algorithms 1-4) in numba, and the work space it runs on.
+(Algorithms 1-4) in numba, and the :class:`Workspace` it runs on.
 
-This module imports numba; :mod:`.fast` imports it the first time ``sns-fast`` is solved or
-warmed up (``sns_vs_qp.warm_up("sns-fast")``, :func:`~sns_vs_qp.methods.sns.fast.load_kernel`),
-so that ``import sns_vs_qp`` does not. The algorithm and its choices are those of
-:mod:`.reference` (rank test relative to ``rank(J_k P_{k-1})``, most critical joint among
-the enabled exceeding ones, Algorithm 2 over all joints, the rank rule, the direction rule,
-the priority guard, the fallback of a level not executed, Algorithm 4 for ``J = I``, no
-decision left to round-off, a pass's command kept only when it gains more than
-``SCALE_ATOL`` of scale and lies in the box), with the same tolerances
-(:mod:`sns_vs_qp.tolerances`, passed in at run time so that numba's cache never keeps an
-old value). What differs is how each quantity is computed:
-
-- *Remark 2.* ``((I - W_k) P_{k-1})^#`` is never formed. The rows of ``P_{k-1}`` of the r
-  saturated joints, ``S = W_bar_k P_{k-1}``, are factored as ``S^T = Q_S R_S``, one
-  Gram-Schmidt column per joint as it saturates, so that ``R_S^T R_S = W_bar_k P_{k-1}
-  W_bar_k^T``: ``R_S`` is the Cholesky factor of the r x r saturated submatrix of
-  ``P_{k-1}``, obtained without forming that submatrix (whose rounding would square the
-  condition number). Then ``S^# = Q_S R_S^{-T}``: eq. (9)'s ``qdd_N_bar = Q_S R_S^{-T}
-  qdd_N`` is one more step of a triangular solve, eq. (10)'s ``P_bar_k = P_{k-1} - Q_S
-  Q_S^T`` and ``J_k P_bar_k`` loses one rank-one term. The rows of ``Q_S`` lie in the range
-  of ``P_{k-1}``, so the coefficients of a new row on the old ones are entries of ``Q_S``
-  (:func:`_append_saturated_row`): a saturation costs O(n r) without inner products.
-- *Rank test without an SVD.* ``(J_k P_bar_k)^T = Q R`` by Gram-Schmidt; the singular values
-  of ``J_k P_bar_k`` are those of R, and ``1 / |R^{-1}|_F <= sigma_min <= min_i |r_ii|``.
-  With ``|J_k|_F / sqrt(m_k) <= |J_k| <= |J_k|_F`` these bounds decide the test of
-  :func:`~sns_vs_qp.linalg.pinv_rank` (``sigma > SNS_RANK_RTOL max(1, |J_k|)``) in all but a
-  band of width sqrt(m_k) around the cut-off; then ``(J_k P_bar_k)^# = Q R^{-T}``, applied by a
-  forward substitution with ``R^T`` (:func:`_apply_qr_pinv`), ``R^{-1}`` serving the bound only. Inside the
-  band, or when ``J_k P_{k-1}`` itself is rank deficient, a one-sided Jacobi SVD takes the
-  decision exactly as ``pinv_rank`` does. The same holds for S (cut-off ``SNS_RANK_RTOL``): a
-  saturated joint whose row of ``P_{k-1}`` depends on those already saturated switches the
-  level to the SVD of S.
-- *Updated, not refactored.* When a joint saturates, ``J_k P_bar_k`` loses ``(J_k q) q^T``
-  and its QR is updated by m Givens rotations (:func:`_qr_remove_direction`), O(n m) where a
-  new Gram-Schmidt costs O(n m^2); it is factored anew only after an SVD. The rank test's
-  bound follows without ``R^{-1}``: ``sigma_min`` loses at most the factor ``rho``, the part of
-  q outside the rows of Q, so that ``R^{-1}`` (O(m^3)) is computed only when ``rho`` times the
-  bound before no longer certifies the rank. A pass costs
-  O(n (r + m)) instead of two SVDs, a level of r saturations O(n r^2 + n r m) where
-  refactoring cost O(n r^2 + n r m^2).
-- *Bases by rows.* Every orthonormal basis is stored by rows and ``J_k P_{k-1}`` is formed row
-  by row of ``P_{k-1}``, so that the loops over n run on contiguous memory.
-- *Loops that vectorise* (``docs/speed.md``, "Where a pass's time went"): inner loops run from 0
-  (numba's ``range(i, k)`` does not vectorise), index rows by the loop's counter alone (not
-  ``offset + t``, whose wrap-around test numba keeps), and the loops over the joints have no
-  branches.
-- *The vertex step of* ``sns-optimal`` (:mod:`.optimal`), an option given as data (entries of
-  ``index``, :meth:`Workspace.set_options`), not a second compiled function: where the rank
-  test fails after a best pass, :func:`_wrong_sign_joint` computes the multipliers ``mu`` of
-  the saturated joints from the pseudoinverse of the rank rule (the SVD of ``J_k P_bar_k``)
-  and ``S^# = Q_S R_S^{-T}`` of Remark 2 (or the SVD of S), with ``RANK_RTOL`` and
-  ``MULTIPLIER_RTOL`` of :mod:`sns_vs_qp.tolerances`. A joint enabled again leaves ``Q_S``,
-  ``R_S`` and ``J_k P_bar_k``, which are computed anew from the rows of the joints still
-  saturated (releases are rare: no downdate). Without the option the level runs as
-  ``sns``'s, the same operations in the same order.
-- *The best pass* is kept as ``(a, b)`` of its command ``b + s_k^* a`` (the ``a, b`` of
-  Algorithm 2), which is eq. (9) at scale ``s_k^*``.
-- *No allocation, no views, no exceptions* inside the kernel: it runs on the four arrays of
-  a :class:`Workspace` (the problem's numbers and the work space of the call) and writes
-  its answers to two more; the work space is addressed by plane and row, and every division
-  is guarded (``error_model="numpy"``).
-- *Called through its compiled entry point* (:func:`entry_point`), the C function that
-  unboxes the arrays and runs the kernel, without the dispatcher's per-call work (a type
-  code per argument and a look-up of the signature), which the work space makes
-  redundant: it fixes the types (float64 and int64, C-contiguous).
-- *Compiled with numba's defaults* (``NUMBA_OPT``, ``NUMBA_LOOP_VECTORIZE``, ...: numba's
-  documented environment variables apply, and numba's cache keeps whatever code was
-  compiled first) and two fast-math flags, ``reassoc`` and ``contract``, so that sums are
-  vectorised; none of the flags that assume finite numbers (the kernel computes with
-  infinities). ``docs/library.md`` gives what they cost on LWR problems.
+It takes the decisions of :mod:`.reference`, with the same tolerances, and computes them
+otherwise: Remark 2's ``S^T = Q_S R_S``, one Gram-Schmidt row per saturated joint; the QR of
+``(J_k P_bar_k)^T``, updated by Givens rotations as joints saturate; the rank test decided by
+bounds on ``sigma_min`` from R, or by a one-sided Jacobi SVD where they cannot decide; with
+``optimal``, the vertex step of :mod:`.optimal`. :func:`_sns_kernel` is Algorithm 3,
+:func:`_configuration_space_level` Algorithm 4 and :func:`_task_level` Algorithm 1, with
+:func:`_task_scaling_factor` (Algorithm 2). What it computes: ``docs/methods.md``; how it is
+fast: ``docs/speed.md``. :mod:`.fast` imports it (and numba) on the first solve, so that
+``import sns_vs_qp`` does not.
 """
 
 from __future__ import annotations
@@ -95,10 +35,17 @@ from .reference import default_max_passes
 _EPS = float(np.finfo(np.float64).eps)
 #: ... which takes a handful of sweeps on these sizes; the bound only guards the loop.
 _JACOBI_SWEEPS = 60
-#: How every function of the kernel is compiled (module docstring).
+#: numba's defaults and the fast-math flags that vectorise sums; none that assume finite numbers.
 _JIT: dict[str, Any] = {"cache": True, "error_model": "numpy", "fastmath": {"reassoc", "contract"}}
 
 
+# The slots of ``real``: the tolerances, given at run time so that numba's cache keeps no old value ...
+_REAL_SNS_RANK_RTOL, _REAL_SCALE_ATOL, _REAL_BOX_ATOL, _REAL_BOX_RTOL = range(4)
+_REAL_DIRECTION_RTOL, _REAL_PRIORITY_RTOL, _REAL_RANK_RTOL, _REAL_MULTIPLIER_RTOL = range(4, 8)
+_REAL_BOX = 8  # ... then lower and upper (n each), the levels' xdd, their drift (sum m_k each)
+# The slots of ``index``: the sizes, the options (:meth:`Workspace.set_options`) and the releases ...
+_INDEX_N, _INDEX_LEVELS, _INDEX_OPTIMAL, _INDEX_MAX_PASSES, _INDEX_RELEASES = range(5)
+_INDEX_ROWS = 5  # ... then the levels' first rows in J (l + 1), their flags (l), the saturated joints (n)
 # The work space of one call (:class:`Workspace`), addressed by name, never by views
 # (each view costs a reference count in and out): the planes of ``mats`` (n x n used) ...
 _JP_PREV, _JP_BAR, _Q, _R, _R_INV, _C = range(6)  # J_k P_{k-1}; J_k P_bar_k = (Q R)^T; R^{-1}; SVD: ^# = Q C
@@ -106,7 +53,7 @@ _Q_S, _R_S, _R_S_INV, _C_S, _S_ROWS = range(6, 11)  # S^T = Q_S R_S; S^# = Q_S C
 _X, _G, _P, _P_NEXT = range(11, 15)  # Jacobi rows and rotations (and a QR update's); P_{k-1}, P_k
 _MATS = 15
 # ... and the rows of ``vecs = mats[_MATS]`` (n used).
-_QDD_N, _QDD_N_BAR, _QDD_TILDE, _QDD_BAR, _A, _B, _BEST_A, _BEST_B = range(8)
+_QDD_N, _QDD_N_BAR, _QDD_TILDE, _QDD_BAR, _A, _B, _BEST_A, _BEST_B = range(8)  # best pass: b + s_k^* a
 _Z_S, _V, _XDD, _X_TASK, _SCRATCH, _QDD, _QDD_K, _SIGMA = range(8, 16)  # R_S^{-T} qdd_N; Gram-Schmidt; ...
 # The box and the joints' flags are rows too (and not offsets into ``real`` and ``index``), so
 # that the loops over the joints index them by the loop's counter alone: numba's wrap-around of
@@ -115,7 +62,6 @@ _LOWER, _UPPER, _LOWER_SLACK, _UPPER_SLACK = range(16, 20)  # the box and its bo
 _ENABLED, _CANDIDATE = range(20, 22)  # 1.0 or 0.0: the joint is enabled (W), a candidate of Algorithm 2
 _AT_UPPER = 22  # 1.0 or 0.0: the saturated joint is at its upper bound (the vertex step's signs)
 _VECS = 23
-_BOX = 8  # real[_BOX:]: lower, upper (n each), then xdd and drift of the levels
 
 
 # --------------------------------------------------------------------------- linear algebra
@@ -578,7 +524,7 @@ def _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, droppe
     pseudoinverse of ``J_k P_{k-1}`` of rank ``rank0`` (its kept left singular vectors are
     ``sigma_c C[c, :]``, ``C`` the plane ``_C``): returns ``(lo, hi)``, empty (``lo > hi``) when no
     scale follows. ``y`` and ``z`` go to ``vecs[_X_TASK]`` and ``vecs[_V]``."""
-    rank_rtol, direction_rtol = real[0], real[4]
+    rank_rtol, direction_rtol = real[_REAL_SNS_RANK_RTOL], real[_REAL_DIRECTION_RTOL]
     xdd_norm = 0.0
     for i in range(m):
         xdd_norm += real[xdd + i] * real[xdd + i]
@@ -633,17 +579,17 @@ def _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, droppe
 def _keeps_levels(real, J, index, vecs, scales, k):
     """The priority guard, :func:`~sns_vs_qp.methods.sns.scaling.keeps_levels`, for the command
     ``vecs[_QDD_K]`` of level k."""
-    n, levels = index[0], index[1]
-    rows, priority_rtol = index[2 + levels], real[5]
+    n, levels = index[_INDEX_N], index[_INDEX_LEVELS]
+    rows, priority_rtol = index[_INDEX_ROWS + levels], real[_REAL_PRIORITY_RTOL]
     qdd_norm = 0.0
     for t in range(n):
         qdd_norm += vecs[_QDD_K, t] * vecs[_QDD_K, t]
     qdd_norm = np.sqrt(qdd_norm)
     for j in range(k + 1):
-        if scales[j] <= 0.0 or index[3 + levels + j]:
+        if scales[j] <= 0.0 or index[_INDEX_ROWS + levels + 1 + j]:
             continue
-        first, m = index[2 + j], index[3 + j] - index[2 + j]
-        xdd, drift = _BOX + 2 * n + first, _BOX + 2 * n + rows + first
+        first, m = index[_INDEX_ROWS + j], index[_INDEX_ROWS + j + 1] - index[_INDEX_ROWS + j]
+        xdd, drift = _REAL_BOX + 2 * n + first, _REAL_BOX + 2 * n + rows + first
         miss = 0.0
         fro = 0.0
         xdd_norm = 0.0
@@ -711,7 +657,7 @@ def _wrong_sign_joint(real, J, first, m, n, mats, vecs, index, sat, r, rank, rem
     (J_k P_bar_k)^# xdd_k``, ``lambda = -y / (y^T xdd_k)`` and ``mu = -S^{#T} w``, ``w = P_{k-1}
     J_k^T lambda``, with ``S^{#T} = R_S^{-1} Q_S^T`` of Remark 2 (``remark_2``) or ``C_S^T Q_S^T``
     of the SVD of S (the plane ``_Q_S`` holds the columns of ``Q_S`` as its rows)."""
-    y_rtol, multiplier_rtol = real[6], real[7]  # RANK_RTOL, MULTIPLIER_RTOL
+    y_rtol, multiplier_rtol = real[_REAL_RANK_RTOL], real[_REAL_MULTIPLIER_RTOL]  # RANK_RTOL, MULTIPLIER_RTOL
     p, y, v, w, g = _A, _X_TASK, _B, _QDD_TILDE, _QDD_BAR
     _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _XDD, p)
     yy = 0.0
@@ -772,19 +718,18 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     (``diameter``: ``|upper - lower|``, for the direction rule).
 
     Returns ``(s_k, passes, rank(J_k P_{k-1}))``; the command is left in ``vecs[_QDD_K]`` when
-    ``s_k > 0``. With ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3). The options
-    ``index[options]`` (:class:`Workspace`) say whether the vertex step of ``sns-optimal`` runs
+    ``s_k > 0``. With ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3). The options of
+    ``index`` (:meth:`Workspace.set_options`) say whether the vertex step of ``sns-optimal`` runs
     where the rank is lost after the best pass (:func:`_wrong_sign_joint`; a joint enabled again
     is removed from the saturated ones, whose factorisations are then computed anew) and cap
-    the passes; the joints enabled again are added to ``index[options + 2]``.
+    the passes; the joints enabled again are added to ``index[_INDEX_RELEASES]``.
     """
-    n, levels = index[0], index[1]
-    first, m = index[2 + k], index[3 + k] - index[2 + k]
-    sat = 3 + 2 * levels
-    options = sat + n
-    optimal, max_passes = index[options] != 0, index[options + 1]
-    xdd, drift = _BOX + 2 * n + first, _BOX + 2 * n + index[2 + levels] + first
-    rank_rtol, scale_atol = real[0], real[1]
+    n, levels = index[_INDEX_N], index[_INDEX_LEVELS]
+    first, m = index[_INDEX_ROWS + k], index[_INDEX_ROWS + k + 1] - index[_INDEX_ROWS + k]
+    sat = _INDEX_ROWS + 2 * levels + 1
+    optimal, max_passes = index[_INDEX_OPTIMAL] != 0, index[_INDEX_MAX_PASSES]
+    xdd, drift = _REAL_BOX + 2 * n + first, _REAL_BOX + 2 * n + index[_INDEX_ROWS + levels] + first
+    rank_rtol, scale_atol = real[_REAL_SNS_RANK_RTOL], real[_REAL_SCALE_ATOL]
 
     # |J_k| enters the rank cut-off; |J_k|_F / sqrt(m) <= |J_k| <= |J_k|_F bound it, the
     # exact value is computed only when a decision falls between the two
@@ -928,7 +873,7 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
             # enable joint i again: S, eqs. (9)-(10) and J_k P_bar_k computed anew without it
             vecs[_ENABLED, i] = 1.0
             vecs[_QDD_N, i] = 0.0
-            index[options + 2] += 1
+            index[_INDEX_RELEASES] += 1
             kept = 0
             for c in range(r):
                 if index[sat + c] != i:
@@ -972,11 +917,11 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
     Returns ``s_k``; the command is left in ``vecs[_QDD_K]`` when ``s_k > 0``. With
     ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3) for ``J_k = I``.
     """
-    n, levels = index[0], index[1]
-    first = index[2 + k]
-    sat = 3 + 2 * levels
-    xdd, drift = _BOX + 2 * n + first, _BOX + 2 * n + index[2 + levels] + first
-    rank_rtol, scale_atol = real[0], real[1]
+    n, levels = index[_INDEX_N], index[_INDEX_LEVELS]
+    first = index[_INDEX_ROWS + k]
+    sat = _INDEX_ROWS + 2 * levels + 1
+    xdd, drift = _REAL_BOX + 2 * n + first, _REAL_BOX + 2 * n + index[_INDEX_ROWS + levels] + first
+    rank_rtol, scale_atol = real[_REAL_SNS_RANK_RTOL], real[_REAL_SCALE_ATOL]
 
     # W_CS: every joint that the levels above left at a bound is disabled
     r = 0
@@ -1030,7 +975,8 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
     for t in range(n):
         xdd_norm += real[xdd + t] * real[xdd + t]
         drift_norm += real[drift + t] * real[drift + t]
-    if dropped * (np.sqrt(xdd_norm) + np.sqrt(drift_norm)) <= real[2]:  # eq. (10) keeps them where they are
+    box_atol = real[_REAL_BOX_ATOL]
+    if dropped * (np.sqrt(xdd_norm) + np.sqrt(drift_norm)) <= box_atol:  # eq. (10) keeps them where they are
         for c in range(r):
             vecs[_A, index[sat + c]] = 0.0
             vecs[_B, index[sat + c]] = vecs[_QDD, index[sat + c]]
@@ -1057,15 +1003,15 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
     """Algorithm 3 over the whole stack, as :func:`~sns_vs_qp.methods.sns.reference.sns_solve`,
     on the arrays of a :class:`Workspace`. Writes the command after each level to
     ``level_qdd`` (l, n), the last one ``qdd_SNS``, and the scales to ``scales`` (l,);
-    returns the iterations, and leaves the joints the vertex step enabled again in the last
-    entry of ``index`` (:class:`Workspace`)."""
-    n, levels = index[0], index[1]
+    returns the iterations, and leaves the joints the vertex step enabled again in
+    ``index[_INDEX_RELEASES]``."""
+    n, levels = index[_INDEX_N], index[_INDEX_LEVELS]
     vecs = mats[_MATS]
-    box_atol, box_rtol = real[2], real[3]
-    index[3 + 2 * levels + n + 2] = 0  # the joints enabled again by the vertex step
+    box_atol, box_rtol = real[_REAL_BOX_ATOL], real[_REAL_BOX_RTOL]
+    index[_INDEX_RELEASES] = 0  # the joints enabled again by the vertex step
     diameter = 0.0
     for i in range(n):  # the box, and box_slack of sns_vs_qp.tolerances
-        lower, upper = real[_BOX + i], real[_BOX + n + i]
+        lower, upper = real[_REAL_BOX + i], real[_REAL_BOX + n + i]
         vecs[_LOWER, i], vecs[_UPPER, i] = lower, upper
         vecs[_LOWER_SLACK, i] = box_atol + box_rtol * abs(lower)
         vecs[_UPPER_SLACK, i] = box_atol + box_rtol * abs(upper)
@@ -1079,7 +1025,7 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
     free = n  # rank P_{k-1}
     for k in range(levels):
         project = k < levels - 1  # P_k of eq. (3) serves only the levels below
-        if index[3 + levels + k]:
+        if index[_INDEX_ROWS + levels + 1 + k]:
             scale = _configuration_space_level(real, index, mats, vecs, k, project, free)
             iterations += 1
             free = 0  # P_k of eq. (3) for J_k = I
@@ -1110,30 +1056,36 @@ class Workspace:
     """The kernel's arrays for one shape of problem: ``n`` joints, levels of ``sizes`` rows,
     ``flags`` the configuration-space ones (``is_configuration_space`` of :class:`~sns_vs_qp.problem.Task`).
 
-    ``real = [SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, RANK_RTOL,
-    MULTIPLIER_RTOL, lower, upper, xdd_1, ..., xdd_l, drift_1, ..., drift_l]``; ``J`` the task
-    Jacobians stacked, ``(sum m_k, n)``; ``index = [n, l, row offsets of the levels in J (l + 1),
-    configuration-space flags (l)]`` followed by n integers of work space (the saturated
-    joints), then the options ``[optimal, max_passes]`` (:meth:`set_options`) and the count of
-    joints the vertex step enabled again, which the kernel writes; ``mats`` the work matrices,
+    ``real`` holds the tolerances (slots ``_REAL_*``), then from ``_REAL_BOX`` lower, upper,
+    ``xdd_1, ..., xdd_l``, ``drift_1, ..., drift_l``; ``J`` the task Jacobians stacked, ``(sum
+    m_k, n)``; ``index`` holds ``n``, ``l``, the options (:meth:`set_options`) and the count of
+    joints the vertex step enabled again, which the kernel writes (slots ``_INDEX_*``), then
+    from ``_INDEX_ROWS`` the row offsets of the levels in J (l + 1), the configuration-space
+    flags (l) and n integers of work space (the saturated joints); ``mats`` the work matrices,
     and in its last plane the work vectors. :meth:`load` copies a problem's numbers in; the
     kernel overwrites every work entry before it reads it, so that one work space serves every
-    problem of its shape.
+    problem of its shape. Entry points (the compiled ones included) are called with these
+    arrays, whose types (float64 and int64, C-contiguous) fix the kernel's one signature.
     """
 
     def __init__(self, n: int, sizes: tuple[int, ...], flags: tuple[bool, ...]) -> None:
         levels, rows = len(sizes), int(sum(sizes))
         offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
         self.n, self.levels = n, levels
-        self.index = np.concatenate([[n, levels], offsets, flags, np.zeros(n + 3)]).astype(np.int64)
-        self.real = np.zeros(_BOX + 2 * n + 2 * rows)
-        self.real[:_BOX] = (SNS_RANK_RTOL, SCALE_ATOL, BOX_ATOL, BOX_RTOL, DIRECTION_RTOL, PRIORITY_RTOL, RANK_RTOL,
-                            MULTIPLIER_RTOL)
+        self.index = np.zeros(_INDEX_ROWS + 2 * levels + 1 + n, dtype=np.int64)
+        self.index[_INDEX_N], self.index[_INDEX_LEVELS] = n, levels
+        self.index[_INDEX_ROWS : _INDEX_ROWS + levels + 1] = offsets
+        self.index[_INDEX_ROWS + levels + 1 : _INDEX_ROWS + 2 * levels + 1] = flags
+        self.real = np.zeros(_REAL_BOX + 2 * n + 2 * rows)
+        self.real[_REAL_SNS_RANK_RTOL], self.real[_REAL_SCALE_ATOL] = SNS_RANK_RTOL, SCALE_ATOL
+        self.real[_REAL_BOX_ATOL], self.real[_REAL_BOX_RTOL] = BOX_ATOL, BOX_RTOL
+        self.real[_REAL_DIRECTION_RTOL], self.real[_REAL_PRIORITY_RTOL] = DIRECTION_RTOL, PRIORITY_RTOL
+        self.real[_REAL_RANK_RTOL], self.real[_REAL_MULTIPLIER_RTOL] = RANK_RTOL, MULTIPLIER_RTOL
         self.set_options(False, default_max_passes(n, False))
         self.J = np.zeros((rows, n))
         self.mats = np.zeros((_MATS + 1, max(n, _VECS), n))
-        xdd, drift = _BOX + 2 * n, _BOX + 2 * n + rows
-        self.lower, self.upper = self.real[_BOX : _BOX + n], self.real[_BOX + n : _BOX + 2 * n]
+        xdd, drift = _REAL_BOX + 2 * n, _REAL_BOX + 2 * n + rows
+        self.lower, self.upper = self.real[_REAL_BOX : _REAL_BOX + n], self.real[_REAL_BOX + n : _REAL_BOX + 2 * n]
         self.views = [
             (self.J[a:b], self.real[xdd + a : xdd + b], self.real[drift + a : drift + b])
             for a, b in zip(offsets[:-1].tolist(), offsets[1:].tolist())
@@ -1152,13 +1104,13 @@ class Workspace:
 
     def set_options(self, optimal: bool, max_passes: int) -> None:
         """The vertex step of ``sns-optimal`` on or off, and the cap on the passes of a task level."""
-        self.index[-3] = optimal
-        self.index[-2] = max_passes
+        self.index[_INDEX_OPTIMAL] = optimal
+        self.index[_INDEX_MAX_PASSES] = max_passes
 
     @property
     def releases(self) -> int:
         """The joints the vertex step enabled again in the last solve."""
-        return int(self.index[-1])
+        return int(self.index[_INDEX_RELEASES])
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(real, J, index, mats)``, the kernel's first four arguments."""
@@ -1168,10 +1120,11 @@ class Workspace:
 def entry_point():
     """Compile the kernel, or load it from numba's cache, and return the compiled entry point
     of its one signature (float64 and int64 C-contiguous arrays), which unboxes the six
-    arrays and runs the kernel. Under ``NUMBA_DISABLE_JIT=1`` the kernel is plain Python and
-    is returned as it is."""
+    arrays and runs the kernel without the dispatcher's per-call work (a type code per
+    argument, a look-up of the signature). Under ``NUMBA_DISABLE_JIT=1`` the kernel is plain
+    Python and is returned as it is."""
     small = Workspace(2, (1,), (False,))
-    small.real[_BOX : _BOX + 4] = -1.0, -1.0, 1.0, 1.0
+    small.lower[...], small.upper[...] = -1.0, 1.0
     small.J[0] = 1.0
     _sns_kernel(*small.arrays(), np.empty(small.answer_shape), np.empty(small.levels))
     overloads = getattr(_sns_kernel, "overloads", None)
