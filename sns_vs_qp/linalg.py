@@ -87,7 +87,15 @@ def svd(A: np.ndarray, full_matrices: bool = True, compute_uv: bool = True) -> t
 def orthogonal_complement(A: np.ndarray) -> np.ndarray:
     """An orthonormal basis (n, n - m) of the null space of ``A`` (m, n), ``m < n``, whose
     rows are independent: the last ``n - m`` columns of the full ``Q`` of the QR
-    factorisation ``A^T = Q R`` (``np.linalg.qr``). The caller
-    has proved the rows independent; the null space is then the one the SVD would give, in
-    another basis."""
-    return np.linalg.qr(A.T, mode="complete")[0][:, A.shape[0]:]
+    factorisation ``A^T = Q R`` (LAPACK's ``geqrf`` and ``orgqr``; numpy's ``qr`` makes the
+    quadprog cascade's whole call 7 % longer in bench). The caller has proved the rows
+    independent; the null space is then the one the SVD would give, in another basis."""
+    lapack = _lapack()
+    m, n = A.shape
+    qr, tau, _, info = lapack.dgeqrf(A.T)
+    square = np.zeros((n, n))
+    square[:, :m] = qr
+    Q, _, info_q = lapack.dorgqr(square, tau)
+    if info != 0 or info_q != 0:
+        raise np.linalg.LinAlgError(f"QR failed (geqrf info {info}, orgqr info {info_q})")
+    return Q[:, m:]
