@@ -1,12 +1,16 @@
-"""The problem files of problems/ are what the package makes: the example of Sect. III, and
-each set file the set its first line's generator parameters give, bit for bit."""
+"""The problem files of problems/ are what the package makes: the example of Sect. III bit for
+bit, and each set file the set its first line's generator parameters give: the same problems,
+names and metadata, their numbers to EXACT_RTOL (the generators multiply matrices, whose last
+bits depend on the BLAS kernel; docs/tests.md, *Round-off*)."""
 
+import numpy as np
 import pytest
 from helpers import PAPER_4R_FILE, PROBLEMS
 
 from sns_vs_qp import load_problem, solve
 from sns_vs_qp.problem_sets import load_set, make_set, paper_4r_problem
 from sns_vs_qp.problem_sets.paper_4r import PAPER_4R_ANSWERS
+from sns_vs_qp.tolerances import EXACT_RTOL
 
 SET_FILES = sorted(PROBLEMS.glob("*.jsonl"))
 
@@ -33,4 +37,12 @@ def test_a_set_file_is_the_set_its_generator_makes(path):
     if kind == "robot":
         params["set_name"] = given.name  # a named robot set (humanoid) names its problems
     made = make_set(kind, count, seed, **params)
-    assert [p.to_dict() for p in given] == [p.to_dict() for p in made]
+    assert [(p.name, p.sizes, p.n, p.meta) for p in given] == [(p.name, p.sizes, p.n, p.meta) for p in made]
+    for file_problem, problem in zip(given, made):
+        assert [t.name for t in file_problem.tasks] == [t.name for t in problem.tasks]
+        pairs = [(file_problem.lower, problem.lower), (file_problem.upper, problem.upper)]
+        pairs += [(a, b) for s, t in zip(file_problem.tasks, problem.tasks)
+                  for a, b in ((s.J, t.J), (s.xdd, t.xdd), (s.drift, t.drift))]
+        for ours, theirs in pairs:
+            np.testing.assert_allclose(ours, theirs, rtol=0, atol=EXACT_RTOL * max(1.0, np.abs(theirs).max()),
+                                       err_msg=f"{path.name}: {problem.name}")
