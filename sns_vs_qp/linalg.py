@@ -1,4 +1,4 @@
-"""Pseudoinverse and rank from one SVD, with the package's one rank tolerance.
+"""Pseudoinverse and rank from one SVD, and the null-space projector's update.
 
 :func:`pinv_rank` is the rank rule of the SNS family (``SNS_RANK_RTOL``; docs/methods.md,
 *The rank rule*); :func:`null_space_update` is eq. (3).

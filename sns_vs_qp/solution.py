@@ -30,9 +30,8 @@ class Status(enum.StrEnum):
 
 
 #: The statuses of an answer without a command (:attr:`Solution.has_command` false), for a
-#: status column of a frame (``frame["status"].isin(NO_COMMAND)``) or a level's status; where
-#: levels end in both, the first one present is the answer's (a time limit over a failure).
-NO_COMMAND = (Status.TIMEOUT, Status.FAILED)
+#: status column of a frame (``frame["status"].isin(NO_COMMAND)``) or a level's status.
+NO_COMMAND = (Status.FAILED, Status.TIMEOUT)
 
 
 @dataclass

@@ -8,7 +8,7 @@ import operator
 import numpy as np
 
 from ...problem import Problem, Task
-from ...solution import NO_COMMAND, Status, status_from_scales
+from ...solution import Status, status_from_scales
 from ...tolerances import AGREE_TOL, QP_ACCURACY
 
 
@@ -29,6 +29,15 @@ def _fitted(achieved: list, xdd: list) -> float:
     return min(max(sum(map(operator.mul, achieved, xdd)) / norm2, 0.0), 1.0)
 
 
+def _unanswered(level_statuses: list[str]) -> Status | None:
+    """The hierarchy's status when a level gave no answer: ``timeout`` when one timed out,
+    else ``failed`` when one failed; None when every level answered."""
+    for status in (Status.TIMEOUT, Status.FAILED):
+        if status in level_statuses:
+            return status
+    return None
+
+
 def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
                          level_statuses: list[str]) -> tuple[np.ndarray, Status]:
     """The scales (:func:`fitted_scale`, 0 for a level not ``solved``) and the status of a
@@ -42,21 +51,18 @@ def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
         if met:
             met = math.dist(achieved, xdd) <= QP_ACCURACY * (1.0 + math.hypot(*xdd))
     scales = np.array(fitted)
-    for status in NO_COMMAND:
-        if status in level_statuses:
-            return scales, status
+    if (unanswered := _unanswered(level_statuses)) is not None:
+        return scales, unanswered
     if met:
         return scales, Status.OPTIMAL
     return scales, Status.INFEASIBLE if not any(s > 0.0 for s in fitted) else Status.SCALED
-
 
 
 def snapped_status(scales: np.ndarray, level_statuses: list[str]) -> Status:
     """``timeout`` or ``failed`` when a level was, else the status of the scales, a scale
     within ``AGREE_TOL`` of 1 counting as 1 (a QP answers to its accuracy; the scales
     themselves are reported as solved)."""
-    for status in NO_COMMAND:
-        if status in level_statuses:
-            return status
+    if (unanswered := _unanswered(level_statuses)) is not None:
+        return unanswered
     return status_from_scales([1.0 if s >= 1.0 - AGREE_TOL else s for s in np.asarray(scales).tolist()])
 

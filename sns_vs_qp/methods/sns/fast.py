@@ -35,9 +35,9 @@ _KERNEL: Callable[..., int] | None = None
 _LOCAL = threading.local()
 
 
-def load_kernel() -> None:
-    """Compile ``sns-fast``'s kernel, or load it from numba's cache (the method's ``prepare``,
-    run by ``sns_vs_qp.warm_up("sns-fast")``). With an empty cache the kernel is compiled
+def load_kernel() -> Callable[..., int]:
+    """The entry point of ``sns-fast``'s kernel, compiled or loaded from numba's cache (the
+    method's ``prepare``, run by ``sns_vs_qp.warm_up("sns-fast")``). With an empty cache the kernel is compiled
     and the cache written; later calls cost nothing. ``warm_up("sns-fast", problem)`` also
     solves the problem once, which allocates the work space of its shape, what the first
     solve of each new shape would do."""
@@ -46,6 +46,7 @@ def load_kernel() -> None:
         from . import kernel  # numba is imported here, not with sns_vs_qp
 
         _KERNEL = kernel.entry_point()
+    return _KERNEL
 
 
 def _workspace(problem: Problem):
@@ -78,16 +79,14 @@ def solve_sns_fast(problem: Problem, optimal: bool = False, max_passes: int | No
     max_passes : cap on the passes of one task level; default
         :func:`~.reference.default_max_passes` (``2 (n + 1)`` with ``optimal``, as ``sns-optimal``).
     """
-    if _KERNEL is None:
-        load_kernel()
-    assert _KERNEL is not None  # load_kernel sets it or raises
+    run_kernel = _KERNEL or load_kernel()
     start = time.perf_counter_ns()
     space = _workspace(problem)
     space.load(problem)
     space.set_options(optimal, default_max_passes(problem.n, optimal) if max_passes is None else max_passes)
     level_qdd, scales = np.empty(space.answer_shape), np.empty(space.levels)
     kernel_start = time.perf_counter_ns()
-    iterations = _KERNEL(space.real, space.J, space.index, space.mats, level_qdd, scales)
+    iterations = run_kernel(space.real, space.J, space.index, space.mats, level_qdd, scales)
     end = time.perf_counter_ns()
     return Solution(
         qdd=level_qdd[-1],
