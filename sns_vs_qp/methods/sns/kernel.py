@@ -6,10 +6,11 @@ otherwise: Remark 2's ``S^T = Q_S R_S``, one Gram-Schmidt row per saturated join
 ``(J_k P_bar_k)^T``, updated by Givens rotations as joints saturate; the rank test decided by
 bounds on ``sigma_min`` from R, or by a one-sided Jacobi SVD where they cannot decide; with
 ``optimal``, the vertex step of :mod:`.optimal`. :func:`_sns_kernel` is Algorithm 3,
-:func:`_configuration_space_level` Algorithm 4 and :func:`_task_level` Algorithm 1, with
-:func:`_task_scaling_factor` (Algorithm 2). What it computes: ``docs/methods.md``; how it is
-fast: ``docs/speed.md``. :mod:`.fast` imports it (and numba) on the first solve, so that
-``import sns_vs_qp`` does not.
+:func:`_configuration_space_level` Algorithm 4 and :func:`_task_level` Algorithm 1, a loop of
+:func:`_projection_pass` (eq. 9), :func:`_task_scaling_factor` (Algorithm 2),
+:func:`_saturate_joint`, the rank test and :func:`_release`. What it computes:
+``docs/methods.md``; how it is fast: ``docs/speed.md``. :mod:`.fast` imports it (and numba) on
+the first solve, so that ``import sns_vs_qp`` does not.
 """
 
 from __future__ import annotations
@@ -62,6 +63,28 @@ _LOWER, _UPPER, _LOWER_SLACK, _UPPER_SLACK = range(16, 20)  # the box and its bo
 _ENABLED, _CANDIDATE = range(20, 22)  # 1.0 or 0.0: the joint is enabled (W), a candidate of Algorithm 2
 _AT_UPPER = 22  # 1.0 or 0.0: the saturated joint is at its upper bound (the vertex step's signs)
 _VECS = 23
+
+
+@njit(inline="always", **_JIT)
+def _level_rows(index, k):
+    """``(first, m, xdd, drift)`` of level k: its first row in J, its rows, and the slots of its
+    ``xdd`` and ``drift`` in ``real``."""
+    n, levels = index[_INDEX_N], index[_INDEX_LEVELS]
+    first = index[_INDEX_ROWS + k]
+    xdd = _REAL_BOX + 2 * n + first
+    return first, index[_INDEX_ROWS + k + 1] - first, xdd, xdd + index[_INDEX_ROWS + levels]
+
+
+@njit(inline="always", **_JIT)
+def _is_configuration_space(index, k):
+    """Level k is a configuration-space task (Algorithm 4)."""
+    return index[_INDEX_ROWS + index[_INDEX_LEVELS] + 1 + k] != 0
+
+
+@njit(inline="always", **_JIT)
+def _saturated_slot(index):
+    """The slot of ``index`` from which the saturated joints of a level are listed."""
+    return _INDEX_ROWS + 2 * index[_INDEX_LEVELS] + 1
 
 
 # --------------------------------------------------------------------------- linear algebra
@@ -579,17 +602,15 @@ def _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, droppe
 def _keeps_levels(real, J, index, vecs, scales, k):
     """The priority guard, :func:`~sns_vs_qp.methods.sns.scaling.keeps_levels`, for the command
     ``vecs[_QDD_K]`` of level k."""
-    n, levels = index[_INDEX_N], index[_INDEX_LEVELS]
-    rows, priority_rtol = index[_INDEX_ROWS + levels], real[_REAL_PRIORITY_RTOL]
+    n, priority_rtol = index[_INDEX_N], real[_REAL_PRIORITY_RTOL]
     qdd_norm = 0.0
     for t in range(n):
         qdd_norm += vecs[_QDD_K, t] * vecs[_QDD_K, t]
     qdd_norm = np.sqrt(qdd_norm)
     for j in range(k + 1):
-        if scales[j] <= 0.0 or index[_INDEX_ROWS + levels + 1 + j]:
+        if scales[j] <= 0.0 or _is_configuration_space(index, j):
             continue
-        first, m = index[_INDEX_ROWS + j], index[_INDEX_ROWS + j + 1] - index[_INDEX_ROWS + j]
-        xdd, drift = _REAL_BOX + 2 * n + first, _REAL_BOX + 2 * n + rows + first
+        first, m, xdd, drift = _level_rows(index, j)
         miss = 0.0
         fro = 0.0
         xdd_norm = 0.0
@@ -628,14 +649,21 @@ def _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat):
 
 
 @njit(inline="always", **_JIT)
-def _saturate_by_remark_2(mats, vecs, j, r, n, rank_rtol, inv_fro2_S):
-    """Eqs. (9)-(10) by Remark 2 for the saturated joint j, the (r + 1)-th: one more column of
-    ``S^T = Q_S R_S`` and of ``R_S^{-1}``, and, while ``R_S`` is certified of full rank
-    (``1 / |R_S^{-1}|_F > SNS_RANK_RTOL``), one more step of ``qdd_N_bar = Q_S R_S^{-T} qdd_N``.
-    Returns ``(R_S[r, r], |R_S^{-1}|_F^2, certified)``."""
+def _factor_saturated_row(mats, vecs, j, r, n, rank_rtol, inv_fro2_S):
+    """Remark 2's ``S^T = Q_S R_S`` and ``R_S^{-1}`` for the saturated joint j, the (r + 1)-th:
+    one more column of each. Returns ``(R_S[r, r], |R_S^{-1}|_F^2, certified)``, ``certified``
+    while ``R_S`` is certified of full rank (``1 / |R_S^{-1}|_F > SNS_RANK_RTOL``)."""
     r_jj = _append_saturated_row(mats, vecs, j, r, n)
     inv_fro2_S += _append_inverse_column(mats, _R_S_INV, r, vecs, _SCRATCH, r_jj)
-    certified = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
+    return r_jj, inv_fro2_S, inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
+
+
+@njit(inline="always", **_JIT)
+def _saturate_by_remark_2(mats, vecs, j, r, n, rank_rtol, inv_fro2_S):
+    """Eqs. (9)-(10) by Remark 2 for the saturated joint j, the (r + 1)-th:
+    :func:`_factor_saturated_row`, and, while ``R_S`` is certified of full rank, one more step of
+    ``qdd_N_bar = Q_S R_S^{-T} qdd_N``. Returns what :func:`_factor_saturated_row` returns."""
+    r_jj, inv_fro2_S, certified = _factor_saturated_row(mats, vecs, j, r, n, rank_rtol, inv_fro2_S)
     if certified:
         acc = vecs[_QDD_N, j]
         for i in range(r):
@@ -657,7 +685,7 @@ def _wrong_sign_joint(real, J, first, m, n, mats, vecs, index, sat, r, rank, rem
     (J_k P_bar_k)^# xdd_k``, ``lambda = -y / (y^T xdd_k)`` and ``mu = -S^{#T} w``, ``w = P_{k-1}
     J_k^T lambda``, with ``S^{#T} = R_S^{-1} Q_S^T`` of Remark 2 (``remark_2``) or ``C_S^T Q_S^T``
     of the SVD of S (the plane ``_Q_S`` holds the columns of ``Q_S`` as its rows)."""
-    y_rtol, multiplier_rtol = real[_REAL_RANK_RTOL], real[_REAL_MULTIPLIER_RTOL]  # RANK_RTOL, MULTIPLIER_RTOL
+    y_rtol, multiplier_rtol = real[_REAL_RANK_RTOL], real[_REAL_MULTIPLIER_RTOL]
     p, y, v, w, g = _A, _X_TASK, _B, _QDD_TILDE, _QDD_BAR
     _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _XDD, p)
     yy = 0.0
@@ -711,6 +739,132 @@ def _wrong_sign_joint(real, J, first, m, n, mats, vecs, index, sat, r, rank, rem
     return chosen
 
 
+@njit(inline="always", **_JIT)
+def _project_task(real, J, first, m, n, k, xdd, mats, vecs):
+    """``J_k P_{k-1}`` in the planes ``_JP_PREV`` and ``_JP_BAR`` (``P_0 = I``, then row by row of
+    ``P_{k-1}``) and ``xdd_k`` in ``vecs[_XDD]``. Returns ``|J_k|_F``."""
+    fro = 0.0
+    for i in range(m):
+        vecs[_XDD, i] = real[xdd + i]
+        for t in range(n):
+            fro += J[first + i, t] * J[first + i, t]
+        for t in range(n):
+            mats[_JP_PREV, i, t] = J[first + i, t] if k == 0 else 0.0
+        for s in range(n if k > 0 else 0):
+            c = J[first + i, s]
+            for t in range(n):
+                mats[_JP_PREV, i, t] += c * mats[_P, s, t]
+        for t in range(n):
+            mats[_JP_BAR, i, t] = mats[_JP_PREV, i, t]
+    return np.sqrt(fro)
+
+
+@njit(inline="always", **_JIT)
+def _projection_pass(real, J, first, m, n, mats, vecs, drift, qr, rank, held, scale_atol):
+    """A pass of the SNS projection equations (9): the command ``b + s a``, ``a = (J_k
+    P_bar_k)^# xdd_k`` and ``b = qdd_tilde + (J_k P_bar_k)^# (-drift_k - J_k qdd_tilde)``,
+    ``qdd_tilde = qdd_{k-1} + qdd_N_bar``, as the read line of Algorithm 2 in ``vecs[_A]``,
+    ``vecs[_B]``; its command at ``s = 1`` in ``vecs[_QDD_BAR]`` and the enabled joints it takes out
+    of the box, eq. (7), flagged in ``vecs[_CANDIDATE]``. The pseudoinverse is that of the QR
+    (``qr``) or of the SVD of rank ``rank``; with ``held``, the disabled joints stay at their
+    saturation. Returns the number of joints out of the box."""
+    for t in range(n):
+        vecs[_QDD_TILDE, t] = vecs[_QDD, t] + vecs[_QDD_N_BAR, t]
+    for i in range(m):
+        acc = -real[drift + i]
+        for t in range(n):
+            acc -= J[first + i, t] * vecs[_QDD_TILDE, t]
+        vecs[_X_TASK, i] = acc
+    if qr:  # (J_k P_bar_k)^# = Q^T R^{-T}
+        _apply_qr_pinv(mats, m, n, vecs, _X_TASK, _B, _XDD, _A)
+    else:
+        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B, _XDD, _A)
+    for t in range(n):  # (without branches, as Algorithm 2's loops)
+        kept = held & (vecs[_ENABLED, t] == 0.0)
+        vecs[_B, t] = (vecs[_QDD, t] + vecs[_QDD_N, t]) if kept else (vecs[_B, t] + vecs[_QDD_TILDE, t])
+        vecs[_A, t] = 0.0 if kept else vecs[_A, t]
+    _read_line(n, vecs, _A, _B, scale_atol)
+    exceeding = 0
+    for t in range(n):  # (without branches, as Algorithm 2's loops)
+        q = vecs[_B, t] + vecs[_A, t]
+        vecs[_QDD_BAR, t] = q
+        exceeded = (q < vecs[_LOWER, t] - vecs[_LOWER_SLACK, t]) | (q > vecs[_UPPER, t] + vecs[_UPPER_SLACK, t])
+        vecs[_CANDIDATE, t] = 1.0 if exceeded & (vecs[_ENABLED, t] != 0.0) else 0.0  # (7)
+        exceeding += exceeded
+    return exceeding
+
+
+@njit(inline="always", **_JIT)
+def _keep_best_pass(n, vecs, scale, s_star, scale_atol):
+    """Algorithm 1's best scale ``s_k^*``: the pass's read line ``(a, b)`` is kept in
+    ``vecs[_BEST_A]``, ``vecs[_BEST_B]`` when its ``scale`` gains more than ``SCALE_ATOL`` (less is a
+    tie of round-off) and its command ``b + scale a`` lies in the box. Returns ``s_k^*``."""
+    if scale > s_star + scale_atol:
+        outside = 0
+        for t in range(n):
+            q = vecs[_B, t] + scale * vecs[_A, t]
+            outside += (q < vecs[_LOWER, t] - vecs[_LOWER_SLACK, t]) | (q > vecs[_UPPER, t] + vecs[_UPPER_SLACK, t])
+        if outside == 0:
+            for t in range(n):
+                vecs[_BEST_A, t] = vecs[_A, t]
+                vecs[_BEST_B, t] = vecs[_B, t]
+            return scale
+    return s_star
+
+
+@njit(inline="always", **_JIT)
+def _enable_all(n, vecs):
+    """Algorithm 1's start: every joint enabled (W = I), ``qdd_N = qdd_N_bar = 0``."""
+    for t in range(n):
+        vecs[_ENABLED, t] = 1.0
+        vecs[_QDD_N, t] = 0.0
+        vecs[_QDD_N_BAR, t] = 0.0
+
+
+@njit(inline="always", **_JIT)
+def _saturate_joint(vecs, index, sat, r, j):
+    """Algorithm 1's saturation of the most critical joint j, the (r + 1)-th: disabled (W), its
+    ``qdd_N`` the bound it reaches (eq. 9), listed in ``index[sat + r]``. Returns ``r + 1``."""
+    vecs[_ENABLED, j] = 0.0
+    at_upper = vecs[_QDD_BAR, j] > vecs[_UPPER, j]
+    vecs[_AT_UPPER, j] = 1.0 if at_upper else 0.0
+    vecs[_QDD_N, j] = (vecs[_UPPER, j] if at_upper else vecs[_LOWER, j]) - vecs[_QDD, j]
+    index[sat + r] = j
+    return r + 1
+
+
+@njit(inline="always", **_JIT)
+def _release(J, first, m, n, mats, vecs, index, sat, i, r, rank_rtol, r_jj, projected):
+    """The vertex step's release of the saturated joint i (:func:`_wrong_sign_joint`), one of the r
+    of ``index[sat : sat + r]``: enabled again and counted in ``index[_INDEX_RELEASES]``; S, eqs.
+    (9)-(10) and ``J_k P_bar_k`` are computed anew from the joints still saturated (releases are
+    rare: no downdate). Returns ``(r - 1, r_jj, inv_fro2_S, remark_2, held, rank_S, projected)``:
+    the saturated joints, Remark 2's state (``held`` when S has full rank) and the rank of S."""
+    vecs[_ENABLED, i] = 1.0
+    vecs[_QDD_N, i] = 0.0
+    index[_INDEX_RELEASES] += 1
+    kept = 0
+    for c in range(r):
+        if index[sat + c] != i:
+            index[sat + kept] = index[sat + c]
+            kept += 1
+    r = kept
+    inv_fro2_S = 0.0
+    remark_2 = True
+    for t in range(n):
+        vecs[_QDD_N_BAR, t] = 0.0
+    for c in range(r):
+        if remark_2:
+            r_jj, inv_fro2_S, remark_2 = _saturate_by_remark_2(mats, vecs, index[sat + c], c, n, rank_rtol, inv_fro2_S)
+    if not remark_2:
+        rank_S = _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat)
+        return r, r_jj, inv_fro2_S, False, rank_S == r, rank_S, projected
+    for s in range(m):
+        for t in range(n):
+            mats[_JP_BAR, s, t] = mats[_JP_PREV, s, t]
+    return r, r_jj, inv_fro2_S, True, True, r, 0
+
+
 @njit(**_JIT)
 def _task_level(real, J, index, mats, vecs, k, project, diameter):
     """The k-th loop of Algorithm 3 (Algorithm 1 for k = 1), as
@@ -720,33 +874,17 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     Returns ``(s_k, passes, rank(J_k P_{k-1}))``; the command is left in ``vecs[_QDD_K]`` when
     ``s_k > 0``. With ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3). The options of
     ``index`` (:meth:`Workspace.set_options`) say whether the vertex step of ``sns-optimal`` runs
-    where the rank is lost after the best pass (:func:`_wrong_sign_joint`; a joint enabled again
-    is removed from the saturated ones, whose factorisations are then computed anew) and cap
-    the passes; the joints enabled again are added to ``index[_INDEX_RELEASES]``.
+    where the rank is lost after the best pass (:func:`_wrong_sign_joint`, :func:`_release`) and
+    cap the passes.
     """
-    n, levels = index[_INDEX_N], index[_INDEX_LEVELS]
-    first, m = index[_INDEX_ROWS + k], index[_INDEX_ROWS + k + 1] - index[_INDEX_ROWS + k]
-    sat = _INDEX_ROWS + 2 * levels + 1
+    n, sat = index[_INDEX_N], _saturated_slot(index)
+    first, m, xdd, drift = _level_rows(index, k)
     optimal, max_passes = index[_INDEX_OPTIMAL] != 0, index[_INDEX_MAX_PASSES]
-    xdd, drift = _REAL_BOX + 2 * n + first, _REAL_BOX + 2 * n + index[_INDEX_ROWS + levels] + first
     rank_rtol, scale_atol = real[_REAL_SNS_RANK_RTOL], real[_REAL_SCALE_ATOL]
 
     # |J_k| enters the rank cut-off; |J_k|_F / sqrt(m) <= |J_k| <= |J_k|_F bound it, the
     # exact value is computed only when a decision falls between the two
-    fro = 0.0
-    for i in range(m):
-        vecs[_XDD, i] = real[xdd + i]
-        for t in range(n):
-            fro += J[first + i, t] * J[first + i, t]
-        for t in range(n):  # J_k P_{k-1}: P_0 = I, then row by row of P_{k-1}
-            mats[_JP_PREV, i, t] = J[first + i, t] if k == 0 else 0.0
-        for s in range(n if k > 0 else 0):
-            c = J[first + i, s]
-            for t in range(n):
-                mats[_JP_PREV, i, t] += c * mats[_P, s, t]
-        for t in range(n):
-            mats[_JP_BAR, i, t] = mats[_JP_PREV, i, t]
-    fro = np.sqrt(fro)
+    fro = _project_task(real, J, first, m, n, k, xdd, mats, vecs)
     tol_high = rank_rtol * max(1.0, fro)
     tol_low = rank_rtol * max(1.0, fro / np.sqrt(m))
     tol = -1.0
@@ -766,10 +904,7 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     if s_low > s_high:  # the direction rule: the level is not executed
         return 0.0, 0, rank0
 
-    for t in range(n):
-        vecs[_ENABLED, t] = 1.0
-        vecs[_QDD_N, t] = 0.0
-        vecs[_QDD_N_BAR, t] = 0.0
+    _enable_all(n, vecs)
     r = 0
     inv_fro2_S = 0.0
     remark_2 = True  # the saturated rows of P_{k-1} are independent: S^T = Q_S R_S holds
@@ -781,56 +916,17 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     passes = 0
     while passes < max_passes:
         passes += 1
-        # SNS projection equations (9): the command b + s a
-        for t in range(n):
-            vecs[_QDD_TILDE, t] = vecs[_QDD, t] + vecs[_QDD_N_BAR, t]
-        for i in range(m):
-            acc = -real[drift + i]
-            for t in range(n):
-                acc -= J[first + i, t] * vecs[_QDD_TILDE, t]
-            vecs[_X_TASK, i] = acc
-        if qr:  # (J_k P_bar_k)^# = Q^T R^{-T}
-            _apply_qr_pinv(mats, m, n, vecs, _X_TASK, _B, _XDD, _A)
-        else:
-            _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B, _XDD, _A)
-        for t in range(n):  # (without branches, as Algorithm 2's loops)
-            kept = held & (vecs[_ENABLED, t] == 0.0)
-            vecs[_B, t] = (vecs[_QDD, t] + vecs[_QDD_N, t]) if kept else (vecs[_B, t] + vecs[_QDD_TILDE, t])
-            vecs[_A, t] = 0.0 if kept else vecs[_A, t]
-        _read_line(n, vecs, _A, _B, scale_atol)
-        exceeding = 0
-        for t in range(n):  # (without branches, as Algorithm 2's loops)
-            q = vecs[_B, t] + vecs[_A, t]
-            vecs[_QDD_BAR, t] = q
-            exceeded = (q < vecs[_LOWER, t] - vecs[_LOWER_SLACK, t]) | (q > vecs[_UPPER, t] + vecs[_UPPER_SLACK, t])
-            vecs[_CANDIDATE, t] = 1.0 if exceeded & (vecs[_ENABLED, t] != 0.0) else 0.0  # (7)
-            exceeding += exceeded
+        exceeding = _projection_pass(real, J, first, m, n, mats, vecs, drift, qr, rank, held, scale_atol)
         if exceeding == 0 and s_low <= 1.0 <= s_high:
             for t in range(n):
                 vecs[_QDD_K, t] = vecs[_QDD_BAR, t]
             return 1.0, passes, rank0
         scale, j = _task_scaling_factor(n, vecs, _A, _B, _CANDIDATE, scale_atol, s_low, s_high)
-        if scale > s_star + scale_atol:  # a gain of round-off is a tie; the command must be in the box
-            outside = 0
-            for t in range(n):
-                q = vecs[_B, t] + scale * vecs[_A, t]
-                outside += (q < vecs[_LOWER, t] - vecs[_LOWER_SLACK, t]) | (q > vecs[_UPPER, t] + vecs[_UPPER_SLACK, t])
-            if outside == 0:
-                s_star = scale
-                for t in range(n):
-                    vecs[_BEST_A, t] = vecs[_A, t]
-                    vecs[_BEST_B, t] = vecs[_B, t]
+        s_star = _keep_best_pass(n, vecs, scale, s_star, scale_atol)
         if j < 0:
             break
-        vecs[_ENABLED, j] = 0.0
-        at_upper = vecs[_QDD_BAR, j] > vecs[_UPPER, j]
-        vecs[_AT_UPPER, j] = 1.0 if at_upper else 0.0
-        vecs[_QDD_N, j] = (vecs[_UPPER, j] if at_upper else vecs[_LOWER, j]) - vecs[_QDD, j]
-        index[sat + r] = j
-        r += 1
-
-        # eqs. (9)-(10) by Remark 2: one more column of S^T = Q_S R_S
-        if remark_2:
+        r = _saturate_joint(vecs, index, sat, r, j)
+        if remark_2:  # eqs. (9)-(10) by Remark 2: one more column of S^T = Q_S R_S
             r_jj, inv_fro2_S, remark_2 = _saturate_by_remark_2(mats, vecs, j, r - 1, n, rank_rtol, inv_fro2_S)
             held = remark_2
             rank_S = r
@@ -838,10 +934,9 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
             rank_S = _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat)
             held = rank_S == r
             qr = False  # J_k P_bar_k is recomputed from J_k P_{k-1}: factor it again
-
-        while True:  # the rank test; where it fails at a vertex, the vertex step of sns-optimal
-            # rank(J_k P_bar_k) < rank(J_k P_{k-1}) ends the level
-            lost = False
+        # the rank test stays written here: inlined steps that call compiled ones count references (docs/speed.md)
+        while True:  # the rank test; where it fails at a vertex after a best pass, the vertex step
+            lost = False  # rank(J_k P_bar_k) < rank(J_k P_{k-1}) ends the level
             by_svd = True
             if rank0 == m:
                 if qr:  # J_k P_bar_k lost the rank one (J_k q) q^T of the new row q of Q_S
@@ -865,47 +960,20 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
                 rank, _ = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
                 qr = False
                 lost = rank < rank0
-            if not (lost and optimal and 0.0 < scale and scale >= s_star - scale_atol):  # at a vertex after a best pass
+            if not (lost and optimal and 0.0 < scale and scale >= s_star - scale_atol):
                 break
             i = _wrong_sign_joint(real, J, first, m, n, mats, vecs, index, sat, r, rank, remark_2, rank_S)
             if i < 0:
                 break
-            # enable joint i again: S, eqs. (9)-(10) and J_k P_bar_k computed anew without it
-            vecs[_ENABLED, i] = 1.0
-            vecs[_QDD_N, i] = 0.0
-            index[_INDEX_RELEASES] += 1
-            kept = 0
-            for c in range(r):
-                if index[sat + c] != i:
-                    index[sat + kept] = index[sat + c]
-                    kept += 1
-            r = kept
-            inv_fro2_S = 0.0
-            remark_2 = True
-            for t in range(n):
-                vecs[_QDD_N_BAR, t] = 0.0
-            for c in range(r):
-                if remark_2:
-                    r_jj, inv_fro2_S, remark_2 = _saturate_by_remark_2(
-                        mats, vecs, index[sat + c], c, n, rank_rtol, inv_fro2_S
-                    )
-            held = remark_2
-            rank_S = r
-            if remark_2:
-                for s in range(m):
-                    for t in range(n):
-                        mats[_JP_BAR, s, t] = mats[_JP_PREV, s, t]
-                projected = 0
-            else:
-                rank_S = _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat)
-                held = rank_S == r
+            r, r_jj, inv_fro2_S, remark_2, held, rank_S, projected = _release(
+                J, first, m, n, mats, vecs, index, sat, i, r, rank_rtol, r_jj, projected
+            )
             qr = False
         if lost:  # Algorithm 1 stops: the best command so far
             break
-    if s_star == 0.0:
-        return 0.0, passes, rank0
-    for t in range(n):
-        vecs[_QDD_K, t] = vecs[_BEST_B, t] + s_star * vecs[_BEST_A, t]
+    if s_star > 0.0:  # s_k^* >= 0: the best command of the passes
+        for t in range(n):
+            vecs[_QDD_K, t] = vecs[_BEST_B, t] + s_star * vecs[_BEST_A, t]
     return s_star, passes, rank0
 
 
@@ -917,10 +985,9 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
     Returns ``s_k``; the command is left in ``vecs[_QDD_K]`` when ``s_k > 0``. With
     ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3) for ``J_k = I``.
     """
-    n, levels = index[_INDEX_N], index[_INDEX_LEVELS]
-    first = index[_INDEX_ROWS + k]
-    sat = _INDEX_ROWS + 2 * levels + 1
-    xdd, drift = _REAL_BOX + 2 * n + first, _REAL_BOX + 2 * n + index[_INDEX_ROWS + levels] + first
+    n = index[_INDEX_N]
+    _, _, xdd, drift = _level_rows(index, k)
+    sat = _saturated_slot(index)
     rank_rtol, scale_atol = real[_REAL_SNS_RANK_RTOL], real[_REAL_SCALE_ATOL]
 
     # W_CS: every joint that the levels above left at a bound is disabled
@@ -936,9 +1003,7 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
             continue
         index[sat + r] = i
         if remark_2:
-            r_ii = _append_saturated_row(mats, vecs, i, r, n)
-            inv_fro2_S += _append_inverse_column(mats, _R_S_INV, r, vecs, _SCRATCH, r_ii)
-            remark_2 = inv_fro2_S < np.inf and 1.0 / np.sqrt(inv_fro2_S) > rank_rtol
+            _, inv_fro2_S, remark_2 = _factor_saturated_row(mats, vecs, i, r, n, rank_rtol, inv_fro2_S)
         r += 1
     rank_S = r
     dropped = 0.0
@@ -998,6 +1063,8 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
     return scale
 
 
+
+
 @njit(**_JIT)
 def _sns_kernel(real, J, index, mats, level_qdd, scales):
     """Algorithm 3 over the whole stack, as :func:`~sns_vs_qp.methods.sns.reference.sns_solve`,
@@ -1008,7 +1075,7 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
     n, levels = index[_INDEX_N], index[_INDEX_LEVELS]
     vecs = mats[_MATS]
     box_atol, box_rtol = real[_REAL_BOX_ATOL], real[_REAL_BOX_RTOL]
-    index[_INDEX_RELEASES] = 0  # the joints enabled again by the vertex step
+    index[_INDEX_RELEASES] = 0
     diameter = 0.0
     for i in range(n):  # the box, and box_slack of sns_vs_qp.tolerances
         lower, upper = real[_REAL_BOX + i], real[_REAL_BOX + n + i]
@@ -1025,7 +1092,7 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
     free = n  # rank P_{k-1}
     for k in range(levels):
         project = k < levels - 1  # P_k of eq. (3) serves only the levels below
-        if index[_INDEX_ROWS + levels + 1 + k]:
+        if _is_configuration_space(index, k):
             scale = _configuration_space_level(real, index, mats, vecs, k, project, free)
             iterations += 1
             free = 0  # P_k of eq. (3) for J_k = I
