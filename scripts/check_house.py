@@ -97,7 +97,8 @@ def main() -> int:
         problems.append(f"docs: {docs_size} bytes of hand-written Markdown, limit {DOCS_LIMIT}")
     if readme_size >= README_LIMIT:
         problems.append(f"README.md: {readme_size} bytes, limit {README_LIMIT}")
-    longest_doc = longest_function = 0
+    longest_doc = 0
+    longest = {KERNEL_FUNCTION_LINES: 0, FUNCTION_LINES: 0}
     for path in sorted(PACKAGE.rglob("*.py")):
         where = path.relative_to(ROOT)
         doc = ast.get_docstring(ast.parse(path.read_text()), clean=False) or ""
@@ -107,7 +108,7 @@ def main() -> int:
             problems.append(f"{where}: module docstring of {doc_lines} lines, limit {MODULE_DOCSTRING_LINES}")
         limit = KERNEL_FUNCTION_LINES if path == KERNEL else FUNCTION_LINES
         for name, line, length in function_lengths(path):
-            longest_function = max(longest_function, length)
+            longest[limit] = max(longest[limit], length)
             if length > limit:
                 problems.append(f"{where}:{line}: {name} has {length} lines, limit {limit}")
         prose, text = code_text(path)
@@ -117,7 +118,9 @@ def main() -> int:
                 problems += [f"{where}:{line}: a timing: {m.group(0)!r}" for m in TIMING.finditer(words)]
         for line, words in text:
             problems += [f"{where}:{line}: a moved name: {m.group(0)!r}" for m in MOVED_MODULES.finditer(words)]
-    print(f"longest module docstring: {longest_doc} lines; longest function: {longest_function} lines")
+    print(f"longest module docstring: {longest_doc} lines (limit {MODULE_DOCSTRING_LINES}); longest function: "
+          f"{longest[KERNEL_FUNCTION_LINES]} lines in the kernel (limit {KERNEL_FUNCTION_LINES}), "
+          f"{longest[FUNCTION_LINES]} elsewhere (limit {FUNCTION_LINES})")
     for problem in problems:
         print(problem)
     print(f"{len(problems)} places break the house's measures" if problems else "the house's measures hold")
