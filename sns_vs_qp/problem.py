@@ -1,14 +1,15 @@
 """The one problem format: a stack of tasks plus an acceleration box (``docs/library.md``).
 
 A :class:`Problem` is one control instant: tasks ``J_k qdd + drift_k = xdd_k`` of
-eq. (1), highest priority first, and the box ``lower <= qdd <= upper`` of eq. (7).
+eq. (1), highest priority first, the box ``lower <= qdd <= upper`` of eq. (7) and, optionally,
+rows ``G qdd <= h`` (the qpsolvers convention) with an inner box inside them.
 Construction validates everything, so that every method can trust what it gets, and is
 cheap enough for a controller that builds one problem every sample: each array is copied
 once (the object owns read-only copies) and checked with a handful of calls
 (:mod:`sns_vs_qp.values`: real numbers, finite, at most VALUE_LIMIT in size).
-Files: one problem is a JSON object ``{"format": "sns-vs-qp/problem", "version": 1, ...}``
-with exactly the fields of :meth:`Problem.to_dict` (``meta`` is free-form); see
-``docs/library.md`` for the rules.
+Files: one problem is a JSON object ``{"format": "sns-vs-qp/problem", "version": 2, ...}``
+with exactly the fields of :meth:`Problem.to_dict` (``meta`` is free-form; version 1, without
+rows, is read too); see ``docs/library.md`` for the rules.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import math
 import operator
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -28,10 +30,14 @@ from .jsonfile import atomic_write, check_fields, read_json
 from .values import FAST_NORM, check_values, describe, float_array, short
 
 FORMAT = "sns-vs-qp/problem"
-VERSION = 1
+VERSION = 2
+#: The versions :meth:`Problem.from_dict` reads: 1 has no rows.
+VERSIONS = (1, 2)
 
+#: The fields of the rows ``G qdd <= h`` and of the inner box (version 2, each pair optional).
+ROW_FIELDS = ("G", "h", "inner_lower", "inner_upper")
 #: The fields of a problem in a file, and those it must have; the same of a task.
-PROBLEM_FIELDS, PROBLEM_REQUIRED = ("format", "version", "name", "lower", "upper", "tasks", "meta"), (
+PROBLEM_FIELDS, PROBLEM_REQUIRED = ("format", "version", "name", "lower", "upper", "tasks", *ROW_FIELDS, "meta"), (
     "format", "version", "lower", "upper", "tasks")
 TASK_FIELDS, TASK_REQUIRED = ("name", "J", "xdd", "drift"), ("J", "xdd")
 
@@ -147,6 +153,11 @@ class Problem:
     name : label used in tables.
     meta : a dict of anything that says where the problem comes from (a shallow copy is
         kept; :func:`save_problem` needs it to be JSON-ready).
+    G, h : (r, n) and (r,): the rows ``G qdd <= h`` (the torque limits ``M qdd + n`` within
+        ``[tau_min, tau_max]`` of eq. (4), for instance), given together; None without rows.
+    inner_lower, inner_upper : (n,) a box inside ``[lower, upper]`` and inside the rows, for the
+        methods that take only a box (:func:`~sns_vs_qp.methods.registry.solve`); given with
+        the rows, together; None without.
     """
 
     tasks: tuple[Task, ...]
@@ -154,9 +165,14 @@ class Problem:
     upper: np.ndarray
     name: str
     meta: dict = field(default_factory=dict)
+    G: np.ndarray | None = None
+    h: np.ndarray | None = None
+    inner_lower: np.ndarray | None = None
+    inner_upper: np.ndarray | None = None
     sizes: tuple[int, ...] = field(init=False, repr=False)
 
-    def __init__(self, tasks: Any, lower: Any, upper: Any, name: str = "", meta: dict | None = None) -> None:
+    def __init__(self, tasks: Any, lower: Any, upper: Any, name: str = "", meta: dict | None = None, *,
+                 G: Any = None, h: Any = None, inner_lower: Any = None, inner_upper: Any = None) -> None:
         if type(tasks) is not tuple:
             tasks = _tasks(tasks)
         if type(name) is not str:
@@ -195,8 +211,12 @@ class Problem:
             meta = dict(meta)
         else:
             raise ProblemError(f"meta: expected a dict (or None), got {describe(meta)}")
+        rows = (G, h, inner_lower, inner_upper)
+        if G is not None or h is not None or inner_lower is not None or inner_upper is not None:
+            rows = _rows(lower, upper, *rows)
         # frozen, one update of the instance dict (see Task's)
-        vars(self).update(tasks=tasks, lower=lower, upper=upper, name=name, meta=meta, sizes=tuple(sizes))
+        vars(self).update(tasks=tasks, lower=lower, upper=upper, name=name, meta=meta, sizes=tuple(sizes),
+                          G=rows[0], h=rows[1], inner_lower=rows[2], inner_upper=rows[3])
 
     @property
     def n(self) -> int:
@@ -208,10 +228,26 @@ class Problem:
         """Number of priority levels l."""
         return len(self.tasks)
 
+    @property
+    def rows(self) -> int:
+        """Number of rows of ``G qdd <= h`` (0 without rows)."""
+        return 0 if self.G is None else len(self.G)
+
+    def inner_problem(self) -> Problem:
+        """The problem of the methods that take only a box: the same tasks on the inner box,
+        without rows; ``self`` when it has no rows. ProblemError when it has rows and no inner box."""
+        if self.G is None:
+            return self
+        if self.inner_lower is None:
+            raise ProblemError(f"problem {self.name!r} has rows G qdd <= h and no inner box "
+                               "(inner_lower, inner_upper) for a method that takes only a box")
+        return Problem(self.tasks, self.inner_lower, self.inner_upper, self.name, self.meta)
+
     # ------------------------------------------------------------------ serialisation
     def to_dict(self) -> dict:
-        """The JSON-ready dictionary of the file format (floats kept exactly)."""
-        return {
+        """The JSON-ready dictionary of the file format (floats kept exactly); the fields of the
+        rows and of the inner box only where the problem has them."""
+        data = {
             "format": FORMAT,
             "version": VERSION,
             "name": self.name,
@@ -221,8 +257,12 @@ class Problem:
                 {"name": t.name, "J": t.J.tolist(), "xdd": t.xdd.tolist(), "drift": t.drift.tolist()}
                 for t in self.tasks
             ],
-            "meta": self.meta,
         }
+        for name in ROW_FIELDS:
+            if (value := getattr(self, name)) is not None:
+                data[name] = value.tolist()
+        data["meta"] = self.meta
+        return data
 
     @classmethod
     def from_dict(cls, data: Any, where: str = "problem") -> Problem:
@@ -233,9 +273,11 @@ class Problem:
         if not (isinstance(found, str) and found == FORMAT):  # another file's, before its other fields
             raise ProblemError(f"{where}: field 'format' is {short(found)}, expected {FORMAT!r}")
         check_fields(data, PROBLEM_FIELDS, PROBLEM_REQUIRED, where, "a problem")
-        if type(data["version"]) is not int or data["version"] != VERSION:
+        if type(data["version"]) is not int or data["version"] not in VERSIONS:
             raise ProblemError(f"{where}: field 'version' is {describe(data['version'])}, "
-                               f"expected the integer {VERSION}")
+                               f"expected the integer {' or '.join(map(str, VERSIONS))}")
+        if data["version"] == 1 and (found := [name for name in ROW_FIELDS if name in data]):
+            raise ProblemError(f"{where}: field {found[0]!r} needs version 2 (version 1 has no rows)")
         if not isinstance(data["tasks"], list):
             raise ProblemError(f"{where}: field 'tasks' must be a list, got {describe(data['tasks'])}")
         if not isinstance(data.get("meta", {}), dict):
@@ -252,13 +294,71 @@ class Problem:
                 raise ProblemError(f"{label}: {exc}") from None
         try:
             return cls(tasks=tuple(tasks), lower=data["lower"], upper=data["upper"], name=data.get("name", ""),
-                       meta=data.get("meta"))
+                       meta=data.get("meta"), **{name: data[name] for name in ROW_FIELDS if name in data})
         except ProblemError as exc:
             raise ProblemError(f"{where}: {exc}") from None
 
 
+def _rows(lower: np.ndarray, upper: np.ndarray, G: Any, h: Any, inner_lower: Any, inner_upper: Any) -> tuple:
+    """The rows ``G qdd <= h`` and the inner box of a problem with the box ``[lower, upper]``,
+    as read-only float copies, each pair given together; ProblemError naming the field for a
+    wrong shape or value, an inner box outside the box or one that leaves a row
+    (:func:`_inside_rows`)."""
+    n = lower.shape[0]
+    for first, second in (("G", "h"), ("inner_lower", "inner_upper")):
+        given = {"G": G, "h": h, "inner_lower": inner_lower, "inner_upper": inner_upper}
+        if (given[first] is None) != (given[second] is None):
+            one, other = (first, second) if given[second] is None else (second, first)
+            raise ProblemError(f"{one}: given without {other}: give both or neither")
+    if G is None:
+        raise ProblemError("inner_lower: an inner box is the box inside the rows G qdd <= h; give it with G and h")
+    G, h = _owned(G, 2, "G"), _owned(h, 1, "h")
+    if G.shape[0] == 0 or G.shape[1] != n:
+        raise ProblemError(f"G: shape {G.shape}, expected (r, {n}) with r >= 1 rows for the n = {n} joints")
+    if h.shape != (G.shape[0],):
+        raise ProblemError(f"h: shape {h.shape} does not match G's {G.shape[0]} rows")
+    arrays = {"G": G, "h": h}
+    if inner_lower is not None:
+        arrays["inner_lower"], arrays["inner_upper"] = _owned(inner_lower, 1, "inner_lower"), _owned(
+            inner_upper, 1, "inner_upper")
+    check_values(arrays)
+    if inner_lower is not None:
+        inner_lower, inner_upper = arrays["inner_lower"], arrays["inner_upper"]
+        for name, inner in (("inner_lower", inner_lower), ("inner_upper", inner_upper)):
+            if inner.shape != (n,):
+                raise ProblemError(f"{name}: shape {inner.shape} does not match lower's ({n},)")
+        for name, low, high in (("inner_lower", lower, inner_lower), ("inner_upper", inner_lower, inner_upper),
+                                ("inner_upper", inner_upper, upper)):
+            if (outside := np.flatnonzero(low > high)).size:
+                i = int(outside[0])
+                raise ProblemError(f"{name}[{i}]: the inner box must lie in the box, lower <= inner_lower <= "
+                                   f"inner_upper <= upper, but {float(low[i])!r} > {float(high[i])!r} at joint {i}")
+        _inside_rows(G, h, inner_lower, inner_upper)
+    for array in arrays.values():
+        array.setflags(write=False)
+    return G, h, inner_lower, inner_upper
+
+
+def _inside_rows(G: np.ndarray, h: np.ndarray, inner_lower: np.ndarray, inner_upper: np.ndarray) -> None:
+    """ProblemError unless every command of the inner box meets the rows, decided exactly:
+
+    .. math:: \\max_{l \\le q \\le u} G_i q = \\sum_j \\max(G_{ij} l_j, G_{ij} u_j) \\le h_i.
+
+    The sums in floats decide a row when they are further from ``h_i`` than their rounding
+    bound, ``(n + 2) eps sum_j |max(...)|`` and n subnormals, else in exact rationals."""
+    worst, n, floats = np.maximum(G * inner_lower, G * inner_upper), G.shape[1], np.finfo(float)
+    sums = worst.sum(axis=1)
+    bound = (n + 2) * floats.eps * np.abs(worst).sum(axis=1) + n * floats.smallest_subnormal
+    for i in np.flatnonzero(sums + bound > h):
+        exact = sum(max(Fraction(g) * Fraction(low), Fraction(g) * Fraction(up))
+                    for g, low, up in zip(G[i].tolist(), inner_lower.tolist(), inner_upper.tolist()))
+        if exact > Fraction(float(h[i])):
+            raise ProblemError(f"inner_lower, inner_upper: the inner box leaves row {i} of G qdd <= h: "
+                               f"max G[{i}] qdd over it is {float(exact)!r} > h[{i}] = {float(h[i])!r}")
+
+
 def load_problem(path: str | Path) -> Problem:
-    """Read one problem from a JSON file (format ``sns-vs-qp/problem``, version 1); ProblemError
+    """Read one problem from a JSON file (format ``sns-vs-qp/problem``, version 2 or 1); ProblemError
     naming the file and the field for anything :meth:`Problem.from_dict` or the file rejects."""
     return Problem.from_dict(read_json(path), where=str(path))
 

@@ -56,6 +56,8 @@ class MethodInfo:
         for the SNS family, the solver's accuracy for a QP method.
     prepare : what :func:`warm_up` does before the method's first call (compile, import a
         backend), or None when a first call costs what any call does.
+    takes_rows : the method meets a problem's rows ``G qdd <= h`` itself; a method that takes
+        only a box solves the problem's inner box (:func:`solve`).
     """
 
     name: str
@@ -64,6 +66,7 @@ class MethodInfo:
     keeps_box: bool
     accuracy: float
     prepare: Callable[[], object] | None = None
+    takes_rows: bool = False
 
     @functools.cached_property
     def options(self) -> dict:
@@ -141,7 +144,8 @@ _PLUGINS_LOADED = False
 
 
 def register(
-    name: str, *, aim: str, keeps_box: bool, accuracy: float, prepare: Callable[[], object] | None = None
+    name: str, *, aim: str, keeps_box: bool, accuracy: float, prepare: Callable[[], object] | None = None,
+    takes_rows: bool = False,
 ) -> Callable[[MethodFunction], MethodFunction]:
     """Decorator: register ``func`` as the method ``name``, with what it promises and how it
     warms up (:class:`~sns_vs_qp.methods.registry.MethodInfo`).
@@ -162,11 +166,13 @@ def register(
         raise MethodError(f"register({name!r}): accuracy must be a number in (0, 1), got {accuracy!r}")
     if prepare is not None and not callable(prepare):
         raise MethodError(f"register({name!r}): prepare must be callable or None, got {prepare!r}")
+    if not isinstance(takes_rows, bool):
+        raise MethodError(f"register({name!r}): takes_rows must be True or False, got {takes_rows!r}")
 
     def decorate(func: MethodFunction) -> MethodFunction:
         if name in _REGISTRY:
             raise MethodError(f"method {name!r} is registered twice")
-        _REGISTRY[name] = MethodInfo(name, func, aim, keeps_box, float(accuracy), prepare)
+        _REGISTRY[name] = MethodInfo(name, func, aim, keeps_box, float(accuracy), prepare, takes_rows)
         return func
 
     return decorate
@@ -235,7 +241,10 @@ def solve(problem: Problem, method: str = "sns", **options) -> Solution:
     -------
     Solution
         The method's answer; MethodError names an unknown method or option, or an option
-        of the wrong type, with its value.
+        of the wrong type, with its value. A method that takes only a box
+        (``MethodInfo.takes_rows`` False) solves a problem with rows on its inner box
+        (:meth:`~sns_vs_qp.problem.Problem.inner_problem`), said by ``extras["box"] = "inner"``,
+        and raises MethodError when the problem has none.
     """
     info = method_info(method)
     if not isinstance(problem, Problem):
@@ -249,7 +258,14 @@ def solve(problem: Problem, method: str = "sns", **options) -> Solution:
                     f"method {method!r} has no option {key!r}; its options: {', '.join(checks) or 'none'}"
                 )
             check(value)
-    return info.func(problem, **options)
+    if problem.G is None or info.takes_rows:
+        return info.func(problem, **options)
+    if problem.inner_lower is None:
+        raise MethodError(f"method {method!r} takes only a box: problem {problem.name!r} has rows G qdd <= h "
+                          "and no inner box (inner_lower, inner_upper) for it")
+    solution = info.func(problem.inner_problem(), **options)
+    solution.extras["box"] = "inner"
+    return solution
 
 
 def warm_up(method: str, problem: Problem | None = None, **options) -> None:

@@ -1,12 +1,13 @@
 """One file per problem set: JSON Lines.
 
-Line 1 is the header ``{"format": "sns-vs-qp/set", "version": 1, "name": ..., "generator":
+Line 1 is the header ``{"format": "sns-vs-qp/set", "version": 2, "name": ..., "generator":
 {...}, "count": N}``, carrying the generator's parameters (``generator`` is free-form, like a
 problem's ``meta``); each following line is one problem in the format of
-:meth:`~.problem.Problem.to_dict`. Floats are written by ``json`` (shortest round-trip repr), so
-loading gives back the same numbers bit for bit. Reading is as strict as for one problem
-(:func:`~sns_vs_qp.problem.load_problem`): exactly the header's fields, numbers where
-numbers belong; every error names the file and the line.
+:meth:`~.problem.Problem.to_dict` (a version 1 set, without rows, is read too). Floats are
+written by ``json`` (shortest round-trip repr), so loading gives back the same numbers bit for
+bit. Reading is as strict as for one problem (:func:`~sns_vs_qp.problem.load_problem`):
+exactly the header's fields, numbers where numbers belong; every error names the file and the
+line.
 """
 
 from __future__ import annotations
@@ -21,7 +22,9 @@ from ..problem import Problem, problem_json
 from ..values import describe, short
 
 SET_FORMAT = "sns-vs-qp/set"
-SET_VERSION = 1
+SET_VERSION = 2
+#: The versions :func:`load_set` reads: a version 1 set holds problems without rows.
+SET_VERSIONS = (1, 2)
 
 #: The fields of a set file's header, and those it must have.
 HEADER_FIELDS, HEADER_REQUIRED = ("format", "version", "name", "generator", "count"), ("format", "version", "name",
@@ -85,9 +88,9 @@ def load_set(path: str | Path) -> ProblemSet:
     if not (isinstance(found, str) and found == SET_FORMAT):
         raise ProblemError(f"{path}:1: header field 'format' is {short(found)}, expected {SET_FORMAT!r}")
     check_fields(header, HEADER_FIELDS, HEADER_REQUIRED, f"{path}:1: header", "a set header")
-    if type(header["version"]) is not int or header["version"] != SET_VERSION:
+    if type(header["version"]) is not int or header["version"] not in SET_VERSIONS:
         raise ProblemError(f"{path}:1: header field 'version' is {describe(header['version'])}, "
-                           f"expected the integer {SET_VERSION}")
+                           f"expected the integer {' or '.join(map(str, SET_VERSIONS))}")
     if type(header["name"]) is not str:
         raise ProblemError(f"{path}:1: header field 'name' must be a string, got {describe(header['name'])}")
     count = header["count"]
@@ -97,6 +100,8 @@ def load_set(path: str | Path) -> ProblemSet:
     if not isinstance(generator, dict):
         raise ProblemError(f"{path}:1: header field 'generator' must be an object, got {describe(generator)}")
     problems = [Problem.from_dict(r, where=f"{path}:{i}") for i, r in enumerate(records[1:], start=2)]
+    if header["version"] == 1 and (rows := [i for i, p in enumerate(problems, start=2) if p.rows]):
+        raise ProblemError(f"{path}:{rows[0]}: a problem with rows in a version 1 set (rows need version 2)")
     if len(problems) != count:
         raise ProblemError(f"{path}: header says count = {count}, file holds {len(problems)} problems")
     return ProblemSet(name=header["name"], problems=problems, generator=generator)

@@ -31,9 +31,12 @@ def test_the_derived_attributes_are_declared_fields():
     task = Task(J=np.eye(3), xdd=np.ones(3))
     problem = Problem((task, Task(J=np.ones((1, 3)), xdd=[1.0])), -np.ones(3), np.ones(3))
     assert [f.name for f in dataclasses.fields(Task)] == ["J", "xdd", "drift", "name", "is_configuration_space"]
-    assert [f.name for f in dataclasses.fields(Problem)] == ["tasks", "lower", "upper", "name", "meta", "sizes"]
+    assert [f.name for f in dataclasses.fields(Problem)] == ["tasks", "lower", "upper", "name", "meta", "G", "h",
+                                                             "inner_lower", "inner_upper", "sizes"]
     assert problem.sizes == (3, 1)
     assert dataclasses.replace(problem, name="renamed").sizes == (3, 1)
+    rows = dataclasses.replace(problem, G=np.eye(3), h=np.ones(3), inner_lower=np.zeros(3), inner_upper=np.zeros(3))
+    assert rows.rows == 3 and rows.sizes == (3, 1) and dataclasses.replace(rows, name="again").rows == 3
 
 
 def test_drift_defaults_to_zero():
