@@ -203,6 +203,13 @@ CERTIFIED_FEASIBILITY = 1e-8
 #: enough for quadprog's Hessian ``diag(eps I, I)`` (docs/results/qp-sets.md).
 LEXLS_REGULARIZATION = 1e-12
 
+#: qp-weighted: the default ``damping`` of ``damping |x|^2`` in unit size, the weights
+#: normalised to largest 1 (methods/qp/weighted.py; docs/methods.md, *qp-weighted*). The
+#: rule: the smallest at which the exact active sets give one command, quadprog and daqp
+#: within 1e-10 of each other and quadprog within 4e-9 of scipy's lsq_linear on the sets;
+#: at pink's 1e-12 the directions the tasks hardly see (the hard set's) are left to round-off.
+WEIGHTED_DAMPING = 1e-6
+
 #: daqp-hier: DAQP's ``rho_soft``, the weight of the command ``|x|^2`` against the soft rows'
 #: violation in its hierarchical least squares; it trades task error along a direction of
 #: singular value ``sigma`` of the normalised rows by ``rho / (sigma^2 + rho)``. The rule:
