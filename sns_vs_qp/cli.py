@@ -21,9 +21,10 @@ import numpy as np
 
 from .benchmark.main_job import DEFAULT_SETS, FULL_COUNT, QUICK_COUNT, RunSettings, default_folder, main_run
 from .benchmark.settings import DEFAULT_JOBS, TIMED_REPEATS, ExecutionSettings
+from .benchmark.specs import method_spec
 from .closed_loop.scenarios import PRESETS, SCENARIOS, SETTINGS, TABLE_I_COLUMNS, Settings, describe_differences, preset
 from .closed_loop.simulation import TORQUE_BOXES, run_scenario
-from .errors import ProblemError, SnsVsQpError
+from .errors import MethodError, ProblemError, SnsVsQpError
 from .jsonfile import as_path, check_output
 from .methods import method_names, solve
 from .metrics import bound_violation, task_errors
@@ -66,6 +67,15 @@ def _jobs(text: str) -> int:
     if value == 0:
         raise argparse.ArgumentTypeError("0 runs nothing: give a number of processes, or -1 for every core")
     return value
+
+
+def _method_label(text: str) -> str:
+    """A ``--methods`` label (``benchmark.specs.method_spec``), checked as it is read."""
+    try:
+        method_spec(text)
+    except MethodError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("methods: ")) from None
+    return text
 
 
 def _output_file(text: str, option: str) -> Path:
@@ -329,8 +339,9 @@ def _benchmark_options(what: str, quick: str, out: str, jobs: str, dask: str) ->
     if what == "run":
         parent.add_argument("--sets", action="append", choices=SET_NAMES,
                             help=f"set to run (repeatable); default: {', '.join(DEFAULT_SETS)}")
-    parent.add_argument("--methods", action="append", choices=method_names(),
-                        help="method to run (repeatable); default: all")
+    parent.add_argument("--methods", action="append", type=_method_label, metavar="METHOD",
+                        help="method label to run (repeatable): a name or name[arg,...], e.g. qp-cascade[daqp], "
+                        "qp-weighted[osqp,1e4], sns-fast[optimal] (docs/benchmark.md); default: all")
     if what == "run":
         parent.add_argument("--count", type=_count,
                             help=f"problems per generated set (default {FULL_COUNT}, --quick {QUICK_COUNT})")

@@ -12,7 +12,8 @@ import pandas as pd
 from joblib import Parallel, delayed
 
 from sns_vs_qp import solve
-from sns_vs_qp.benchmark.runner import MethodSpec, default_specs, measure, problem_rows, to_frame
+from sns_vs_qp.benchmark.runner import measure, problem_rows, to_frame
+from sns_vs_qp.benchmark.specs import MethodSpec, default_specs
 from sns_vs_qp.methods.qp.cascade import reference_solution
 from sns_vs_qp.methods.qp.daqp_hier import equal_row_norms
 from sns_vs_qp.methods.registry import method_info

@@ -19,7 +19,7 @@ from time_sns_scaling import scaling_row
 
 from sns_vs_qp import solve
 from sns_vs_qp.benchmark.bench import CALL_TARGETS, YARDSTICK, call_ratios, interleaved_times
-from sns_vs_qp.benchmark.runner import MethodSpec
+from sns_vs_qp.benchmark.specs import MethodSpec
 from sns_vs_qp.methods import method_options
 from sns_vs_qp.problem import Problem
 from sns_vs_qp.problem_sets import make_set

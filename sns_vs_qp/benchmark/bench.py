@@ -26,7 +26,7 @@ from ..methods import method_names, solve
 from ..methods.qp.backends import installed_backends
 from ..problem import Problem, Task
 from ..problem_sets import ProblemSet, make_set
-from .runner import MethodSpec
+from .specs import MethodSpec
 
 #: The method every ratio of :func:`speed_table` is taken against.
 BASELINE = "sns-fast"

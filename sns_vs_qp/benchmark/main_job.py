@@ -16,8 +16,9 @@ from ..problem_sets import SET_NAMES, ProblemSet, make_set, save_set
 from ..tolerances import REPEAT_BUDGET
 from ..values import describe
 from .environment import cpu_name, versions
-from .runner import COLUMNS, REFERENCE, MethodSpec, default_specs, run_benchmark, run_identity
+from .runner import COLUMNS, run_benchmark, run_identity
 from .settings import ExecutionSettings, check_names
+from .specs import REFERENCE, MethodSpec, default_specs
 from .store import SETTINGS_FILE, RunFolder
 
 #: Sizes of the default run and of ``--quick``: problems per generated set.

@@ -1,7 +1,7 @@
 """The benchmark runner: problem sets x methods (x backends) -> one tidy pandas DataFrame.
 
 Each problem is solved by each method once for the results and timed over up to ``repeats``
-calls (:func:`timed_solve`); the exact QP cascade (:data:`REFERENCE`) is solved once per
+calls (:func:`timed_solve`); the exact QP cascade (:data:`~.specs.REFERENCE`) is solved once per
 problem and every method is compared with it. For the priority metric each method also
 solves the stack cut after each level (untimed), unless it reports its command after each
 level (``Solution.level_qdd``: ``qp-cascade``, ``qp-lexls``, the SNS family, ``tp-clip``
@@ -22,17 +22,17 @@ import threading
 import time
 import traceback
 import warnings
-from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
+from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from ..honesty import check
-from ..methods import method_info, method_names, method_options, solve, warm_up
+from ..methods import method_info, method_names, warm_up
 from ..methods.qp.backends import installed_backends
-from ..methods.qp.cascade import REFERENCE_BACKEND, comparable_levels
+from ..methods.qp.cascade import comparable_levels
 from ..methods.registry import MethodInfo
 from ..metrics import (
     agrees,
@@ -50,6 +50,7 @@ from ..tolerances import CALL_TIME_LIMIT, REPEAT_BUDGET
 from .environment import host_name, pinv_yardstick, versions
 from .executors import Executor, sequential
 from .isolation import Isolation, WorkerLost
+from .specs import REFERENCE, MethodSpec
 from .store import RunFolder, contiguous_chunks
 
 #: The columns of the results, and what each holds.
@@ -98,41 +99,6 @@ COLUMNS = {
     "process: times divided by it compare across the machines of a cluster",
     "qdd": "the applied command (list of n floats)",
 }
-
-#: The reference every method is compared with: the exact lexicographic QP cascade on its
-#: certifying backend (``cascade.reference_solution``).
-REFERENCE_METHOD, REFERENCE_OPTIONS = "qp-cascade", {"backend": REFERENCE_BACKEND, "exact": True}
-
-#: Methods run once per installed QP backend; the others run with their defaults.
-BACKEND_SWEEP = ("qp-cascade",)
-
-
-@dataclass(frozen=True)
-class MethodSpec:
-    """One column of the comparison: a registered method with options, under a label."""
-
-    label: str
-    method: str
-    options: dict = field(default_factory=dict)
-
-    def __call__(self, problem: Problem) -> Solution:
-        return solve(problem, self.method, **self.options)
-
-
-#: The reference as a spec.
-REFERENCE = MethodSpec("reference", REFERENCE_METHOD, REFERENCE_OPTIONS)
-
-
-def default_specs(names: Iterable[str] | None = None) -> list[MethodSpec]:
-    """Every registered method (or ``names``), QP cascades once per installed backend."""
-    specs = []
-    for name in names or method_names():
-        if name in BACKEND_SWEEP and "backend" in method_options(name):
-            specs += [MethodSpec(f"{name}[{b}]", name, {"backend": b}) for b in installed_backends()]
-        else:
-            specs.append(MethodSpec(name, name))
-    return specs
-
 
 def _truncated(problem: Problem, levels: int) -> Problem:
     return Problem(tasks=problem.tasks[:levels], lower=problem.lower, upper=problem.upper, name=problem.name)

@@ -10,9 +10,9 @@ from pathlib import Path
 
 from ..errors import MethodError, RunFolderError
 from ..jsonfile import as_path
-from ..methods import method_names
 from ..values import describe
 from .executors import Executor, sequential, with_dask, with_joblib
+from .specs import method_spec
 
 #: Local processes by default: one per core.
 DEFAULT_JOBS = os.cpu_count() or 1
@@ -21,11 +21,14 @@ TIMED_REPEATS = 3
 
 
 def check_names(value, name: str, known, error: type[Exception]) -> tuple[str, ...]:
-    """``value`` as a tuple of names, each one of ``known`` and each once; ``error`` naming ``name``."""
+    """``value`` as a tuple of names, each one of ``known`` (any string when None) and each
+    once; ``error`` naming ``name``."""
     if isinstance(value, str) or not isinstance(value, list | tuple) or not value:
         raise error(f"{name}: expected a non-empty list of names, got {describe(value)}")
     for item in value:
-        if item not in known:
+        if known is None and not isinstance(item, str):
+            raise error(f"{name}: expected a list of names, got {describe(item)} in it")
+        if known is not None and item not in known:
             raise error(f"{name}: unknown name {describe(item)}; one of {', '.join(known)}")
     if len(set(value)) != len(value):
         raise error(f"{name}: a name given twice in {list(value)}")
@@ -61,7 +64,9 @@ class ExecutionSettings:
             if type(getattr(self, name)) is not bool:
                 raise RunFolderError(f"{name}: expected True or False, got {describe(getattr(self, name))}")
         if self.methods is not None:
-            self.methods = check_names(self.methods, "methods", method_names(), MethodError)
+            self.methods = check_names(self.methods, "methods", None, MethodError)
+            for label in self.methods:
+                method_spec(label)
         if self.repeats is not None and (type(self.repeats) is not int or self.repeats < 1):
             raise RunFolderError(f"repeats: expected an integer >= 1 (None: the default), got {describe(self.repeats)}")
         if type(self.jobs) is not int or self.jobs == 0:

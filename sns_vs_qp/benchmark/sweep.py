@@ -23,8 +23,9 @@ from ..errors import RunFolderError
 from ..problem_sets import GENERATORS, ProblemSet, make_set
 from ..values import describe
 from .main_job import SEED, default_folder, run_meta, save_sets
-from .runner import COLUMNS, MethodSpec, default_specs, run_benchmark, run_identity
+from .runner import COLUMNS, run_benchmark, run_identity
 from .settings import ExecutionSettings
+from .specs import MethodSpec, default_specs
 from .store import RunFolder
 
 #: The axes of the grid, and the generator parameter(s) each one sets on the sweep set.

@@ -23,11 +23,12 @@ class Family:
 
 #: The families, in the order the figures list them; a method of none is of :data:`OTHER`.
 FAMILIES = (
-    Family("SNS", ("sns", "sns-fast", "sns-optimal"), "Reds", "o"),
+    Family("SNS", ("sns", "sns-fast", "sns-optimal", "sns-fast[optimal]"), "Reds", "o"),
     Family("task priority", ("tp-scaled", "tp-clip"), "Greens", "^"),
     Family("qp-cascade", ("qp-cascade", *(f"qp-cascade[{b}]" for b in BACKENDS)), "Blues", "s"),
     Family("qp-lexls", ("qp-lexls",), "Purples", "D"),
     Family("daqp-hier", ("daqp-hier",), "Oranges", "v"),
+    Family("qp-weighted", ("qp-weighted",), "YlOrBr", "P"),
 )
 #: The family of the methods of plug-ins.
 OTHER = Family("other", (), "Greys", "X")

@@ -106,6 +106,8 @@ CLI_CASES = [
     ("run --jobs too negative", lambda t: ["run", "--quick", "--jobs", "-100000", "--out", str(t / "run")],
      ["jobs", "-100000"]),
     ("run --methods unknown", lambda t: ["run", "--methods", "snss", "--out", str(t / "run")], ["--methods", "snss"]),
+    ("run --methods wrong label", lambda t: ["run", "--methods", "qp-weighted[quadprog,x]", "--out", str(t / "run")],
+     ["--methods", "'x' is not a backend"]),
     ("run --resume without --out", lambda t: ["run", "--resume"], ["--resume", "--out"]),
     ("simulate --trajectory into a missing folder", lambda t: ["simulate", "S4", "--trajectory",
                                                                str(t / "no" / "t.csv")], ["--trajectory", "not exist"]),

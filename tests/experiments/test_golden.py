@@ -32,7 +32,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from sns_vs_qp.benchmark.runner import default_specs, run_benchmark
+from sns_vs_qp.benchmark.runner import run_benchmark
+from sns_vs_qp.benchmark.specs import default_specs
 from sns_vs_qp.methods import method_info
 from sns_vs_qp.problem_sets import make_set
 from sns_vs_qp.tolerances import CALL_TIME_LIMIT

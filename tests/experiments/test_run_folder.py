@@ -12,7 +12,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from sns_vs_qp.benchmark.runner import COLUMNS, MethodSpec, run_benchmark, run_identity
+from sns_vs_qp.benchmark.runner import COLUMNS, run_benchmark, run_identity
+from sns_vs_qp.benchmark.specs import MethodSpec
 from sns_vs_qp.benchmark.store import FolderError, RunFolder
 from sns_vs_qp.cli import main
 from sns_vs_qp.problem_sets import make_set

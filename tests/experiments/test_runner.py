@@ -12,7 +12,8 @@ import pytest
 from sns_vs_qp.benchmark import runner as benchmark
 from sns_vs_qp.benchmark.executors import sequential, with_dask, with_joblib
 from sns_vs_qp.benchmark.isolation import WorkerLost
-from sns_vs_qp.benchmark.runner import COLUMNS, MethodSpec, run_benchmark
+from sns_vs_qp.benchmark.runner import COLUMNS, run_benchmark
+from sns_vs_qp.benchmark.specs import MethodSpec
 from sns_vs_qp.methods import registry
 from sns_vs_qp.problem_sets import make_set
 from sns_vs_qp.tolerances import REPEAT_BUDGET

@@ -1,0 +1,95 @@
+"""The methods a run compares: a label per method and options (docs/benchmark.md).
+
+A label is a registered name (its defaults) or ``name[arg,...]``, each ``arg`` a QP backend
+(the ``backend`` option), a number (``ratio``) or a boolean option turned on (``optimal``):
+``qp-cascade[daqp]``, ``qp-weighted[osqp,1e4]``, ``sns-fast[optimal]``. By default a run
+compares every registered method, ``qp-cascade`` once per installed backend and the methods
+of :data:`VARIANTS` under their labels.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from ..errors import MethodError
+from ..methods import method_names, method_options, solve
+from ..methods.qp.backends import BACKENDS, installed_backends
+from ..methods.qp.cascade import REFERENCE_BACKEND
+from ..problem import Problem
+from ..solution import Solution
+
+#: The reference every method is compared with: the exact lexicographic QP cascade on its
+#: certifying backend (``cascade.reference_solution``).
+REFERENCE_METHOD, REFERENCE_OPTIONS = "qp-cascade", {"backend": REFERENCE_BACKEND, "exact": True}
+
+#: Methods run once per installed QP backend by default.
+BACKEND_SWEEP = ("qp-cascade",)
+#: Methods run under these labels by default: the compiled SNS plain and optimal, the weighted
+#: QP at three weight ratios on one exact backend (weighted against strict, docs/methods.md).
+VARIANTS = {
+    "sns-fast": ("sns-fast", "sns-fast[optimal]"),
+    "qp-weighted": ("qp-weighted[quadprog,1e2]", "qp-weighted[quadprog,1e4]", "qp-weighted[quadprog,1e6]"),
+}
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """One column of the comparison: a registered method with options, under a label."""
+
+    label: str
+    method: str
+    options: dict = field(default_factory=dict)
+
+    def __call__(self, problem: Problem) -> Solution:
+        return solve(problem, self.method, **self.options)
+
+
+#: The reference as a spec.
+REFERENCE = MethodSpec("reference", REFERENCE_METHOD, REFERENCE_OPTIONS)
+
+
+def _number(text: str) -> float | None:
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+def method_spec(label: str) -> MethodSpec:
+    """The spec of one label (module docstring); MethodError naming the label and what in it
+    is not a registered method, a backend, a number or a boolean option of the method."""
+    name, bracket, rest = label.partition("[")
+    if name not in method_names():
+        raise MethodError(f"methods: {label!r}: unknown method {name!r}; one of {', '.join(method_names())}")
+    if not bracket:
+        return MethodSpec(label, name)
+    defaults = method_options(name)
+    if not rest.endswith("]") or not rest[:-1]:
+        raise MethodError(f"methods: {label!r}: expected {name}[arg,...] with a backend, a number or an option")
+    options: dict = {}
+    for arg in rest[:-1].split(","):
+        if arg in BACKENDS and "backend" in defaults:
+            options["backend"] = arg
+        elif type(defaults.get(arg)) is bool:
+            options[arg] = True
+        elif (value := _number(arg)) is not None and "ratio" in defaults:
+            options["ratio"] = value
+        else:
+            raise MethodError(f"methods: {label!r}: {arg!r} is not a backend, a number (ratio) or a boolean "
+                              f"option of {name!r} (its options: {', '.join(defaults) or 'none'})")
+    return MethodSpec(label, name, options)
+
+
+def default_specs(labels: Iterable[str] | None = None) -> list[MethodSpec]:
+    """The specs of ``labels`` (a plain ``qp-cascade`` once per installed backend), or by
+    default of every registered method, with :data:`BACKEND_SWEEP` and :data:`VARIANTS`."""
+    specs = []
+    for label in labels or method_names():
+        if label in BACKEND_SWEEP and "backend" in method_options(label):
+            specs += [MethodSpec(f"{label}[{b}]", label, {"backend": b}) for b in installed_backends()]
+        elif labels is None and label in VARIANTS:
+            specs += [method_spec(variant) for variant in VARIANTS[label]]
+        else:
+            specs.append(method_spec(label))
+    return specs
