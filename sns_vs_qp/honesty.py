@@ -5,6 +5,7 @@ method promises when it registers (:class:`~sns_vs_qp.methods.registry.MethodInf
 ``keeps_box``, ``accuracy``, the ``tol`` below). Each of :data:`CLAUSES` that applies holds:
 
 - ``box`` (keeps the box): every joint within ``tol (1 + |bound|)`` of the box (eq. 7);
+- ``rows`` (keeps the box, a problem with rows): ``G_i qdd - h_i <= tol (1 + |h_i|)`` for each row;
 - ``scale``: each ``s_k`` in [0, 1], the answer finite;
 - ``direction`` (aim ``direction``): each level with ``s_k > 0`` has ``|J_k qdd + drift_k -
   s_k xdd_k| <= tol (1 + |xdd_k|)`` (eq. 1), or for a configuration-space level under others
@@ -27,7 +28,7 @@ from .solution import Solution
 from .tolerances import RANK_RTOL, box_slack
 
 #: The clauses, in the order they are checked.
-CLAUSES = ("box", "scale", "direction", "optimal", "first level")
+CLAUSES = ("box", "rows", "scale", "direction", "optimal", "first level")
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,17 @@ def _box_verdict(problem: Problem, qdd: np.ndarray, tol: float) -> Verdict:
     worst = int(np.argmax(excess - bound))
     if excess[worst] > bound[worst]:
         return Verdict("box", float(excess[worst]), float(bound[worst]))
+    return HONEST
+
+
+def _rows_verdict(problem: Problem, qdd: np.ndarray, tol: float) -> Verdict:
+    """The ``rows`` clause: ``G qdd <= h`` to ``tol (1 + |h_i|)`` (honest without rows)."""
+    if problem.G is None or problem.h is None:
+        return HONEST
+    excess, bound = problem.G @ qdd - problem.h, tol * (1.0 + np.abs(problem.h))
+    worst = int(np.argmax(excess - bound))
+    if excess[worst] > bound[worst]:
+        return Verdict("rows", float(excess[worst]), float(bound[worst]))
     return HONEST
 
 
@@ -155,6 +167,8 @@ def check(
         bad = Verdict("scale", float("nan"), 1.0)
         return [bad] * levels
     common = _box_verdict(problem, qdd, tol) if keeps_box else HONEST
+    if common.honest and keeps_box:
+        common = _rows_verdict(problem, qdd, tol)
     verdicts = []
     for k, task in enumerate(problem.tasks):
         s = float(scales[k])

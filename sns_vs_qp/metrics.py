@@ -45,8 +45,12 @@ def direction_error(task: Task, qdd: np.ndarray) -> float:
 
 
 def bound_violation(problem: Problem, qdd: np.ndarray) -> float:
-    """``max(0, lower - qdd, qdd - upper)`` in the infinity norm."""
-    return float(max(0.0, np.max(problem.lower - qdd), np.max(qdd - problem.upper)))
+    """``max(0, lower - qdd, qdd - upper)`` in the infinity norm and, for a problem with rows,
+    the largest ``(G_i qdd - h_i) / (1 + |h_i|)``."""
+    box = float(max(0.0, np.max(problem.lower - qdd), np.max(qdd - problem.upper)))
+    if problem.G is None or problem.h is None:
+        return box
+    return max(box, float(np.max((problem.G @ qdd - problem.h) / (1.0 + np.abs(problem.h)))))
 
 
 def task_errors(problem: Problem, qdd: np.ndarray) -> np.ndarray:

@@ -82,10 +82,13 @@ COLUMNS = {
     "agree": "every compared level's scale and task error equal the reference's (AGREE_TOL)",
     "honest": "the level achieves what the method reports (honesty.check with the method's declared promises: "
     "docs/honesty.md)",
-    "honesty_clause": "the clause that failed ('' when honest): box, scale, direction, optimal or first level",
+    "honesty_clause": "the clause that failed ('' when honest): box, rows, scale, direction, optimal or first level",
     "honesty_value": "what the failed clause measured (NaN when honest)",
     "honesty_bound": "what it had to stay within (NaN when honest)",
-    "box_violation": "max(0, lower - qdd, qdd - upper), infinity norm, of the problem",
+    "box_violation": "max(0, lower - qdd, qdd - upper), infinity norm, of the problem, and its rows' largest "
+    "(G_i qdd - h_i) / (1 + |h_i|) (metrics.bound_violation)",
+    "box": "the box the method solved: 'box', or 'inner' for a method that takes only a box on a problem with "
+    "rows (solve gives it the inner box)",
     "solve_time": "median over the timed calls of the method's own solve time, Solution.solve_time [s]",
     "call_time": "median over the timed calls of the wall time of the whole solve() call [s] (the method's "
     "own time plus the problem's conversion, checks and answer)",
@@ -101,7 +104,8 @@ COLUMNS = {
 }
 
 def _truncated(problem: Problem, levels: int) -> Problem:
-    return Problem(tasks=problem.tasks[:levels], lower=problem.lower, upper=problem.upper, name=problem.name)
+    return Problem(tasks=problem.tasks[:levels], lower=problem.lower, upper=problem.upper, name=problem.name,
+                   G=problem.G, h=problem.h, inner_lower=problem.inner_lower, inner_upper=problem.inner_upper)
 
 
 def _failed(problem: Problem, label: str, error: str, status: Status = Status.FAILED) -> Solution:
@@ -199,7 +203,8 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
         # error of level k when the stack ends at k (the last level: the full stack itself)
         alone = [task_error(problem.tasks[k], call.cut[k]) for k in range(problem.levels - 1)] + errors[-1:]
         info = promises[label]
-        verdicts = check(problem, sol, info.aim, info.keeps_box, info.accuracy, call.cut,
+        solved = problem.inner_problem() if sol.extras.get("box") == "inner" else problem  # what it promises on
+        verdicts = check(solved, sol, info.aim, info.keeps_box, info.accuracy, call.cut,
                          ref_errors[0] if np.isfinite(ref_errors[0]) else None)
         if comparable_with_reference(sol, reference):
             lex_gap, lex_level = lexicographic_gap(sol.scales[compared], reference.scales[compared])
@@ -220,6 +225,7 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
             "lex_level": lex_level,
             "agree": agree,
             "box_violation": bound_violation(problem, sol.qdd) if sol.status != Status.FAILED else np.nan,
+            "box": sol.extras.get("box", "box"),
             "solve_time": call.solve_time,
             "call_time": call.call_time,
             "build_time": call.build_time,

@@ -9,9 +9,11 @@ import json
 import numpy as np
 import pytest
 
-from sns_vs_qp import Problem, Task, solve
+from sns_vs_qp import Problem, Solution, Task, solve
 from sns_vs_qp.errors import MethodError, ProblemError
+from sns_vs_qp.honesty import check
 from sns_vs_qp.methods import registry
+from sns_vs_qp.metrics import bound_violation
 from sns_vs_qp.problem import load_problem, save_problem
 from sns_vs_qp.problem_sets import make_set
 from sns_vs_qp.problem_sets.io import ProblemSet, load_set, save_set
@@ -137,3 +139,27 @@ def test_a_method_that_takes_rows_receives_them(monkeypatch):
     problem = Problem([TASK], *BOX, G=np.eye(3), h=np.ones(3), **INNER)
     assert "box" not in solve(problem, "rows").extras
     assert seen[0] is problem and seen[0].rows == 3
+
+
+def test_the_honesty_check_and_the_box_violation_include_the_rows():
+    problem = Problem([TASK], *BOX, G=[[1.0, 1.0, 0.0]], h=[1.0], **INNER)
+    inside = Solution(qdd=np.array([0.5, 0.5, 0.0]), scales=np.array([0.5]), status="scaled", method="m",
+                      solve_time=0.0)
+    outside = Solution(qdd=np.array([0.75, 0.75, 0.0]), scales=np.array([1.0]), status="optimal", method="m",
+                       solve_time=0.0)
+    assert [v.clause for v in check(problem, inside, "none", True, 1e-9)] == [""]
+    verdict = check(problem, outside, "none", True, 1e-9)[0]
+    assert (verdict.clause, verdict.value, verdict.bound) == ("rows", 0.5, pytest.approx(2e-9))
+    assert check(problem, outside, "none", False, 1e-9)[0].honest  # a method that does not keep the box
+    assert bound_violation(problem, outside.qdd) == pytest.approx(0.25)
+    assert bound_violation(problem, inside.qdd) == 0.0
+
+
+def test_the_runner_records_which_box_a_method_solved(problems_with_rows, tmp_path):
+    from sns_vs_qp.benchmark.runner import run_benchmark
+    from sns_vs_qp.benchmark.specs import MethodSpec
+
+    frame = run_benchmark([ProblemSet("rows", problems_with_rows[:5])], [MethodSpec("sns", "sns")], tmp_path,
+                          repeats=1, progress=False)
+    assert set(frame["box"]) == {"inner"} and frame["honest"].all()
+    assert (frame["box_violation"] <= 0.0).all()
