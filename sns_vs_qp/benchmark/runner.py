@@ -74,6 +74,7 @@ COLUMNS = {
     "when not comparable: failed, timed out or clipped)",
     "lex_level": "level that decides lex_gap (-1 if none)",
     "task_error": "|J_k qdd + drift_k - xdd_k| on the applied command",
+    "xdd_norm": "|xdd_k|, the size the task accuracies are relative to",
     "reference_task_error": "task_error of the reference (NaN, and reference_scale 0, when the reference's "
     "call was lost with its worker process)",
     "scaled_residual": "|J_k qdd + drift_k - s_k xdd_k|",
@@ -243,6 +244,7 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
                     "reference_scale": float(reference.scales[k]),
                     "scale_gap": float(sol.scales[k] - reference.scales[k]),
                     "task_error": errors[k],
+                    "xdd_norm": float(np.linalg.norm(task.xdd)),
                     "reference_task_error": ref_errors[k],
                     "scaled_residual": scaled_residual(task, sol.qdd, sol.scales[k]),
                     "direction_error": direction_error(task, sol.qdd),

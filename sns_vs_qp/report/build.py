@@ -25,6 +25,7 @@ from .read import read_meta
 from .shgeom import TIME_SHIFT
 from .sweep import Sweep, is_sweep, read_sweep, sweep_section, verdict_rows
 from .tables import Section, html_table, matrix_html
+from .weighted import weighted_sections
 
 #: What the report says of a results file whose run.json is missing or lacks a field.
 UNKNOWN = "unknown"
@@ -247,7 +248,7 @@ def _run_report(folder: Path, results: pd.DataFrame, meta: dict, side) -> str:
     ratios = summary.speed_ratios(table)
     sections_speed = [Section("Speed relative to sns-fast", html_table(ratios, float_format="{:.3g}".format))]
     sections = honesty_sections(results, reference) + errors_section(results, meta.get("promises", {}))
-    sections += (sections_speed if len(ratios) else []) + optimal_shortfalls(results)
+    sections += (sections_speed if len(ratios) else []) + optimal_shortfalls(results) + weighted_sections(results)
     gaps = summary.scale_gap_summary(results)
     per_set = [
         (name, html_table(summary.method_summary(group), formatters=_rate_formats(table)))
