@@ -58,7 +58,7 @@ def level_weights(levels: int, ratio: float, weights: Sequence[float] | None) ->
         if not ratio >= 1.0:
             raise MethodError(f"ratio: must be >= 1 (level 1 heaviest), got {ratio}")
         return ratio ** -np.arange(levels, dtype=float)
-    if isinstance(weights, str) or not isinstance(weights, Sequence | np.ndarray):
+    if isinstance(weights, str) or not isinstance(weights, Sequence | np.ndarray) or np.ndim(weights) != 1:
         raise MethodError(f"weights: expected one number per level, got {type(weights).__name__}")
     values = list(weights)
     if len(values) != levels:
