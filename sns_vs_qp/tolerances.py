@@ -94,6 +94,13 @@ JOINT_RANGE_ATOL = 1e-9
 #: of the guaranteed torque box and of the measured break rate of the paper's box.
 TORQUE_RTOL = 1e-9
 
+#: The inner box of the torque rows (robots/state.torque_rows) is the guaranteed torque box
+#: with its half-widths shrunk by this share about its centre: at the row it touches it
+#: leaves ``INNER_BOX_SHRINK T_max``, far above the round-off of its centre ``-M^{-1} n`` and
+#: corners (a few ``n eps T_max``), so that the exact check of the Problem (docs/library.md)
+#: holds in floats; the box gives up a billionth of its width.
+INNER_BOX_SHRINK = 1e-9
+
 #: Agreement of a derivative with its central finite difference (robot Jacobians, drift).
 FINITE_DIFFERENCE_ATOL = 1e-6
 

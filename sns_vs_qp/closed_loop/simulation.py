@@ -17,11 +17,10 @@ The choices the paper leaves open are the fields of
 
 from __future__ import annotations
 
-import copy
 import math
 import operator
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -33,6 +32,7 @@ from ..metrics import angle
 from ..problem import Problem, Task
 from ..robots import ELBOW_Y, LWR4, POSITION, damping_task, frame_task, state_box
 from ..robots.lwr4 import Q0
+from ..robots.robot import stronger_robot
 from ..solution import NO_COMMAND
 from ..tolerances import JOINT_RANGE_ATOL, box_slack
 from .scenarios import SETTINGS, Scenario, Settings, scenario, waypoints
@@ -124,17 +124,6 @@ class RobotAtSample:
     def nonlinear_effects(self, q, qdot) -> np.ndarray:
         """``n(q, qdot)`` of the robot (for the torque boxes)."""
         return self.robot.nonlinear_effects(q, qdot)
-
-
-def stronger_robot(robot: LWR4, factor: float) -> LWR4:
-    """``robot`` with its acceleration limits ``A_min, A_max`` multiplied by ``factor``
-    (:class:`~sns_vs_qp.closed_loop.scenarios.Settings`' ``a_max_factor``); ``robot`` itself when 1."""
-    if factor == 1.0:
-        return robot
-    stronger = copy.copy(robot)
-    limits = robot.limits
-    stronger.limits = replace(limits, a_min=factor * limits.a_min, a_max=factor * limits.a_max)
-    return stronger
 
 
 def _norm(x: np.ndarray) -> float:

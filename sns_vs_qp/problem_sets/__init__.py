@@ -10,7 +10,7 @@ from ..robots.catalogue import HUMANOID
 from ..values import describe
 from .hard import HardSetParameters, hard_set
 from .io import ProblemSet, load_set, save_set
-from .lwr import LWRSetParameters, lwr_set
+from .lwr import LWRSetParameters, LWRTorqueSetParameters, lwr_set, lwr_torque_set
 from .paper_4r import paper_4r_problem, paper_4r_set
 from .random import RandomSetParameters, random_set
 from .robot import RobotSetParameters, robot_set
@@ -20,6 +20,7 @@ from .sweep import SweepSetParameters, sweep_set
 GENERATORS: dict[str, tuple[Callable[..., ProblemSet], type]] = {
     "random": (random_set, RandomSetParameters),
     "lwr": (lwr_set, LWRSetParameters),
+    "lwr-torque": (lwr_torque_set, LWRTorqueSetParameters),
     "hard": (hard_set, HardSetParameters),
     "robot": (robot_set, RobotSetParameters),
     "sweep": (sweep_set, SweepSetParameters),
@@ -35,9 +36,9 @@ def make_set(name: str, count: int | None = None, seed: int | None = None, **par
     """The set ``name`` (one of :data:`SET_NAMES`) with ``count`` problems from ``seed``.
 
     ``params`` set the other fields of the generator's parameters
-    (:class:`RandomSetParameters`, :class:`LWRSetParameters`, :class:`HardSetParameters`,
-    :class:`RobotSetParameters`, :class:`SweepSetParameters`); what is not given keeps its
-    default. A set of :data:`ROBOT_SETS` is the robot generator with its parameters fixed.
+    (:class:`RandomSetParameters`, :class:`LWRSetParameters`, :class:`LWRTorqueSetParameters`,
+    :class:`HardSetParameters`, :class:`RobotSetParameters`, :class:`SweepSetParameters`); what
+    is not given keeps its default. A set of :data:`ROBOT_SETS` is the robot generator with its parameters fixed.
     ProblemError names an unknown parameter or one whose value is wrong. ``paper-4r`` is one
     fixed problem and takes no count, seed or parameters.
     """
@@ -64,6 +65,7 @@ __all__ = [
     "GENERATORS",
     "HardSetParameters",
     "LWRSetParameters",
+    "LWRTorqueSetParameters",
     "ProblemSet",
     "RandomSetParameters",
     "ROBOT_SETS",
@@ -71,6 +73,7 @@ __all__ = [
     "SET_NAMES",
     "load_set",
     "lwr_set",
+    "lwr_torque_set",
     "hard_set",
     "make_set",
     "paper_4r_problem",

@@ -9,13 +9,16 @@ and ``meta["qdot"]``, its kind of state in ``meta["kind"]``.
 - **Levels** (:func:`lwr_problem`): end-effector position (3 rows), elbow y (1 row, Sect.
   VII) and, in a share of the problems, self-motion damping (eq. 14), their desired
   accelerations from easily feasible to far beyond what the box allows.
-- **Box**: eq. (7) with the paper's limits and ``T`` (``box="kinematic"``), or torque-shaped
-  (``"torque-paper"``, ``"torque-guaranteed"``; :mod:`sns_vs_qp.robots.torque_box`).
+- **Box**: eq. (7) with the paper's limits and ``T`` (``box="kinematic"``), torque-shaped
+  (``"torque-paper"``, ``"torque-guaranteed"``; :mod:`sns_vs_qp.robots.torque_box`), or the
+  kinematic box with the exact torque rows and an inner box (``"torque-exact"``, the
+  ``lwr-torque`` set's, :func:`lwr_torque_set`).
 """
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -23,16 +26,22 @@ from ..bounds import SMALLEST, JointLimits
 from ..errors import ProblemError
 from ..problem import Problem
 from ..robots.lwr4 import LWR4
-from ..robots.state import BOXES, ELBOW_Y, POSITION, damping_task, frame_task, robot_problem
+from ..robots.robot import stronger_robot
+from ..robots.state import BOXES, ELBOW_Y, POSITION, damping_task, frame_task, robot_problem, state_box, torque_rows
 from ..tolerances import VALUE_LIMIT
 from .io import ProblemSet
 from .parameters import check_parameters, with_overrides
+
+#: The most states one problem draws (:func:`draw_state`) before its generator gives up.
+MAX_DRAWS = 100
 
 
 @dataclass(frozen=True)
 class LWRSetParameters:
     """The generator's parameters, stored in the set file's header."""
 
+    #: The set's name: in its problems' names and ``meta``, and in errors.
+    SET_NAME: ClassVar[str] = "lwr"
     count: int = 1000
     seed: int = 0
     speed: float = 0.2  # |qdot_i| <= speed * V_max,i in an ordinary state
@@ -58,6 +67,22 @@ class LWRSetParameters:
             raise ProblemError(f"lwr set: magnitudes must be positive and not empty, got {self.magnitudes}")
         if self.box not in BOXES:
             raise ProblemError(f"lwr set: box must be one of {', '.join(BOXES)}, got {self.box!r}")
+
+
+@dataclass(frozen=True)
+class LWRTorqueSetParameters(LWRSetParameters):
+    """The lwr-torque generator's parameters (:func:`lwr_torque_set`): the lwr set's, with the
+    box ``"torque-exact"`` and the acceleration limits ``A_min, A_max`` times ``a_max_factor``."""
+
+    SET_NAME: ClassVar[str] = "lwr-torque"
+    box: str = "torque-exact"
+    a_max_factor: float = 30.0  # 9000 deg/s^2: the torque rows, not A_max, bound the box (lwr_torque_set)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not 0 < self.a_max_factor <= VALUE_LIMIT:
+            raise ProblemError(f"lwr-torque set: a_max_factor must be positive, at most {VALUE_LIMIT:g}, "
+                               f"got {self.a_max_factor}")
 
 
 def lwr_state(
@@ -119,7 +144,48 @@ def lwr_state(
     return q, qdot, kind
 
 
-def lwr_problem(params: LWRSetParameters, index: int, robot: LWR4) -> Problem:
+def draw_state(params, robot, rng: np.random.Generator, limits: JointLimits | None = None,
+               unbounded: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, dict, int]:
+    """:func:`lwr_state` within ``limits``, drawn again while its inner box is empty.
+
+    With ``params.box == "torque-exact"`` a state whose inner box
+    (:func:`~sns_vs_qp.robots.state.torque_rows`: the guaranteed torque box within the
+    kinematic box) is empty at a joint is drawn again from ``rng``, at most :data:`MAX_DRAWS`
+    times (then ProblemError); with any other box the first state is kept.
+
+    Parameters
+    ----------
+    params : LWRSetParameters or alike
+        The fields of :func:`lwr_state`, ``box`` and ``T``.
+    robot : Robot
+        The robot; its limits shape the box.
+    rng : numpy.random.Generator
+        The problem's generator.
+    limits : JointLimits, optional
+        The limits the state is drawn within; by default the robot's.
+    unbounded : numpy.ndarray, optional
+        As for :func:`lwr_state`.
+
+    Returns
+    -------
+    q, qdot, kind
+        As :func:`lwr_state` returns them.
+    redraws : int
+        How many states were drawn again.
+    """
+    limits = robot.limits if limits is None else limits
+    for redraws in range(MAX_DRAWS):
+        q, qdot, kind = lwr_state(params, limits, rng, unbounded)
+        if params.box != "torque-exact":
+            return q, qdot, kind, redraws
+        rows = torque_rows(robot, q, qdot, *state_box(robot, q, qdot, params.box, params.T))
+        if np.all(rows["inner_lower"] <= rows["inner_upper"]):
+            return q, qdot, kind, redraws
+    raise ProblemError(f"box 'torque-exact': none of {MAX_DRAWS} states of the {robot.label} has an inner box "
+                       "(the guaranteed torque box misses the kinematic box at a joint)")
+
+
+def lwr_problem(params: LWRSetParameters, index: int, robot: LWR4, limits: JointLimits | None = None) -> Problem:
     """Problem ``index`` of the lwr set with ``params`` (independent of the others).
 
     The levels: end-effector position (3 rows), ``xdd_1 = a u`` with ``u`` a random unit
@@ -135,15 +201,18 @@ def lwr_problem(params: LWRSetParameters, index: int, robot: LWR4) -> Problem:
     index : int
         The problem's index in the set.
     robot : LWR4
-        The robot model.
+        The robot model; its limits shape the box.
+    limits : JointLimits, optional
+        The limits the state is drawn within (:func:`draw_state`); by default the robot's.
 
     Returns
     -------
     Problem
-        The problem, named ``lwr-<seed>-<index>``, its state in ``meta``.
+        The problem, named ``<set>-<seed>-<index>`` (``params.SET_NAME``), its state in
+        ``meta`` (with ``box="torque-exact"`` also ``redraws``, :func:`draw_state`).
     """
     rng = np.random.default_rng([params.seed, index])
-    q, qdot, kind = lwr_state(params, robot.limits, rng)
+    q, qdot, kind, redraws = draw_state(params, robot, rng, limits)
     a = float(params.magnitudes[int(rng.integers(len(params.magnitudes)))])
     u = rng.standard_normal(3)
     tasks = [
@@ -153,15 +222,36 @@ def lwr_problem(params: LWRSetParameters, index: int, robot: LWR4) -> Problem:
     damping = bool(rng.random() < params.share_damping)
     if damping:
         tasks.append(damping_task(qdot, params.k_d))
-    meta = {"set": "lwr", "robot": "kuka-lwr4", "seed": params.seed, "index": index, "magnitude": a,
-            "damping": damping, **kind}
-    return robot_problem(robot, q, qdot, tasks, params.box, params.T, name=f"lwr-{params.seed}-{index}", meta=meta)
+    meta = {"set": params.SET_NAME, "robot": "kuka-lwr4", "seed": params.seed, "index": index, "magnitude": a,
+            "damping": damping, **kind, **({"redraws": redraws} if params.box == "torque-exact" else {})}
+    return robot_problem(robot, q, qdot, tasks, params.box, params.T, name=f"{params.SET_NAME}-{params.seed}-{index}",
+                         meta=meta)
 
 
 def lwr_set(params: LWRSetParameters | None = None, **overrides) -> ProblemSet:
     """The seeded lwr set; ``overrides`` replace fields of ``params``."""
     params = with_overrides(LWRSetParameters, params, overrides, "lwr")
     robot = LWR4()
-    problems = [lwr_problem(params, i, robot) for i in range(params.count)]
-    generator = {"generator": "lwr", **asdict(params), "magnitudes": list(params.magnitudes)}
-    return ProblemSet(name="lwr", problems=problems, generator=generator)
+    return _problem_set(params, [lwr_problem(params, i, robot) for i in range(params.count)])
+
+
+def lwr_torque_set(params: LWRTorqueSetParameters | None = None, **overrides) -> ProblemSet:
+    """The seeded lwr-torque set: the lwr set's states and tasks with the exact torque rows.
+
+    Problem ``i`` draws the lwr set's state (within the paper's limits) and levels; its box is
+    eqs. (5)-(7) with ``A_max`` times ``a_max_factor``, its rows ``|M qdd + n| <= T_max`` and its
+    inner box the guaranteed torque box within the box (``box="torque-exact"``,
+    :func:`~sns_vs_qp.robots.state.torque_rows`); a state whose inner box is empty is drawn
+    again (:func:`draw_state`). ``overrides`` replace fields of ``params``.
+    A_max x 30: the torque rows cut the box on 1.00 of 1,200 problems (seeds 0-2); 0.0066 of states redrawn.
+    """
+    params = with_overrides(LWRTorqueSetParameters, params, overrides, "lwr-torque")
+    paper = LWR4()
+    robot = stronger_robot(paper, params.a_max_factor)
+    return _problem_set(params, [lwr_problem(params, i, robot, paper.limits) for i in range(params.count)])
+
+
+def _problem_set(params: LWRSetParameters, problems: list[Problem]) -> ProblemSet:
+    """The set of ``problems`` made with ``params``, its header the parameters."""
+    generator = {"generator": params.SET_NAME, **asdict(params), "magnitudes": list(params.magnitudes)}
+    return ProblemSet(name=params.SET_NAME, problems=problems, generator=generator)

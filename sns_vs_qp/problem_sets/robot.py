@@ -8,7 +8,9 @@ any single problem can be rebuilt from ``(seed, i)``; its state is kept in ``met
 ``meta["qdot"]``. The state is drawn as the lwr set's
 (:func:`~sns_vs_qp.problem_sets.lwr.lwr_state`), the levels' desired accelerations as
 :func:`robot_set_problem` says, and the box is eq. (7) from the robot's limits
-(``box="kinematic"``) or torque-shaped.
+(``box="kinematic"``), torque-shaped, or with the robot's exact torque rows and an inner box
+(``"torque-exact"``, :func:`~sns_vs_qp.robots.state.torque_rows`; its states drawn as
+:func:`~sns_vs_qp.problem_sets.lwr.draw_state` says).
 """
 
 from __future__ import annotations
@@ -22,10 +24,10 @@ from ..errors import ProblemError
 from ..problem import Problem
 from ..robots import load_robot
 from ..robots.stacks import DEFAULT_STACKS, STACKS, posture_acceleration, stack_levels, stack_tasks
-from ..robots.state import BOXES, robot_problem
+from ..robots.state import BOXES, check_torque_limits, robot_problem
 from ..tolerances import VALUE_LIMIT
 from .io import ProblemSet
-from .lwr import lwr_state
+from .lwr import draw_state
 from .parameters import check_parameters, with_overrides
 
 
@@ -69,7 +71,7 @@ class RobotSetParameters:
 def robot_set_problem(params: RobotSetParameters, index: int, robot, stack: str, set_name: str = "robot") -> Problem:
     """Problem ``index`` of the robot set with ``params`` on ``robot`` (independent of the others).
 
-    The state is the lwr set's (:func:`~sns_vs_qp.problem_sets.lwr.lwr_state`; a joint without
+    The state is the lwr set's (:func:`~sns_vs_qp.problem_sets.lwr.draw_state`; a joint without
     a range draws its angle in ``[-pi, pi]``). A frame or centre-of-mass level wants ``a u`` per
     frame (3 rows: ``u`` a random unit vector, in m/s^2 for a position, rad/s^2 for an
     orientation), ``a`` drawn once per problem from ``magnitudes``; a held level (the feet)
@@ -95,7 +97,7 @@ def robot_set_problem(params: RobotSetParameters, index: int, robot, stack: str,
         The problem, its state in ``meta``.
     """
     rng = np.random.default_rng([params.seed, index])
-    q, qdot, kind = lwr_state(params, robot.limits, rng, robot.unbounded)
+    q, qdot, kind, redraws = draw_state(params, robot, rng, unbounded=robot.unbounded)
     a = float(params.magnitudes[int(rng.integers(len(params.magnitudes)))])
 
     def desired(level, J):
@@ -108,16 +110,19 @@ def robot_set_problem(params: RobotSetParameters, index: int, robot, stack: str,
 
     tasks = stack_tasks(robot, q, qdot, stack, desired)
     meta = {"set": set_name, "robot": robot.name, "stack": stack, "seed": params.seed, "index": index, "magnitude": a,
-            **kind}
+            **kind, **({"redraws": redraws} if params.box == "torque-exact" else {})}
     return robot_problem(robot, q, qdot, tasks, params.box, params.T, name=f"{set_name}-{params.seed}-{index}",
                          meta=meta)
 
 
 def robot_set(params: RobotSetParameters | None = None, set_name: str = "robot", **overrides) -> ProblemSet:
     """The seeded robot set; ``overrides`` replace fields of ``params``. ProblemError names an
-    unknown robot or a stack that does not fit it, before any problem is made."""
+    unknown robot, a stack that does not fit it or, for a torque box, a joint without a torque
+    limit, before any problem is made."""
     params = with_overrides(RobotSetParameters, params, overrides, "robot")
     robot = load_robot(params.robot)
+    if params.box != "kinematic":
+        check_torque_limits(robot, params.box)
     stack = params.stack or DEFAULT_STACKS[robot.kind]
     stack_levels(stack, robot)
     problems = [robot_set_problem(params, i, robot, stack, set_name) for i in range(params.count)]

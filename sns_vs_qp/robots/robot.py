@@ -10,7 +10,9 @@ and completed is :mod:`sns_vs_qp.robots.models` (docs/robots.md).
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping
+from dataclasses import replace
 
 import numpy as np
 import pinocchio as pin
@@ -187,3 +189,15 @@ class Robot:
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, n={self.n}, kind={self.kind!r})"
+
+
+def stronger_robot(robot: Robot, factor: float) -> Robot:
+    """``robot`` with its acceleration limits ``A_min, A_max`` multiplied by ``factor`` (the
+    closed loop's ``a_max_factor``, :class:`~sns_vs_qp.closed_loop.scenarios.Settings`; the
+    lwr-torque set's); ``robot`` itself when 1."""
+    if factor == 1.0:
+        return robot
+    stronger = copy.copy(robot)
+    limits = robot.limits
+    stronger.limits = replace(limits, a_min=factor * limits.a_min, a_max=factor * limits.a_max)
+    return stronger
