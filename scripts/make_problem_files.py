@@ -16,6 +16,7 @@ PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
 SET_FILES = (
     ("random", "random", 5, 1, {}),
     ("lwr", "lwr", 5, 1, {}),
+    ("lwr-torque", "lwr-torque", 3, 1, {}),
     ("hard", "hard", 5, 1, {}),
     ("sweep-n28", "sweep", 3, 1, {"n": 28}),
     ("robot-panda", "robot", 3, 1, {"robot": "panda"}),

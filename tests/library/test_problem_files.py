@@ -25,7 +25,7 @@ def test_the_paper_4r_file_is_the_example_of_sect_iii():
 
 def test_there_is_a_file_of_each_kind_of_set():
     kinds = {load_set(path).generator["generator"] for path in SET_FILES}
-    assert kinds == {"random", "lwr", "hard", "sweep", "robot"}
+    assert kinds == {"random", "lwr", "lwr-torque", "hard", "sweep", "robot"}
     assert {path.name for path in PROBLEMS.iterdir()} == {PAPER_4R_FILE.name, *(p.name for p in SET_FILES)}
 
 
@@ -43,6 +43,9 @@ def test_a_set_file_is_the_set_its_generator_makes(path):
         pairs = [(file_problem.lower, problem.lower), (file_problem.upper, problem.upper)]
         pairs += [(a, b) for s, t in zip(file_problem.tasks, problem.tasks)
                   for a, b in ((s.J, t.J), (s.xdd, t.xdd), (s.drift, t.drift))]
+        assert file_problem.rows == problem.rows
+        pairs += [(getattr(file_problem, f), getattr(problem, f)) for f in ("G", "h", "inner_lower", "inner_upper")
+                  if problem.rows]
         for ours, theirs in pairs:
             np.testing.assert_allclose(ours, theirs, rtol=0, atol=EXACT_RTOL * max(1.0, np.abs(theirs).max()),
                                        err_msg=f"{path.name}: {problem.name}")
