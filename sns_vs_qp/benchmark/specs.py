@@ -3,8 +3,8 @@
 A label is a registered name (its defaults) or ``name[arg,...]``, each ``arg`` a QP backend
 (the ``backend`` option), a number (``ratio``) or a boolean option turned on (``optimal``):
 ``qp-cascade[daqp]``, ``qp-weighted[osqp,1e4]``, ``sns-fast[optimal]``. By default a run
-compares every registered method, ``qp-cascade`` once per installed backend and the methods
-of :data:`VARIANTS` under their labels.
+compares every registered method but the cross-checks (:data:`CROSS_CHECKS`), ``qp-cascade``
+once per installed backend and the methods of :data:`VARIANTS` under their labels.
 """
 
 from __future__ import annotations
@@ -31,6 +31,9 @@ VARIANTS = {
     "sns-fast": ("sns-fast", "sns-fast[optimal]"),
     "qp-weighted": ("qp-weighted[quadprog,1e2]", "qp-weighted[quadprog,1e4]", "qp-weighted[quadprog,1e6]"),
 }
+#: Registered methods the default run leaves out: cross-checks of a method it runs, through
+#: another library (the pink-weighted plug-in, docs/methods.md), that give that method's answers.
+CROSS_CHECKS = frozenset({"pink-weighted"})
 
 
 @dataclass(frozen=True)
@@ -83,9 +86,10 @@ def method_spec(label: str) -> MethodSpec:
 
 def default_specs(labels: Iterable[str] | None = None) -> list[MethodSpec]:
     """The specs of ``labels`` (a plain ``qp-cascade`` once per installed backend), or by
-    default of every registered method, with :data:`BACKEND_SWEEP` and :data:`VARIANTS`."""
+    default of every registered method but :data:`CROSS_CHECKS`, with :data:`BACKEND_SWEEP`
+    and :data:`VARIANTS`."""
     specs = []
-    for label in labels or method_names():
+    for label in labels or [name for name in method_names() if name not in CROSS_CHECKS]:
         if label in BACKEND_SWEEP and "backend" in method_options(label):
             specs += [MethodSpec(f"{label}[{b}]", label, {"backend": b}) for b in installed_backends()]
         elif labels is None and label in VARIANTS:

@@ -37,9 +37,7 @@ def solve_through_qpsolvers(backend: Backend, qp: LevelQP, time_limit: float,
 
     start = time.perf_counter()
     problem = qp.to_qpsolvers(backend.sparse)
-    options = {**backend.fixed, **backend.accuracy}
-    if backend.time_limit_option is not None:
-        options[backend.time_limit_option] = time_limit
+    options = backend.options(time_limit)
     build_time = time.perf_counter() - start
     error: Exception | None = None
     with warnings.catch_warnings(record=True) as caught:

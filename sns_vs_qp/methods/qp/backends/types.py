@@ -51,6 +51,14 @@ class Backend:
     direct: Callable[..., BackendResult] | None = None
     active_set: bool = False
 
+    def options(self, time_limit: float) -> dict:
+        """The options of one call in the backend's own names: ``fixed``, ``accuracy`` and
+        ``time_limit`` [s] under ``time_limit_option`` where it has one."""
+        options = {**self.fixed, **self.accuracy}
+        if self.time_limit_option is not None:
+            options[self.time_limit_option] = time_limit
+        return options
+
 
 
 @dataclass
