@@ -4,9 +4,8 @@ One definition, checked by the benchmark runner on every answer it stores, again
 method promises when it registers (:class:`~sns_vs_qp.methods.registry.MethodInfo`: ``aim``,
 ``keeps_box``, ``accuracy``, the ``tol`` below). Each of :data:`CLAUSES` that applies holds:
 
-- ``box`` (keeps the box): every joint within ``tol (1 + |bound|)`` of the box (eq. 7);
-- ``rows`` (keeps the box, a problem with rows): ``G_i qdd - h_i <= tol (1 + |h_i|)`` for each row;
-- ``scale``: each ``s_k`` in [0, 1], the answer finite;
+- ``box``, ``rows`` (keeps the box): every joint within ``tol (1 + |bound|)`` of the box (eq. 7),
+  each row ``G_i qdd - h_i <= tol (1 + |h_i|)``; ``scale``: each ``s_k`` in [0, 1], finite;
 - ``direction`` (aim ``direction``): each level with ``s_k > 0`` has ``|J_k qdd + drift_k -
   s_k xdd_k| <= tol (1 + |xdd_k|)`` (eq. 1), or for a configuration-space level under others
   its null-space form (:func:`_direction_verdict`);
