@@ -20,11 +20,11 @@ from ..problem_sets.paper_4r import PAPER_4R_ANSWERS
 from ..tolerances import AGREE_TOL
 from . import summary
 from .closed_loop import closed_loop_sections
-from .figures import figures
+from .figures import figures, verdict_figure
 from .read import read_meta
 from .shgeom import TIME_SHIFT
 from .sweep import Sweep, is_sweep, read_sweep, sweep_section, verdict_rows
-from .tables import Section, html_table, matrix_html
+from .tables import Section, html_table, matrix_html, svg_data_uri
 from .weighted import weighted_sections
 
 #: What the report says of a results file whose run.json is missing or lacks a field.
@@ -162,11 +162,13 @@ def verdict_context(results: pd.DataFrame, parallel: str, sweep: bool) -> dict:
     :func:`~sns_vs_qp.report.summary.verdict` over ``results`` (a column ``group`` names the groups)."""
     table = summary.verdict(results)
     return {
+        "figure": svg_data_uri(verdict_figure(table)),
         "picks": summary.verdict_picks(table).to_dict("records"),
         "rows": table.to_dict("records"),
         "period_ms": f"{summary.PERIOD * 1e3:g}",
         "rate_hz": f"{1.0 / summary.PERIOD:g}",
         "percentile": summary.VERDICT_PERCENTILE,
+        "slack": f"{summary.AGREEMENT_SLACK:g}",
         "sweep": sweep,
         "where": parallel or "one process",
     }

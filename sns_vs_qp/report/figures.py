@@ -166,3 +166,27 @@ def share_figure(shares: pd.DataFrame, xlabel: str):
     fig.supxlabel(xlabel)
     family_legend(fig, methods, below=False)
     return fig
+
+
+def verdict_figure(table: pd.DataFrame):
+    """The verdict's trade-off (:func:`~sns_vs_qp.report.summary.verdict`): one panel per group,
+    each method's call p99 against its agreement with the reference, the period as a line, the
+    pick ringed."""
+    groups = list(dict.fromkeys(zip(table["group"], table["size"])))
+    fig, axes = _panels(len(groups), 2.6, sharey=True)
+    for ax, (group, size) in zip(axes.flat, groups):
+        members = table[(table["group"] == group) & (table["size"] == size)]
+        for _, row in members.iterrows():
+            style = method_style(row["method"])
+            ax.scatter(row["call_p99_us"], row["agree_rate"], color=style["color"], marker=style["marker"], s=28,
+                       alpha=1.0 if row["fits"] else 0.35)
+            if row["rank"] == 1:
+                ax.scatter(row["call_p99_us"], row["agree_rate"], s=160, facecolors="none", edgecolors="black")
+        ax.axvline(summary.PERIOD * 1e6, color="grey", lw=0.8, ls="--")
+        ax.set_xscale("log")
+        ax.set_title(f"{group}, {size}", fontsize=9)
+        ax.grid(True, lw=0.3, alpha=0.5)
+    fig.supxlabel(f"whole call p{summary.VERDICT_PERCENTILE} [us] (dashed: the period; faded: does not fit)")
+    fig.supylabel("agreement with the reference")
+    family_legend(fig, ordered(table["method"]), below=False)
+    return fig

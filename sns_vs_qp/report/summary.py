@@ -168,6 +168,10 @@ def errors_by_level(results: pd.DataFrame) -> pd.DataFrame:
 PERIOD = 1e-3
 #: The percentile of a method's whole calls that must be within :data:`PERIOD`.
 VERDICT_PERCENTILE = 99
+#: The agreement a method may give up for speed: among the most honest methods that fit, those
+#: within this share of problems of the best agreement are ranked by speed alone. One problem in
+#: a hundred: ties that round-off decides at the reference's tolerance move agreement by less.
+AGREEMENT_SLACK = 0.01
 
 
 def size_text(n: pd.Series) -> str:
@@ -187,9 +191,10 @@ def verdict(results: pd.DataFrame, period: float = PERIOD) -> pd.DataFrame:
     out), ``call_p99_us`` (over the answered calls), ``fits`` (no call failed and
     ``call_p99_us`` within the period), ``honest_rate``, ``agree_rate``,
     ``priority_kept_rate``, and ``rank``: the order of the rule among the methods that fit
-    (1 = the pick; 0 for a method that does not fit). The rule: the most honest, then the
-    most agreeing with the reference, then the fastest (smallest ``call_p99_us``). Groups
-    are in the order of the results, each group's fitting methods first in the rule's order.
+    (1 = the pick; 0 for a method that does not fit). The rule: the most honest; among them,
+    the fastest (smallest ``call_p99_us``) of those within :data:`AGREEMENT_SLACK` of the best
+    agreement, then the others by agreement and speed. Groups are in the order of the
+    results, each group's fitting methods first in the rule's order.
     """
     problems = per_problem(results)
     sizes = problems.groupby("set", sort=False)["n"].agg(size_text)
@@ -213,11 +218,15 @@ def verdict(results: pd.DataFrame, period: float = PERIOD) -> pd.DataFrame:
                                         "honest_rate", "agree_rate", "priority_kept_rate"])
     keys = list(zip(table["group"], table["size"]))
     order = {key: i for i, key in enumerate(dict.fromkeys(keys))}
-    table = table.assign(order=[order[key] for key in keys], late=~table["fits"], honest=-table["honest_rate"],
-                         agreeing=-table["agree_rate"])
-    table = table.sort_values(["order", "late", "honest", "agreeing", "call_p99_us"], kind="stable")
+    table = table.assign(order=[order[key] for key in keys], late=~table["fits"], honest=-table["honest_rate"])
+    candidates = table[table["fits"]]
+    most_honest = candidates.groupby("order")["honest_rate"].transform("max")
+    best = candidates[candidates["honest_rate"] == most_honest].groupby("order")["agree_rate"].max()
+    close = table["agree_rate"].to_numpy() >= table["order"].map(best).to_numpy() - AGREEMENT_SLACK
+    table = table.assign(far=~close, agreeing=np.where(close, 0.0, -table["agree_rate"]))
+    table = table.sort_values(["order", "late", "honest", "far", "agreeing", "call_p99_us"], kind="stable")
     table["rank"] = np.where(table["fits"], table.groupby("order")["fits"].cumsum(), 0)
-    return table.drop(columns=["order", "late", "honest", "agreeing"]).reset_index(drop=True)
+    return table.drop(columns=["order", "late", "honest", "far", "agreeing"]).reset_index(drop=True)
 
 
 def verdict_picks(table: pd.DataFrame) -> pd.DataFrame:

@@ -70,6 +70,19 @@ def test_the_verdict_picks_the_most_honest_then_agreeing_then_fastest_of_those_t
         "also_fit": "fast-disagreeing, fastest-dishonest"}
 
 
+def test_the_verdict_gives_up_at_most_agreement_slack_of_agreement_for_speed():
+    hundred = range(200)
+    frame = _frame({
+        "agreeing": [(0.8e-3, True, True, "optimal") for i in hundred],
+        "close-fast": [(0.2e-3, True, i > 0, "optimal") for i in hundred],  # agreement 0.995
+        "far-fastest": [(0.1e-3, True, i > 5, "optimal") for i in hundred],  # 0.97
+        "close-slower": [(0.5e-3, True, i > 0, "optimal") for i in hundred],
+    })
+    assert summary.AGREEMENT_SLACK == 0.01
+    table = summary.verdict(frame).set_index("method")
+    assert table["rank"].to_dict() == {"close-fast": 1, "close-slower": 2, "agreeing": 3, "far-fastest": 4}
+
+
 def test_the_verdict_groups_by_set_and_size_and_says_when_none_fits():
     slow = _frame({"a": [(2e-3, True, True, "optimal")] * 3}, "robot", 30)
     mixed = pd.concat([_frame({"a": [(1e-4, True, True, "optimal")]}, "r", n) for n in (3, 12)])
