@@ -32,7 +32,7 @@ from ..tolerances import VALUE_LIMIT
 from .io import ProblemSet
 from .parameters import check_parameters, with_overrides
 
-#: The most states one problem draws (:func:`draw_state`) before its generator gives up.
+#: The most states one problem draws (:func:`~sns_vs_qp.problem_sets.lwr.draw_state`) before its generator gives up.
 MAX_DRAWS = 100
 
 
@@ -203,13 +203,13 @@ def lwr_problem(params: LWRSetParameters, index: int, robot: LWR4, limits: Joint
     robot : LWR4
         The robot model; its limits shape the box.
     limits : JointLimits, optional
-        The limits the state is drawn within (:func:`draw_state`); by default the robot's.
+        The limits the state is drawn within (:func:`~sns_vs_qp.problem_sets.lwr.draw_state`); by default the robot's.
 
     Returns
     -------
     Problem
         The problem, named ``<set>-<seed>-<index>`` (``params.SET_NAME``), its state in
-        ``meta`` (with ``box="torque-exact"`` also ``redraws``, :func:`draw_state`).
+        ``meta`` (with ``box="torque-exact"`` also ``redraws``, :func:`~sns_vs_qp.problem_sets.lwr.draw_state`).
     """
     rng = np.random.default_rng([params.seed, index])
     q, qdot, kind, redraws = draw_state(params, robot, rng, limits)
@@ -242,7 +242,7 @@ def lwr_torque_set(params: LWRTorqueSetParameters | None = None, **overrides) ->
     eqs. (5)-(7) with ``A_max`` times ``a_max_factor``, its rows ``|M qdd + n| <= T_max`` and its
     inner box the guaranteed torque box within the box (``box="torque-exact"``,
     :func:`~sns_vs_qp.robots.state.torque_rows`); a state whose inner box is empty is drawn
-    again (:func:`draw_state`). ``overrides`` replace fields of ``params``.
+    again (:func:`~sns_vs_qp.problem_sets.lwr.draw_state`). ``overrides`` replace fields of ``params``.
     A_max x 30: the torque rows cut the box on 1.00 of 1,200 problems (seeds 0-2); 0.0066 of states redrawn.
     """
     params = with_overrides(LWRTorqueSetParameters, params, overrides, "lwr-torque")

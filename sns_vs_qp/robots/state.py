@@ -34,7 +34,7 @@ ELBOW_Y = (1,)
 _ROW_SLICES = {POSITION: slice(0, 3), ORIENTATION: slice(3, 6), POSE: slice(0, 6), ELBOW_Y: slice(1, 2)}
 
 #: Box kinds of :func:`state_box`; ``"torque-exact"`` is the kinematic box with the torque rows
-#: of :func:`torque_rows` (:func:`robot_problem`).
+#: of :func:`~sns_vs_qp.robots.state.torque_rows` (:func:`robot_problem`).
 BOXES = ("kinematic", "torque-paper", "torque-guaranteed", "torque-exact")
 
 
@@ -82,7 +82,7 @@ def state_box(robot, q, qdot, box: str = "kinematic", T: float = 1e-3) -> tuple[
         the paper's Sect. VII setting); ``"torque-paper"``: the paper's torque-shaped box
         (:func:`~sns_vs_qp.robots.torque_box.paper_torque_box`, an approximation);
         ``"torque-guaranteed"``: :func:`~sns_vs_qp.robots.torque_box.guaranteed_torque_box`;
-        ``"torque-exact"``: the kinematic box (its torque limits are rows, :func:`torque_rows`).
+        ``"torque-exact"``: the kinematic box (its torque limits are rows, :func:`~sns_vs_qp.robots.state.torque_rows`).
         Each is intersected with the velocity and range bounds (5)-(6) by
         :func:`~sns_vs_qp.bounds.shape_bounds`. A torque box needs a torque limit at every
         joint (ProblemError otherwise).
@@ -151,7 +151,7 @@ def robot_problem(
 
     ``meta`` gets ``q``, ``qdot``, ``box`` and ``T`` added, so that the problem says where it
     came from. With ``box="torque-exact"`` the problem has the rows and the inner box of
-    :func:`torque_rows`.
+    :func:`~sns_vs_qp.robots.state.torque_rows`.
     """
     lower, upper = state_box(robot, q, qdot, box, T)
     rows = torque_rows(robot, q, qdot, lower, upper) if box == "torque-exact" else {}
