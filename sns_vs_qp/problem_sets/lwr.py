@@ -26,7 +26,7 @@ from ..bounds import SMALLEST, JointLimits
 from ..errors import ProblemError
 from ..problem import Problem
 from ..robots.lwr4 import LWR4
-from ..robots.robot import stronger_robot
+from ..robots.robot import Robot, stronger_robot
 from ..robots.state import BOXES, ELBOW_Y, POSITION, damping_task, frame_task, robot_problem, state_box, torque_rows
 from ..tolerances import VALUE_LIMIT
 from .io import ProblemSet
@@ -185,7 +185,7 @@ def draw_state(params, robot, rng: np.random.Generator, limits: JointLimits | No
                        "(the guaranteed torque box misses the kinematic box at a joint)")
 
 
-def lwr_problem(params: LWRSetParameters, index: int, robot: LWR4, limits: JointLimits | None = None) -> Problem:
+def lwr_problem(params: LWRSetParameters, index: int, robot: Robot, limits: JointLimits | None = None) -> Problem:
     """Problem ``index`` of the lwr set with ``params`` (independent of the others).
 
     The levels: end-effector position (3 rows), ``xdd_1 = a u`` with ``u`` a random unit
@@ -200,7 +200,7 @@ def lwr_problem(params: LWRSetParameters, index: int, robot: LWR4, limits: Joint
         The set's parameters (its seed included).
     index : int
         The problem's index in the set.
-    robot : LWR4
+    robot : Robot
         The robot model; its limits shape the box.
     limits : JointLimits, optional
         The limits the state is drawn within (:func:`~sns_vs_qp.problem_sets.lwr.draw_state`); by default the robot's.
