@@ -15,7 +15,6 @@ is linear in ``sigma``; :func:`solve_exact` the exact form, certified level by l
 """
 from __future__ import annotations
 
-import functools
 import time
 
 import numpy as np
@@ -61,10 +60,8 @@ def _scale_column(level: Level) -> np.ndarray:
     return -level.kappa * level.xdd[:, None]
 
 
-@functools.lru_cache(maxsize=8)
 def cascade_form(alpha: float) -> LevelForm:
-    """The level QP of the (non-exact) cascade with regularisation ``alpha`` (module docstring);
-    one per ``alpha``, kept (its arrays are only read).
+    """The level QP of the (non-exact) cascade with regularisation ``alpha`` (module docstring).
 
     ``sigma`` enters the cost linearly: an exact penalty. With ``phi(sigma)``, half the
     smallest ``|x|^2`` at ``sigma``, the optimum is the largest ``sigma*`` itself whenever
@@ -253,5 +250,6 @@ def comparable_levels(problem: Problem, reference: Solution | None = None) -> in
     """
     k = next((k for k, t in enumerate(problem.tasks) if k > 0 and t.is_configuration_space), problem.levels)
     if reference is not None:
-        k = min(k, next((j + 1 for j, s in enumerate(reference.scales.tolist()) if s == 0.0), k))
+        not_executed = np.flatnonzero(reference.scales == 0.0)
+        k = min(k, int(not_executed[0]) + 1) if len(not_executed) else k
     return k

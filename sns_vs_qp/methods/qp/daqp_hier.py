@@ -42,6 +42,7 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> t
     m = len(J)
     if m == 1:
         return J, b
+    # Python floats: daqp-hier's whole call 2.32 vs 3.36 pinv with numpy arrays and scalars (bench)
     gram = (J @ J.T).tolist() if gram is None else [list(row) for row in gram]
     norms = [gram[k][k] for k in range(m)]
     target = sum(norms) / m

@@ -56,7 +56,7 @@ class Frozen:
         else:
             _, sigma, Vt = svd(JZ)
             cut = QP_RANK_RTOL * max(1.0, float(sigma[0]))
-            rank = sum(1 for value in sigma.tolist() if value > cut)
+            rank = int(np.count_nonzero(sigma > cut))
             null = Vt[rank:].T
         self.Z = null if self.Z is None else self.Z @ null
         moves = np.einsum("ij,ij->i", self.Z, self.Z) > RANK_RTOL**2

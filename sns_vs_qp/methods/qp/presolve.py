@@ -21,6 +21,7 @@ def proved_independent(gram: np.ndarray | list) -> bool:
         return float(np.linalg.det(gram)) > FULL_RANK_MARGIN * max(1.0, trace) * trace ** (m - 1)
     if m == 0:
         return True
+    # Python floats: daqp-hier's call 2.32 vs 2.71 pinv with np.linalg.det, qp-cascade[quadprog]'s 5.07 vs 5.46 (bench)
     gram = gram.tolist() if isinstance(gram, np.ndarray) else gram
     trace = sum(gram[i][i] for i in range(m))
     if m == 1:

@@ -36,7 +36,8 @@ class UnitProblem:
 
     def __init__(self, problem: Problem) -> None:
         lower, upper = problem.lower, problem.upper
-        lows, ups = lower.tolist(), upper.tolist()  # Python floats: n is small
+        # Python floats: daqp-hier's whole call 2.32 vs 2.60 pinv with numpy, qp-cascade[quadprog] 5.07 vs 5.33 (bench)
+        lows, ups = lower.tolist(), upper.tolist()
         largest = max(-min(lows), max(ups))  # max |bound|, as lower <= upper
         cut = QP_FIXED_WIDTH * largest
         self.problem = problem

@@ -68,10 +68,8 @@ def solve_daqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nd
         A = np.empty((0, n))
     upper = np.concatenate([v for v in (qp.ub, qp.c_upper, qp.b) if v is not None])
     lower = np.concatenate([v for v in (qp.lb, qp.c_lower, qp.b) if v is not None])
-    bounds = qp.lb.tolist() + qp.ub.tolist()
-    if not -DAQP_INF <= min(bounds, default=0.0) or not max(bounds, default=0.0) <= DAQP_INF:  # an infinite one
-        np.clip(upper[:n], -DAQP_INF, DAQP_INF, out=upper[:n])
-        np.clip(lower[:n], -DAQP_INF, DAQP_INF, out=lower[:n])
+    np.clip(upper[:n], -DAQP_INF, DAQP_INF, out=upper[:n])  # an infinite bound at DAQP's infinity
+    np.clip(lower[:n], -DAQP_INF, DAQP_INF, out=lower[:n])
     sense = np.zeros(n + m + meq, dtype=np.intc)
     sense[n + m :] = 5
     build_time = time.perf_counter() - start

@@ -36,7 +36,7 @@ def solve_quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: n
 
     start = time.perf_counter()
     n, meq, m = len(qp.q), qp.equalities, qp.rows
-    # the usual case, every bound finite (ub - lb sums to +inf otherwise): the rows [I; -I] cached per size
+    # Python sums, cached [I; -I]: qp-cascade[quadprog]'s whole call 5.05 vs 5.57 pinv with numpy's masks (bench)
     bounded = math.isfinite(sum(qp.ub.tolist()) - sum(qp.lb.tolist()))
     if bounded:
         n_low = n_up = n

@@ -8,7 +8,6 @@ A level QP (:class:`LevelQP`) is ::
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -159,6 +158,5 @@ class BackendResult:
 
 
 def all_finite(x: np.ndarray) -> bool:
-    """Whether every entry of ``x`` is finite: its sum is (the usual case; in Python floats,
-    cheaper than numpy's for a few entries), else entry by entry."""
-    return math.isfinite(sum(x.tolist())) or bool(np.isfinite(x).all())
+    """Whether every entry of ``x`` is finite."""
+    return bool(np.isfinite(x).all())
