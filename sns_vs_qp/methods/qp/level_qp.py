@@ -17,6 +17,8 @@ kept by construction, to round-off. The rows are presolved (presolve.py).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ...tolerances import QP_BOX_MARGIN
@@ -26,15 +28,23 @@ from .presolve import independent_equalities
 from .unit_size import Level
 
 
+@functools.lru_cache(maxsize=64)  # qp-cascade[quadprog]'s whole call 5.39 vs 5.66 pinv built each time (bench)
+def _hessian(d: int, weight: float, nv: int, P_v: bytes) -> np.ndarray:
+    """``diag(weight I_d, P_v)``, the Hessian of :func:`level_qp`, ``P_v`` (nv, nv) as its
+    bytes (a template, copied at each use)."""
+    P = np.zeros((d + nv, d + nv))
+    P[:d, :d] = weight * np.eye(d)
+    P[d:, d:] = np.frombuffer(P_v).reshape(nv, nv)
+    return P
+
+
 def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np.ndarray, P_v: np.ndarray,
              q_v: np.ndarray, v_lower: np.ndarray, v_upper: np.ndarray) -> LevelQP:
     """The QP of one level over ``(u, v)`` (module docstring): the rows
     ``J x + E v = rhs``, cost ``weight/2 |x_{k-1} + Z u|^2 + 1/2 v^T P_v v + q_v^T v``
     (constant dropped)."""
     unit, Z, d, nv = frozen.unit, frozen.Z, frozen.dimension, len(q_v)
-    P = np.zeros((d + nv, d + nv))  # diag(weight I_d, P_v)
-    P[:d, :d] = weight * np.eye(d)
-    P[d:, d:] = P_v
+    P = _hessian(d, weight, nv, P_v.tobytes()).copy()
     x = frozen.x
     b = rhs - level.J @ x
     C = c_lower = c_upper = None
