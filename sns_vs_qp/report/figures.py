@@ -184,6 +184,7 @@ def verdict_figure(table: pd.DataFrame):
                 ax.scatter(row["call_p99_us"], row["agree_rate"], s=160, facecolors="none", edgecolors="black")
         ax.axvline(summary.PERIOD * 1e6, color="grey", lw=0.8, ls="--")
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter("")  # a panel spanning less than a decade labels no minor ticks
         ax.set_title(f"{group}, {size}", fontsize=9)
         ax.grid(True, lw=0.3, alpha=0.5)
     fig.supxlabel(f"whole call p{summary.VERDICT_PERCENTILE} [us] (dashed: the period; faded: does not fit)")
