@@ -16,9 +16,10 @@ def proved_independent(gram: np.ndarray | list) -> bool:
     ``A``: in Python floats for up to three rows (a list or an array), else numpy's
     determinant (:func:`independent_equalities`)."""
     m = len(gram)
-    if m > 3:
+    if m > 3:  # det(A A^T / trace) against the margin over trace: no overflow for rows of any size
         trace = float(np.trace(gram))
-        return float(np.linalg.det(gram)) > FULL_RANK_MARGIN * max(1.0, trace) * trace ** (m - 1)
+        scaled = float(np.linalg.det(np.asarray(gram) / trace)) if trace > 0.0 else 0.0
+        return scaled > FULL_RANK_MARGIN * max(1.0, trace) / max(trace, np.finfo(float).tiny)
     if m == 0:
         return True
     # Python floats: daqp-hier's call 2.32 vs 2.71 pinv with np.linalg.det, qp-cascade[quadprog]'s 5.07 vs 5.46 (bench)
@@ -31,7 +32,7 @@ def proved_independent(gram: np.ndarray | list) -> bool:
     else:
         (a, b, c), (d, e, f), (g, h, i) = gram
         det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    return det > FULL_RANK_MARGIN * max(1.0, trace) * trace ** (m - 1)
+    return det > FULL_RANK_MARGIN * max(1.0, trace) * (trace if m == 2 else trace * trace if m == 3 else 1.0)
 
 
 def independent_equalities(qp: LevelQP) -> LevelQP:
