@@ -103,7 +103,7 @@ def _exact_attempt(level: Level, frozen: Frozen, backend: str, guess, time_limit
     if bad > CERTIFIED_FEASIBILITY:
         return outcome, f"largest scale: the command violates the constraints by {bad:.3g}"
     sigma_lo = float(np.clip(r1.x[d], 0.0, 1.0 / kappa))
-    sigma_hi = float(np.clip(-dual_bound(first, minus_sigma, r1.y, r1.z), sigma_lo, 1.0 / kappa))
+    sigma_hi = float(np.clip(-dual_bound(first, minus_sigma, r1.y, r1.z, r1.z_g), sigma_lo, 1.0 / kappa))
     if kappa * (sigma_hi - sigma_lo) > CERTIFIED_SCALE_GAP:
         return outcome, f"largest scale: duality gap {kappa * (sigma_hi - sigma_lo):.3g} on the scale"
     start = time.perf_counter()

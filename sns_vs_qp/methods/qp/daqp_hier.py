@@ -2,12 +2,13 @@
 
 ``daqp.solve(H, f, A, bupper, blower, sense, break_points=...)`` (called directly:
 qpsolvers does not pass break points) with the constraints ordered by priority: the box
-(eq. 7) as DAQP's simple bounds, then the rows ``J_k qdd = xdd_k - drift_k`` of each level
-(eq. 1); ``break_points`` holds the index one past the last constraint of each level,
-``[n, n + m_1, n + m_1 + m_2, ...]``. DAQP makes each level soft in turn, minimises its
-violation in the least-squares sense with the levels above hardened at their optimal
-violation, and returns the command and one exit flag for the whole hierarchy. What makes
-the comparison with ``qp-lexls`` fair: :func:`solve_daqp_hier` (Notes).
+(eq. 7) as DAQP's simple bounds and the problem's rows ``G qdd <= h`` (``r`` of them), then
+the rows ``J_k qdd = xdd_k - drift_k`` of each level (eq. 1); ``break_points`` holds the
+index one past the last constraint of each level, ``[n + r, n + r + m_1, ...]``. DAQP makes
+each level soft in turn, minimises its violation in the least-squares sense with the levels
+above hardened at their optimal violation, and returns the command and one exit flag for
+the whole hierarchy. What makes the comparison with ``qp-lexls`` fair:
+:func:`solve_daqp_hier` (Notes).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from ...solution import Solution
 from ...tolerances import DAQP_SOFT_WEIGHT, QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import register
 from .answer import least_squares_answer
-from .backends import check_backend, check_time_limit, daqp_call, installed_backends
+from .backends import DAQP_INF, check_backend, check_time_limit, daqp_call, installed_backends
 from .level_loop import previous_solution
 from .presolve import independent_rows
 from .unit_size import UnitProblem, nearest_to_zero
@@ -133,6 +134,11 @@ def solve_daqp_hier(
     n = unit.size
     start = time.perf_counter()
     rows, rhs, lhs, breaks = [], [unit.upper], [unit.lower], [n]
+    if unit.G is not None:  # the problem's rows join the box, the first (hard) level
+        rows.append(unit.G)
+        rhs.append(unit.h)
+        lhs.append(np.full(len(unit.h), -DAQP_INF))
+        breaks[0] += len(unit.G)
     for task in problem.tasks:
         J, b = unit.least_squares_rows(task)
         gram = (J @ J.T).tolist()

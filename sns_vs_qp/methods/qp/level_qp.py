@@ -1,18 +1,18 @@
 """The QP of one level of a hierarchy, over ``(u, v)`` (docs/qp.md, *The level loop*).
 
 The command moves from ``x_{k-1}``, the command after the levels above, only in the null
-space of their Jacobians, ``x = x_{k-1} + Z u`` with ``Z`` an orthonormal basis of it
-(:class:`~sns_vs_qp.methods.qp.frozen.Frozen`); ``v`` are the level's own variables (the
-cascade's ``sigma``, the least-squares slack ``w``)::
+space of their Jacobians, ``x = x_{k-1} + Z u``, ``Z`` an orthonormal basis of it (frozen.py);
+``v`` are the level's own variables (the cascade's ``sigma``, the least-squares slack ``w``)::
 
     J_k Z u + E_k v = rhs_k - J_k x_{k-1}                   the level's task (eq. 1), unit size
     lower - x_{k-1} <= Z u <= upper - x_{k-1}               the box (eq. 7), unit size
+    G Z u <= h - G x_{k-1}                                  the problem's rows, unit size
     |u_j| <= sum_i |Z_ij| (upper_i - lower_i)               implied by the box: every variable bounded
 
 At the first level ``Z = I`` and the box is simple bounds on ``u``; below it, the box rows
-are widened by QP_BOX_MARGIN, and a joint the null space does not move, ``|Z_i| <=
-RANK_RTOL``, has no row. The levels above are not constraints: the values they reached are
-kept by construction, to round-off. The rows are presolved (presolve.py).
+and the problem's rows are widened by QP_BOX_MARGIN (:func:`_rows`), and a joint or row the
+null space does not move (``RANK_RTOL``) has no row. The levels above are kept by
+construction, to round-off. The rows are presolved (presolve.py).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import functools
 
 import numpy as np
 
-from ...tolerances import QP_BOX_MARGIN
+from ...tolerances import QP_BOX_MARGIN, RANK_RTOL
 from .backends import LevelQP
 from .frozen import Frozen
 from .presolve import independent_equalities
@@ -69,5 +69,28 @@ def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np
         reach = unit.width @ np.abs(Z)
         lb = np.concatenate((-reach, v_lower))
         ub = np.concatenate((reach, v_upper))
-    return independent_equalities(LevelQP(P=P, q=q, A=A, b=b, C=C, c_lower=c_lower, c_upper=c_upper, lb=lb, ub=ub))
+    G = h = None
+    if unit.G is not None:
+        G, h = _rows(unit.G, unit.h, Z, x, nv, None if Z is None else reach)
+    return independent_equalities(LevelQP(P=P, q=q, A=A, b=b, C=C, c_lower=c_lower, c_upper=c_upper, lb=lb, ub=ub,
+                                          G=G, h=h))
+
+
+def _rows(G: np.ndarray, h: np.ndarray, Z: np.ndarray | None, x: np.ndarray, nv: int,
+          reach: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The problem's rows over ``(u, v)``, ``G Z u <= h - G x`` (module docstring). Below the
+    first level (``Z`` given) a row that the bounds ``|u_j| <= reach_j`` imply or that the
+    null space does not move is left out (proxqp stalls on such rows), and a side is at
+    least 0 (a row that ``x`` misses by the accuracy of the levels above is held where it
+    is), widened by QP_BOX_MARGIN; None when no row is left."""
+    slack = h - G @ x
+    if Z is not None:
+        assert reach is not None  # given with Z
+        G = G @ Z
+        size = np.abs(G)
+        kept = (size @ reach > slack) & (size.max(axis=1, initial=0.0) > RANK_RTOL)
+        if not kept.any():
+            return None, None
+        G, slack = G[kept], np.maximum(slack[kept], 0.0) + QP_BOX_MARGIN
+    return np.concatenate((G, np.zeros((len(G), nv))), axis=1), slack
 

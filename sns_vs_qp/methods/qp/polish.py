@@ -32,7 +32,8 @@ def polish(qp: LevelQP, result: BackendResult) -> bool:
     with those constraints as equalities, ::
 
         [P  M^T] [x]   [-q]
-        [M   0 ] [l] = [ r ],     M, r: the rows of A x = b and of the active constraints,
+        [M   0 ] [l] = [ r ],     M, r: the rows of A x = b and of the active constraints
+                                  (two-sided rows, one-sided rows G x <= h, bounds),
 
     by least squares (dependent active rows allowed). The solution is taken only when it is the
     QP's optimum to round-off: every constraint within ``QP_EPS_ABS`` (relative to ``max(1,
@@ -50,6 +51,9 @@ def polish(qp: LevelQP, result: BackendResult) -> bool:
     if qp.C is not None and result.z is not None:
         assert qp.c_lower is not None and qp.c_upper is not None  # given with C (LevelQP)
         groups.append((result.z, qp.C, qp.c_lower, qp.c_upper, qp.C @ x))
+    if qp.G is not None and result.z_g is not None:
+        assert qp.h is not None  # given with G (LevelQP)
+        groups.append((result.z_g, qp.G, np.full(len(qp.h), -np.inf), qp.h, qp.G @ x))
     if result.z_box is not None:
         groups.append((result.z_box, np.eye(n), qp.lb, qp.ub, x))
     for z, rows, lower, upper, values in groups:
@@ -73,7 +77,8 @@ def polish(qp: LevelQP, result: BackendResult) -> bool:
     result.x = xp
     meq = qp.equalities
     result.y, at = multipliers[:meq], meq
-    for (z, *_), pair in zip(groups, (masks[0:2], masks[2:4])):
+    for i, (z, *_) in enumerate(groups):
+        pair = masks[2 * i : 2 * i + 2]
         z[:] = 0.0
         for active in pair:
             k = int(np.count_nonzero(active))

@@ -59,7 +59,7 @@ def independent_equalities(qp: LevelQP) -> LevelQP:
     inconsistent = np.max(np.abs(u)) > QP_EPS_ABS * max(1.0, np.max(np.abs(qp.b)))
     infeasible = bool(inconsistent and farkas_margin(qp, u, None) > CERTIFIED_FEASIBILITY)
     return LevelQP(P=qp.P, q=qp.q, A=A, b=b, C=qp.C, c_lower=qp.c_lower, c_upper=qp.c_upper, lb=qp.lb, ub=qp.ub,
-                   infeasible=infeasible)
+                   G=qp.G, h=qp.h, infeasible=infeasible)
 
 
 def independent_rows(A: np.ndarray, b: np.ndarray, gram=None) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:

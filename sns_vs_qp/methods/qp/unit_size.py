@@ -7,6 +7,8 @@ the QP; the other joints are scaled, ``x = qdd / B`` with ``B`` their largest ``
 so that their box lies in ``[-1, 1]``; and the rows of each level are divided by their size
 (largest entries of ``xdd_k`` and of ``g_k = -drift_k - J_k qdd_fixed``, the part of the task
 the free joints must make; :class:`Level` for a task asked more than the box can give).
+A problem's rows ``G qdd <= h`` become ``G[:, free] B x <= h - G qdd_fixed``, each row
+divided by its size (:meth:`UnitProblem.rows`).
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ class UnitProblem:
     qdd_fixed : (n,) the fixed joints' command (the middle of their box), 0 elsewhere; None
         when every joint is free.
     width : (n_free,) ``upper - lower``.
+    G, h : the rows ``G x <= h`` in unit size (:meth:`rows`); None without rows.
+    inner : ``(inner_lower, inner_upper)``, the inner box in unit size; None without one.
     """
 
     def __init__(self, problem: Problem) -> None:
@@ -56,6 +60,30 @@ class UnitProblem:
             self.B = float(np.maximum(-lower, upper).max()) if len(lower) else 1.0
         self.lower, self.upper = lower / self.B, upper / self.B
         self.width = self.upper - self.lower
+        self.G = self.h = self.inner = None
+        if problem.G is not None:
+            self.G, self.h = self.rows(problem)
+            if problem.inner_lower is not None:
+                self.inner = (self.unit(problem.inner_lower), self.unit(problem.inner_upper))
+
+    def rows(self, problem: Problem) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """``(G, h)``: the rows ``G qdd <= h`` of ``problem`` over the free joints in units of
+        ``B``, ``G[:, free] B x <= h - G qdd_fixed``, each row divided by its norm, so that
+        the backends' absolute tolerance is a distance in unit size (rows of small norm
+        made proxqp report a feasible level infeasible); a row the box implies,
+        ``sum_j max(G_ij lower_j, G_ij upper_j) <= h_i``, is left out (with every row left
+        out, None: the problem is solved as one without rows)."""
+        G, h = problem.G, problem.h
+        assert G is not None and h is not None  # a problem with rows
+        if not self.all_free:
+            G, h = G[:, self.free], h - G @ self.qdd_fixed
+        G = G * self.B
+        cut = np.maximum(G * self.lower, G * self.upper).sum(axis=1) > h
+        if not cut.any():
+            return None, None
+        G, h = G[cut], h[cut]
+        norm = np.linalg.norm(G, axis=1)  # > 0: a row of zeros is implied
+        return G / norm[:, None], h / norm
 
     @property
     def size(self) -> int:
@@ -136,7 +164,9 @@ class Level:
 
 
 
-def nearest_to_zero(problem: Problem | UnitProblem) -> np.ndarray:
-    """The point of the box nearest to 0 (of a problem, or in unit size), the command when no level is solved."""
-    return np.minimum(np.maximum(problem.lower, 0.0), problem.upper)
+def nearest_to_zero(unit: UnitProblem) -> np.ndarray:
+    """The point of the box nearest to 0 in unit size, the command when no level is solved;
+    of the inner box when the problem has one, so that it meets the rows too."""
+    lower, upper = (unit.lower, unit.upper) if unit.inner is None else unit.inner
+    return np.minimum(np.maximum(lower, 0.0), upper)
 

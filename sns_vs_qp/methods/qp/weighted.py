@@ -7,7 +7,7 @@ level's rows divided by their size ``c_k``), variables ``(x, w)``::
     minimize    1/2 (|w|^2 + damping |x|^2)
     subject to  sqrt(W_k) (J_k x - b_k) = w_k       W_k the weights normalised to largest 1
                 J_1 x = b_1                          with ``hard_first`` (level 1 not weighted)
-                the box (eq. 7)
+                the box (eq. 7), the problem's rows G qdd <= h
 
 so that ``|w|^2 = sum_k W_k |J_k qdd + drift_k - xdd_k|^2 / c_k^2``. The Hessian is
 ``diag(damping I, I)`` whatever the tasks' conditioning (that of ``qp-lexls``).
@@ -88,8 +88,9 @@ def weighted_qp(unit: UnitProblem, weights: np.ndarray, damping: float, hard_fir
     b = np.concatenate([b for _, b in hard] + [r * b for r, (_, b) in zip(roots, soft)])
     P = np.diag(np.concatenate((np.full(d, damping), np.ones(m))))
     free = np.full(m, np.inf)
+    G = None if unit.G is None else np.concatenate((unit.G, np.zeros((len(unit.G), m))), axis=1)
     qp = LevelQP(P=P, q=np.zeros(d + m), A=A, b=b, C=None, c_lower=None, c_upper=None,
-                 lb=np.concatenate((unit.lower, -free)), ub=np.concatenate((unit.upper, free)))
+                 lb=np.concatenate((unit.lower, -free)), ub=np.concatenate((unit.upper, free)), G=G, h=unit.h)
     guess = None
     if x_guess is not None:
         guess = np.concatenate([x_guess] + [r * (J @ x_guess - b) for r, (J, b) in zip(roots, soft)])

@@ -54,20 +54,29 @@ def daqp_call(backend: Backend, H, f, A, bupper, blower, sense, time_limit: floa
 
 def solve_daqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
     """``daqp.solve`` of ``qp``: the bounds as DAQP's simple bounds (infinite ones at
-    :data:`DAQP_INF`), then the two-sided rows, then the equalities (sense 5, active and
+    :data:`DAQP_INF`), then the two-sided rows, then the one-sided ones (lower side
+    ``-DAQP_INF``), then the equalities (sense 5, active and
     immutable), warm-started at ``initvals``."""
     start = time.perf_counter()
     n, m, meq = len(qp.q), qp.rows, qp.equalities
     A: np.ndarray | None
-    if m and meq:
-        assert qp.C is not None and qp.A is not None  # m = len(C), meq = len(A)
-        A = np.concatenate((qp.C, qp.A))
+    if qp.G is not None:
+        assert qp.h is not None  # given with G
+        m += len(qp.G)
+        A = np.concatenate([M for M in (qp.C, qp.G, qp.A) if M is not None])
+        upper = np.concatenate([v for v in (qp.ub, qp.c_upper, qp.h, qp.b) if v is not None])
+        lower = np.concatenate([v for v in (qp.lb, qp.c_lower, np.full(len(qp.G), -DAQP_INF), qp.b)
+                                if v is not None])
     else:
-        A = qp.C if not meq else qp.A
-    if A is None:
-        A = np.empty((0, n))
-    upper = np.concatenate([v for v in (qp.ub, qp.c_upper, qp.b) if v is not None])
-    lower = np.concatenate([v for v in (qp.lb, qp.c_lower, qp.b) if v is not None])
+        if m and meq:
+            assert qp.C is not None and qp.A is not None  # m = len(C), meq = len(A)
+            A = np.concatenate((qp.C, qp.A))
+        else:
+            A = qp.C if not meq else qp.A
+        if A is None:
+            A = np.empty((0, n))
+        upper = np.concatenate([v for v in (qp.ub, qp.c_upper, qp.b) if v is not None])
+        lower = np.concatenate([v for v in (qp.lb, qp.c_lower, qp.b) if v is not None])
     np.clip(upper[:n], -DAQP_INF, DAQP_INF, out=upper[:n])  # an infinite bound at DAQP's infinity
     np.clip(lower[:n], -DAQP_INF, DAQP_INF, out=lower[:n])
     sense = np.zeros(n + m + meq, dtype=np.intc)
@@ -76,6 +85,8 @@ def solve_daqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nd
     result = daqp_call(backend, qp.P, qp.q, A, upper, lower, sense, time_limit, initvals)
     result.build_time = build_time
     if result.y is not None:
-        lam = result.y
-        result.y, result.z, result.z_box = lam[n + m :], lam[n : n + m] if m else None, lam[:n]
+        lam, mc = result.y, qp.rows
+        result.y, result.z, result.z_box = lam[n + m :], lam[n : n + mc] if mc else None, lam[:n]
+        if qp.G is not None:
+            result.z_g = lam[n + mc : n + m]
     return result

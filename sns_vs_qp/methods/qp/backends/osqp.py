@@ -14,18 +14,19 @@ from .types import Backend, BackendResult, LevelQP, all_finite
 
 
 def solve_osqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
-    """OSQP's own ``OSQP`` object on ``qp``, ``l <= A' x <= u`` with ``A' = [A; C; I]``,
-    ``l = [b; c_lower; lb]``, ``u = [b; c_upper; ub]`` (CSC, the upper triangle of ``P``),
+    """OSQP's own ``OSQP`` object on ``qp``, ``l <= A' x <= u`` with ``A' = [A; C; G; I]``,
+    ``l = [b; c_lower; -inf; lb]``, ``u = [b; c_upper; h; ub]`` (CSC, the upper triangle of ``P``),
     its settings from the table, warm-started at ``initvals``; for an infeasible QP its
     certificate is returned as the multipliers."""
     import osqp
     import scipy.sparse as spa
 
     start = time.perf_counter()
-    n, m, meq = len(qp.q), qp.rows, qp.equalities
-    rows = np.vstack([M for M in (qp.A, qp.C, np.eye(n)) if M is not None])
-    lower = np.concatenate([v for v in (qp.b, qp.c_lower, qp.lb) if v is not None])
-    upper = np.concatenate([v for v in (qp.b, qp.c_upper, qp.ub) if v is not None])
+    n, m, meq, mg = len(qp.q), qp.rows, qp.equalities, qp.one_sided_rows
+    no_lower = None if qp.G is None else np.full(mg, -np.inf)
+    rows = np.vstack([M for M in (qp.A, qp.C, qp.G, np.eye(n)) if M is not None])
+    lower = np.concatenate([v for v in (qp.b, qp.c_lower, no_lower, qp.lb) if v is not None])
+    upper = np.concatenate([v for v in (qp.b, qp.c_upper, qp.h, qp.ub) if v is not None])
     solver = osqp.OSQP()
     solver.setup(P=spa.triu(qp.P, format="csc"), q=qp.q, A=spa.csc_matrix(rows), l=lower, u=upper, verbose=False,
                  time_limit=time_limit, **backend.accuracy, **backend.fixed)
@@ -40,5 +41,6 @@ def solve_osqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nd
               else "timeout" if raw == "run time limit reached" else "failed")
     y = results.prim_inf_cert if status == "infeasible" else results.y
     return BackendResult(status=status, x=results.x if found else None, y=y[:meq], z=y[meq : meq + m] if m else None,
-                         z_box=y[meq + m :], solve_time=end - solve_start, build_time=solve_start - start,
+                         z_g=y[meq + m : meq + m + mg] if mg else None, z_box=y[meq + m + mg :],
+                         solve_time=end - solve_start, build_time=solve_start - start,
                          raw_status=raw)

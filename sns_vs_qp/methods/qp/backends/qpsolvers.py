@@ -1,6 +1,6 @@
 """The backends called through ``qpsolvers.solve_problem`` (clarabel, piqp).
 
-The two-sided rows go as ``G = [C; -C]``, in the matrix format each backend takes
+The rows go as ``G' = [C; -C; G]``, in the matrix format each backend takes
 (:meth:`~sns_vs_qp.methods.qp.backends.types.LevelQP.to_qpsolvers`), so that qpsolvers
 never converts and never warns.
 """
@@ -72,6 +72,7 @@ def solve_through_qpsolvers(backend: Backend, qp: LevelQP, time_limit: float,
         x=solution.x if status == "optimal" else None,
         y=solution.y,
         z=qp.split_rows(solution.z),
+        z_g=qp.one_sided_multipliers(solution.z),
         z_box=qp.bound_multipliers(solution.z) if backend.sparse else solution.z_box,
         solve_time=solve_time,
         build_time=build_time,

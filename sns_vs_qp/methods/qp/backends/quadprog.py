@@ -28,14 +28,14 @@ def _box_rows(n: int) -> np.ndarray:
 
 def solve_quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
     """``quadprog.solve_qp`` of ``qp``: ``min 1/2 x^T P x - a^T x`` s.t. ``R x >= r``, the
-    first ``meq`` rows equalities, with ``R = [-A; -G; I; -I]``, ``r = -[b; h; -lb; ub]``
+    first ``meq`` rows equalities, with ``R = [-A; -G'; I; -I]``, ``r = -[b; h'; -lb; ub]``
     (``G``, ``h`` of :meth:`~.types.LevelQP.one_sided`) as qpsolvers builds them, the infinite
     bounds left out, and its multipliers split back into ``y`` and ``z``. quadprog says
     "infeasible" (and "not positive definite") only by raising a ValueError."""
     import quadprog
 
     start = time.perf_counter()
-    n, meq, m = len(qp.q), qp.equalities, qp.rows
+    n, meq, m, mg = len(qp.q), qp.equalities, qp.rows, qp.one_sided_rows
     # Python sums, cached [I; -I]: qp-cascade[quadprog]'s whole call 5.05 vs 5.57 pinv with numpy's masks (bench)
     bounded = math.isfinite(sum(qp.ub.tolist()) - sum(qp.lb.tolist()))
     if bounded:
@@ -43,7 +43,7 @@ def solve_quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: n
     else:
         low, up = np.isfinite(qp.lb), np.isfinite(qp.ub)
         n_low, n_up = int(np.count_nonzero(low)), int(np.count_nonzero(up))
-    at = meq + 2 * m
+    at = meq + 2 * m + mg
     rows = np.empty((at + n_low + n_up, n))  # R, row by row
     c = np.empty(len(rows))
     if meq:
@@ -53,9 +53,13 @@ def solve_quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: n
     if m:  # -G x >= -h with G = [C; -C], h = [c_upper; -c_lower] (LevelQP.one_sided)
         assert qp.C is not None and qp.c_lower is not None and qp.c_upper is not None  # m = len(C)
         np.negative(qp.C, out=rows[meq : meq + m])
-        rows[meq + m : at] = qp.C
+        rows[meq + m : meq + 2 * m] = qp.C
         np.negative(qp.c_upper, out=c[meq : meq + m])
-        c[meq + m : at] = qp.c_lower
+        c[meq + m : meq + 2 * m] = qp.c_lower
+    if mg:  # -G x >= -h
+        assert qp.G is not None and qp.h is not None  # mg = len(G)
+        np.negative(qp.G, out=rows[meq + 2 * m : at])
+        np.negative(qp.h, out=c[meq + 2 * m : at])
     if bounded:
         rows[at:] = _box_rows(n)
         c[at : at + n] = qp.lb
@@ -82,5 +86,6 @@ def solve_quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: n
         z_box[low] -= multipliers[at : at + n_low]
         z_box[up] += multipliers[at + n_low :]
     return BackendResult(status="optimal" if found else "failed", x=x if found else None, y=multipliers[:meq],
-                         z=qp.split_rows(multipliers[meq:]), z_box=z_box, solve_time=end - solve_start,
+                         z=qp.split_rows(multipliers[meq:]), z_g=qp.one_sided_multipliers(multipliers[meq:]),
+                         z_box=z_box, solve_time=end - solve_start,
                          build_time=solve_start - start, raw_status="found" if found else "found, not finite")

@@ -3,7 +3,7 @@
 A level QP (:class:`LevelQP`) is ::
 
     minimize    1/2 x^T P x + q^T x
-    subject to  A x = b,   c_lower <= C x <= c_upper,   lb <= x <= ub.
+    subject to  A x = b,   c_lower <= C x <= c_upper,   G x <= h,   lb <= x <= ub.
 """
 
 from __future__ import annotations
@@ -64,8 +64,9 @@ class Backend:
 class LevelQP:
     """One level QP, dense numpy; absent constraints are None.
 
-    ``C x`` in ``[c_lower, c_upper]`` are two-sided rows with finite sides; the bounds
-    ``lb``, ``ub`` may be infinite. ``infeasible`` is set when the equality rows were proved
+    ``C x`` in ``[c_lower, c_upper]`` are two-sided rows with finite sides, ``G x <= h``
+    one-sided rows (a problem's rows, docs/qp.md); the bounds ``lb``, ``ub`` may be
+    infinite. ``infeasible`` is set when the equality rows were proved
     inconsistent before any backend is called (presolve.independent_equalities);
     :func:`~sns_vs_qp.methods.qp.backends.table.solve_level_qp` then calls none.
     """
@@ -79,6 +80,8 @@ class LevelQP:
     c_upper: np.ndarray | None
     lb: np.ndarray
     ub: np.ndarray
+    G: np.ndarray | None = None
+    h: np.ndarray | None = None
     infeasible: bool = False
 
     @property
@@ -91,12 +94,23 @@ class LevelQP:
         """Number of two-sided rows ``C``."""
         return 0 if self.C is None else len(self.C)
 
+    @property
+    def one_sided_rows(self) -> int:
+        """Number of one-sided rows ``G``."""
+        return 0 if self.G is None else len(self.G)
+
     def one_sided(self) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """``G x <= h`` for the two-sided rows: ``G = [C; -C]``, ``h = [c_upper; -c_lower]``."""
-        if self.C is None:
+        """Every row as ``G' x <= h'``: ``G' = [C; -C; G]``, ``h' = [c_upper; -c_lower; h]``."""
+        parts = []
+        if self.C is not None:
+            assert self.c_lower is not None and self.c_upper is not None  # given with C
+            parts = [(self.C, self.c_upper), (-self.C, -self.c_lower)]
+        if self.G is not None:
+            assert self.h is not None  # given with G
+            parts.append((self.G, self.h))
+        if not parts:
             return None, None
-        assert self.c_lower is not None and self.c_upper is not None  # given with C
-        return np.vstack([self.C, -self.C]), np.concatenate([self.c_upper, -self.c_lower])
+        return np.vstack([G for G, _ in parts]), np.concatenate([h for _, h in parts])
 
     def to_qpsolvers(self, sparse: bool) -> qpsolvers.Problem:
         """The qpsolvers problem, with CSC matrices when ``sparse``.
@@ -122,11 +136,11 @@ class LevelQP:
 
     def bound_multipliers(self, z: np.ndarray | None) -> np.ndarray | None:
         """The multipliers of the bounds, from those of the sparse backends' ``G`` of
-        :meth:`to_qpsolvers` (the rows ``-x <= -lb`` and ``x <= ub`` after ``C``'s)."""
+        :meth:`to_qpsolvers` (the rows ``-x <= -lb`` and ``x <= ub`` after ``C``'s and ``G``'s)."""
         if z is None:
             return None
         low, up = np.isfinite(self.lb), np.isfinite(self.ub)
-        at, n_low = 2 * self.rows, int(np.count_nonzero(low))
+        at, n_low = 2 * self.rows + self.one_sided_rows, int(np.count_nonzero(low))
         z_box = np.zeros(len(self.q))
         z_box[low] -= z[at : at + n_low]
         z_box[up] += z[at + n_low :]
@@ -140,15 +154,23 @@ class LevelQP:
         m = self.rows
         return z[:m] - z[m : 2 * m]
 
+    def one_sided_multipliers(self, z: np.ndarray | None) -> np.ndarray | None:
+        """The multipliers of ``G x <= h``, from those of :meth:`one_sided`'s ``G'``."""
+        if z is None or self.G is None:
+            return None
+        at = 2 * self.rows
+        return np.array(z[at : at + len(self.G)])  # a copy: polish.py writes it
+
 
 @dataclass
 class BackendResult:
     """What one backend solve gave, whatever happened.
 
-    ``x`` is None unless ``status == "optimal"``; ``y``, ``z``, ``z_box`` are the
-    multipliers of ``A x = b``, of the two-sided rows ``C x`` and of the bounds (positive
-    where the upper side holds, negative where the lower side does), stationarity
-    ``P x + q + A^T y + C^T z + z_box = 0``, and for an infeasible QP whatever the backend
+    ``x`` is None unless ``status == "optimal"``; ``y``, ``z``, ``z_g``, ``z_box`` are the
+    multipliers of ``A x = b``, of the two-sided rows ``C x``, of the one-sided rows
+    ``G x <= h`` and of the bounds (positive where the upper side holds, negative where the
+    lower side does), stationarity ``P x + q + A^T y + C^T z + G^T z_g + z_box = 0``, and
+    for an infeasible QP whatever the backend
     returned (a Farkas certificate for some). ``solve_time`` is the backend call itself,
     ``build_time`` the conversion to its format (and the polish); ``raw_status`` is the
     backend's own word; ``polished`` says whether ``x`` is the polished one (polish.py).
@@ -158,6 +180,7 @@ class BackendResult:
     x: np.ndarray | None = None
     y: np.ndarray | None = None
     z: np.ndarray | None = None
+    z_g: np.ndarray | None = None
     z_box: np.ndarray | None = None
     solve_time: float = 0.0
     build_time: float = 0.0
