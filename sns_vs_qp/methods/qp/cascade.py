@@ -183,7 +183,8 @@ def solve_exact(problem: Problem, backend: str, time_limit: float, warm_start: S
     return solve_hierarchy(unit, solve_level, f"qp-cascade[{backend},exact]", extras)
 
 
-@register("qp-cascade", aim="direction", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends)
+@register("qp-cascade", aim="direction", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends,
+          takes_rows=True)
 def solve_qp_cascade(
     problem: Problem,
     backend: str = "proxqp",

@@ -70,7 +70,8 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> t
     return Q_T @ J, Q_T @ b
 
 
-@register("daqp-hier", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends)
+@register("daqp-hier", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends,
+          takes_rows=True)
 def solve_daqp_hier(
     problem: Problem,
     time_limit: float = QP_TIME_LIMIT,

@@ -38,7 +38,8 @@ def _build(level: Level):
 LEXLS_FORM = LevelForm(build=_build, guess=lambda level, x, scale: level.J @ x - level.xdd - level.g)
 
 
-@register("qp-lexls", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends)
+@register("qp-lexls", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends,
+          takes_rows=True)
 def solve_qp_lexls(
     problem: Problem,
     backend: str = "quadprog",

@@ -97,7 +97,8 @@ def weighted_qp(unit: UnitProblem, weights: np.ndarray, damping: float, hard_fir
     return independent_equalities(qp), guess
 
 
-@register("qp-weighted", aim="none", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends)
+@register("qp-weighted", aim="none", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends,
+          takes_rows=True)
 def solve_qp_weighted(
     problem: Problem,
     backend: str = "quadprog",
