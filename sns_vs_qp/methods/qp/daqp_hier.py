@@ -136,6 +136,7 @@ def solve_daqp_hier(
     start = time.perf_counter()
     rows, rhs, lhs, breaks = [], [unit.upper], [unit.lower], [n]
     if unit.G is not None:  # the problem's rows join the box, the first (hard) level
+        assert unit.h is not None  # given with G (UnitProblem)
         rows.append(unit.G)
         rhs.append(unit.h)
         lhs.append(np.full(len(unit.h), -DAQP_INF))

@@ -71,6 +71,7 @@ def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np
         ub = np.concatenate((reach, v_upper))
     G = h = None
     if unit.G is not None:
+        assert unit.h is not None  # given with G (UnitProblem)
         G, h = _rows(unit.G, unit.h, Z, x, nv, None if Z is None else reach)
     return independent_equalities(LevelQP(P=P, q=q, A=A, b=b, C=C, c_lower=c_lower, c_upper=c_upper, lb=lb, ub=ub,
                                           G=G, h=h))

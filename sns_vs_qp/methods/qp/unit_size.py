@@ -64,6 +64,7 @@ class UnitProblem:
         if problem.G is not None:
             self.G, self.h = self.rows(problem)
             if problem.inner_lower is not None:
+                assert problem.inner_upper is not None  # given with inner_lower (Problem)
                 self.inner = (self.unit(problem.inner_lower), self.unit(problem.inner_upper))
 
     def rows(self, problem: Problem) -> tuple[np.ndarray | None, np.ndarray | None]:
