@@ -50,7 +50,7 @@ from ..tolerances import CALL_TIME_LIMIT, REPEAT_BUDGET
 from .environment import host_name, pinv_yardstick, versions
 from .executors import Executor, sequential
 from .isolation import Isolation, WorkerLost
-from .specs import REFERENCE, MethodSpec
+from .specs import INNER_REFERENCE_LABEL, REFERENCE, MethodSpec
 from .store import RunFolder, contiguous_chunks
 
 #: The columns of the results, and what each holds.
@@ -190,21 +190,26 @@ def comparable_with_reference(solution: Solution, reference: Solution) -> bool:
 
 
 def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: Solution,
-                 measured: dict[str, Measured], promises: dict[str, MethodInfo]) -> list[dict]:
+                 measured: dict[str, Measured], promises: dict[str, MethodInfo],
+                 inner_reference: Solution | None = None) -> list[dict]:
     """The tidy rows of :data:`COLUMNS` of one problem: each method's call (by label)
-    held against the reference's answer, and checked against what the method promises
-    (``promises``, by label: honesty.check)."""
-    ref_errors = [task_error(t, reference.qdd) for t in problem.tasks]
-    compared = np.arange(comparable_levels(problem, reference))
+    held against the reference's answer on the problem it solved (``inner_reference``, the
+    reference on the inner box, for a method that solved it), and checked against what the
+    method promises (``promises``, by label: honesty.check)."""
     sizes = [np.linalg.norm(t.xdd) + np.linalg.norm(t.drift) for t in problem.tasks]
+    references = {False: reference, True: inner_reference if inner_reference is not None else reference}
+    against = {inner: ([task_error(t, ref.qdd) for t in problem.tasks], np.arange(comparable_levels(problem, ref)))
+               for inner, ref in references.items()}
     rows = []
     for label, call in measured.items():
         sol = call.solution
+        inner = sol.extras.get("box") == "inner"
+        reference, (ref_errors, compared) = references[inner], against[inner]
         errors = [task_error(t, sol.qdd) for t in problem.tasks]
         # error of level k when the stack ends at k (the last level: the full stack itself)
         alone = [task_error(problem.tasks[k], call.cut[k]) for k in range(problem.levels - 1)] + errors[-1:]
         info = promises[label]
-        solved = problem.inner_problem() if sol.extras.get("box") == "inner" else problem  # what it promises on
+        solved = problem.inner_problem() if inner else problem  # what it promises on
         verdicts = check(solved, sol, info.aim, info.keeps_box, info.accuracy, call.cut,
                          ref_errors[0] if np.isfinite(ref_errors[0]) else None)
         if comparable_with_reference(sol, reference):
@@ -278,8 +283,15 @@ def chunk_messages(set_name: str, items: Items, specs: list[MethodSpec], repeats
                 calls[spec.label] = Measured(_run(spec, problem), np.nan, np.nan, np.nan, 1, np.empty(0))
             else:
                 calls[spec.label] = measure(spec, problem, repeats)
+            if spec is REFERENCE and problem.inner_lower is not None:
+                yield ("call", problem_id, INNER_REFERENCE_LABEL)
+                calls[INNER_REFERENCE_LABEL] = (lost_call(problem, INNER_REFERENCE_LABEL, *lost[key])
+                                                if (key := (problem_id, INNER_REFERENCE_LABEL)) in lost else
+                                                Measured(_run(spec, problem.inner_problem()), np.nan, np.nan,
+                                                         np.nan, 1, np.empty(0)))
         reference = calls.pop(REFERENCE.label).solution
-        yield ("rows", problem_id, problem_rows(set_name, problem_id, problem, reference, calls, promises))
+        inner = calls.pop(INNER_REFERENCE_LABEL).solution if INNER_REFERENCE_LABEL in calls else None
+        yield ("rows", problem_id, problem_rows(set_name, problem_id, problem, reference, calls, promises, inner))
 
 
 def chunk_rows(set_name: str, items: Items, specs: list[MethodSpec], repeats: int) -> list[dict]:

@@ -48,8 +48,10 @@ class MethodSpec:
         return solve(problem, self.method, **self.options)
 
 
-#: The reference as a spec.
+#: The reference as a spec; on a problem with rows and an inner box it is also solved on the inner
+#: box (under :data:`INNER_REFERENCE_LABEL`), the reference of the methods that take only a box.
 REFERENCE = MethodSpec("reference", REFERENCE_METHOD, REFERENCE_OPTIONS)
+INNER_REFERENCE_LABEL = "reference[inner]"
 
 
 def _number(text: str) -> float | None:

@@ -163,3 +163,21 @@ def test_the_runner_records_which_box_a_method_solved(problems_with_rows, tmp_pa
                           repeats=1, progress=False)
     assert set(frame["box"]) == {"inner"} and frame["honest"].all()
     assert (frame["box_violation"] <= 0.0).all()
+
+
+def test_each_method_is_held_against_the_reference_on_the_problem_it_solved(problems_with_rows, tmp_path):
+    from sns_vs_qp.benchmark.runner import run_benchmark
+    from sns_vs_qp.benchmark.specs import REFERENCE, MethodSpec
+
+    problems = problems_with_rows[:6]
+    frame = run_benchmark([ProblemSet("rows", problems)], [MethodSpec("sns", "sns"),
+                          MethodSpec("qp-cascade[quadprog]", "qp-cascade", {"backend": "quadprog"})], tmp_path,
+                          repeats=1, progress=False)
+    for i, problem in enumerate(problems):
+        on_rows, on_inner = REFERENCE(problem), REFERENCE(problem.inner_problem())
+        rows = frame[frame["problem_id"] == i]
+        for method, reference, box in (("sns", on_inner, "inner"), ("qp-cascade[quadprog]", on_rows, "box")):
+            mine = rows[rows["method"] == method].sort_values("level")
+            assert set(mine["box"]) == {box}
+            np.testing.assert_allclose(mine["reference_scale"], reference.scales, atol=1e-9)
+    assert frame.loc[frame["method"] == "sns", "agree"].mean() >= 0.5
