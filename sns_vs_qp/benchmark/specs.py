@@ -48,9 +48,10 @@ class MethodSpec:
         return solve(problem, self.method, **self.options)
 
 
-#: The reference as a spec; on a problem with rows and an inner box it is also solved on the inner
-#: box (under :data:`INNER_REFERENCE_LABEL`), the reference of the methods that take only a box.
+#: The reference as a spec.
 REFERENCE = MethodSpec("reference", REFERENCE_METHOD, REFERENCE_OPTIONS)
+#: The label of the reference solved on a problem's inner box (a problem with rows and an inner
+#: box): the reference of the methods that take only a box.
 INNER_REFERENCE_LABEL = "reference[inner]"
 
 
