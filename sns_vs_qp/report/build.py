@@ -19,6 +19,7 @@ from markupsafe import Markup
 from ..problem_sets.paper_4r import PAPER_4R_ANSWERS
 from ..tolerances import AGREE_TOL
 from . import summary
+from .box_cost import box_cost_sections
 from .closed_loop import closed_loop_sections
 from .figures import figures, verdict_figure
 from .read import read_meta
@@ -251,6 +252,7 @@ def _run_report(folder: Path, results: pd.DataFrame, meta: dict, side) -> str:
     sections_speed = [Section("Speed relative to sns-fast", html_table(ratios, float_format="{:.3g}".format))]
     sections = honesty_sections(results, reference) + errors_section(results, meta.get("promises", {}))
     sections += (sections_speed if len(ratios) else []) + optimal_shortfalls(results) + weighted_sections(results)
+    sections += box_cost_sections(results)
     gaps = summary.scale_gap_summary(results)
     per_set = [
         (name, html_table(summary.method_summary(group), formatters=_rate_formats(table)))
