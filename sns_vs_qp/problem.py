@@ -235,13 +235,17 @@ class Problem:
 
     def inner_problem(self) -> Problem:
         """The problem of the methods that take only a box: the same tasks on the inner box,
-        without rows; ``self`` when it has no rows. ProblemError when it has rows and no inner box."""
+        without rows, made once (``solve`` and the runner ask for it at every call); ``self``
+        when it has no rows. ProblemError when it has rows and no inner box."""
         if self.G is None:
             return self
         if self.inner_lower is None:
             raise ProblemError(f"problem {self.name!r} has rows G qdd <= h and no inner box "
                                "(inner_lower, inner_upper) for a method that takes only a box")
-        return Problem(self.tasks, self.inner_lower, self.inner_upper, self.name, self.meta)
+        if (inner := vars(self).get("_inner")) is None:
+            inner = vars(self)["_inner"] = Problem(self.tasks, self.inner_lower, self.inner_upper, self.name,
+                                                   self.meta)
+        return inner
 
     # ------------------------------------------------------------------ serialisation
     def to_dict(self) -> dict:
@@ -305,8 +309,8 @@ def _rows(lower: np.ndarray, upper: np.ndarray, G: Any, h: Any, inner_lower: Any
     wrong shape or value, an inner box outside the box or one that leaves a row
     (:func:`_inside_rows`)."""
     n = lower.shape[0]
+    given = {"G": G, "h": h, "inner_lower": inner_lower, "inner_upper": inner_upper}
     for first, second in (("G", "h"), ("inner_lower", "inner_upper")):
-        given = {"G": G, "h": h, "inner_lower": inner_lower, "inner_upper": inner_upper}
         if (given[first] is None) != (given[second] is None):
             one, other = (first, second) if given[second] is None else (second, first)
             raise ProblemError(f"{one}: given without {other}: give both or neither")

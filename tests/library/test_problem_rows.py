@@ -112,6 +112,7 @@ def test_the_inner_box_is_checked_against_the_rows_exactly():
 def test_a_box_only_method_solves_the_inner_box(problems_with_rows):
     for problem in problems_with_rows[:50]:
         inner = Problem(problem.tasks, problem.inner_lower, problem.inner_upper, problem.name)
+        assert problem.inner_problem() is problem.inner_problem()  # made once
         for method in ("sns", "sns-fast"):
             got, alone = solve(problem, method), solve(inner, method)
             assert got.extras["box"] == "inner"

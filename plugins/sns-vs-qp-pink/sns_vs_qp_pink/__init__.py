@@ -18,9 +18,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from sns_vs_qp import Problem, Solution, register
-from sns_vs_qp.errors import MethodError
-from sns_vs_qp.methods.qp.backends import check_backend, check_time_limit, installed_backends
-from sns_vs_qp.methods.qp.weighted import DEFAULT_RATIO, level_weights
+from sns_vs_qp.methods.qp.backends import installed_backends
+from sns_vs_qp.methods.qp.weighted import DEFAULT_RATIO, checked_options
 from sns_vs_qp.tolerances import QP_ACCURACY, QP_TIME_LIMIT, WEIGHTED_DAMPING
 
 
@@ -66,11 +65,7 @@ def solve_pink_weighted(
     Solution
         ``solve_time``: pink's build and solve (``extras["build_time"]``: the unit-size rows).
     """
-    spec = check_backend(backend)
-    check_time_limit(time_limit)
-    if not damping > 0.0:
-        raise MethodError(f"damping: must be > 0 (a unique answer), got {damping}")
-    W = level_weights(problem.levels, ratio, weights)
+    spec, W = checked_options(problem, backend, ratio, weights, damping, time_limit)
     from .solver import solve
 
     return solve(problem, spec, W, damping, time_limit)

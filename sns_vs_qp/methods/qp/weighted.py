@@ -28,7 +28,7 @@ from ...solution import NO_COMMAND, Solution, Status
 from ...tolerances import QP_ACCURACY, QP_TIME_LIMIT, WEIGHTED_DAMPING
 from ..registry import register
 from .answer import least_squares_answer
-from .backends import LevelQP, check_backend, check_time_limit, installed_backends, solve_level_qp
+from .backends import Backend, LevelQP, check_backend, check_time_limit, installed_backends, solve_level_qp
 from .certificates import proved_infeasible
 from .level_loop import previous_solution
 from .presolve import independent_equalities
@@ -36,6 +36,17 @@ from .unit_size import UnitProblem, nearest_to_zero
 
 #: The default ``ratio``: TSID's and pink's examples weigh a posture task 1e-3 of the main task.
 DEFAULT_RATIO = 1e3
+
+
+def checked_options(problem: Problem, backend: str, ratio: float, weights: Sequence[float] | None,
+                    damping: float, time_limit: float) -> tuple[Backend, np.ndarray]:
+    """The options of a weighted QP, checked (MethodError naming the option): the backend's row
+    and the weights of :func:`level_weights`."""
+    spec = check_backend(backend)
+    check_time_limit(time_limit)
+    if not damping > 0.0:
+        raise MethodError(f"damping: must be > 0 (a unique answer), got {damping}")
+    return spec, level_weights(problem.levels, ratio, weights)
 
 
 def level_weights(levels: int, ratio: float, weights: Sequence[float] | None) -> np.ndarray:
@@ -133,11 +144,7 @@ def solve_qp_weighted(
     time_limit : seconds of the backend solve, for the backends that have a time limit.
     warm_start : a previous :class:`~sns_vs_qp.solution.Solution` of a problem of the same shape.
     """
-    spec = check_backend(backend)
-    check_time_limit(time_limit)
-    if not damping > 0.0:
-        raise MethodError(f"damping: must be > 0 (a unique answer), got {damping}")
-    W = level_weights(problem.levels, ratio, weights)
+    spec, W = checked_options(problem, backend, ratio, weights, damping, time_limit)
     previous = previous_solution(problem, warm_start)
     start = time.perf_counter()
     unit = UnitProblem(problem)
