@@ -3,7 +3,7 @@
 A label is a registered name (its defaults) or ``name[arg,...]``, each ``arg`` a QP backend
 (the ``backend`` option), a number (``ratio``) or a boolean option turned on (``optimal``):
 ``qp-cascade[daqp]``, ``qp-weighted[osqp,1e4]``, ``sns-fast[optimal]``. By default a run
-compares every registered method but the cross-checks (:data:`CROSS_CHECKS`), ``qp-cascade``
+compares every registered method but those registered with ``in_default_run=False``, ``qp-cascade``
 once per installed backend and the methods of :data:`VARIANTS` under their labels.
 """
 
@@ -13,7 +13,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from ..errors import MethodError
-from ..methods import method_names, method_options, solve
+from ..methods import method_info, method_names, method_options, solve
 from ..methods.qp.backends import BACKENDS, installed_backends
 from ..methods.qp.cascade import REFERENCE_BACKEND
 from ..problem import Problem
@@ -31,9 +31,6 @@ VARIANTS = {
     "sns-fast": ("sns-fast", "sns-fast[optimal]"),
     "qp-weighted": ("qp-weighted[quadprog,1e2]", "qp-weighted[quadprog,1e4]", "qp-weighted[quadprog,1e6]"),
 }
-#: Registered methods the default run leaves out: cross-checks of a method it runs, through
-#: another library (the pink-weighted plug-in, docs/methods.md), that give that method's answers.
-CROSS_CHECKS = frozenset({"pink-weighted"})
 
 
 @dataclass(frozen=True)
@@ -89,10 +86,10 @@ def method_spec(label: str) -> MethodSpec:
 
 def default_specs(labels: Iterable[str] | None = None) -> list[MethodSpec]:
     """The specs of ``labels`` (a plain ``qp-cascade`` once per installed backend), or by
-    default of every registered method but :data:`CROSS_CHECKS`, with :data:`BACKEND_SWEEP`
-    and :data:`VARIANTS`."""
+    default of every registered method in the default run (``MethodInfo.in_default_run``), with
+    :data:`BACKEND_SWEEP` and :data:`VARIANTS`."""
     specs = []
-    for label in labels or [name for name in method_names() if name not in CROSS_CHECKS]:
+    for label in labels or [name for name in method_names() if method_info(name).in_default_run]:
         if label in BACKEND_SWEEP and "backend" in method_options(label):
             specs += [MethodSpec(f"{label}[{b}]", label, {"backend": b}) for b in installed_backends()]
         elif labels is None and label in VARIANTS:

@@ -58,6 +58,8 @@ class MethodInfo:
         backend), or None when a first call costs what any call does.
     takes_rows : the method meets a problem's rows ``G qdd <= h`` itself; a method that takes
         only a box solves the problem's inner box (:func:`solve`).
+    in_default_run : the main job runs it by default; False for a cross-check that gives the
+        answers of a method the run has (``pink-weighted``), which ``run --methods`` still runs.
     """
 
     name: str
@@ -67,6 +69,7 @@ class MethodInfo:
     accuracy: float
     prepare: Callable[[], object] | None = None
     takes_rows: bool = False
+    in_default_run: bool = True
 
     @functools.cached_property
     def options(self) -> dict:
@@ -145,7 +148,7 @@ _PLUGINS_LOADED = False
 
 def register(
     name: str, *, aim: str, keeps_box: bool, accuracy: float, prepare: Callable[[], object] | None = None,
-    takes_rows: bool = False,
+    takes_rows: bool = False, in_default_run: bool = True,
 ) -> Callable[[MethodFunction], MethodFunction]:
     """Decorator: register ``func`` as the method ``name``, with what it promises and how it
     warms up (:class:`~sns_vs_qp.methods.registry.MethodInfo`).
@@ -166,13 +169,15 @@ def register(
         raise MethodError(f"register({name!r}): accuracy must be a number in (0, 1), got {accuracy!r}")
     if prepare is not None and not callable(prepare):
         raise MethodError(f"register({name!r}): prepare must be callable or None, got {prepare!r}")
-    if not isinstance(takes_rows, bool):
-        raise MethodError(f"register({name!r}): takes_rows must be True or False, got {takes_rows!r}")
+    for flag, value in (("takes_rows", takes_rows), ("in_default_run", in_default_run)):
+        if not isinstance(value, bool):
+            raise MethodError(f"register({name!r}): {flag} must be True or False, got {value!r}")
 
     def decorate(func: MethodFunction) -> MethodFunction:
         if name in _REGISTRY:
             raise MethodError(f"method {name!r} is registered twice")
-        _REGISTRY[name] = MethodInfo(name, func, aim, keeps_box, float(accuracy), prepare, takes_rows)
+        _REGISTRY[name] = MethodInfo(name, func, aim, keeps_box, float(accuracy), prepare, takes_rows,
+                                     in_default_run)
         return func
 
     return decorate

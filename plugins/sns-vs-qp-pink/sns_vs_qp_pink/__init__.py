@@ -29,7 +29,8 @@ def _prepare() -> None:
     from . import solver  # noqa: F401
 
 
-@register("pink-weighted", aim="none", keeps_box=True, accuracy=QP_ACCURACY, prepare=_prepare)
+@register("pink-weighted", aim="none", keeps_box=True, accuracy=QP_ACCURACY, prepare=_prepare,
+          in_default_run=False)  # a cross-check of qp-weighted, which the run has
 def solve_pink_weighted(
     problem: Problem,
     backend: str = "quadprog",
