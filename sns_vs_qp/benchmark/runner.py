@@ -69,6 +69,7 @@ COLUMNS = {
     "scale": "task scaling factor s_k of the method",
     "reference_scale": "s_k of the reference (exact QP cascade)",
     "scale_gap": "scale - reference_scale at this level",
+    "compared": "the level is held against the reference (cascade.comparable_levels): lex_gap and agree read it",
     "lex_gap": "lexicographic scale gap of the problem: the gap at the first compared level (down to the first "
     "configuration-space level under a task level) whose scale differs from the reference's (0 if none, NaN "
     "when not comparable: failed, timed out or clipped)",
@@ -248,6 +249,7 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
                     "scale": float(sol.scales[k]),
                     "reference_scale": float(reference.scales[k]),
                     "scale_gap": float(sol.scales[k] - reference.scales[k]),
+                    "compared": k < len(compared),
                     "task_error": errors[k],
                     "xdd_norm": float(np.linalg.norm(task.xdd)),
                     "reference_task_error": ref_errors[k],

@@ -14,14 +14,11 @@ def box_cost_table(results: pd.DataFrame) -> pd.DataFrame:
     reference's scale on the rows (read from the rows of the methods that took them) minus the
     method's, median, p90 and max over the problems; ``executed``, the share of problems where
     the method executes the level (scale > 0), and ``executed_on_rows``, where the reference
-    on the rows does. Levels are those the benchmark compares (none from a configuration-space
-    level under a task level on, ``cascade.comparable_levels``), answers with scales (not
-    ``clipped``: its scales are nominal)."""
+    on the rows does. Levels are those the benchmark compares (``compared``), answers with
+    scales (not ``clipped``: its scales are nominal)."""
     on_rows = results[results["box"] == "box"].drop_duplicates(["set", "problem_id", "level"])
     reference = on_rows.set_index(["set", "problem_id", "level"])["reference_scale"]
-    below = (results["level"] > 0) & (results["m"] == results["n"])  # J = I under a task level
-    cut = below.groupby([results["set"], results["problem_id"], results["method"]]).cummax()  # levels in order
-    inner = results[(results["box"] == "inner") & ~cut & (results["status"] != "clipped")]
+    inner = results[(results["box"] == "inner") & results["compared"] & (results["status"] != "clipped")]
     rows = []
     for (set_name, method, level), group in inner.groupby(["set", "method", "level"], sort=False):
         keys = pd.MultiIndex.from_frame(group[["set", "problem_id", "level"]])

@@ -9,7 +9,7 @@ from sns_vs_qp.report.box_cost import box_cost_sections, box_cost_table
 
 
 def rows(method: str, box: str, scales: list[float], references: list[float]) -> list[dict]:
-    return [{"set": "t", "problem_id": i, "method": method, "level": 0, "box": box, "scale": s, "m": 3, "n": 7,
+    return [{"set": "t", "problem_id": i, "method": method, "level": 0, "box": box, "scale": s, "compared": True,
              "status": "scaled", "reference_scale": r} for i, (s, r) in enumerate(zip(scales, references))]
 
 
@@ -26,8 +26,8 @@ def test_no_set_with_rows_no_section():
     assert box_cost_sections(pd.DataFrame(rows("sns", "box", [1.0], [1.0]))) == []
 
 
-def test_a_configuration_space_level_under_a_task_level_is_not_costed():
+def test_a_level_the_benchmark_does_not_compare_is_not_costed():
     frame = pd.DataFrame(rows("qp-cascade[daqp]", "box", [1.0], [1.0]) + rows("sns", "inner", [0.5], [0.5]))
-    lower = frame.assign(level=1, m=7, scale=0.0, reference_scale=1.0)
+    lower = frame.assign(level=1, compared=False, scale=0.0, reference_scale=1.0)
     table = box_cost_table(pd.concat([frame, lower], ignore_index=True))
     assert table["level"].tolist() == [1] and table["cost_max"].tolist() == [0.5]
