@@ -53,6 +53,40 @@ def bound_violation(problem: Problem, qdd: np.ndarray) -> float:
     return max(box, float(np.max((problem.G @ qdd - problem.h) / (1.0 + np.abs(problem.h)))))
 
 
+def two_sided_row_use(problem: Problem, qdd: np.ndarray) -> float:
+    """How far the command goes into rows that come in pairs, ``lo <= A qdd <= hi``: 0 at
+    the middle of every pair, 1 on a bound.
+
+    The rows are paired when ``G = [A; -A]`` exactly, with ``hi = h[:r]``, ``lo = -h[r:]``
+    (``r`` = rows / 2) and ``hi > lo``; then
+
+    .. math:: \\max_i \\frac{|A_i \\ddot q - (hi_i + lo_i)/2|}{(hi_i - lo_i)/2},
+
+    on the torque rows of Sect. IV-A (``A = M``, ``hi, lo = \\pm T_{max} - n``) the largest
+    ``|tau_i| / T_max,i`` of ``tau = M qdd + n``.
+
+    Parameters
+    ----------
+    problem : Problem
+        The problem whose rows ``G qdd <= h`` are measured.
+    qdd : (n,) ndarray
+        The applied command.
+
+    Returns
+    -------
+    float
+        The largest use of a pair; NaN without rows, for rows that are not paired, and for a
+        NaN command.
+    """
+    if problem.rows == 0 or problem.rows % 2:
+        return float("nan")
+    r = problem.rows // 2
+    A, hi, lo = problem.G[:r], problem.h[:r], -problem.h[r:]
+    if not np.array_equal(problem.G[r:], -A) or not np.all(hi > lo):
+        return float("nan")
+    return float(np.max(np.abs(A @ qdd - 0.5 * (hi + lo)) / (0.5 * (hi - lo))))
+
+
 def task_errors(problem: Problem, qdd: np.ndarray) -> np.ndarray:
     """:func:`task_error` of every level."""
     return np.array([task_error(t, qdd) for t in problem.tasks])
