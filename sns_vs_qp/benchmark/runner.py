@@ -42,6 +42,7 @@ from ..metrics import (
     priority_kept,
     scaled_residual,
     task_error,
+    two_sided_row_use,
 )
 from ..problem import Problem
 from ..problem_sets import ProblemSet
@@ -82,6 +83,8 @@ COLUMNS = {
     "direction_error": "angle [rad] between achieved and desired task acceleration",
     "priority_kept": "the levels below k did not worsen level k's task error (same method, stack cut after k)",
     "agree": "every compared level's scale and task error equal the reference's (AGREE_TOL)",
+    "agree_rows": "agree held against the reference on the problem itself, rows included (what the user gets): "
+    "agree for a method that solved the problem's box, else against the reference on the rows",
     "honest": "the level achieves what the method reports (honesty.check with the method's declared promises: "
     "docs/honesty.md)",
     "honesty_clause": "the clause that failed ('' when honest): box, rows, scale, direction, optimal or first level",
@@ -89,6 +92,8 @@ COLUMNS = {
     "honesty_bound": "what it had to stay within (NaN when honest)",
     "box_violation": "max(0, lower - qdd, qdd - upper), infinity norm, of the problem, and its rows' largest "
     "(G_i qdd - h_i) / (1 + |h_i|) (metrics.bound_violation)",
+    "row_use": "how far the command goes into rows that come in pairs (metrics.two_sided_row_use: on "
+    "lwr-torque max |tau| / T_max); NaN without them",
     "box": "the box the method solved: 'box', or 'inner' for a method that takes only a box on a problem with "
     "rows (solve gives it the inner box)",
     "solve_time": "median over the timed calls of the method's own solve time, Solution.solve_time [s]",
@@ -190,13 +195,27 @@ def comparable_with_reference(solution: Solution, reference: Solution) -> bool:
     return solution.has_command and solution.status != Status.CLIPPED and reference.has_command
 
 
+def held_against(solution: Solution, errors: list[float], reference: Solution, reference_errors: list[float],
+                 compared: np.ndarray, sizes: list[float]) -> tuple[float, int, bool]:
+    """``(lex_gap, lex_level, agree)`` of a method's answer (its task ``errors``) against a
+    reference's, on the ``compared`` levels: ``(NaN, -1, False)`` when they are not comparable
+    (:func:`comparable_with_reference`)."""
+    if not comparable_with_reference(solution, reference):
+        return np.nan, -1, False
+    lex_gap, lex_level = lexicographic_gap(solution.scales[compared], reference.scales[compared])
+    lex_level = int(compared[lex_level]) if lex_level >= 0 else -1
+    agree = lex_level < 0 and all(agrees(errors[k], reference_errors[k], sizes[k]) for k in compared)
+    return lex_gap, lex_level, agree
+
+
 def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: Solution,
                  measured: dict[str, Measured], promises: dict[str, MethodInfo],
                  inner_reference: Solution | None = None) -> list[dict]:
     """The tidy rows of :data:`COLUMNS` of one problem: each method's call (by label)
     held against the reference's answer on the problem it solved (``inner_reference``, the
-    reference on the inner box, for a method that solved it), and checked against what the
-    method promises (``promises``, by label: honesty.check)."""
+    reference on the inner box, for a method that solved it) and, for ``agree_rows``, on the
+    problem itself, and checked against what the method promises (``promises``, by label:
+    honesty.check)."""
     sizes = [np.linalg.norm(t.xdd) + np.linalg.norm(t.drift) for t in problem.tasks]
     references = {False: reference, True: inner_reference if inner_reference is not None else reference}
     against = {inner: ([task_error(t, ref.qdd) for t in problem.tasks], np.arange(comparable_levels(problem, ref)))
@@ -213,12 +232,8 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
         solved = problem.inner_problem() if inner else problem  # what it promises on
         verdicts = check(solved, sol, info.aim, info.keeps_box, info.accuracy, call.cut,
                          ref_errors[0] if np.isfinite(ref_errors[0]) else None)
-        if comparable_with_reference(sol, reference):
-            lex_gap, lex_level = lexicographic_gap(sol.scales[compared], reference.scales[compared])
-            lex_level = int(compared[lex_level]) if lex_level >= 0 else -1
-            agree = lex_level < 0 and all(agrees(errors[k], ref_errors[k], sizes[k]) for k in compared)
-        else:
-            lex_gap, lex_level, agree = np.nan, -1, False
+        lex_gap, lex_level, agree = held_against(sol, errors, reference, ref_errors, compared, sizes)
+        agree_rows = held_against(sol, errors, references[False], *against[False], sizes)[2] if inner else agree
         common = {
             "set": set_name,
             "problem_id": problem_id,
@@ -231,7 +246,9 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
             "lex_gap": lex_gap,
             "lex_level": lex_level,
             "agree": agree,
+            "agree_rows": agree_rows,
             "box_violation": bound_violation(problem, sol.qdd) if sol.status != Status.FAILED else np.nan,
+            "row_use": two_sided_row_use(problem, sol.qdd),
             "box": sol.extras.get("box", "box"),
             "solve_time": call.solve_time,
             "call_time": call.call_time,

@@ -1,7 +1,7 @@
 """The runner: tidy Parquet with the documented columns, chunks kept on interrupt, resume,
 failing methods as statuses, a lost call recorded alone and the chunk going on, the timing
 repeats and the whole call's time, joblib and Dask executors and the chunk worker giving
-the numbers of the calling process."""
+the numbers of the calling process, agreement on the rows and the rows' use."""
 
 import dataclasses
 
@@ -13,10 +13,13 @@ from sns_vs_qp.benchmark import runner as benchmark
 from sns_vs_qp.benchmark.executors import sequential, with_dask, with_joblib
 from sns_vs_qp.benchmark.isolation import WorkerLost
 from sns_vs_qp.benchmark.runner import COLUMNS, run_benchmark
-from sns_vs_qp.benchmark.specs import MethodSpec
+from sns_vs_qp.benchmark.specs import REFERENCE, MethodSpec
 from sns_vs_qp.methods import registry
+from sns_vs_qp.methods.qp.cascade import comparable_levels
+from sns_vs_qp.metrics import task_error
 from sns_vs_qp.problem_sets import make_set
-from sns_vs_qp.tolerances import REPEAT_BUDGET
+from sns_vs_qp.robots import LWR4
+from sns_vs_qp.tolerances import AGREE_TOL, REPEAT_BUDGET
 
 SPECS = [MethodSpec("sns", "sns"), MethodSpec("tp-clip", "tp-clip"), MethodSpec("qp-cascade[proxqp]", "qp-cascade")]
 NUMBERS = ["set", "problem_id", "method", "level", "status", "scale", "reference_scale", "task_error", "agree"]
@@ -199,3 +202,34 @@ def test_the_cut_stacks_come_from_the_method_or_are_solved_again(sets):
     for k in range(problem.levels - 1):
         cut = benchmark._truncated(problem, k + 1)
         np.testing.assert_array_equal(again.cut[k], MethodSpec("tp-clip", "tp-clip")(cut).qdd)
+
+
+def test_without_rows_agree_rows_is_agree_and_the_rows_use_nan(baseline):
+    assert baseline["agree_rows"].equals(baseline["agree"]) and baseline["agree"].any()
+    assert baseline["row_use"].isna().all()
+
+
+def test_agree_rows_holds_every_method_against_the_reference_on_the_rows(tmp_path):
+    torque = make_set("lwr-torque", 12, 0)
+    specs = [MethodSpec("sns", "sns"), MethodSpec("qp-cascade[quadprog]", "qp-cascade", {"backend": "quadprog"})]
+    frame = run_benchmark([torque], specs, tmp_path, repeats=1, isolated=False, progress=False)
+    robot = LWR4()
+    for i, problem in enumerate(torque):
+        on_rows = REFERENCE(problem)
+        compared = range(comparable_levels(problem, on_rows))
+        for method in ("sns", "qp-cascade[quadprog]"):
+            mine = frame[(frame["problem_id"] == i) & (frame["method"] == method)].sort_values("level")
+            qdd = np.array(mine["qdd"].iloc[0])
+            expected = all(abs(mine["scale"].iloc[k] - on_rows.scales[k]) <= AGREE_TOL
+                           and abs(task_error(t, qdd) - task_error(t, on_rows.qdd))
+                           <= AGREE_TOL * (1 + np.linalg.norm(t.xdd) + np.linalg.norm(t.drift))
+                           for k, t in zip(compared, problem.tasks))
+            assert set(mine["agree_rows"]) == {expected}, (i, method)
+            tau = robot.mass_matrix(problem.meta["q"]) @ qdd + robot.nonlinear_effects(problem.meta["q"],
+                                                                                       problem.meta["qdot"])
+            np.testing.assert_allclose(mine["row_use"], np.max(np.abs(tau) / robot.torque_limits), rtol=1e-12)
+    calls = frame.drop_duplicates(["problem_id", "method"]).set_index(["method", "problem_id"])
+    qp, sns = calls.loc["qp-cascade[quadprog]"], calls.loc["sns"]
+    assert qp["agree_rows"].equals(qp["agree"]) and qp["agree"].all()
+    # sns agrees with the reference on its inner box everywhere, with the one on the rows on 10 of 12
+    assert sns["agree"].all() and sns["agree_rows"].sum() == 10
