@@ -189,7 +189,9 @@ def verdict(results: pd.DataFrame, period: float = PERIOD) -> pd.DataFrame:
     its source and its n); where they are missing, the set and :func:`size_text` of its n.
     Columns: ``group``, ``size``, ``method``, ``problems``, ``failed`` (calls failed or timed
     out), ``call_p99_us`` (over the answered calls), ``fits`` (no call failed and
-    ``call_p99_us`` within the period), ``honest_rate``, ``agree_rate``,
+    ``call_p99_us`` within the period), ``honest_rate``, ``agree_rate`` (the runner's
+    ``agree_rows``: on a set with rows, agreement with the reference on the rows, what the user
+    gets, also for a method that solved the inner box; ``agree`` for results without it),
     ``priority_kept_rate``, and ``rank``: the order of the rule among the methods that fit
     (1 = the pick; 0 for a method that does not fit). The rule: the most honest; among them,
     the fastest (smallest ``call_p99_us``) of those within :data:`AGREEMENT_SLACK` of the best
@@ -201,6 +203,10 @@ def verdict(results: pd.DataFrame, period: float = PERIOD) -> pd.DataFrame:
     fallback = {"group": problems["set"], "size": problems["set"].map(sizes)}
     problems = problems.assign(**{key: problems[key].astype(object).where(problems[key].notna(), value)
                                   if key in problems.columns else value for key, value in fallback.items()})
+    agreement = problems["agree"]
+    if "agree_rows" in problems.columns:  # NaN in the rows of a run without the column
+        agreement = problems["agree_rows"].where(problems["agree_rows"].notna(), agreement)
+    problems = problems.assign(agreement=agreement.astype(bool))
     rows = []
     for (group, size), members in problems.groupby(["group", "size"], sort=False):
         for method, calls in members.groupby("method", sort=False):
@@ -211,7 +217,7 @@ def verdict(results: pd.DataFrame, period: float = PERIOD) -> pd.DataFrame:
                 "group": group, "size": size, "method": method, "problems": len(calls),
                 "failed": int((~answered).sum()), "call_p99_us": p99 * 1e6,
                 "fits": bool(answered.all() and p99 <= period),
-                "honest_rate": calls["honest"].mean(), "agree_rate": calls["agree"].mean(),
+                "honest_rate": calls["honest"].mean(), "agree_rate": calls["agreement"].mean(),
                 "priority_kept_rate": calls["priority_kept"].mean(),
             })
     table = pd.DataFrame(rows, columns=["group", "size", "method", "problems", "failed", "call_p99_us", "fits",

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 import pytest
 
-from sns_vs_qp.report.box_cost import box_cost_sections, box_cost_table
+from sns_vs_qp.report.box_cost import box_cost_sections, box_cost_table, row_use_table
 
 
 def rows(method: str, box: str, scales: list[float], references: list[float]) -> list[dict]:
@@ -31,3 +32,26 @@ def test_a_level_the_benchmark_does_not_compare_is_not_costed():
     lower = frame.assign(level=1, compared=False, scale=0.0, reference_scale=1.0)
     table = box_cost_table(pd.concat([frame, lower], ignore_index=True))
     assert table["level"].tolist() == [1] and table["cost_max"].tolist() == [0.5]
+
+
+def test_every_method_on_a_set_with_rows_has_its_row_use_and_both_agreements():
+    frame = pd.DataFrame(rows("qp-cascade[daqp]", "box", [1.0] * 4, [1.0] * 4)
+                         + rows("sns", "inner", [1.0] * 4, [1.0] * 4) + rows("tp-clip", "box", [1.0] * 2, [1.0] * 2))
+    frame["set"] = ["t"] * 8 + ["free"] * 2  # tp-clip only on a set without rows
+    frame["row_use"] = [0.2, 0.4, 0.6, 0.8, 0.1, 0.3, 0.5, np.nan, np.nan, np.nan]  # sns failed on problem 3
+    frame["agree"] = [True] * 8 + [True, False]
+    frame["agree_rows"] = [True] * 4 + [True, False, False, False] + [True, False]
+    table = row_use_table(frame).set_index("method")
+    assert table.index.tolist() == ["qp-cascade[daqp]", "sns"] and table["box"].tolist() == ["box", "inner"]
+    assert table.loc["qp-cascade[daqp]", "row_use_median"] == pytest.approx(0.5)
+    assert table.loc["qp-cascade[daqp]", "row_use_p90"] == pytest.approx(0.74)
+    assert table.loc["qp-cascade[daqp]", "row_use_max"] == 0.8
+    assert (table.loc["sns", "row_use_median"], table.loc["sns", "row_use_max"]) == (0.3, 0.5)
+    assert table["agree_rate"].tolist() == [1.0, 1.0] and table["agree_rows_rate"].tolist() == [1.0, 0.25]
+    [section] = box_cost_sections(frame)
+    assert section.title == "What the box costs"
+    assert "row_<wbr>use_<wbr>median" in section.html and "cost_<wbr>max" in section.html
+
+
+def test_results_without_the_rows_columns_have_no_row_use_table():
+    assert row_use_table(pd.DataFrame(rows("sns", "inner", [1.0], [1.0]))).empty

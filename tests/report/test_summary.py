@@ -83,6 +83,23 @@ def test_the_verdict_gives_up_at_most_agreement_slack_of_agreement_for_speed():
     assert table["rank"].to_dict() == {"close-fast": 1, "close-slower": 2, "agreeing": 3, "far-fastest": 4}
 
 
+def test_on_a_set_with_rows_the_verdict_ranks_by_agreement_on_the_rows():
+    ten = range(10)
+    frame = _frame({"box-only": [(0.1e-3, True, True, "scaled") for i in ten],
+                    "qp": [(0.8e-3, True, True, "optimal") for i in ten]}, "rows")
+    frame["agree_rows"] = [i < 5 for i in ten] + [True] * 10  # the inner box costs scale on half
+    table = summary.verdict(frame).set_index("method")
+    assert table["rank"].to_dict() == {"qp": 1, "box-only": 2}
+    assert table["agree_rate"].to_dict() == {"qp": 1.0, "box-only": 0.5}
+    # results without the column (an older run, or a sweep's rows beside a run's) rank by agree
+    assert summary.verdict(frame.drop(columns="agree_rows")).set_index("method")["rank"].to_dict() == {
+        "box-only": 1, "qp": 2}
+    older = pd.concat([frame.drop(columns="agree_rows").assign(set="old"), frame], ignore_index=True)
+    table = summary.verdict(older).set_index(["group", "method"])
+    assert table["rank"].to_dict() == {("old", "box-only"): 1, ("old", "qp"): 2, ("rows", "qp"): 1,
+                                       ("rows", "box-only"): 2}
+
+
 def test_the_verdict_groups_by_set_and_size_and_says_when_none_fits():
     slow = _frame({"a": [(2e-3, True, True, "optimal")] * 3}, "robot", 30)
     mixed = pd.concat([_frame({"a": [(1e-4, True, True, "optimal")]}, "r", n) for n in (3, 12)])
