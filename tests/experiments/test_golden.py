@@ -1,6 +1,7 @@
 """Regression on the answers: a small seeded run whose answers are committed (golden file).
 
-The run is paper-4r, random (60 problems, seed 11) and lwr (40, seed 11) with every method.
+The run is paper-4r, random (60 problems, seed 11), lwr (40, seed 11) and lwr-torque (20, seed
+11: the exact torque rows, the box-only methods on the inner box) with every method.
 Each method's answer is compared with the file problem by problem: its status, whether it
 agrees with the certified reference (the runner's ``agree``) and the scale of each level.
 A scale may move by the accuracy the method states (``MethodInfo.accuracy``: SNS_ACCURACY,
@@ -62,7 +63,7 @@ def answers(frame: pd.DataFrame) -> dict:
 
 
 def golden_run(folder) -> dict:
-    sets = [make_set("paper-4r"), make_set("random", 60, 11), make_set("lwr", 40, 11)]
+    sets = [make_set("paper-4r"), make_set("random", 60, 11), make_set("lwr", 40, 11), make_set("lwr-torque", 20, 11)]
     frame = run_benchmark(sets, golden_specs(), folder, repeats=1, progress=False)
     return answers(frame)
 
