@@ -27,7 +27,7 @@ QUICK_COUNT = 60
 #: Seed of the default sets.
 SEED = 0
 #: Sets of the default run.
-DEFAULT_SETS = ("paper-4r", "random", "lwr", "hard")
+DEFAULT_SETS = ("paper-4r", "random", "lwr", "hard", "lwr-torque")
 #: The sweep's subfolder of a run folder (``sweep --quick``, docs/sweep.md).
 SWEEP_FOLDER = "sweep"
 

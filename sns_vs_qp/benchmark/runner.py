@@ -56,7 +56,7 @@ from .store import RunFolder, contiguous_chunks
 
 #: The columns of the results, and what each holds.
 COLUMNS = {
-    "set": "problem set name (paper-4r, random, lwr, hard)",
+    "set": "problem set name (paper-4r, random, lwr, hard, lwr-torque)",
     "problem_id": "index of the problem in its set",
     "problem": "problem name",
     "n": "number of joints",

@@ -66,7 +66,7 @@ def quick_run(tmp_path_factory):
 def test_run_writes_parquet_with_documented_columns(quick_run):
     frame = pd.read_parquet(quick_run / "results.parquet")
     assert list(frame.columns) == list(COLUMNS)
-    assert set(frame["set"]) == {"paper-4r", "random", "lwr", "hard"}
+    assert set(frame["set"]) == {"paper-4r", "random", "lwr", "hard", "lwr-torque"}
     assert (quick_run / "run.json").exists() and (quick_run / "sets" / "lwr.jsonl").exists()
 
 
