@@ -62,8 +62,8 @@ def two_sided_row_use(problem: Problem, qdd: np.ndarray) -> float:
 
     .. math:: \\max_i \\frac{|A_i \\ddot q - (hi_i + lo_i)/2|}{(hi_i - lo_i)/2},
 
-    on the torque rows of Sect. IV-A (``A = M``, ``hi, lo = \\pm T_{max} - n``) the largest
-    ``|tau_i| / T_max,i`` of ``tau = M qdd + n``.
+    on the torque rows of Sect. IV-A (``A = M``, ``hi = T_max - n``, ``lo = -T_max - n``) the
+    largest ``|tau_i| / T_max,i`` of ``tau = M qdd + n``.
 
     Parameters
     ----------
@@ -78,11 +78,12 @@ def two_sided_row_use(problem: Problem, qdd: np.ndarray) -> float:
         The largest use of a pair; NaN without rows, for rows that are not paired, and for a
         NaN command.
     """
-    if problem.rows == 0 or problem.rows % 2:
+    G, h = problem.G, problem.h
+    if G is None or h is None or len(G) == 0 or len(G) % 2:
         return float("nan")
-    r = problem.rows // 2
-    A, hi, lo = problem.G[:r], problem.h[:r], -problem.h[r:]
-    if not np.array_equal(problem.G[r:], -A) or not np.all(hi > lo):
+    r = len(G) // 2
+    A, hi, lo = G[:r], h[:r], -h[r:]
+    if not np.array_equal(G[r:], -A) or not np.all(hi > lo):
         return float("nan")
     return float(np.max(np.abs(A @ qdd - 0.5 * (hi + lo)) / (0.5 * (hi - lo))))
 
