@@ -31,19 +31,19 @@ RANK_RTOL = 1e-10
 #: *The rank rule* and *sns and sns-fast*).
 SNS_RANK_RTOL = 1e-4
 
-#: The direction rule of SNS and tp-scaled (methods/sns/scaling.followed_scales): a level is
-#: executed at a scale s only when what its command misses of the scaled task ``s xdd_k``,
-#: plus what the levels below can change through the singular values the rank rule drops,
-#: is within ``DIRECTION_RTOL (1 + |xdd_k|)``: a tenth of SNS_ACCURACY, the rest left to
-#: round-off.
-DIRECTION_RTOL = 1e-10
-
 #: The priority guard of SNS and tp-scaled (methods/sns/scaling.keeps_levels): a level's
 #: command is taken only when every executed task level above it and itself still meet
 #: their scaled tasks, ``|J_j qdd + drift_j - s_j xdd_j| + eps m_j n |J_j|_F |qdd| <=
 #: PRIORITY_RTOL (1 + |xdd_j|)`` (the second term the round-off of evaluating ``J_j qdd``):
 #: half of SNS_ACCURACY, so that the answer is honest (docs/honesty.md) by construction.
 PRIORITY_RTOL = 5e-10
+
+#: The direction rule of SNS and tp-scaled (methods/sns/scaling.followed_scales): a level is
+#: executed at a scale s only when what its command misses of the scaled task ``s xdd_k`` is
+#: within ``DIRECTION_RTOL (1 + |xdd_k|)``: the priority guard's bound, which then holds the
+#: command's whole miss (round-off and what the levels below change included), so that a
+#: level is given up only for what it misses itself.
+DIRECTION_RTOL = PRIORITY_RTOL
 
 #: The QP presolve's shortcut (methods/qp/presolve.independent_equalities): the m rows of
 #: ``A`` are independent by RANK_RTOL, without an SVD, when ``det(S) / tr(S)^(m-1) >

@@ -46,7 +46,7 @@ def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndar
         if scale_to_box:
             a, b = read_line(a, b, problem.lower, problem.upper)
             within = (-np.inf, np.inf) if task.is_configuration_space else followed_scales(
-                task, qdd, JP_split, np.linalg.norm(problem.upper - problem.lower))  # eq. (11): in P_{k-1} only
+                task, qdd, JP_split)  # eq. (11): in P_{k-1} only
             scales[k] = 0.0 if within is None else task_scaling_factor(a, b, problem.lower, problem.upper,
                                                                        within=within)[0]
             if scales[k] > 0.0 and not keeps_levels(problem.tasks, scales, b + scales[k] * a, k):

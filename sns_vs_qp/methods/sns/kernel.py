@@ -542,7 +542,7 @@ def _task_scaling_factor(n, vecs, a, b, candidates, scale_atol, s_low, s_high):
 
 
 @njit(**_JIT)
-def _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, dropped, diameter):
+def _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0):
     """The direction rule, :func:`~sns_vs_qp.methods.sns.scaling.followed_scales`, from the
     pseudoinverse of ``J_k P_{k-1}`` of rank ``rank0`` (its kept left singular vectors are
     ``sigma_c C[c, :]``, ``C`` the plane ``_C``): returns ``(lo, hi)``, empty (``lo > hi``) when no
@@ -552,9 +552,7 @@ def _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, droppe
     for i in range(m):
         xdd_norm += real[xdd + i] * real[xdd + i]
     xdd_norm = np.sqrt(xdd_norm)
-    budget = direction_rtol * (1.0 + xdd_norm) - dropped * diameter
-    if budget <= 0.0:
-        return np.inf, -np.inf
+    budget = direction_rtol * (1.0 + xdd_norm)
     if rank0 == m:
         return -np.inf, np.inf
     for i in range(m):  # y = xdd_k and z = drift_k + J_k qdd_{k-1}, then their parts outside the range
@@ -866,10 +864,9 @@ def _release(J, first, m, n, mats, vecs, index, sat, i, r, rank_rtol, r_jj, proj
 
 
 @njit(**_JIT)
-def _task_level(real, J, index, mats, vecs, k, project, diameter):
+def _task_level(real, J, index, mats, vecs, k, project):
     """The k-th loop of Algorithm 3 (Algorithm 1 for k = 1), as
-    :func:`~sns_vs_qp.methods.sns.reference.sns_task_level`, from ``qdd_{k-1}`` and ``P_{k-1}``
-    (``diameter``: ``|upper - lower|``, for the direction rule).
+    :func:`~sns_vs_qp.methods.sns.reference.sns_task_level`, from ``qdd_{k-1}`` and ``P_{k-1}``.
 
     Returns ``(s_k, passes, rank(J_k P_{k-1}))``; the command is left in ``vecs[_QDD_K]`` when
     ``s_k > 0``. With ``project``, ``mats[_P_NEXT]`` receives ``P_k`` of eq. (3). The options of
@@ -890,17 +887,16 @@ def _task_level(real, J, index, mats, vecs, k, project, diameter):
     tol = -1.0
 
     sigma_low, _ = _qr_rows(mats, _JP_PREV, m, n, _Q, _R, _R_INV, vecs, _V)
-    dropped = 0.0
     qr = sigma_low > tol_high  # the planes _Q, _R hold the QR of J_k P_bar_k (not an SVD)
     if qr:
         rank0 = m
     else:
         tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
-        rank0, dropped = _svd_pinv(mats, _JP_PREV, m, n, tol, _Q, _C)
+        rank0, _ = _svd_pinv(mats, _JP_PREV, m, n, tol, _Q, _C)
     rank = rank0
     if project:
         _remove_row_space(mats, _P, _Q, rank0, n, _P_NEXT)  # eq. (3)
-    s_low, s_high = _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0, dropped, diameter)
+    s_low, s_high = _followed_scales(real, J, first, m, n, mats, vecs, xdd, drift, rank0)
     if s_low > s_high:  # the direction rule: the level is not executed
         return 0.0, 0, rank0
 
@@ -1076,14 +1072,11 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
     vecs = mats[_MATS]
     box_atol, box_rtol = real[_REAL_BOX_ATOL], real[_REAL_BOX_RTOL]
     index[_INDEX_RELEASES] = 0
-    diameter = 0.0
     for i in range(n):  # the box, and box_slack of sns_vs_qp.tolerances
         lower, upper = real[_REAL_BOX + i], real[_REAL_BOX + n + i]
         vecs[_LOWER, i], vecs[_UPPER, i] = lower, upper
         vecs[_LOWER_SLACK, i] = box_atol + box_rtol * abs(lower)
         vecs[_UPPER_SLACK, i] = box_atol + box_rtol * abs(upper)
-        diameter += (upper - lower) ** 2
-    diameter = np.sqrt(diameter)
     for s in range(n):
         vecs[_QDD, s] = 0.0
         for t in range(n):
@@ -1097,7 +1090,7 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
             iterations += 1
             free = 0  # P_k of eq. (3) for J_k = I
         else:
-            scale, passes, rank = _task_level(real, J, index, mats, vecs, k, project, diameter)
+            scale, passes, rank = _task_level(real, J, index, mats, vecs, k, project)
             iterations += passes
             free -= rank
         scales[k] = scale

@@ -167,7 +167,7 @@ def sns_task_level(
     n = len(lower)
     J = task.J
     JP_bar_pinv, rank0 = JP.pinv, JP.rank
-    within = followed_scales(task, qdd_prev, JP, np.linalg.norm(upper - lower))  # the direction rule
+    within = followed_scales(task, qdd_prev, JP)  # the direction rule
     cap = default_max_passes(n, vertex_step is not None) if max_passes is None else max_passes
 
     W = np.ones(n, dtype=bool)

@@ -98,7 +98,7 @@ def task_scaling_factor(
     return scale, critical
 
 
-def followed_scales(task: Task, qdd_prev: np.ndarray, JP: Pseudoinverse, diameter: float | np.floating):
+def followed_scales(task: Task, qdd_prev: np.ndarray, JP: Pseudoinverse):
     """The scales ``s`` at which the commands of eq. (9) follow the task, ``J_k qdd + drift_k =
     s xdd_k`` (eq. 1), as an interval ``(lo, hi)``; None when no ``s > 0`` does (the level is
     not executed). The direction rule of :mod:`.reference`; ``JP`` is :func:`~sns_vs_qp.linalg.pinv_rank`
@@ -108,14 +108,11 @@ def followed_scales(task: Task, qdd_prev: np.ndarray, JP: Pseudoinverse, diamete
     of ``xdd_k`` outside ``range(J_k P_{k-1})`` (what no command in the null space of the levels
     above reaches; the saturations of Algorithm 3 keep that range), ``z`` that part of
     ``drift_k + J_k qdd_{k-1}``. Both vanish when ``J_k P_{k-1}`` keeps its ``m_k`` rows. The
-    levels below may move the command anywhere in the box, by up to its ``diameter``, and so
-    change ``J_k qdd`` by up to ``leak = JP.dropped * diameter``, ``JP.dropped`` the largest
-    singular value the rank rule treats as zero. (What the round-off of ``P_k`` lets them
-    change, ``eps |J_k|`` times their step, is known only once they are solved:
-    :func:`keeps_levels` holds it.) The budget ``DIRECTION_RTOL (1 + |xdd_k|) - leak`` is what
-    is left for ``|e(s)|``:
+    budget for ``|e(s)|`` is ``DIRECTION_RTOL (1 + |xdd_k|)``. What the levels below change of
+    ``J_k qdd`` (through the singular values the rank rule drops, and the round-off of
+    ``P_k``) is known only once they are solved: :func:`keeps_levels` holds it, refusing a
+    lower level's step rather than this level.
 
-    - no budget left: None (the levels below could undo the level);
     - ``|y|`` within half the budget (every part of ``xdd_k`` is reached): every ``s`` when
       ``|z|`` is within the other half, else None;
     - ``|y|`` beyond it but within the rank rule's ``SNS_RANK_RTOL (1 + |xdd_k|)``: None (a part
@@ -126,9 +123,7 @@ def followed_scales(task: Task, qdd_prev: np.ndarray, JP: Pseudoinverse, diamete
       without drift, has ``s_c = 0``).
     """
     xdd_norm = float(np.linalg.norm(task.xdd))
-    budget = DIRECTION_RTOL * (1.0 + xdd_norm) - JP.dropped * diameter
-    if budget <= 0.0:
-        return None
+    budget = DIRECTION_RTOL * (1.0 + xdd_norm)
     if JP.rank == task.m:
         return -np.inf, np.inf
     U = JP.range_basis
