@@ -18,7 +18,7 @@ from ..values import describe
 from .environment import cpu_name, versions
 from .runner import COLUMNS, run_benchmark, run_identity
 from .settings import ExecutionSettings, check_names
-from .specs import REFERENCE, MethodSpec, default_specs
+from .specs import REFERENCE, MethodSpec, default_specs, default_subset
 from .store import SETTINGS_FILE, RunFolder
 
 #: Sizes of the default run and of ``--quick``: problems per generated set.
@@ -88,6 +88,19 @@ def run_meta(specs: list[MethodSpec], repeats: int, parallel: str) -> dict:
     }
 
 
+def settings_text(sets: list[ProblemSet], specs: list[MethodSpec], repeats: int, subset: dict[str, int]) -> str:
+    """What the report says of a run's settings: the sets with their sizes, the methods, the
+    timed calls, and the labels of ``subset`` that solved fewer than every problem of a set."""
+    text = (f"sets {', '.join(f'{s.name} ({len(s)})' for s in sets)}; {len(specs)} methods; "
+            f"{repeats} timed calls per problem and method")
+    by_count: dict[int, list[str]] = {}
+    for label, count in subset.items():
+        if any(len(s) > count for s in sets):
+            by_count.setdefault(count, []).append(label)
+    return text + "".join(f"; {', '.join(labels)} on the first {count} problems of each set"
+                          for count, labels in by_count.items())
+
+
 def default_folder(prefix: str = "") -> Path:
     """``reports/<prefix><run-id>``, the run id being the UTC date and time."""
     return Path("reports") / (prefix + datetime.now(UTC).strftime("%Y%m%d-%H%M%S"))
@@ -115,22 +128,24 @@ def main_run(settings: RunSettings) -> Path:
     sets = [make_set(name) if name == "paper-4r" else make_set(name, settings.problems_per_set, SEED)
             for name in settings.sets]
     specs = default_specs(settings.methods)
-    identity = {**run_identity(sets, specs, settings.timed_repeats), "closed_loop": settings.with_closed_loop,
-                "sweep": settings.sweep}
+    subset = default_subset(specs, settings.methods)
+    identity = {**run_identity(sets, specs, settings.timed_repeats, subset),
+                "closed_loop": settings.with_closed_loop, "sweep": settings.sweep}
     run = RunFolder.open(folder, identity, settings.resume, list(COLUMNS))
     try:
         save_sets(sets, folder)
         phases["sets_s"] = round(time.perf_counter() - start, 1)
-        meta = _run_in(run, settings, sets, specs, phases, start)
+        meta = _run_in(run, settings, sets, specs, subset, phases, start)
     finally:
         run.close()
     (folder / "run.json").write_text(json.dumps(meta, indent=1))
     return folder
 
 
-def _run_in(run: RunFolder, settings: RunSettings, sets: list[ProblemSet], specs: list, phases: dict,
-            start: float) -> dict:
-    """The closed loop and the benchmark in the claimed run folder; returns run.json's metadata."""
+def _run_in(run: RunFolder, settings: RunSettings, sets: list[ProblemSet], specs: list, subset: dict[str, int],
+            phases: dict, start: float) -> dict:
+    """The closed loop and the benchmark (``subset``: runner.runs_on) in the claimed run folder;
+    returns run.json's metadata."""
     folder = run.folder
     closed_loop = None
     if settings.with_closed_loop:  # first: it also compiles sns-fast once for the benchmark's processes
@@ -142,12 +157,12 @@ def _run_in(run: RunFolder, settings: RunSettings, sets: list[ProblemSet], specs
         phases["closed_loop_s"] = round(time.perf_counter() - start - sum(phases.values()), 1)
     executor, parallel = settings.executor()
     run_benchmark(sets, specs, run, repeats=settings.timed_repeats, executor=executor,
-                  resume=settings.resume, progress=settings.progress)
+                  resume=settings.resume, progress=settings.progress, subset=subset)
     phases["benchmark_s"] = round(time.perf_counter() - start - sum(phases.values()), 1)
     meta = run_meta(specs, settings.timed_repeats, parallel)
     meta["sets"] = {s.name: {"count": len(s), "generator": s.generator} for s in sets}
-    meta["settings_text"] = (f"sets {', '.join(f'{s.name} ({len(s)})' for s in sets)}; {len(specs)} methods; "
-                             f"{settings.timed_repeats} timed calls per problem and method")
+    meta["subset"] = subset
+    meta["settings_text"] = settings_text(sets, specs, settings.timed_repeats, subset)
     if settings.sweep:
         from .sweep import run_sweep
 

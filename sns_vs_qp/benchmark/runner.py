@@ -11,7 +11,8 @@ A chunk of problems runs in a worker process (:func:`isolated_chunk`), each call
 :data:`~sns_vs_qp.tolerances.CALL_TIME_LIMIT`; its rows go to the run folder
 (:class:`~sns_vs_qp.benchmark.store.RunFolder`, ``parts/<set>-<first>-<last>.parquet``) as
 soon as it is done, so that ``resume=True`` goes on from there. A method that raises, crashes
-or hangs costs only its own rows (docs/benchmark.md).
+or hangs costs only its own rows; a method given a ``subset`` solves only the first problems of
+each set (docs/benchmark.md).
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ import threading
 import time
 import traceback
 import warnings
-from collections.abc import Iterator
-from dataclasses import dataclass
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -285,16 +286,24 @@ def problem_rows(set_name: str, problem_id: int, problem: Problem, reference: So
 Items = list[tuple[int, Problem]]
 
 
+def runs_on(spec: MethodSpec, problem_id: int, subset: Mapping[str, int]) -> bool:
+    """Whether ``spec`` solves the problem ``problem_id`` of a set: every problem, or the first
+    ``subset[label]`` when its label is in ``subset``."""
+    return problem_id < subset.get(spec.label, problem_id + 1)
+
+
 def chunk_messages(set_name: str, items: Items, specs: list[MethodSpec], repeats: int,
-                   lost: dict[tuple[int, str], tuple[str, str]]) -> Iterator[tuple]:
+                   lost: dict[tuple[int, str], tuple[str, str]],
+                   subset: Mapping[str, int] | None = None) -> Iterator[tuple]:
     """The work of a chunk as messages: ``("call", problem_id, label)`` before each call
     (the reference's first), ``("rows", problem_id, rows)`` after each problem. A call in
     ``lost`` (``(problem_id, label) -> (status, error)``) is not run: it is recorded as
-    :func:`lost_call` says (the reference's answer then has NaN command and scales 0)."""
+    :func:`lost_call` says (the reference's answer then has NaN command and scales 0). A
+    method of ``subset`` is not called past its first problems (:func:`runs_on`): no rows."""
     promises = {spec.label: method_info(spec.method) for spec in specs}
     for problem_id, problem in items:
         calls = {}
-        for spec in (REFERENCE, *specs):
+        for spec in (REFERENCE, *(s for s in specs if runs_on(s, problem_id, subset or {}))):
             yield ("call", problem_id, spec.label)
             if (problem_id, spec.label) in lost:
                 calls[spec.label] = lost_call(problem, spec.label, *lost[problem_id, spec.label])
@@ -313,9 +322,10 @@ def chunk_messages(set_name: str, items: Items, specs: list[MethodSpec], repeats
         yield ("rows", problem_id, problem_rows(set_name, problem_id, problem, reference, calls, promises, inner))
 
 
-def chunk_rows(set_name: str, items: Items, specs: list[MethodSpec], repeats: int) -> list[dict]:
+def chunk_rows(set_name: str, items: Items, specs: list[MethodSpec], repeats: int,
+               subset: Mapping[str, int] | None = None) -> list[dict]:
     """The rows of a chunk, solved in this process (no isolation)."""
-    return [row for message in chunk_messages(set_name, items, specs, repeats, {}) if message[0] == "rows"
+    return [row for message in chunk_messages(set_name, items, specs, repeats, {}, subset) if message[0] == "rows"
             for row in message[2]]
 
 
@@ -345,7 +355,7 @@ def _isolation(methods: tuple[str, ...]) -> Isolation:
 
 
 def isolated_chunk(set_name: str, items: Items, specs: list[MethodSpec], repeats: int,
-                   call_time_limit: float) -> list[dict]:
+                   call_time_limit: float, subset: Mapping[str, int] | None = None) -> list[dict]:
     """The rows of a chunk, solved in the calling thread's worker process, each call
     within ``call_time_limit`` seconds.
 
@@ -369,6 +379,9 @@ def isolated_chunk(set_name: str, items: Items, specs: list[MethodSpec], repeats
         Timed calls per method and problem (:func:`timed_solve`).
     call_time_limit : float
         The hard limit [s] of one call.
+    subset : mapping of str to int, optional
+        Labels of ``specs`` that solve only the first problems of the set, and how many
+        (:func:`runs_on`); by default every method solves every problem.
 
     Returns
     -------
@@ -382,7 +395,7 @@ def isolated_chunk(set_name: str, items: Items, specs: list[MethodSpec], repeats
         current = None
         try:
             methods = tuple(dict.fromkeys(spec.method for spec in (REFERENCE, *specs)))
-            for message in _isolation(methods).stream(chunk_messages, (set_name, todo, specs, repeats, lost),
+            for message in _isolation(methods).stream(chunk_messages, (set_name, todo, specs, repeats, lost, subset),
                                                       call_time_limit):
                 if message[0] == "call":
                     current = message[1:]
@@ -405,19 +418,21 @@ class ChunkJob:
     """The unit of work of every executor: ``job(set_name, items)`` gives the rows of a
     chunk, isolated (:func:`isolated_chunk`) or, when ``isolated`` is False, in the
     calling process (:func:`chunk_rows`: a crash or a hang there is the run's), each with
-    the host that solved it and the host's yardstick."""
+    the host that solved it and the host's yardstick; a label of ``subset`` on its first
+    problems only (:func:`runs_on`)."""
 
     specs: list[MethodSpec]
     repeats: int
     isolated: bool = True
     call_time_limit: float = CALL_TIME_LIMIT
+    subset: Mapping[str, int] = field(default_factory=dict)
 
     def __call__(self, set_name: str, items: Items) -> list[dict]:
         host = {"host": host_name(), "yardstick_time": pinv_yardstick()}  # before the chunk's calls load the host
         if self.isolated:
-            rows = isolated_chunk(set_name, items, self.specs, self.repeats, self.call_time_limit)
+            rows = isolated_chunk(set_name, items, self.specs, self.repeats, self.call_time_limit, self.subset)
         else:
-            rows = chunk_rows(set_name, items, self.specs, self.repeats)
+            rows = chunk_rows(set_name, items, self.specs, self.repeats, self.subset)
         return [{**row, **host} for row in rows]
 
 
@@ -426,17 +441,20 @@ def to_frame(rows: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
-def run_identity(sets: list[ProblemSet], specs: list[MethodSpec], repeats: int) -> dict:
+def run_identity(sets: list[ProblemSet], specs: list[MethodSpec], repeats: int,
+                 subset: Mapping[str, int] | None = None) -> dict:
     """What a run is, for its folder (``store.SETTINGS_FILE``): everything that changes which
     rows exist or their values (the sets with their counts and generator parameters, the
     methods with their options, the timing repeats, the reference, the versions of the
-    package and of the solvers); not how it is run (processes, Dask, progress bar)."""
+    package and of the solvers, and the ``subset`` of :func:`runs_on` when there is one); not
+    how it is run (processes, Dask, progress bar)."""
     return json.loads(json.dumps({
         "sets": {s.name: {"count": len(s), "generator": s.generator} for s in sets},
         "methods": {spec.label: {"method": spec.method, "options": spec.options} for spec in specs},
         "repeats": repeats,
         "reference": {"method": REFERENCE.method, "options": REFERENCE.options},
         "versions": versions(),
+        **({"subset": dict(subset)} if subset else {}),
     }, default=repr))
 
 
@@ -451,6 +469,7 @@ def run_benchmark(
     progress: bool = True,
     isolated: bool = True,
     call_time_limit: float | None = None,
+    subset: Mapping[str, int] | None = None,
 ) -> pd.DataFrame:
     """Run ``specs`` on every problem of ``sets``; rows stored in the run folder ``folder``
     (``store.RunFolder``: claimed here unless given open) chunk by chunk as they come.
@@ -458,9 +477,11 @@ def run_benchmark(
     Each chunk of at most ``chunk_size`` consecutive problems is a :class:`ChunkJob`: in a
     worker process with a hard limit of ``call_time_limit`` seconds a call (default
     :data:`~sns_vs_qp.tolerances.CALL_TIME_LIMIT`), or in the executor's own process when
-    ``isolated`` is False. With ``resume``, only the problems that no readable chunk holds
-    are solved. Returns the full results. On KeyboardInterrupt the chunks finished so far
-    are kept and gathered into ``results.parquet`` before the interrupt goes on.
+    ``isolated`` is False. A label of ``subset`` solves the first ``subset[label]`` problems of
+    each set only (:func:`runs_on`; by default every method solves every problem). With
+    ``resume``, only the problems that no readable chunk holds are solved. Returns the full
+    results. On KeyboardInterrupt the chunks finished so far are kept and gathered into
+    ``results.parquet`` before the interrupt goes on.
     """
     from tqdm import tqdm
 
@@ -470,12 +491,13 @@ def run_benchmark(
     if not limit > 0.0:
         raise ValueError(f"call_time_limit must be > 0 seconds, got {limit}")
     owned = not isinstance(folder, RunFolder)
-    run = RunFolder.open(folder, run_identity(sets, specs, repeats), resume, list(COLUMNS)) if owned else folder
+    identity = run_identity(sets, specs, repeats, subset)
+    run = RunFolder.open(folder, identity, resume, list(COLUMNS)) if owned else folder
     try:
         done = run.done()
         chunks = [(s.name, [(i, s[i]) for i in ids]) for s in sets
                   for ids in contiguous_chunks([i for i in range(len(s)) if (s.name, i) not in done], chunk_size)]
-        job = ChunkJob(specs, repeats, isolated, limit)
+        job = ChunkJob(specs, repeats, isolated, limit, dict(subset or {}))
         total = sum(len(items) for _, items in chunks)
         with tqdm(total=total, disable=not progress, unit="problem", desc="benchmark", mininterval=1.0) as bar:
             try:

@@ -9,7 +9,7 @@ once per installed backend and the methods of :data:`VARIANTS` under their label
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 from ..errors import MethodError
@@ -31,6 +31,11 @@ VARIANTS = {
     "sns-fast": ("sns-fast", "sns-fast[optimal]"),
     "qp-weighted": ("qp-weighted[quadprog,1e2]", "qp-weighted[quadprog,1e4]", "qp-weighted[quadprog,1e6]"),
 }
+#: The cascade on its slowest backends, which take most of the time of the default run's timed
+#: calls (docs/benchmark.md): there they solve the first :data:`SUBSET_COUNT` problems of each set
+#: only (:func:`default_subset`); the methods ``--methods`` names solve every problem.
+SUBSET_LABELS = ("qp-cascade[osqp]", "qp-cascade[clarabel]", "qp-cascade[proxqp]", "qp-cascade[piqp]")
+SUBSET_COUNT = 100
 
 
 @dataclass(frozen=True)
@@ -97,3 +102,12 @@ def default_specs(labels: Iterable[str] | None = None) -> list[MethodSpec]:
         else:
             specs.append(method_spec(label))
     return specs
+
+
+def default_subset(specs: Sequence[MethodSpec], labels: Iterable[str] | None = None) -> dict[str, int]:
+    """The labels of ``specs`` that solve only the first problems of each set, and how many:
+    :data:`SUBSET_LABELS` on :data:`SUBSET_COUNT` in the default run (``labels`` None, as for
+    :func:`default_specs`); none when ``labels`` names the methods."""
+    if labels:
+        return {}
+    return {spec.label: SUBSET_COUNT for spec in specs if spec.label in SUBSET_LABELS}

@@ -248,8 +248,9 @@ def _run_report(folder: Path, results: pd.DataFrame, meta: dict, side) -> str:
         verdict = pd.concat([verdict, verdict_rows(sweep)], ignore_index=True)
     reference = meta.get("reference", {}).get("method", "qp-cascade")
     table = summary.method_summary(results)
-    ratios = summary.speed_ratios(table)
-    sections_speed = [Section("Speed relative to sns-fast", html_table(ratios, float_format="{:.3g}".format))]
+    ratios = summary.speed_ratios(results)
+    sections_speed = [Section("Speed relative to sns-fast", "<p>Each method's solve times over sns-fast's on the "
+                              "problems the method ran.</p>" + html_table(ratios, float_format="{:.3g}".format))]
     sections = honesty_sections(results, reference) + errors_section(results, meta.get("promises", {}))
     sections += (sections_speed if len(ratios) else []) + optimal_shortfalls(results) + weighted_sections(results)
     sections += box_cost_sections(results)

@@ -24,16 +24,32 @@ def per_problem(results: pd.DataFrame) -> pd.DataFrame:
     return first
 
 
+def solve_times(problems: pd.DataFrame, method: str, like: str | None = None) -> np.ndarray:
+    """The solve times of ``method``'s answered calls among :func:`per_problem`'s rows, on the
+    problems ``like`` ran when given (every problem, or the first of each set a run's subset
+    gives it: docs/benchmark.md)."""
+    calls = problems[(problems["method"] == method) & ~problems["status"].isin(NO_COMMAND)]
+    if like is not None:
+        ran = pd.MultiIndex.from_frame(problems.loc[problems["method"] == like, ["set", "problem_id"]])
+        calls = calls[pd.MultiIndex.from_frame(calls[["set", "problem_id"]]).isin(ran)]
+    return calls["solve_time"].to_numpy(dtype=float)
+
+
+def _median_p99_us(times: np.ndarray) -> tuple[float, float]:
+    """Median and 99th percentile of ``times`` [s] in microseconds (NaN when empty)."""
+    return (np.median(times) * 1e6, np.percentile(times, 99) * 1e6) if times.size else (np.nan, np.nan)
+
+
 def method_summary(results: pd.DataFrame) -> pd.DataFrame:
     """Per method: success, agreement with the reference, scale gaps, priority, box, times.
 
-    Columns: ``problems``, ``success_rate`` (status not failed/timeout), ``honest_rate``
-    (every level honest: docs/honesty.md), ``agree_rate``, ``suboptimal_rate`` (lexicographic
-    scale gap below -AGREE_TOL), ``above_reference_rate`` (gap above +AGREE_TOL: the reference
-    would be wrong), ``priority_kept_rate``, ``max_box_violation``, ``median_us``, ``p90_us``,
+    Columns: ``problems`` (those the method ran), ``success_rate`` (status not failed/timeout),
+    ``honest_rate`` (every level honest: docs/honesty.md), ``agree_rate``, ``suboptimal_rate``
+    (lexicographic scale gap below -AGREE_TOL), ``above_reference_rate`` (gap above +AGREE_TOL:
+    the reference would be wrong), ``priority_kept_rate``, ``max_box_violation``, ``median_us``, ``p90_us``,
     ``p99_us`` (the method's own solve time), ``call_median_us``, ``call_p99_us`` (the whole
     call), ``shgeom_ratio`` (shifted geometric mean of the solve time over that of the fastest
-    method).
+    method on the same problems: :func:`solve_times`).
     """
     problems = per_problem(results)
     rows = []
@@ -41,6 +57,7 @@ def method_summary(results: pd.DataFrame) -> pd.DataFrame:
         ok = ~group["status"].isin(NO_COMMAND)
         times = group.loc[ok, "solve_time"].to_numpy(dtype=float)
         calls = group.loc[ok, "call_time"].to_numpy(dtype=float)
+        median, p99 = _median_p99_us(times)
         rows.append(
             {
                 "method": method,
@@ -52,16 +69,19 @@ def method_summary(results: pd.DataFrame) -> pd.DataFrame:
                 "above_reference_rate": (group["lex_gap"] > AGREE_TOL).mean(),
                 "priority_kept_rate": group["priority_kept"].mean(),
                 "max_box_violation": group["box_violation"].max(),
-                "median_us": np.median(times) * 1e6 if times.size else np.nan,
+                "median_us": median,
                 "p90_us": np.percentile(times, 90) * 1e6 if times.size else np.nan,
-                "p99_us": np.percentile(times, 99) * 1e6 if times.size else np.nan,
+                "p99_us": p99,
                 "call_median_us": np.median(calls) * 1e6 if calls.size else np.nan,
                 "call_p99_us": np.percentile(calls, 99) * 1e6 if calls.size else np.nan,
                 "shgeom": shifted_geometric_mean(times),
             }
         )
     table = pd.DataFrame(rows)
-    table["shgeom_ratio"] = table["shgeom"] / table["shgeom"].min()
+    fastest = table.loc[table["shgeom"].idxmin(), "method"] if table["shgeom"].notna().any() else None
+    table["shgeom_ratio"] = [np.nan if fastest is None else
+                             shgeom / shifted_geometric_mean(solve_times(problems, fastest, like=method))
+                             for method, shgeom in zip(table["method"], table["shgeom"])]
     return table.drop(columns="shgeom")
 
 
@@ -106,22 +126,20 @@ def shortfalls(results: pd.DataFrame, method: str = "sns-optimal") -> pd.DataFra
     })
 
 
-def speed_ratios(table: pd.DataFrame, baseline: str = "sns-fast") -> pd.DataFrame:
-    """Median and p99 solve time of each method over ``baseline``'s, from :func:`method_summary`
-    (empty when the baseline did not run). ``python -m sns_vs_qp bench`` measures the same
-    ratios with the methods interleaved."""
-    if baseline not in set(table["method"]):
+def speed_ratios(results: pd.DataFrame, baseline: str = "sns-fast") -> pd.DataFrame:
+    """Median and p99 solve time of each method (as in :func:`method_summary`) over
+    ``baseline``'s on the same problems (:func:`solve_times`); empty when the baseline did
+    not run. ``python -m sns_vs_qp bench`` measures the same ratios with the methods interleaved."""
+    problems = per_problem(results)
+    if baseline not in set(problems["method"]):
         return pd.DataFrame()
-    base = table.set_index("method").loc[baseline]
-    return pd.DataFrame(
-        {
-            "method": table["method"],
-            "median_us": table["median_us"],
-            f"median / {baseline}": table["median_us"] / base["median_us"],
-            "p99_us": table["p99_us"],
-            f"p99 / {baseline}": table["p99_us"] / base["p99_us"],
-        }
-    )
+    rows = []
+    for method in dict.fromkeys(problems["method"]):
+        median, p99 = _median_p99_us(solve_times(problems, method))
+        base_median, base_p99 = _median_p99_us(solve_times(problems, baseline, like=method))
+        rows.append({"method": method, "median_us": median, f"median / {baseline}": median / base_median,
+                     "p99_us": p99, f"p99 / {baseline}": p99 / base_p99})
+    return pd.DataFrame(rows)
 
 
 def honesty_counts(results: pd.DataFrame) -> pd.DataFrame:

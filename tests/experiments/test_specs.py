@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from sns_vs_qp.benchmark.specs import VARIANTS, default_specs, method_spec
+from sns_vs_qp.benchmark.specs import SUBSET_COUNT, SUBSET_LABELS, VARIANTS, default_specs, default_subset, method_spec
 from sns_vs_qp.errors import MethodError
 from sns_vs_qp.methods.qp.backends import installed_backends
 
@@ -40,3 +40,13 @@ def test_a_label_gives_the_method_its_options():
 def test_a_wrong_label_is_a_method_error_naming_it(label, message):
     with pytest.raises(MethodError, match=message):
         method_spec(label)
+
+
+def test_the_slow_backends_solve_the_first_problems_in_the_default_run_only():
+    specs = default_specs()
+    subset = default_subset(specs)
+    assert subset == {s.label: SUBSET_COUNT for s in specs if s.label in SUBSET_LABELS}
+    assert {f"qp-cascade[{b}]" for b in installed_backends()} & set(SUBSET_LABELS) == set(subset)
+    assert SUBSET_COUNT == 100
+    named = ["qp-cascade[osqp]", "sns"]
+    assert default_subset(default_specs(named), named) == {}
