@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .benchmark.environment import pinv_yardstick
 from .benchmark.main_job import DEFAULT_SETS, FULL_COUNT, QUICK_COUNT, RunSettings, default_folder, main_run
 from .benchmark.settings import DEFAULT_JOBS, TIMED_REPEATS, ExecutionSettings
 from .benchmark.specs import method_spec
@@ -165,7 +166,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     )
     with Stopwatch() as sw:
         _run_and_report(args, settings, main_run)
-    print(f"took {sw.seconds:.1f} s")
+    print(f"took {sw.seconds:.1f} s (yardstick, numpy pinv of a 3 x 7: {pinv_yardstick() * 1e6:.0f} us)")
     return 0
 
 
