@@ -35,6 +35,7 @@ VARIANTS = {
 #: calls (docs/benchmark.md): there they solve the first :data:`SUBSET_COUNT` problems of each set
 #: only (:func:`default_subset`); the methods ``--methods`` names solve every problem.
 SUBSET_LABELS = ("qp-cascade[osqp]", "qp-cascade[clarabel]", "qp-cascade[proxqp]", "qp-cascade[piqp]")
+#: How many problems of each set :data:`SUBSET_LABELS` solve in the default run.
 SUBSET_COUNT = 100
 
 
