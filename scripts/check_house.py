@@ -32,7 +32,7 @@ KERNEL_FUNCTION_LINES = 100
 KERNEL = PACKAGE / "methods" / "sns" / "kernel.py"
 
 #: A problem's id as the sets name them: ``<set>-<seed>-<index>``.
-PROBLEM_ID = re.compile(r"\b(?:random|lwr|hard|sweep|robot|humanoid)-\d+-\d+\b")
+PROBLEM_ID = re.compile(r"\b(?:random|lwr-torque|lwr|hard|sweep|robot|humanoid)-\d+-\d+\b")
 #: A measured time: a number followed by a unit of seconds.
 TIMING = re.compile(r"(?<![\w.])\d+(?:\.\d+)?(?:e-?\d+)?\s?(?:s|ms|us|µs|ns|min)\b(?![-\w])")
 #: A time on a line that names it a setting, a limit or the paper's is not a measurement.

@@ -212,8 +212,9 @@ LEXLS_REGULARIZATION = 1e-12
 
 #: qp-weighted: the default ``damping`` of ``damping |x|^2`` in unit size, the weights
 #: normalised to largest 1 (methods/qp/weighted.py; docs/methods.md, *qp-weighted*). The
-#: rule: the smallest at which the exact active sets give one command, quadprog and daqp
-#: within 1e-10 of each other and quadprog within 4e-9 of scipy's lsq_linear on the sets;
+#: rule: the smallest at which the exact active sets give one command (quadprog and daqp within
+#: 3e-9 of each other, relative to ``1 + |qdd|``, on the default sets; quadprog within 2e-10 of
+#: scipy's lsq_linear on the tests' 1,000 problems);
 #: at pink's 1e-12 the directions the tasks hardly see (the hard set's) are left to round-off.
 WEIGHTED_DAMPING = 1e-6
 

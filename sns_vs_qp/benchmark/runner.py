@@ -289,34 +289,33 @@ Items = list[tuple[int, Problem]]
 def runs_on(spec: MethodSpec, problem_id: int, subset: Mapping[str, int]) -> bool:
     """Whether ``spec`` solves the problem ``problem_id`` of a set: every problem, or the first
     ``subset[label]`` when its label is in ``subset``."""
-    return problem_id < subset.get(spec.label, problem_id + 1)
+    return spec.label not in subset or problem_id < subset[spec.label]
 
 
 def chunk_messages(set_name: str, items: Items, specs: list[MethodSpec], repeats: int,
                    lost: dict[tuple[int, str], tuple[str, str]],
                    subset: Mapping[str, int] | None = None) -> Iterator[tuple]:
     """The work of a chunk as messages: ``("call", problem_id, label)`` before each call
-    (the reference's first), ``("rows", problem_id, rows)`` after each problem. A call in
+    (the reference's first, then, when a method that takes only a box runs on a problem with an
+    inner box, the reference on it), ``("rows", problem_id, rows)`` after each problem. A call in
     ``lost`` (``(problem_id, label) -> (status, error)``) is not run: it is recorded as
     :func:`lost_call` says (the reference's answer then has NaN command and scales 0). A
     method of ``subset`` is not called past its first problems (:func:`runs_on`): no rows."""
     promises = {spec.label: method_info(spec.method) for spec in specs}
     for problem_id, problem in items:
+        running = [spec for spec in specs if runs_on(spec, problem_id, subset or {})]
+        work = [(REFERENCE.label, REFERENCE, problem)]
+        if problem.inner_lower is not None and any(not promises[s.label].takes_rows for s in running):
+            work.append((INNER_REFERENCE_LABEL, REFERENCE, problem.inner_problem()))  # for the box-only methods
         calls = {}
-        for spec in (REFERENCE, *(s for s in specs if runs_on(s, problem_id, subset or {}))):
-            yield ("call", problem_id, spec.label)
-            if (problem_id, spec.label) in lost:
-                calls[spec.label] = lost_call(problem, spec.label, *lost[problem_id, spec.label])
+        for label, spec, solved in [*work, *((s.label, s, problem) for s in running)]:
+            yield ("call", problem_id, label)
+            if (problem_id, label) in lost:
+                calls[label] = lost_call(problem, label, *lost[problem_id, label])
             elif spec is REFERENCE:
-                calls[spec.label] = Measured(_run(spec, problem), np.nan, np.nan, np.nan, 1, np.empty(0))
+                calls[label] = Measured(_run(spec, solved), np.nan, np.nan, np.nan, 1, np.empty(0))
             else:
-                calls[spec.label] = measure(spec, problem, repeats)
-            if spec is REFERENCE and problem.inner_lower is not None:
-                yield ("call", problem_id, INNER_REFERENCE_LABEL)
-                calls[INNER_REFERENCE_LABEL] = (lost_call(problem, INNER_REFERENCE_LABEL, *lost[key])
-                                                if (key := (problem_id, INNER_REFERENCE_LABEL)) in lost else
-                                                Measured(_run(spec, problem.inner_problem()), np.nan, np.nan,
-                                                         np.nan, 1, np.empty(0)))
+                calls[label] = measure(spec, problem, repeats)
         reference = calls.pop(REFERENCE.label).solution
         inner = calls.pop(INNER_REFERENCE_LABEL).solution if INNER_REFERENCE_LABEL in calls else None
         yield ("rows", problem_id, problem_rows(set_name, problem_id, problem, reference, calls, promises, inner))

@@ -145,7 +145,7 @@ def lwr_state(
 
 
 def draw_state(params, robot, rng: np.random.Generator, limits: JointLimits | None = None,
-               unbounded: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, dict, int]:
+               unbounded: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
     """:func:`lwr_state` within ``limits``, drawn again while its inner box is empty.
 
     With ``params.box == "torque-exact"`` a state whose inner box
@@ -169,18 +169,17 @@ def draw_state(params, robot, rng: np.random.Generator, limits: JointLimits | No
     Returns
     -------
     q, qdot, kind
-        As :func:`lwr_state` returns them.
-    redraws : int
-        How many states were drawn again.
+        As :func:`lwr_state` returns them; with ``box="torque-exact"`` ``kind`` also holds
+        ``redraws``, how many states were drawn again.
     """
     limits = robot.limits if limits is None else limits
     for redraws in range(MAX_DRAWS):
         q, qdot, kind = lwr_state(params, limits, rng, unbounded)
         if params.box != "torque-exact":
-            return q, qdot, kind, redraws
+            return q, qdot, kind
         rows = torque_rows(robot, q, qdot, *state_box(robot, q, qdot, params.box, params.T))
         if np.all(rows["inner_lower"] <= rows["inner_upper"]):
-            return q, qdot, kind, redraws
+            return q, qdot, {**kind, "redraws": redraws}
     raise ProblemError(f"box 'torque-exact': none of {MAX_DRAWS} states of the {robot.label} has an inner box "
                        "(the guaranteed torque box misses the kinematic box at a joint)")
 
@@ -212,7 +211,7 @@ def lwr_problem(params: LWRSetParameters, index: int, robot: Robot, limits: Join
         ``meta`` (with ``box="torque-exact"`` also ``redraws``, :func:`~sns_vs_qp.problem_sets.lwr.draw_state`).
     """
     rng = np.random.default_rng([params.seed, index])
-    q, qdot, kind, redraws = draw_state(params, robot, rng, limits)
+    q, qdot, kind = draw_state(params, robot, rng, limits)
     a = float(params.magnitudes[int(rng.integers(len(params.magnitudes)))])
     u = rng.standard_normal(3)
     tasks = [
@@ -223,7 +222,7 @@ def lwr_problem(params: LWRSetParameters, index: int, robot: Robot, limits: Join
     if damping:
         tasks.append(damping_task(qdot, params.k_d))
     meta = {"set": params.SET_NAME, "robot": "kuka-lwr4", "seed": params.seed, "index": index, "magnitude": a,
-            "damping": damping, **kind, **({"redraws": redraws} if params.box == "torque-exact" else {})}
+            "damping": damping, **kind}
     return robot_problem(robot, q, qdot, tasks, params.box, params.T, name=f"{params.SET_NAME}-{params.seed}-{index}",
                          meta=meta)
 

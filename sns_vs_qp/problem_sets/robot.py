@@ -97,7 +97,7 @@ def robot_set_problem(params: RobotSetParameters, index: int, robot, stack: str,
         The problem, its state in ``meta``.
     """
     rng = np.random.default_rng([params.seed, index])
-    q, qdot, kind, redraws = draw_state(params, robot, rng, unbounded=robot.unbounded)
+    q, qdot, kind = draw_state(params, robot, rng, unbounded=robot.unbounded)
     a = float(params.magnitudes[int(rng.integers(len(params.magnitudes)))])
 
     def desired(level, J):
@@ -110,7 +110,7 @@ def robot_set_problem(params: RobotSetParameters, index: int, robot, stack: str,
 
     tasks = stack_tasks(robot, q, qdot, stack, desired)
     meta = {"set": set_name, "robot": robot.name, "stack": stack, "seed": params.seed, "index": index, "magnitude": a,
-            **kind, **({"redraws": redraws} if params.box == "torque-exact" else {})}
+            **kind}
     return robot_problem(robot, q, qdot, tasks, params.box, params.T, name=f"{set_name}-{params.seed}-{index}",
                          meta=meta)
 

@@ -30,11 +30,13 @@ def weighted_table(results: pd.DataFrame) -> pd.DataFrame:
         answered = ~group["status"].isin(NO_COMMAND).to_numpy() & np.isfinite(optimum)
         excess = (group["task_error"].to_numpy() - optimum)[answered]
         bound = QP_ACCURACY * (1.0 + group["xdd_norm"].to_numpy()[answered])
+        above = np.maximum(excess, 0.0)
+        some = bool(answered.any())
         rows.append({
             "set": set_name, "method": method, "problems": len(group),
-            "priority_kept": float(np.mean(excess <= bound)) if answered.any() else np.nan,
-            "excess_median": float(np.median(np.maximum(excess, 0.0))) if answered.any() else np.nan,
-            "excess_p99": float(np.percentile(np.maximum(excess, 0.0), 99)) if answered.any() else np.nan,
+            "priority_kept": float(np.mean(excess <= bound)) if some else np.nan,
+            "excess_median": float(np.median(above)) if some else np.nan,
+            "excess_p99": float(np.percentile(above, 99)) if some else np.nan,
             "failed": float(group["status"].isin(NO_COMMAND).mean()),
             "infeasible": float((group["status"] == "infeasible").mean()),
         })

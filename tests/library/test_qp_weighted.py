@@ -78,7 +78,7 @@ def _differences(problems, backend):
 
 
 def test_equals_bounded_least_squares_on_1000_problems():
-    """quadprog's command is lsq_linear's to 1e-6 relative to 1 + |qdd| (measured: 4e-9)."""
+    """quadprog's command is lsq_linear's to 1e-6 relative to 1 + |qdd| (measured: 2e-10)."""
     worst = _differences(_problems(1000), "quadprog")
     assert len(worst) == 1000
     bad = [w for w in worst if w[0] > 1e-6]

@@ -71,12 +71,12 @@ def test_the_verdict_picks_the_most_honest_then_agreeing_then_fastest_of_those_t
 
 
 def test_the_verdict_gives_up_at_most_agreement_slack_of_agreement_for_speed():
-    hundred = range(200)
+    problems = range(200)
     frame = _frame({
-        "agreeing": [(0.8e-3, True, True, "optimal") for i in hundred],
-        "close-fast": [(0.2e-3, True, i > 0, "optimal") for i in hundred],  # agreement 0.995
-        "far-fastest": [(0.1e-3, True, i > 5, "optimal") for i in hundred],  # 0.97
-        "close-slower": [(0.5e-3, True, i > 0, "optimal") for i in hundred],
+        "agreeing": [(0.8e-3, True, True, "optimal") for i in problems],
+        "close-fast": [(0.2e-3, True, i > 0, "optimal") for i in problems],  # agreement 0.995
+        "far-fastest": [(0.1e-3, True, i > 5, "optimal") for i in problems],  # 0.97
+        "close-slower": [(0.5e-3, True, i > 0, "optimal") for i in problems],
     })
     assert summary.AGREEMENT_SLACK == 0.01
     table = summary.verdict(frame).set_index("method")

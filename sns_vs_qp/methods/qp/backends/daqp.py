@@ -58,25 +58,12 @@ def solve_daqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nd
     ``-DAQP_INF``), then the equalities (sense 5, active and
     immutable), warm-started at ``initvals``."""
     start = time.perf_counter()
-    n, m, meq = len(qp.q), qp.rows, qp.equalities
-    A: np.ndarray | None
-    if qp.G is not None:
-        assert qp.h is not None  # given with G
-        m += len(qp.G)
-        A = np.concatenate([M for M in (qp.C, qp.G, qp.A) if M is not None])
-        upper = np.concatenate([v for v in (qp.ub, qp.c_upper, qp.h, qp.b) if v is not None])
-        lower = np.concatenate([v for v in (qp.lb, qp.c_lower, np.full(len(qp.G), -DAQP_INF), qp.b)
-                                if v is not None])
-    else:
-        if m and meq:
-            assert qp.C is not None and qp.A is not None  # m = len(C), meq = len(A)
-            A = np.concatenate((qp.C, qp.A))
-        else:
-            A = qp.C if not meq else qp.A
-        if A is None:
-            A = np.empty((0, n))
-        upper = np.concatenate([v for v in (qp.ub, qp.c_upper, qp.b) if v is not None])
-        lower = np.concatenate([v for v in (qp.lb, qp.c_lower, qp.b) if v is not None])
+    n, m, meq = len(qp.q), qp.rows + qp.one_sided_rows, qp.equalities
+    rows = [M for M in (qp.C, qp.G, qp.A) if M is not None]
+    A = rows[0] if len(rows) == 1 else np.concatenate(rows) if rows else np.empty((0, n))
+    one_sided = None if qp.G is None else np.full(len(qp.G), -DAQP_INF)
+    upper = np.concatenate([v for v in (qp.ub, qp.c_upper, qp.h, qp.b) if v is not None])
+    lower = np.concatenate([v for v in (qp.lb, qp.c_lower, one_sided, qp.b) if v is not None])
     np.clip(upper[:n], -DAQP_INF, DAQP_INF, out=upper[:n])  # an infinite bound at DAQP's infinity
     np.clip(lower[:n], -DAQP_INF, DAQP_INF, out=lower[:n])
     sense = np.zeros(n + m + meq, dtype=np.intc)

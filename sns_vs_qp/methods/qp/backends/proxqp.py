@@ -21,18 +21,11 @@ def solve_proxqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.
     from proxsuite import proxqp
 
     start = time.perf_counter()
-    n, m = len(qp.q), qp.rows
-    C, lower, upper = np.eye(n), qp.lb, qp.ub
-    if m:
-        assert qp.C is not None and qp.c_lower is not None and qp.c_upper is not None  # m = len(C)
-        C = np.vstack([qp.C, C])
-        lower, upper = np.concatenate([qp.c_lower, qp.lb]), np.concatenate([qp.c_upper, qp.ub])
-    mg = qp.one_sided_rows
-    if mg:
-        assert qp.G is not None and qp.h is not None  # mg = len(G)
-        C = np.vstack([C[:m], qp.G, C[m:]])
-        lower = np.concatenate([lower[:m], np.full(mg, -np.inf), lower[m:]])
-        upper = np.concatenate([upper[:m], qp.h, upper[m:]])
+    n, m, mg = len(qp.q), qp.rows, qp.one_sided_rows
+    one_sided = None if qp.G is None else np.full(mg, -np.inf)
+    C = np.vstack([M for M in (qp.C, qp.G, np.eye(n)) if M is not None])
+    lower = np.concatenate([v for v in (qp.c_lower, one_sided, qp.lb) if v is not None])
+    upper = np.concatenate([v for v in (qp.c_upper, qp.h, qp.ub) if v is not None])
     solve_start = time.perf_counter()
     solver = proxqp.dense.QP(n, qp.equalities, len(C))
     for option, value in {**backend.accuracy, **backend.fixed}.items():
