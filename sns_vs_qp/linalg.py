@@ -65,8 +65,10 @@ def null_space_update(P: np.ndarray, JP: np.ndarray, JP_pinv: np.ndarray) -> np.
 
 
 @functools.cache
-def _lapack():
-    """``scipy.linalg.lapack``, imported at the first factorisation (not with the package) and kept."""
+def load_lapack():
+    """``scipy.linalg.lapack``, imported once (not with the package): the ``prepare`` of the
+    methods that factorise with it, which :func:`~sns_vs_qp.methods.registry.solve` runs
+    before their first call (docs/methods.md, *A method of your own (plug-in)*)."""
     from scipy.linalg import lapack
 
     return lapack
@@ -78,7 +80,7 @@ def svd(A: np.ndarray, full_matrices: bool = True, compute_uv: bool = True) -> t
     same numbers; solve sns 18.4 -> 10.7, tp-scaled 5.7 -> 3.4 of bench's pinv yardstick).
     ``U`` and ``Vt`` are empty without ``compute_uv``. Raises ``np.linalg.LinAlgError`` when it
     does not converge, as numpy's does."""
-    U, sigma, Vt, info = _lapack().dgesdd(A, compute_uv=int(compute_uv), full_matrices=int(full_matrices))
+    U, sigma, Vt, info = load_lapack().dgesdd(A, compute_uv=int(compute_uv), full_matrices=int(full_matrices))
     if info != 0:
         raise np.linalg.LinAlgError(f"SVD did not converge (gesdd info {info})")
     return U, sigma, Vt
@@ -90,7 +92,7 @@ def orthogonal_complement(A: np.ndarray) -> np.ndarray:
     factorisation ``A^T = Q R`` (LAPACK's ``geqrf`` and ``orgqr``; numpy's ``qr`` makes the
     quadprog cascade's whole call 7 % longer in bench). The caller has proved the rows
     independent; the null space is then the one the SVD would give, in another basis."""
-    lapack = _lapack()
+    lapack = load_lapack()
     m, n = A.shape
     qr, tau, _, info = lapack.dgeqrf(A.T)
     square = np.zeros((n, n))

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..linalg import null_space_update, pinv_rank, spectral_norm
+from ..linalg import load_lapack, null_space_update, pinv_rank, spectral_norm
 from ..problem import Problem
 from ..solution import Solution, Status, status_from_scales
 from ..timing import Stopwatch
@@ -60,7 +60,7 @@ def task_priority(problem: Problem, scale_to_box: bool = False) -> tuple[np.ndar
     return qdd, scales, level_qdd
 
 
-@register("tp-clip", aim="none", keeps_box=True, accuracy=SNS_ACCURACY)
+@register("tp-clip", aim="none", keeps_box=True, accuracy=SNS_ACCURACY, prepare=load_lapack)
 def solve_tp_clip(problem: Problem) -> Solution:
     """Eqs. (2)-(3) ignoring the box, then ``clip(qdd, lower, upper)`` as the actuators do.
 
@@ -85,7 +85,7 @@ def solve_tp_clip(problem: Problem) -> Solution:
     )
 
 
-@register("tp-scaled", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY)
+@register("tp-scaled", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY, prepare=load_lapack)
 def solve_tp_scaled(problem: Problem) -> Solution:
     """Task priority (eq. 2) where each level is scaled by Algorithm 2 to fit the box left
     by the levels above it (Sect. III: s_2 = 0.5 on the 4R example)."""

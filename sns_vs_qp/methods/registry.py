@@ -54,8 +54,9 @@ class MethodInfo:
     keeps_box : the command lies in ``[lower, upper]``.
     accuracy : how closely the promises hold (the ``tol`` of ``docs/honesty.md``): 1e-9
         for the SNS family, the solver's accuracy for a QP method.
-    prepare : what :func:`warm_up` does before the method's first call (compile, import a
-        backend), or None when a first call costs what any call does.
+    prepare : what the method's first call would load (compile a kernel, import a backend or
+        LAPACK's module), run once per process before it by :func:`solve` and :func:`warm_up`,
+        outside the method's ``solve_time``; None when a first call loads nothing.
     takes_rows : the method meets a problem's rows ``G qdd <= h`` itself; a method that takes
         only a box solves the problem's inner box (:func:`solve`).
     in_default_run : the main job runs it by default; False for a cross-check that gives the
@@ -144,6 +145,8 @@ def option_check(method: str, option: str, annotation: Any, default: Any) -> Cal
 
 _REGISTRY: dict[str, MethodInfo] = {}
 _PLUGINS_LOADED = False
+#: The methods whose ``prepare`` has run in this process (:func:`_prepare_once`).
+_PREPARED: set[str] = set()
 
 
 def register(
@@ -249,7 +252,8 @@ def solve(problem: Problem, method: str = "sns", **options) -> Solution:
         of the wrong type, with its value. A method that takes only a box
         (``MethodInfo.takes_rows`` False) solves a problem with rows on its inner box
         (:meth:`~sns_vs_qp.problem.Problem.inner_problem`), said by ``extras["box"] = "inner"``,
-        and raises MethodError when the problem has none.
+        and raises MethodError when the problem has none. The method's ``prepare`` runs
+        before its first call in the process.
     """
     info = method_info(method)
     if not isinstance(problem, Problem):
@@ -263,24 +267,43 @@ def solve(problem: Problem, method: str = "sns", **options) -> Solution:
                     f"method {method!r} has no option {key!r}; its options: {', '.join(checks) or 'none'}"
                 )
             check(value)
-    if problem.G is None or info.takes_rows:
-        return info.func(problem, **options)
-    if problem.inner_lower is None:
+    takes_problem = problem.G is None or info.takes_rows
+    if not takes_problem and problem.inner_lower is None:
         raise MethodError(f"method {method!r} takes only a box: problem {problem.name!r} has rows G qdd <= h "
                           "and no inner box (inner_lower, inner_upper) for it")
+    if method not in _PREPARED:
+        _prepare_once(info)
+    if takes_problem:
+        return info.func(problem, **options)
     solution = info.func(problem.inner_problem(), **options)
     solution.extras["box"] = "inner"
     return solution
 
 
+def _prepare_once(info: MethodInfo) -> None:
+    """Run the ``prepare`` of the method ``info`` once per process, before its first call, so
+    that the method's ``solve_time`` is its own work from the first call on.
+
+    Parameters
+    ----------
+    info : MethodInfo
+        The method (:func:`~sns_vs_qp.methods.registry.method_info`).
+    """
+    if info.prepare is not None:
+        info.prepare()
+    _PREPARED.add(info.name)
+
+
 def warm_up(method: str, problem: Problem | None = None, **options) -> None:
     """Pay what the first call of ``method`` costs before a control loop starts: its
     ``prepare`` (``sns-fast`` compiles its kernel or loads it from numba's cache; a QP method
-    imports its backends), then, with a ``problem``, one solve of it (the work space of its
-    shape, the code brought into the caches). Later calls cost nothing more.
+    imports its backends; the SNS family and the baselines import LAPACK's module), which
+    :func:`solve` would run before the first call, then, with a ``problem``, one solve of it
+    (the work space of its shape, the code brought into the caches). Later calls cost nothing
+    more.
     """
     info = method_info(method)
-    if info.prepare is not None:
-        info.prepare()
+    if method not in _PREPARED:
+        _prepare_once(info)
     if problem is not None:
         solve(problem, method, **options)

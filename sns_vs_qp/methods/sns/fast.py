@@ -37,10 +37,10 @@ _LOCAL = threading.local()
 
 def load_kernel() -> Callable[..., int]:
     """The entry point of ``sns-fast``'s kernel, compiled or loaded from numba's cache (the
-    method's ``prepare``, run by ``sns_vs_qp.warm_up("sns-fast")``). With an empty cache the kernel is compiled
-    and the cache written; later calls cost nothing. ``warm_up("sns-fast", problem)`` also
-    solves the problem once, which allocates the work space of its shape, what the first
-    solve of each new shape would do."""
+    method's ``prepare``, run by ``solve`` before the first call and by ``warm_up``). With an
+    empty cache the kernel is compiled and the cache written; later calls cost nothing.
+    ``warm_up("sns-fast", problem)`` also solves the problem once, which allocates the work
+    space of its shape, what the first solve of each new shape would do."""
     global _KERNEL
     if _KERNEL is None:
         from . import kernel  # numba is imported here, not with sns_vs_qp

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...linalg import pinv_rank
+from ...linalg import load_lapack, pinv_rank
 from ...problem import Problem, Task
 from ...solution import Solution
 from ...timing import Stopwatch
@@ -89,7 +89,7 @@ def wrong_sign_joint(
     return int(np.flatnonzero(wrong)[np.argmin(signed[wrong])])
 
 
-@register("sns-optimal", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY)
+@register("sns-optimal", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY, prepare=load_lapack)
 def solve_sns_optimal(problem: Problem, max_passes: int | None = None) -> Solution:
     """SNS with the optimality check of the journal version: the largest scale per level.
 

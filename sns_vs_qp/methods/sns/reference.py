@@ -21,7 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...linalg import Pseudoinverse, null_space_update, pinv_rank, spectral_norm
+from ...linalg import Pseudoinverse, load_lapack, null_space_update, pinv_rank, spectral_norm
 from ...problem import Problem, Task
 from ...solution import Solution, status_from_scales
 from ...timing import Stopwatch
@@ -334,7 +334,7 @@ def stack_solution(result: StackResult, method: str, solve_time: float, **extras
     )
 
 
-@register("sns", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY)
+@register("sns", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY, prepare=load_lapack)
 def solve_sns(problem: Problem) -> Solution:
     """Multi-task SNS (Algorithm 3 with Algorithms 1, 2 and 4), plain numpy."""
     with Stopwatch() as sw:
