@@ -209,7 +209,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     with Stopwatch() as sw:
         for label, table in run_bench(args.count, args.rounds, args.seed).items():
-            print(f"{label}: {args.count} problems x {args.rounds} interleaved rounds")
+            print(f"{label}: {args.count} problems x {args.rounds} rounds")
             print(table.to_string(index=False, float_format=lambda v: f"{v:.3g}"))
             print()
     print(f"took {sw.seconds:.1f} s")
@@ -434,7 +434,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", parents=[debug],
                        help="speed: methods timed interleaved in one process, ratios to sns-fast")
     p.add_argument("--count", type=_count, default=200, help="problems per set (default 200)")
-    p.add_argument("--rounds", type=_count, default=3, help="interleaved rounds per problem (default 3)")
+    p.add_argument("--rounds", type=_count, default=3, help="rounds per problem and order of the calls (default 3)")
     p.add_argument("--seed", type=_natural, default=0, help="seed of the sets (default 0)")
     p.set_defaults(func=cmd_bench)
     p = sub.add_parser("report", parents=[debug], help="rebuild the HTML report of a run folder")

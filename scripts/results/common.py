@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sns_vs_qp import __version__
-from sns_vs_qp.benchmark.environment import pinv_yardstick
+from sns_vs_qp.benchmark.environment import time_pinv
 
 #: The checkout: the package imported and run from it.
 ROOT = Path(__file__).resolve().parents[2]
@@ -37,8 +37,8 @@ def code_version() -> str:
 
 
 def yardstick_us() -> float:
-    """The ``pinv`` yardstick [us] (benchmark.environment.pinv_yardstick), measured anew."""
-    return pinv_yardstick.__wrapped__() * 1e6
+    """The ``pinv`` yardstick [us] (benchmark.environment.time_pinv), measured anew."""
+    return time_pinv() * 1e6
 
 
 def table(header: list[str], rows: list[list]) -> str:

@@ -1,23 +1,22 @@
 """``python -m sns_vs_qp bench``: the speed benchmark, timings interleaved in one process.
 
-Two tables, each timed with the calls in turn, ``A B C ... A B C ...`` on each problem for
-``rounds`` rounds, so that they share the machine's state (caches, clock, load) as evenly
-as one process allows; speed is measured here, never asserted in a test.
+The calls are timed in turn, ``A B C ... A B C ...`` on each problem for ``rounds`` rounds (but
+the back-to-back order of :func:`loop_table`), so that they share the machine's state (caches,
+clock, load) as evenly as one process allows; speed is measured, never asserted (docs/speed.md).
 
-- :func:`call_ratios`, the library's speed as a controller sees it, on LWR problems with
-  levels [3, 1]: the wall time of whole calls (``time.perf_counter_ns`` around each) as
-  ratios to numpy's ``pinv`` of the first task's Jacobian timed alongside, a yardstick
-  that makes the figures hold from one machine to another, with the targets of
-  :data:`CALL_TARGETS`.
-- :func:`speed_table`, each method's own ``solve_time`` (problem conversion and matrix
-  building excluded, see ``extras["build_time"]``): medians, p99 and the ratios to
-  ``sns-fast``, on the LWR [3, 1] and random sets.
+- :func:`call_ratios`: whole calls on LWR [3, 1] problems (``time.perf_counter_ns`` around
+  each) as ratios to numpy's ``pinv`` of the first task's Jacobian timed alongside, a
+  yardstick that holds from one machine to another, with the targets of :data:`CALL_TARGETS`;
+- :func:`speed_table`: each method's own ``solve_time`` (conversion and matrix building
+  excluded, see ``extras["build_time"]``), medians, p99, ratios to ``sns-fast``;
+- :func:`loop_table`: ``sns-fast`` against ``daqp-hier`` in the calls' orders of
+  :data:`LOOP_ORDERS`, with the targets of :data:`LOOP_TARGETS`.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import pandas as pd
@@ -27,6 +26,7 @@ from ..methods.qp.backends import installed_backends
 from ..problem import Problem, Task
 from ..problem_sets import ProblemSet, make_set
 from .specs import MethodSpec
+from .sweep import random_point
 
 #: The method every ratio of :func:`speed_table` is taken against.
 BASELINE = "sns-fast"
@@ -107,16 +107,54 @@ def bench_specs() -> list[MethodSpec]:
     return specs + [MethodSpec(f"qp-cascade[{b}]", "qp-cascade", {"backend": b}) for b in installed_backends()]
 
 
-def interleaved_times(problems: ProblemSet, specs: list[MethodSpec], rounds: int) -> dict[str, list[float]]:
-    """Solve times [s] per method label, the methods called in turn on each problem."""
-    times: dict[str, list[float]] = {s.label: [] for s in specs}
-    for spec in specs:  # warm up (numba compilation, imports) outside the timing
-        spec(problems[0])
-    for problem in problems:
-        for _ in range(rounds):
-            for spec in specs:
-                times[spec.label].append(spec(problem).solve_time)
+def interleaved_order(problems: Sequence[Problem], specs: list[MethodSpec], rounds: int) -> list[tuple]:
+    """The calls ``(spec, problem)`` with the methods in turn on each problem, ``rounds`` times."""
+    return [(spec, problem) for problem in problems for _ in range(rounds) for spec in specs]
+
+
+def back_to_back_order(problems: Sequence[Problem], specs: list[MethodSpec], rounds: int) -> list[tuple]:
+    """The calls ``(spec, problem)`` with one method on every problem in a row, then the next
+    method, ``rounds`` times."""
+    return [(spec, problem) for _ in range(rounds) for spec in specs for problem in problems]
+
+
+def memory_pass(nbytes: int) -> Callable[[], object]:
+    """A pass that reads and writes ``nbytes`` of memory of its own (a controller's other
+    work between two calls; the array is allocated once, here)."""
+    scratch = np.zeros(nbytes // 8)
+    return lambda: np.add(scratch, 1.0, out=scratch)
+
+
+def solve_times(calls: list[tuple], between: Callable[[], object] | None = None) -> dict[str, list[float]]:
+    """Own solve times [s] per method label of ``calls``, made in their order, each spec first
+    called once untimed (numba compilation, imports).
+
+    Parameters
+    ----------
+    calls : ``(spec, problem)`` pairs, as :func:`interleaved_order` or :func:`back_to_back_order` make them.
+    between : called before each call, untimed (:func:`memory_pass`); None: nothing.
+
+    Returns
+    -------
+    dict
+        The times of each spec's label, in the order of its calls.
+    """
+    specs = list({spec.label: spec for spec, _ in calls}.values())
+    for spec in specs:
+        spec(calls[0][1])
+    times: dict[str, list[float]] = {spec.label: [] for spec in specs}
+    for spec, problem in calls:
+        if between is not None:
+            between()
+        times[spec.label].append(spec(problem).solve_time)
     return times
+
+
+def interleaved_times(problems: ProblemSet, specs: list[MethodSpec], rounds: int,
+                      between: Callable[[], object] | None = None) -> dict[str, list[float]]:
+    """Solve times [s] per method label, the methods called in turn on each problem
+    (:func:`interleaved_order`, :func:`solve_times`)."""
+    return solve_times(interleaved_order(problems, specs, rounds), between)
 
 
 def speed_table(times: dict[str, list[float]], baseline: str = BASELINE) -> pd.DataFrame:
@@ -131,12 +169,81 @@ def speed_table(times: dict[str, list[float]], baseline: str = BASELINE) -> pd.D
     return table
 
 
+#: The methods of :func:`loop_table`: the compiled SNS against the hierarchical DAQP.
+LOOP_SPECS = (MethodSpec("sns-fast", "sns-fast"), MethodSpec("daqp-hier", "daqp-hier"))
+#: The sweep's n of :func:`loop_sets` (its random stacks, ``benchmark.sweep.random_point``).
+LOOP_N = (7, 14, 28)
+#: The memory a controller's other work touches between two calls [bytes] (:func:`memory_pass`).
+TOUCHED_BYTES = 4 * 1024 * 1024
+#: The orders of the calls of :func:`loop_table`: ``(order, bytes touched between two calls)``.
+LOOP_ORDERS = {
+    "back-to-back": (back_to_back_order, 0),
+    "interleaved": (interleaved_order, 0),
+    "interleaved, 4 MB between": (interleaved_order, TOUCHED_BYTES),
+}
+#: The largest ratio ``sns-fast / daqp-hier`` of the medians of their own solve times, the
+#: two ``interleaved``, per set of :func:`loop_sets` (docs/speed.md).
+LOOP_TARGETS = {"lwr [3, 1]": 0.33, "n = 7": 0.5, "n = 14": 0.8}
+
+
+def loop_sets(count: int, seed: int) -> dict[str, ProblemSet]:
+    """The problems of :func:`loop_table`: ``count`` LWR [3, 1] problems and the sweep's
+    random stacks at each n of :data:`LOOP_N`."""
+    name, params = BENCH_SETS["lwr [3, 1]"]
+    sets = {"lwr [3, 1]": make_set(name, count, seed, **params)}
+    return sets | {f"n = {n}": random_point(n, count).problem_set(seed) for n in LOOP_N}
+
+
+def tail_us(times: list[float]) -> dict[str, float]:
+    """Median, p99.9 and max of ``times`` [s], in us."""
+    return {"median": float(np.median(times)) * 1e6, "p99.9": float(np.percentile(times, 99.9)) * 1e6,
+            "max": float(np.max(times)) * 1e6}
+
+
+def loop_row(label: str, order: str, times: dict[str, list[float]]) -> dict:
+    """One row of :func:`loop_table`: the tails of each method, the ratio of their medians,
+    the target of :data:`LOOP_TARGETS` (interleaved only) and whether it is met."""
+    fast, daqp = (spec.label for spec in LOOP_SPECS)
+    row: dict = {"set": label, "order": order}
+    for method in (fast, daqp):
+        row.update({f"{method} {key}": value for key, value in tail_us(times[method]).items()})
+    ratio = row[f"{fast} median"] / row[f"{daqp} median"]
+    target = LOOP_TARGETS.get(label, np.nan) if order == "interleaved" else np.nan
+    met = "-" if np.isnan(target) else ("yes" if ratio <= target else "no")
+    return {**row, f"{fast} / {daqp}": ratio, "target": target, "met": met}
+
+
+def loop_table(count: int = 200, rounds: int = 3, seed: int = 0) -> pd.DataFrame:
+    """Own solve times [us] of ``sns-fast`` and ``daqp-hier`` on each set of
+    :func:`loop_sets`, in each order of :data:`LOOP_ORDERS`.
+
+    Parameters
+    ----------
+    count : problems per set.
+    rounds : calls of each method on each problem, per order.
+    seed : seed of the sets.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per set and order (:func:`loop_row`).
+    """
+    rows = []
+    for label, problems in loop_sets(count, seed).items():
+        for order, (calls, touched) in LOOP_ORDERS.items():
+            between = memory_pass(touched) if touched else None
+            times = solve_times(calls(problems, list(LOOP_SPECS), rounds), between)
+            rows.append(loop_row(label, order, times))
+    return pd.DataFrame(rows)
+
+
 def run_bench(count: int = 200, rounds: int = 3, seed: int = 0) -> dict[str, pd.DataFrame]:
-    """The whole-call ratios (:func:`call_ratios`), then the speed table of each set of
-    :data:`BENCH_SETS`, by title."""
+    """The whole-call ratios (:func:`call_ratios`), the speed table of each set of
+    :data:`BENCH_SETS`, then :func:`loop_table`, by title."""
     tables = {f"whole calls, lwr [3, 1], as multiples of {YARDSTICK}": call_ratios(count, rounds, seed)}
     specs = bench_specs()
     for label, (name, params) in BENCH_SETS.items():
         problems = make_set(name, count, seed, **params)
         tables[f"own solve times, {label}"] = speed_table(interleaved_times(problems, specs, rounds))
+    tables["own solve times [us] in a loop, sns-fast against daqp-hier"] = loop_table(count, rounds, seed)
     return tables

@@ -52,12 +52,9 @@ def host_name() -> str:
     return socket.gethostname()
 
 
-@functools.cache
-def pinv_yardstick() -> float:
-    """The host's speed [s]: the median wall time of ``numpy.linalg.pinv`` of a fixed
-    :data:`YARDSTICK_SHAPE` matrix over :data:`YARDSTICK_CALLS` calls, measured once per
-    process. A time divided by it is about the same on a faster or a slower machine, so that
-    timings from a mixed cluster compare (docs/sweep.md)."""
+def time_pinv() -> float:
+    """The median wall time [s] of ``numpy.linalg.pinv`` of a fixed :data:`YARDSTICK_SHAPE`
+    matrix over :data:`YARDSTICK_CALLS` calls, measured at each call of this function."""
     matrix = np.random.default_rng(0).standard_normal(YARDSTICK_SHAPE)
     for _ in range(YARDSTICK_CALLS // 10):  # warm up (caches, BLAS threads)
         np.linalg.pinv(matrix)
@@ -67,3 +64,11 @@ def pinv_yardstick() -> float:
         np.linalg.pinv(matrix)
         times.append(time.perf_counter_ns() - start)
     return statistics.median(times) * 1e-9
+
+
+@functools.cache
+def pinv_yardstick() -> float:
+    """The host's speed [s]: :func:`time_pinv`, measured once per process. A time divided by
+    it is about the same on a faster or a slower machine, so that timings from a mixed
+    cluster compare (docs/sweep.md)."""
+    return time_pinv()

@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 import pinocchio as pin
 
+from ..benchmark.environment import time_pinv
 from ..errors import MethodError, ProblemError
 from ..methods import method_names, method_options, solve
 from ..metrics import angle
@@ -272,9 +273,10 @@ def run_scenario(
     robot = stronger_robot(robot or LWR4(), settings.a_max_factor)
     targets = waypoints(spec.path, settings)
     log, stopped, k, finished, wall = _closed_loop(spec, method, options, warm, settings, torque_box, robot, targets)
+    yardstick = time_pinv()  # the host's speed right after the loop
     trajectory = _trajectory(log, stopped, k, 1 + len(spec.secondary), robot.limits, settings.T)
     options = {key: value for key, value in options.items() if key != "warm_start"}
-    summary = summarise(trajectory, spec, method, finished, k * settings.T, max(k - 1, 0) * settings.T, wall)
+    summary = summarise(trajectory, spec, method, finished, settings.T, wall, yardstick)
     return SimulationResult(spec, method, options, settings, targets, trajectory, summary)
 
 
@@ -427,8 +429,8 @@ def _trajectory(log: dict, stopped: np.ndarray, k: int, levels: int, limits, T: 
     return pd.DataFrame(columns)
 
 
-def summarise(trajectory: pd.DataFrame, spec: Scenario, method: str, finished: bool, duration: float,
-              timed: float, wall: float) -> dict:
+def summarise(trajectory: pd.DataFrame, spec: Scenario, method: str, finished: bool, T: float, wall: float,
+              yardstick: float) -> dict:
     """The run's numbers: Table I's columns, the limits, the cost.
 
     Keys: ``scenario``, ``method``, ``steps``, ``finished``, ``T_tot`` (time from t = 0 to
@@ -437,17 +439,35 @@ def summarise(trajectory: pd.DataFrame, spec: Scenario, method: str, finished: b
     the elbow) [m], ``max_bound_violation`` (largest :func:`limit_violation` of the
     commands), ``clipped_steps`` (samples where the hardware changed the command),
     ``scaled_steps`` (primary task scale below 1), ``failed_steps``, solve time
-    ``solve_time_median_us``, ``solve_time_p99_us``, ``solve_time_max_us``, the loop's
-    ``wall_time_s`` and ``real_time_factor``: ``timed``, the simulated time of the samples
-    after the first (where a method may compile), over ``wall``, their wall-clock time.
+    ``solve_time_median_us``, ``solve_time_p99_us``, ``solve_time_max_us``; the loop's
+    ``wall_time_s``, the wall-clock time of its ``samples`` after the first (where a method
+    may compile), ``real_time_factor``, their simulated time (``samples T``) over
+    ``wall_time_s``, and ``pinv_per_sample``, the wall time of a sample over ``yardstick``,
+    ``yardstick_us``.
+
+    Parameters
+    ----------
+    trajectory : :class:`SimulationResult`'s, one row per sample.
+    spec : the scenario.
+    method : the controller.
+    finished : whether the last point was reached.
+    T : the sample time [s].
+    wall : the wall-clock time of the samples after the first [s].
+    yardstick : the ``pinv`` yardstick [s] (``benchmark.environment.time_pinv``).
+
+    Returns
+    -------
+    dict
     """
     solve_us = trajectory["solve_time"].to_numpy() * 1e6
+    steps = len(trajectory)
+    samples = max(steps - 1, 0)
     return {
         "scenario": spec.name,
         "method": method,
-        "steps": len(trajectory),
+        "steps": steps,
         "finished": finished,
-        "T_tot": duration if finished else np.nan,
+        "T_tot": steps * T if finished else np.nan,
         "mean_direction_error": float(np.nanmean(trajectory["e_d"])),
         "mean_elbow_speed": float(trajectory["elbow_speed"].mean()),
         "mean_abs_x2": float(trajectory["elbow_y"].abs().mean()),
@@ -460,5 +480,8 @@ def summarise(trajectory: pd.DataFrame, spec: Scenario, method: str, finished: b
         "solve_time_p99_us": float(np.percentile(solve_us, 99)),
         "solve_time_max_us": float(solve_us.max()),
         "wall_time_s": wall,
-        "real_time_factor": timed / wall if wall > 0 else np.nan,
+        "samples": samples,
+        "real_time_factor": samples * T / wall if wall > 0 else np.nan,
+        "pinv_per_sample": wall / samples / yardstick if samples > 0 else np.nan,
+        "yardstick_us": yardstick * 1e6,
     }

@@ -197,6 +197,7 @@ def test_cli_simulate_prints_the_summary_and_the_paper_row(capsys, tmp_path):
     assert main(["simulate", "S4", "--method", "tp-scaled", "--max-time", "0.02", "--trajectory", str(path)]) == 0
     out = capsys.readouterr().out
     assert out.startswith("S4: ") and "mean_abs_x2:" in out and "real_time_factor:" in out
+    assert "  samples: 19\n" in out and "pinv_per_sample:" in out
     assert "paper (Table I): T_tot 5.018" in out
     assert len(pd.read_parquet(path)) == 20
     assert main(["simulate", "S4", "--method", "sns", "--option", "backend=daqp", "--max-time", "0.02"]) == 2
@@ -209,6 +210,11 @@ def test_cli_simulate_takes_a_preset_options_over_it_and_prints_json(capsys):
     summary = json.loads(capsys.readouterr().out)
     assert list(summary) == ["scenario", "method", "steps", "finished", "T_tot", *list(summary)[5:]]
     assert summary["T_tot"] is None and summary["steps"] == 20 and summary["finished"] is False
+    assert summary["samples"] == 19  # the wall time is of the samples after the first
+    assert summary["real_time_factor"] == pytest.approx(19 * SETTINGS.T / summary["wall_time_s"], rel=1e-12)
+    assert summary["yardstick_us"] > 0
+    assert summary["pinv_per_sample"] == pytest.approx(summary["wall_time_s"] / 19 / (summary["yardstick_us"] * 1e-6),
+                                                       rel=1e-12)
     settings = simulate_settings(build_parser().parse_args(
         args + ["--preset", "paper-calibrated", "--epsilon", "0.02", "--hexagon-shift", "0", "0.01"]))
     assert settings == replace(CALIBRATED, max_time=0.02, epsilon=0.02, hexagon_shift=(0.0, 0.01))
