@@ -30,10 +30,14 @@ def _fitted(achieved: list, xdd: list) -> float:
     return min(max(sum(map(operator.mul, achieved, xdd)) / norm2, 0.0), 1.0)
 
 
+#: The statuses of a level that gave no answer, in the order :func:`_unanswered` looks for them.
+_UNANSWERED = (Status.TIMEOUT, Status.FAILED)
+
+
 def _unanswered(level_statuses: list[str]) -> Status | None:
     """The hierarchy's status when a level gave no answer: ``timeout`` when one timed out,
     else ``failed`` when one failed; None when every level answered."""
-    for status in (Status.TIMEOUT, Status.FAILED):
+    for status in _UNANSWERED:
         if status in level_statuses:
             return status
     return None
@@ -57,7 +61,7 @@ def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
         return scales, unanswered
     if met:
         return scales, Status.OPTIMAL
-    return scales, Status.INFEASIBLE if not any(s > 0.0 for s in fitted) else Status.SCALED
+    return scales, Status.INFEASIBLE if not any(map((0.0).__lt__, fitted)) else Status.SCALED
 
 
 def snapped_status(scales: np.ndarray, level_statuses: list[str]) -> Status:

@@ -15,6 +15,7 @@ is linear in ``sigma``; :func:`solve_exact` the exact form, certified level by l
 """
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -60,6 +61,7 @@ def _scale_column(level: Level) -> np.ndarray:
     return -level.kappa * level.xdd[:, None]
 
 
+@functools.lru_cache(maxsize=32)
 def cascade_form(alpha: float) -> LevelForm:
     """The level QP of the (non-exact) cascade with regularisation ``alpha`` (module docstring).
 
@@ -70,9 +72,10 @@ def cascade_form(alpha: float) -> LevelForm:
     regularisation ``alpha`` (``CASCADE_ALPHA``, 1e-5) makes the Hessian ``alpha I``
     (condition number 1, which every backend takes), picks the shortest command, and leaves
     the cost of size 1 so that the backends' absolute duality-gap tolerance means the same
-    at every level.
+    at every level. Made once per ``alpha`` (its arrays read only).
     """
     q_sigma, P_sigma = -np.ones(1), np.array([[alpha]])
+    q_sigma.flags.writeable = P_sigma.flags.writeable = False
 
     def build(level: Level):
         return level.g, alpha, _scale_column(level), P_sigma, q_sigma, *_scale_bounds(level)

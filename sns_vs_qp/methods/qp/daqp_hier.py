@@ -24,7 +24,7 @@ from ...tolerances import DAQP_SOFT_WEIGHT, QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import register
 from .answer import least_squares_answer
 from .backends import DAQP_INF, check_backend, check_time_limit, daqp_call, installed_backends
-from .level_loop import previous_solution
+from .level_loop import identity, previous_solution
 from .presolve import independent_rows
 from .unit_size import UnitProblem, nearest_to_zero
 
@@ -44,10 +44,10 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> t
     if m == 1:
         return J, b
     # Python floats: daqp-hier's whole call 2.32 vs 3.36 pinv with numpy arrays and scalars (bench)
-    gram = (J @ J.T).tolist() if gram is None else [list(row) for row in gram]
+    gram = np.dot(J, J.T).tolist() if gram is None else [list(row) for row in gram]
     norms = [gram[k][k] for k in range(m)]
     target = sum(norms) / m
-    rotation = np.eye(m).tolist()  # Q^T, row by row
+    rotation = [[float(i == j) for j in range(m)] for i in range(m)]  # Q^T, row by row, from I
     todo = list(range(m))
     for _ in range(m - 1):
         i, j = max(todo, key=norms.__getitem__), min(todo, key=norms.__getitem__)
@@ -143,7 +143,7 @@ def solve_daqp_hier(
         breaks[0] += len(unit.G)
     for task in problem.tasks:
         J, b = unit.least_squares_rows(task)
-        gram = (J @ J.T).tolist()
+        gram = np.dot(J, J.T).tolist()
         reduced = independent_rows(J, b, gram)
         if reduced is not None:  # the rows no command moves are dropped (Notes)
             J, b, _ = reduced
@@ -159,7 +159,7 @@ def solve_daqp_hier(
     break_points = np.array(breaks, dtype=np.intc)
     sense = np.zeros(len(bupper), dtype=np.intc)
     build_time = time.perf_counter() - start
-    result = daqp_call(daqp, np.eye(n), np.zeros(n), A, bupper, blower, sense, time_limit,
+    result = daqp_call(daqp, identity(n).copy(), np.zeros(n), A, bupper, blower, sense, time_limit,
                        None if previous is None else unit.unit(previous.qdd), break_points=break_points,
                        rho_soft=DAQP_SOFT_WEIGHT)
     if result.status == "infeasible":  # every level is soft over a box that is not empty: DAQP failed

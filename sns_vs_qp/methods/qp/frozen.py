@@ -60,7 +60,7 @@ class Frozen:
             null = Vt[rank:].T
         self.Z = null if self.Z is None else self.Z @ null
         moves = np.einsum("ij,ij->i", self.Z, self.Z) > RANK_RTOL**2
-        self.moves = None if moves.all() else moves
+        self.moves = None if all(moves.tolist()) else moves
 
     def to_u(self, x: np.ndarray) -> np.ndarray:
         """The step ``u`` with ``x_{k-1} + Z u`` nearest to ``x``."""

@@ -31,7 +31,7 @@ from .unit_size import Level, UnitProblem
 # cached: qp-cascade[quadprog]'s whole call 5.05 vs 5.22 pinv with np.eye at each use (bench)
 @functools.lru_cache(maxsize=32)
 def identity(n: int) -> np.ndarray:
-    """``I_n``, read only (cached per size: rows are taken from it, it is never written)."""
+    """``I_n``, read only (cached per size: rows and copies are taken from it, it is never written)."""
     eye = np.eye(n)
     eye.flags.writeable = False
     return eye
@@ -94,7 +94,7 @@ def solve_hierarchy(
             frozen.move(outcome.x)
         if k + 1 < problem.levels:
             rows = level.J
-            if executed and outcome.pinned is not None and outcome.pinned.any():
+            if executed and outcome.pinned is not None and any(outcome.pinned.tolist()):
                 rows = np.concatenate((rows, identity(unit.size)[outcome.pinned]))
             frozen.freeze(rows)
         level_qdd[k] = unit.command(frozen.x)

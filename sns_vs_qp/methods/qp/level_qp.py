@@ -61,7 +61,7 @@ def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np
             C = np.concatenate((Z, np.zeros((len(Z), nv))), axis=1)
             c_lower = unit.lower - x - QP_BOX_MARGIN
             c_upper = unit.upper - x + QP_BOX_MARGIN
-        elif moves.any():
+        elif any(moves.tolist()):
             C = np.concatenate((Z[moves], np.zeros((int(np.count_nonzero(moves)), nv))), axis=1)
             x_moves = x[moves]
             c_lower = unit.lower[moves] - x_moves - QP_BOX_MARGIN

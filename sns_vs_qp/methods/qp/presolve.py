@@ -17,8 +17,9 @@ def proved_independent(gram: np.ndarray | list) -> bool:
     determinant (:func:`independent_equalities`)."""
     m = len(gram)
     if m > 3:  # det(A A^T / trace) against the margin over trace: no overflow for rows of any size
-        trace = float(np.trace(gram))
-        scaled = float(np.linalg.det(np.asarray(gram) / trace)) if trace > 0.0 else 0.0
+        gram = np.asarray(gram)
+        trace = float(gram.trace())
+        scaled = float(np.linalg.det(gram / trace)) if trace > 0.0 else 0.0
         return scaled > FULL_RANK_MARGIN * max(1.0, trace) / max(trace, np.finfo(float).tiny)
     if m == 0:
         return True

@@ -14,7 +14,7 @@ divided by its size (:meth:`UnitProblem.rows`).
 from __future__ import annotations
 
 import operator
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -146,8 +146,7 @@ def _largest_row_sum(J: np.ndarray) -> float:
     return float(np.abs(J).sum(axis=1).max()) if J.size else 0.0
 
 
-@dataclass(frozen=True)
-class Level:
+class Level(NamedTuple):
     """One task in unit size: ``J x = s xdd + g`` is ``J_k qdd + drift_k = s xdd_k`` over the
     free joints, ``g = -drift_k - J_k qdd_fixed``, every side divided by the level's row
     scale (module docstring). ``kappa = min(1, max((reach + |g|) / |xdd|, QP_ACCURACY))`` (a

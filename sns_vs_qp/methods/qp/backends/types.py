@@ -8,6 +8,7 @@ A level QP (:class:`LevelQP`) is ::
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -189,5 +190,5 @@ class BackendResult:
 
 
 def all_finite(x: np.ndarray) -> bool:
-    """Whether every entry of ``x`` is finite."""
-    return bool(np.isfinite(x).all())
+    """Whether every entry of ``x`` is finite (in Python floats: a backend's small vectors)."""
+    return all(map(math.isfinite, x.ravel().tolist()))
