@@ -2,7 +2,7 @@
 
 from .bounds import JointLimits, shape_bounds
 from .errors import MethodError, ProblemError
-from .methods import method_info, method_names, register, solve, warm_up
+from .methods import Solver, method_info, method_names, register, solve, warm_up
 from .problem import Problem, Task, load_problem, save_problem
 from .solution import Solution
 
@@ -14,6 +14,7 @@ __all__ = [
     "Problem",
     "ProblemError",
     "Solution",
+    "Solver",
     "Task",
     "load_problem",
     "method_info",

@@ -60,6 +60,10 @@ class MethodInfo:
         only a box solves the problem's inner box (:func:`solve`).
     in_default_run : the main job runs it by default; False for a cross-check that gives the
         answers of a method the run has (``pink-weighted``), which ``run --methods`` still runs.
+    loop : ``loop(n, sizes, flags, **options)``, the state a :class:`~sns_vs_qp.methods.solver.Solver`
+        keeps for the method from sample to sample (``sns-fast``'s work space), called as
+        ``state(lower, upper, levels, where)`` (:class:`~sns_vs_qp.methods.solver.Solver`); None
+        for a method whose Solver builds a Problem each sample.
     """
 
     name: str
@@ -70,6 +74,7 @@ class MethodInfo:
     prepare: Callable[[], object] | None = None
     takes_rows: bool = False
     in_default_run: bool = True
+    loop: Callable[..., Any] | None = None
 
     @functools.cached_property
     def options(self) -> dict:
@@ -148,7 +153,7 @@ _PLUGINS_LOADED = False
 
 def register(
     name: str, *, aim: str, keeps_box: bool, accuracy: float, prepare: Callable[[], object] | None = None,
-    takes_rows: bool = False, in_default_run: bool = True,
+    takes_rows: bool = False, in_default_run: bool = True, loop: Callable[..., Any] | None = None,
 ) -> Callable[[MethodFunction], MethodFunction]:
     """Decorator: register ``func`` as the method ``name``, with what it promises and how it
     warms up (:class:`~sns_vs_qp.methods.registry.MethodInfo`).
@@ -172,12 +177,14 @@ def register(
     for flag, value in (("takes_rows", takes_rows), ("in_default_run", in_default_run)):
         if not isinstance(value, bool):
             raise MethodError(f"register({name!r}): {flag} must be True or False, got {value!r}")
+    if loop is not None and not callable(loop):
+        raise MethodError(f"register({name!r}): loop must be callable or None, got {loop!r}")
 
     def decorate(func: MethodFunction) -> MethodFunction:
         if name in _REGISTRY:
             raise MethodError(f"method {name!r} is registered twice")
         _REGISTRY[name] = MethodInfo(name, func, aim, keeps_box, float(accuracy), prepare, takes_rows,
-                                     in_default_run)
+                                     in_default_run, loop)
         return func
 
     return decorate
@@ -254,19 +261,31 @@ def solve(problem: Problem, method: str = "sns", **options) -> Solution:
     info = method_info(method)
     if not isinstance(problem, Problem):
         raise MethodError(f"solve: expected a Problem, got {describe(problem)}")
+    check_options(info, options)
+    return run_method(info, problem, options)
+
+
+def check_options(info: MethodInfo, options: dict) -> None:
+    """MethodError naming the first of ``options`` that method ``info`` does not take, or
+    whose value fails its check (:func:`option_check`)."""
     if options:
         checks = info.option_checks
         for key, value in options.items():
             check = checks.get(key)
             if check is None:
                 raise MethodError(
-                    f"method {method!r} has no option {key!r}; its options: {', '.join(checks) or 'none'}"
+                    f"method {info.name!r} has no option {key!r}; its options: {', '.join(checks) or 'none'}"
                 )
             check(value)
+
+
+def run_method(info: MethodInfo, problem: Problem, options: dict) -> Solution:
+    """The answer of method ``info`` to ``problem`` with ``options`` (checked by the caller):
+    a method that takes only a box solves the inner box of a problem with rows (:func:`solve`)."""
     if problem.G is None or info.takes_rows:
         return info.func(problem, **options)
     if problem.inner_lower is None:
-        raise MethodError(f"method {method!r} takes only a box: problem {problem.name!r} has rows G qdd <= h "
+        raise MethodError(f"method {info.name!r} takes only a box: problem {problem.name!r} has rows G qdd <= h "
                           "and no inner box (inner_lower, inner_upper) for it")
     solution = info.func(problem.inner_problem(), **options)
     solution.extras["box"] = "inner"

@@ -67,7 +67,67 @@ def _workspace(problem: Problem):
 _CONFIGURATION_SPACE = operator.attrgetter("is_configuration_space")
 
 
-@register("sns-fast", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY, prepare=load_kernel)
+class FastLoop:
+    """``sns-fast`` as a :class:`~sns_vs_qp.methods.solver.Solver` keeps it: a work space of its
+    own for one shape of problem (``n`` joints, levels of ``sizes`` rows, ``flags`` the
+    configuration-space ones, whose rows of ``J`` hold ``I`` once for all) and the options of
+    :func:`solve_sns_fast`, fixed."""
+
+    def __init__(self, n: int, sizes: tuple[int, ...], flags: tuple[bool, ...], optimal: bool = False,
+                 max_passes: int | None = None) -> None:
+        from .kernel import Workspace
+
+        load_kernel()
+        self.space = Workspace(n, sizes, flags)
+        self.space.set_options(optimal, default_max_passes(n, optimal) if max_passes is None else max_passes)
+        self.optimal = optimal
+        self.free = [k for k, flag in enumerate(flags) if not flag]
+        for (J, _, _), flag in zip(self.space.views, flags):
+            if flag:
+                J[...] = np.eye(n)
+
+    def __call__(self, lower: np.ndarray, upper: np.ndarray, levels: list, where: Callable[[], None]) -> Solution:
+        """The answer to the box ``[lower, upper]`` and the ``levels`` ``(J_k, xdd_k, drift_k)``
+        (shapes checked by the caller); ``where()`` raises the ProblemError that names a value
+        the kernel refuses (not finite, over VALUE_LIMIT, ``lower > upper``)."""
+        start = time.perf_counter_ns()
+        space = self.space
+        space.lower[...] = lower
+        space.upper[...] = upper
+        views = space.views
+        for k in self.free:
+            views[k][0][...] = levels[k][0]
+        for (_, xdd, drift), (_, level_xdd, level_drift) in zip(views, levels):
+            xdd[...] = level_xdd
+            drift[...] = level_drift
+        return _run(space, self.optimal, start, where)
+
+
+def _run(space, optimal: bool, start: int, where: Callable[[], None] | None = None) -> Solution:
+    """The kernel on the numbers loaded into ``space`` since ``start`` (``perf_counter_ns``);
+    ``where()`` raises when the kernel refuses the numbers (a Problem's never are)."""
+    run_kernel = _KERNEL or load_kernel()
+    level_qdd, scales = np.empty(space.answer_shape), np.empty(space.levels)
+    kernel_start = time.perf_counter_ns()
+    iterations = run_kernel(space.real, space.J, space.index, space.mats, level_qdd, scales)
+    end = time.perf_counter_ns()
+    if iterations < 0:
+        assert where is not None, "the kernel refused the numbers of a Problem"
+        where()
+    return Solution(
+        qdd=level_qdd[-1],
+        scales=scales,
+        status=status_from_scales(scales),
+        method="sns-fast",
+        solve_time=(end - kernel_start) * 1e-9,
+        iterations=iterations,
+        level_qdd=level_qdd,
+        extras={"build_time": (kernel_start - start) * 1e-9, **({"releases": space.releases} if optimal else {})},
+    )
+
+
+@register("sns-fast", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY, prepare=load_kernel,
+          loop=FastLoop)
 def solve_sns_fast(problem: Problem, optimal: bool = False, max_passes: int | None = None) -> Solution:
     """Multi-task SNS (Algorithm 3 with Algorithms 1, 2 and 4), compiled; the answers of ``sns``.
 
@@ -79,22 +139,10 @@ def solve_sns_fast(problem: Problem, optimal: bool = False, max_passes: int | No
     max_passes : cap on the passes of one task level; default
         :func:`~.reference.default_max_passes` (``2 (n + 1)`` with ``optimal``, as ``sns-optimal``).
     """
-    run_kernel = _KERNEL or load_kernel()
+    if _KERNEL is None:
+        load_kernel()
     start = time.perf_counter_ns()
     space = _workspace(problem)
     space.load(problem)
     space.set_options(optimal, default_max_passes(problem.n, optimal) if max_passes is None else max_passes)
-    level_qdd, scales = np.empty(space.answer_shape), np.empty(space.levels)
-    kernel_start = time.perf_counter_ns()
-    iterations = run_kernel(space.real, space.J, space.index, space.mats, level_qdd, scales)
-    end = time.perf_counter_ns()
-    return Solution(
-        qdd=level_qdd[-1],
-        scales=scales,
-        status=status_from_scales(scales),
-        method="sns-fast",
-        solve_time=(end - kernel_start) * 1e-9,
-        iterations=iterations,
-        level_qdd=level_qdd,
-        extras={"build_time": (kernel_start - start) * 1e-9, **({"releases": space.releases} if optimal else {})},
-    )
+    return _run(space, optimal, start)

@@ -29,6 +29,7 @@ from ...tolerances import (
     RANK_RTOL,
     SCALE_ATOL,
     SNS_RANK_RTOL,
+    VALUE_LIMIT,
 )
 from .reference import default_max_passes
 
@@ -43,7 +44,8 @@ _JIT: dict[str, Any] = {"cache": True, "error_model": "numpy", "fastmath": {"rea
 # The slots of ``real``: the tolerances, given at run time so that numba's cache keeps no old value ...
 _REAL_SNS_RANK_RTOL, _REAL_SCALE_ATOL, _REAL_BOX_ATOL, _REAL_BOX_RTOL = range(4)
 _REAL_DIRECTION_RTOL, _REAL_PRIORITY_RTOL, _REAL_RANK_RTOL, _REAL_MULTIPLIER_RTOL = range(4, 8)
-_REAL_BOX = 8  # ... then lower and upper (n each), the levels' xdd, their drift (sum m_k each)
+_REAL_VALUE_LIMIT = 8
+_REAL_BOX = 9  # ... then lower and upper (n each), the levels' xdd, their drift (sum m_k each)
 # The slots of ``index``: the sizes, the options (:meth:`Workspace.set_options`) and the releases ...
 _INDEX_N, _INDEX_LEVELS, _INDEX_OPTIMAL, _INDEX_MAX_PASSES, _INDEX_RELEASES = range(5)
 _INDEX_ROWS = 5  # ... then the levels' first rows in J (l + 1), their flags (l), the saturated joints (n)
@@ -1059,6 +1061,22 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
     return scale
 
 
+@njit(**_JIT)
+def _values_ok(real, J, n):
+    """Whether the problem's numbers in ``real`` and ``J`` are finite and at most
+    VALUE_LIMIT in size, and ``lower <= upper`` (the checks of :class:`~sns_vs_qp.problem.Problem`)."""
+    limit = real[_REAL_VALUE_LIMIT]
+    for i in range(_REAL_BOX, real.shape[0]):
+        if not abs(real[i]) <= limit:
+            return False
+    for s in range(J.shape[0]):
+        for t in range(n):
+            if not abs(J[s, t]) <= limit:
+                return False
+    for i in range(n):
+        if real[_REAL_BOX + i] > real[_REAL_BOX + n + i]:
+            return False
+    return True
 
 
 @njit(**_JIT)
@@ -1067,8 +1085,11 @@ def _sns_kernel(real, J, index, mats, level_qdd, scales):
     on the arrays of a :class:`Workspace`. Writes the command after each level to
     ``level_qdd`` (l, n), the last one ``qdd_SNS``, and the scales to ``scales`` (l,);
     returns the iterations, and leaves the joints the vertex step enabled again in
-    ``index[_INDEX_RELEASES]``."""
+    ``index[_INDEX_RELEASES]``; returns -1, and solves nothing, when the numbers fail
+    :func:`_values_ok`."""
     n, levels = index[_INDEX_N], index[_INDEX_LEVELS]
+    if not _values_ok(real, J, n):
+        return -1
     vecs = mats[_MATS]
     box_atol, box_rtol = real[_REAL_BOX_ATOL], real[_REAL_BOX_RTOL]
     index[_INDEX_RELEASES] = 0
@@ -1141,11 +1162,14 @@ class Workspace:
         self.real[_REAL_BOX_ATOL], self.real[_REAL_BOX_RTOL] = BOX_ATOL, BOX_RTOL
         self.real[_REAL_DIRECTION_RTOL], self.real[_REAL_PRIORITY_RTOL] = DIRECTION_RTOL, PRIORITY_RTOL
         self.real[_REAL_RANK_RTOL], self.real[_REAL_MULTIPLIER_RTOL] = RANK_RTOL, MULTIPLIER_RTOL
+        self.real[_REAL_VALUE_LIMIT] = VALUE_LIMIT
         self.set_options(False, default_max_passes(n, False))
         self.J = np.zeros((rows, n))
         self.mats = np.zeros((_MATS + 1, max(n, _VECS), n))
         xdd, drift = _REAL_BOX + 2 * n, _REAL_BOX + 2 * n + rows
         self.lower, self.upper = self.real[_REAL_BOX : _REAL_BOX + n], self.real[_REAL_BOX + n : _REAL_BOX + 2 * n]
+        #: The problem's numbers in ``real``: the box, the levels' xdd and drift.
+        self.numbers = self.real[_REAL_BOX:]
         self.views = [
             (self.J[a:b], self.real[xdd + a : xdd + b], self.real[drift + a : drift + b])
             for a, b in zip(offsets[:-1].tolist(), offsets[1:].tolist())

@@ -1,0 +1,198 @@
+"""A method kept from sample to sample of a control loop: :class:`Solver` (docs/library.md).
+
+The shape of proxsuite's ``dense.QP``: the dimensions are fixed once (``n`` joints, the rows of
+each level, which levels are configuration-space tasks, eq. 11), then each sample hands the
+arrays to :meth:`Solver.solve`, which checks their shapes and values cheaply and lets the method
+keep what it can: ``sns-fast`` its work space (``MethodInfo.loop``), a method with a
+``warm_start`` option the last answer. The answers are those of
+:func:`~sns_vs_qp.methods.registry.solve` on the same data.
+"""
+
+from __future__ import annotations
+
+import numbers
+import operator
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..errors import ProblemError
+from ..problem import Problem, Task
+from ..solution import Solution
+from ..values import check_values, describe, float_array
+from .registry import check_options, method_info, run_method
+
+_FLOAT = np.dtype(np.float64)
+_SEQUENCES = (list, tuple)
+
+
+def _array(value: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
+    """``value`` as a float array of ``shape``, the caller's own when it is one; ProblemError
+    naming ``where`` when it is not an array of real numbers of that shape (its values are
+    checked after, all at once)."""
+    if type(value) is not np.ndarray or value.dtype is not _FLOAT:
+        value = float_array(value, len(shape), where)
+    if value.shape != shape:
+        raise ProblemError(f"{where}: shape {value.shape}, expected {shape}")
+    return value
+
+
+class Solver:
+    """One method for the samples of a loop whose shapes never change.
+
+    ``Solver(method, n, sizes, **options)`` checks the method, its options and the shapes once;
+    each :meth:`solve` then costs the method's work and a copy of the arrays. The answers are
+    those of :func:`~sns_vs_qp.methods.registry.solve` on a Problem of the same arrays
+    (``sns-fast``'s bit for bit); a method with a ``warm_start`` option is started from the
+    last answer with a command, unless ``warm_start`` is among the options; a warm-started call without a command
+    is made again cold (``extras["cold_retry"]``).
+
+    Parameters
+    ----------
+    method : a registered name (:func:`~sns_vs_qp.methods.registry.method_names`).
+    n : the number of joints.
+    sizes : the rows ``m_k`` of each level, highest priority first.
+    configuration_space : the levels (indices from 0) that are configuration-space tasks,
+        ``J = I`` (eq. 11, ``m_k = n``); their ``J`` is given as None (or ``I``).
+    **options : the method's keyword options (:func:`~sns_vs_qp.methods.registry.method_options`).
+    """
+
+    def __init__(self, method: str, n: int, sizes: Sequence[int], *, configuration_space: Sequence[int] = (),
+                 **options) -> None:
+        self.info = method_info(method)
+        check_options(self.info, options)
+        if not isinstance(n, numbers.Integral) or isinstance(n, bool) or n < 1:
+            raise ProblemError(f"Solver: n must be a positive integer, got {describe(n)}")
+        self.n = n = int(n)
+        try:
+            self.sizes = tuple(sizes)
+        except TypeError:
+            raise ProblemError(f"Solver: sizes must be a sequence of level sizes, got {describe(sizes)}") from None
+        if not self.sizes:
+            raise ProblemError("Solver: sizes: the stack is empty")
+        for k, m in enumerate(self.sizes):
+            if not isinstance(m, numbers.Integral) or isinstance(m, bool) or not 1 <= m <= n:
+                raise ProblemError(f"Solver: sizes[{k}] = {m!r}: a level has 1 to n = {n} rows")
+        self.sizes = tuple(map(int, self.sizes))
+        flags = [False] * len(self.sizes)
+        for k in configuration_space:
+            if not isinstance(k, numbers.Integral) or not 0 <= k < len(flags) or self.sizes[k] != n:
+                raise ProblemError(f"Solver: configuration_space: {k!r} is not a level of n = {n} rows "
+                                   f"(sizes {list(self.sizes)})")
+            flags[int(k)] = True
+        self.flags = tuple(flags)
+        self.options = dict(options)
+        self._identity = np.eye(n)
+        self._identity.setflags(write=False)
+        self._zeros = [np.zeros(m) for m in self.sizes]
+        self._shapes = [((m, n), (m,), flag) for m, flag in zip(self.sizes, self.flags)]
+        if self.info.prepare is not None:
+            self.info.prepare()
+        self._loop = None if self.info.loop is None else self.info.loop(n, self.sizes, self.flags, **options)
+        self._warm = "warm_start" in self.info.options and "warm_start" not in options
+        self._last: Solution | None = None
+
+    def solve(self, J: Sequence[Any], xdd: Sequence[Any], lower: Any, upper: Any, drift: Sequence[Any] | None = None,
+              *, G: Any = None, h: Any = None, inner_lower: Any = None, inner_upper: Any = None,
+              out: np.ndarray | None = None) -> Solution:
+        """The method's answer to one sample.
+
+        Parameters
+        ----------
+        J, xdd : a list or tuple, one entry per level: ``J[k]`` (m_k, n), None for a configuration-space level;
+            ``xdd[k]`` (m_k,).
+        lower, upper : (n,) the box (eq. 7).
+        drift : one (m_k,) entry per level (None: zeros), or None for no drift at all.
+        G, h, inner_lower, inner_upper : the rows ``G qdd <= h`` and the inner box of
+            :class:`~sns_vs_qp.problem.Problem`.
+        out : (n,) float array the command is written into; the answer's ``qdd`` is then ``out``.
+
+        Returns
+        -------
+        Solution
+            The answer; ProblemError naming the argument when a shape or a value is wrong (the
+            solver is unchanged by a bad call).
+        """
+        levels = self._levels(J, xdd, drift)
+        box = (self.n,)
+        if type(lower) is not np.ndarray or lower.dtype is not _FLOAT or lower.shape != box:
+            lower = _array(lower, box, "lower")
+        if type(upper) is not np.ndarray or upper.dtype is not _FLOAT or upper.shape != box:
+            upper = _array(upper, box, "upper")
+        if self._loop is not None and G is None and h is None and inner_lower is None and inner_upper is None:
+            solution = self._loop(lower, upper, levels, lambda: self._where(levels, lower, upper))
+        else:
+            try:
+                problem = Problem(tuple(Task(*level) for level in levels), lower, upper, G=G, h=h,
+                                  inner_lower=inner_lower, inner_upper=inner_upper)
+            except ProblemError:
+                self._where(levels, lower, upper)  # the argument, rather than the task, named
+                raise
+            solution = self._solve_problem(problem)
+        if solution.has_command:
+            self._last = solution
+        if out is not None:
+            if type(out) is not np.ndarray or out.dtype is not _FLOAT or out.shape != (self.n,):
+                raise ProblemError(f"out: expected a float64 array of shape ({self.n},), got {describe(out)}")
+            out[...] = solution.qdd
+            solution.qdd = out
+        return solution
+
+    def _solve_problem(self, problem: Problem) -> Solution:
+        """The method on ``problem``, warm-started from the last answer when it can be; a
+        warm-started call without a command is made again cold (a start far from the answer
+        can make an iterative backend fail where a cold start does not), its time added and
+        ``extras["cold_retry"]`` True."""
+        if not self._warm or self._last is None:
+            return run_method(self.info, problem, self.options)
+        solution = run_method(self.info, problem, {**self.options, "warm_start": self._last})
+        if solution.has_command:
+            return solution
+        retry = run_method(self.info, problem, self.options)
+        retry.solve_time += solution.solve_time
+        retry.extras["cold_retry"] = True
+        return retry
+
+    def _levels(self, J: Sequence[Any], xdd: Sequence[Any], drift: Sequence[Any] | None) -> list:
+        """``(J_k, xdd_k, drift_k)`` per level, shapes checked (the caller's arrays when they are
+        float64 arrays of the right shapes)."""
+        count = len(self.sizes)
+        for name, value in (("J", J), ("xdd", xdd), ("drift", drift)):
+            if type(value) not in _SEQUENCES or len(value) != count:
+                if value is None and name == "drift":
+                    continue
+                raise ProblemError(f"{name}: expected a list or tuple of {count} entries, one per level, "
+                                   f"got {describe(value)}")
+        levels = []
+        for k, (J_shape, m_shape, flag) in enumerate(self._shapes):
+            J_k, xdd_k = J[k], xdd[k]
+            drift_k = None if drift is None else drift[k]
+            if flag:
+                if J_k is not None and not np.array_equal(_array(J_k, J_shape, f"J[{k}]"), self._identity):
+                    raise ProblemError(f"J[{k}]: level {k} is a configuration-space task (configuration_space): "
+                                       "give None or the identity")
+                J_k = self._identity
+            elif type(J_k) is not np.ndarray or J_k.dtype is not _FLOAT or J_k.shape != J_shape:
+                J_k = _array(J_k, J_shape, f"J[{k}]")
+            if not flag and J_shape[0] == self.n and np.array_equal(J_k, self._identity):
+                raise ProblemError(f"J[{k}] is the identity, a configuration-space task (eq. 11): "
+                                   f"name level {k} in configuration_space")
+            if type(xdd_k) is not np.ndarray or xdd_k.dtype is not _FLOAT or xdd_k.shape != m_shape:
+                xdd_k = _array(xdd_k, m_shape, f"xdd[{k}]")
+            if drift_k is None:
+                drift_k = self._zeros[k]
+            elif type(drift_k) is not np.ndarray or drift_k.dtype is not _FLOAT or drift_k.shape != m_shape:
+                drift_k = _array(drift_k, m_shape, f"drift[{k}]")
+            levels.append((J_k, xdd_k, drift_k))
+        return levels
+
+    def _where(self, levels: list, lower: np.ndarray, upper: np.ndarray) -> None:
+        """The ProblemError that names the first value out of range, or a box with ``lower > upper``;
+        nothing when there is neither."""
+        check_values({"lower": lower, "upper": upper})
+        for k, (J_k, xdd_k, drift_k) in enumerate(levels):
+            check_values({f"J[{k}]": J_k, f"xdd[{k}]": xdd_k, f"drift[{k}]": drift_k})
+        if any(map(operator.gt, lower.tolist(), upper.tolist())):
+            i = int(np.flatnonzero(lower > upper)[0])
+            raise ProblemError(f"lower[{i}] = {lower[i]} > upper[{i}] = {upper[i]}")

@@ -1,0 +1,181 @@
+"""The Solver of a loop gives the answers of ``solve`` on the same arrays (docs/library.md, *Use in a 1 kHz loop*)."""
+
+import re
+
+import numpy as np
+import pytest
+
+from sns_vs_qp import MethodError, Problem, ProblemError, Solver, Task, honesty, method_info, solve
+from sns_vs_qp.problem_sets import make_set
+
+#: The SNS family and the task-priority baselines: one compiled kernel or plain numpy, deterministic.
+SNS_FAMILY = [("sns", {}), ("sns-optimal", {}), ("sns-fast", {}), ("sns-fast", {"optimal": True}),
+              ("tp-scaled", {}), ("tp-clip", {})]
+#: The QP methods, on a direct backend and an iterative one where they take a backend.
+QP_FAMILY = [("qp-cascade", {"backend": "quadprog"}), ("qp-cascade", {"backend": "proxqp"}), ("daqp-hier", {}),
+             ("qp-lexls", {"backend": "daqp"}), ("qp-weighted", {"backend": "quadprog"})]
+
+
+def _shape(problem: Problem) -> tuple:
+    return problem.n, problem.sizes, tuple(k for k, t in enumerate(problem.tasks) if t.is_configuration_space)
+
+
+def _arrays(problem: Problem) -> tuple:
+    """The problem as a loop hands it over: fresh arrays, None for J = I."""
+    return ([None if t.is_configuration_space else t.J.copy() for t in problem.tasks],
+            [t.xdd.copy() for t in problem.tasks], problem.lower.copy(), problem.upper.copy(),
+            [t.drift.copy() for t in problem.tasks])
+
+
+def _solver_for(solvers: dict, problem: Problem, method: str, options: dict) -> Solver:
+    shape = _shape(problem)
+    if shape not in solvers:
+        n, sizes, flags = shape
+        solvers[shape] = Solver(method, n, sizes, configuration_space=flags, **options)
+    return solvers[shape]
+
+
+@pytest.fixture(scope="module")
+def mixed_1000():
+    """1,000 seeded problems of every shape of the default sets: random, lwr and hard."""
+    return [*make_set("random", 334, 5), *make_set("lwr", 333, 5), *make_set("hard", 333, 5)]
+
+
+@pytest.fixture(scope="module")
+def loop_300():
+    """300 samples of one shape (LWR, levels [3, 1]), as a loop solves them."""
+    return list(make_set("lwr", 300, 6, share_damping=0.0))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("method", "options"), SNS_FAMILY, ids=lambda v: str(v))
+def test_sns_family_solver_equals_solve(method, options, mixed_1000, loop_300):
+    """On 1,000 problems of every shape (one Solver per shape) and a loop of 300 samples (one
+    Solver), every answer equals ``solve``'s to 1e-12 (sns-fast's bit for bit)."""
+    for problems in (mixed_1000, loop_300):
+        solvers: dict = {}
+        for problem in problems:
+            got = _solver_for(solvers, problem, method, options).solve(*_arrays(problem))
+            want = solve(problem, method, **options)
+            assert got.status == want.status, problem.name
+            np.testing.assert_allclose(got.scales, want.scales, rtol=0, atol=1e-12, err_msg=problem.name)
+            np.testing.assert_allclose(got.qdd, want.qdd, rtol=0, atol=1e-12 * (1 + np.abs(want.qdd).max()),
+                                       err_msg=problem.name)
+            if method == "sns-fast":
+                assert np.array_equal(got.qdd, want.qdd) and np.array_equal(got.scales, want.scales)
+        if problems is loop_300:
+            assert len(solvers) == 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("method", "options"), QP_FAMILY, ids=lambda v: str(v))
+def test_qp_solver_is_solve_warm_started_and_honest(method, options, mixed_1000, loop_300):
+    """The Solver of a QP method is ``solve`` warm-started from its last answer (the same
+    answer to the method's accuracy, or the cold one when the warm call had no command), and
+    every warm-started answer meets the honesty check at that accuracy."""
+    info = method_info(method)
+    calls = warm = 0
+    for problems in (mixed_1000, loop_300):
+        solvers: dict = {}
+        for problem in problems:
+            solver = _solver_for(solvers, problem, method, options)
+            last = solver._last
+            got = solver.solve(*_arrays(problem))
+            want = solve(problem, method, warm_start=last, **options)
+            if got.extras.get("cold_retry"):
+                assert not want.has_command
+                want = solve(problem, method, **options)
+            calls, warm = calls + 1, warm + (last is not None)
+            assert got.status == want.status, problem.name
+            if got.has_command:  # to the accuracy (proxqp's last digits vary from call to call)
+                np.testing.assert_allclose(got.scales, want.scales, rtol=0, atol=info.accuracy, err_msg=problem.name)
+                np.testing.assert_allclose(got.qdd, want.qdd, rtol=0, atol=info.accuracy * (1 + np.abs(want.qdd).max()),
+                                           err_msg=problem.name)
+            verdicts = honesty.check(problem, got, info.aim, info.keeps_box, info.accuracy)
+            assert all(v.honest for v in verdicts), (problem.name, verdicts)
+        calls -= len(solvers)  # the first call of each shape starts cold
+    assert warm >= 0.97 * calls  # every later call is warm, but after a call without a command
+
+
+def test_solver_takes_rows_and_the_inner_box():
+    """A box-only method solves the inner box of a sample with rows, a QP method the rows."""
+    for problem in make_set("lwr-torque", 5, 0):
+        J, xdd, lower, upper, drift = _arrays(problem)
+        rows = {"G": problem.G, "h": problem.h, "inner_lower": problem.inner_lower,
+                "inner_upper": problem.inner_upper}
+        for method in ("sns-fast", "daqp-hier"):
+            n, sizes, flags = _shape(problem)
+            got = Solver(method, n, sizes, configuration_space=flags).solve(J, xdd, lower, upper, drift, **rows)
+            want = solve(problem, method)
+            assert np.array_equal(got.qdd, want.qdd) and got.extras.get("box") == want.extras.get("box")
+        assert got.extras.get("box") is None and want.extras.get("box") is None  # daqp-hier takes the rows
+
+
+def test_out_receives_the_command(loop_300):
+    problem = loop_300[0]
+    out = np.full(problem.n, np.nan)
+    got = Solver("sns-fast", problem.n, problem.sizes).solve(*_arrays(problem), out=out)
+    assert got.qdd is out and np.array_equal(out, solve(problem, "sns-fast").qdd)
+
+
+def test_configuration_space_level_given_as_none():
+    """A configuration-space level (eq. 11) named at construction takes J = None or I."""
+    rng = np.random.default_rng(3)
+    J1, lower, upper = rng.normal(size=(2, 4)), -np.ones(4), np.ones(4)
+    xdd = [rng.normal(size=2), rng.normal(size=4)]
+    want = solve(Problem((Task(J1, xdd[0]), Task(np.eye(4), xdd[1])), lower, upper), "sns-fast")
+    solver = Solver("sns-fast", 4, (2, 4), configuration_space=(1,))
+    for J2 in (None, np.eye(4)):
+        assert np.array_equal(solver.solve([J1, J2], xdd, lower, upper).qdd, want.qdd)
+    with pytest.raises(ProblemError, match=r"J\[1\]: level 1 is a configuration-space task"):
+        solver.solve([J1, 2 * np.eye(4)], xdd, lower, upper)
+    with pytest.raises(ProblemError, match=r"J\[1\] is the identity.*configuration_space"):
+        Solver("sns-fast", 4, (2, 4)).solve([J1, np.eye(4)], xdd, lower, upper)
+
+
+#: A bad argument of a call, the start of its message (literal) and how it spoils a good call.
+BAD_CALLS = [
+    ("J[0]: shape (2, 7), expected (3, 7)", lambda a: {**a, "J": [a["J"][0][:2], a["J"][1]]}),
+    ("xdd[1]: shape (2,), expected (1,)", lambda a: {**a, "xdd": [a["xdd"][0], np.zeros(2)]}),
+    ("drift[0]: shape (7,), expected (3,)", lambda a: {**a, "drift": [np.zeros(7), a["drift"][1]]}),
+    ("lower: shape (6,), expected (7,)", lambda a: {**a, "lower": a["lower"][:6]}),
+    ("J: expected a list or tuple of 2 entries", lambda a: {**a, "J": a["J"][:1]}),
+    ("xdd: expected a list or tuple of 2 entries", lambda a: {**a, "xdd": np.zeros(4)}),
+    ("J[1][0, 3]: value nan is not finite", lambda a: {**a, "J": [a["J"][0], _with(a["J"][1], (0, 3), np.nan)]}),
+    ("xdd[0][2]: value inf is not finite", lambda a: {**a, "xdd": [_with(a["xdd"][0], 2, np.inf), a["xdd"][1]]}),
+    ("upper[4]: value 10000000000000.0 exceeds the limit", lambda a: {**a, "upper": _with(a["upper"], 4, 1e13)}),
+    ("lower[2] = ", lambda a: {**a, "lower": _with(a["lower"], 2, a["upper"][2] + 1)}),
+    ("xdd[1]: an array of strings", lambda a: {**a, "xdd": [a["xdd"][0], np.array(["a"])]}),
+]
+
+
+def _with(array: np.ndarray, index, value: float) -> np.ndarray:
+    array = array.copy()
+    array[index] = value
+    return array
+
+
+@pytest.mark.parametrize("method", ["sns-fast", "sns", "daqp-hier"])
+@pytest.mark.parametrize(("message", "spoil"), BAD_CALLS, ids=[m for m, _ in BAD_CALLS])
+def test_a_bad_call_names_the_argument_and_the_solver_goes_on(method, message, spoil, loop_300):
+    problem, other = loop_300[1], loop_300[2]
+    J, xdd, lower, upper, drift = _arrays(problem)
+    good = {"J": J, "xdd": xdd, "lower": lower, "upper": upper, "drift": drift}
+    solver = Solver(method, problem.n, problem.sizes, **({"warm_start": None} if method == "daqp-hier" else {}))
+    with pytest.raises(ProblemError, match="^" + re.escape(message)):
+        solver.solve(**spoil(good))
+    got = solver.solve(*_arrays(other))
+    assert np.array_equal(got.qdd, solve(other, method).qdd)
+
+
+def test_construction_is_checked():
+    with pytest.raises(MethodError, match="unknown method"):
+        Solver("no-such-method", 7, (3,))
+    with pytest.raises(MethodError, match="has no option 'gain'"):
+        Solver("sns-fast", 7, (3,), gain=2.0)
+    with pytest.raises(ProblemError, match=r"sizes\[1\] = 8: a level has 1 to n = 7 rows"):
+        Solver("sns-fast", 7, (3, 8))
+    with pytest.raises(ProblemError, match="n must be a positive integer"):
+        Solver("sns-fast", 0, (1,))
+    with pytest.raises(ProblemError, match="configuration_space: 0 is not a level of n = 7 rows"):
+        Solver("sns-fast", 7, (3,), configuration_space=(0,))
