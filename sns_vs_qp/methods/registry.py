@@ -61,6 +61,10 @@ class MethodInfo:
         only a box solves the problem's inner box (:func:`solve`).
     in_default_run : the main job runs it by default; False for a cross-check that gives the
         answers of a method the run has (``pink-weighted``), which ``run --methods`` still runs.
+    loop : ``loop(n, sizes, flags, **options)``, the state a :class:`~sns_vs_qp.methods.solver.Solver`
+        keeps for the method from sample to sample (``sns-fast``'s work space), called as
+        ``state(lower, upper, levels, where)`` (:class:`~sns_vs_qp.methods.solver.Solver`); None
+        for a method whose Solver builds a Problem each sample.
     """
 
     name: str
@@ -71,6 +75,7 @@ class MethodInfo:
     prepare: Callable[[], object] | None = None
     takes_rows: bool = False
     in_default_run: bool = True
+    loop: Callable[..., Any] | None = None
 
     @functools.cached_property
     def options(self) -> dict:
@@ -145,13 +150,13 @@ def option_check(method: str, option: str, annotation: Any, default: Any) -> Cal
 
 _REGISTRY: dict[str, MethodInfo] = {}
 _PLUGINS_LOADED = False
-#: The methods whose ``prepare`` has run in this process (:func:`_prepare_once`).
+#: The methods whose ``prepare`` has run in this process (:func:`prepare_once`).
 _PREPARED: set[str] = set()
 
 
 def register(
     name: str, *, aim: str, keeps_box: bool, accuracy: float, prepare: Callable[[], object] | None = None,
-    takes_rows: bool = False, in_default_run: bool = True,
+    takes_rows: bool = False, in_default_run: bool = True, loop: Callable[..., Any] | None = None,
 ) -> Callable[[MethodFunction], MethodFunction]:
     """Decorator: register ``func`` as the method ``name``, with what it promises and how it
     warms up (:class:`~sns_vs_qp.methods.registry.MethodInfo`).
@@ -175,12 +180,14 @@ def register(
     for flag, value in (("takes_rows", takes_rows), ("in_default_run", in_default_run)):
         if not isinstance(value, bool):
             raise MethodError(f"register({name!r}): {flag} must be True or False, got {value!r}")
+    if loop is not None and not callable(loop):
+        raise MethodError(f"register({name!r}): loop must be callable or None, got {loop!r}")
 
     def decorate(func: MethodFunction) -> MethodFunction:
         if name in _REGISTRY:
             raise MethodError(f"method {name!r} is registered twice")
         _REGISTRY[name] = MethodInfo(name, func, aim, keeps_box, float(accuracy), prepare, takes_rows,
-                                     in_default_run)
+                                     in_default_run, loop)
         return func
 
     return decorate
@@ -258,21 +265,34 @@ def solve(problem: Problem, method: str = "sns", **options) -> Solution:
     info = method_info(method)
     if not isinstance(problem, Problem):
         raise MethodError(f"solve: expected a Problem, got {describe(problem)}")
+    check_options(info, options)
+    return run_method(info, problem, options)
+
+
+def check_options(info: MethodInfo, options: dict) -> None:
+    """MethodError naming the first of ``options`` that method ``info`` does not take, or
+    whose value fails its check (:func:`option_check`)."""
     if options:
         checks = info.option_checks
         for key, value in options.items():
             check = checks.get(key)
             if check is None:
                 raise MethodError(
-                    f"method {method!r} has no option {key!r}; its options: {', '.join(checks) or 'none'}"
+                    f"method {info.name!r} has no option {key!r}; its options: {', '.join(checks) or 'none'}"
                 )
             check(value)
+
+
+def run_method(info: MethodInfo, problem: Problem, options: dict) -> Solution:
+    """The answer of method ``info`` to ``problem`` with ``options`` (checked by the caller):
+    a method that takes only a box solves the inner box of a problem with rows (:func:`solve`);
+    the method's ``prepare`` runs before its first call in the process."""
     takes_problem = problem.G is None or info.takes_rows
     if not takes_problem and problem.inner_lower is None:
-        raise MethodError(f"method {method!r} takes only a box: problem {problem.name!r} has rows G qdd <= h "
+        raise MethodError(f"method {info.name!r} takes only a box: problem {problem.name!r} has rows G qdd <= h "
                           "and no inner box (inner_lower, inner_upper) for it")
-    if method not in _PREPARED:
-        _prepare_once(info)
+    if info.name not in _PREPARED:
+        prepare_once(info)
     if takes_problem:
         return info.func(problem, **options)
     solution = info.func(problem.inner_problem(), **options)
@@ -280,7 +300,7 @@ def solve(problem: Problem, method: str = "sns", **options) -> Solution:
     return solution
 
 
-def _prepare_once(info: MethodInfo) -> None:
+def prepare_once(info: MethodInfo) -> None:
     """Run the ``prepare`` of the method ``info`` once per process, before its first call, so
     that the method's ``solve_time`` is its own work from the first call on.
 
@@ -304,6 +324,6 @@ def warm_up(method: str, problem: Problem | None = None, **options) -> None:
     """
     info = method_info(method)
     if method not in _PREPARED:
-        _prepare_once(info)
+        prepare_once(info)
     if problem is not None:
         solve(problem, method, **options)
