@@ -6,7 +6,7 @@ At each sample ``t_h = h T``, with the state ``(q_h, qdot_h)``:
 2. the target ``x_r`` switches to the next point when it is reached within epsilon;
 3. the tasks: the end-effector position (eqs. 15-16), then the elbow y (eqs. 18-19), the
    self-motion damping (eq. 14) or the projected gradient (eq. 13); the box is shaped
-   (eqs. 5-7) or is only ``+-A_max``; the method solves the :class:`~sns_vs_qp.problem.Problem`;
+   (eqs. 5-7) or is only ``+-A_max``; the method's :class:`~sns_vs_qp.methods.solver.Solver` solves them;
 4. the hardware clips the command to the box of eq. (7) (with ``torque_box``, it also
    saturates the torque ``M qdd + n`` at ``T_max``) and holds it for T:
    ``q += qdot T + qdd T^2 / 2``, ``qdot += qdd T``, the double integrator of eqs. (5)-(7).
@@ -28,9 +28,9 @@ import pinocchio as pin
 
 from ..benchmark.environment import time_pinv
 from ..errors import MethodError, ProblemError
-from ..methods import method_names, method_options, solve
+from ..methods import Solver, method_names
 from ..metrics import angle
-from ..problem import Problem, Task
+from ..problem import Task
 from ..robots import ELBOW_Y, LWR4, POSITION, damping_task, frame_task, state_box
 from ..robots.lwr4 import Q0
 from ..robots.robot import stronger_robot
@@ -269,10 +269,9 @@ def run_scenario(
     robot. ``max_bound_violation`` measures the commands, before the hardware.
     """
     spec, method = _checked(name, method, torque_box)
-    warm = "warm_start" in method_options(method) and "warm_start" not in options
     robot = stronger_robot(robot or LWR4(), settings.a_max_factor)
     targets = waypoints(spec.path, settings)
-    log, stopped, k, finished, wall = _closed_loop(spec, method, options, warm, settings, torque_box, robot, targets)
+    log, stopped, k, finished, wall = _closed_loop(spec, method, options, settings, torque_box, robot, targets)
     yardstick = time_pinv()  # the host's speed right after the loop
     trajectory = _trajectory(log, stopped, k, 1 + len(spec.secondary), robot.limits, settings.T)
     options = {key: value for key, value in options.items() if key != "warm_start"}
@@ -292,12 +291,13 @@ def _checked(name: str, method: str | None, torque_box: str | None) -> tuple[Sce
     return spec, method
 
 
-def _closed_loop(spec: Scenario, method: str, options: dict, warm: bool, settings: Settings, torque_box: str | None,
+def _closed_loop(spec: Scenario, method: str, options: dict, settings: Settings, torque_box: str | None,
                  robot: LWR4, targets: np.ndarray) -> tuple[dict, np.ndarray, int, bool, float]:
     """The samples of one run (module docstring): ``(log, stopped, k, finished, wall)``, the
     lists of :data:`LOGGED`, which samples a joint stopped at its range limit, the number of
     samples ``k``, whether the last point was reached, and the wall time of the samples after
-    the first [s]. ``options["warm_start"]`` is the previous sample's solution when ``warm``."""
+    the first [s]. The method is a :class:`~sns_vs_qp.methods.solver.Solver` made at the first
+    sample (the stack's shape never changes), warm-started from the last sample's answer."""
     at = RobotAtSample(robot)
     limits, T = robot.limits, settings.T
     points = list(targets)  # the rows, as arrays
@@ -308,7 +308,7 @@ def _closed_loop(spec: Scenario, method: str, options: dict, warm: bool, setting
     q = (np.asarray(settings.q_preferred, dtype=float) if constant_speed else Q0).copy()
     qdot = np.zeros(robot.n)
     r, finished, h = 0, False, 0
-    solution = None
+    solver = None
     # Per-run constants of the loop (the same numbers the formulas would give each sample).
     q_high, q_low = (limits.q_max + JOINT_RANGE_ATOL).tolist(), (limits.q_min - JOINT_RANGE_ATOL).tolist()
     start = time.perf_counter()
@@ -325,9 +325,11 @@ def _closed_loop(spec: Scenario, method: str, options: dict, warm: bool, setting
                  *_secondary_tasks(spec.secondary, at, q, qdot, settings))
         hw_lower, hw_upper = state_box(at, q, qdot, "kinematic", T)  # the robot's limits, eq. (7)
         lower, upper = _method_box(spec, at, q, qdot, torque_box, T, hw_lower, hw_upper)
-        if warm:
-            options["warm_start"] = solution
-        solution = solve(Problem(tasks, lower, upper, spec.name), method, **options)
+        if solver is None:
+            solver = Solver(method, robot.n, tuple(t.m for t in tasks),
+                            configuration_space=[k for k, t in enumerate(tasks) if t.is_configuration_space], **options)
+        solution = solver.solve([None if t.is_configuration_space else t.J for t in tasks], [t.xdd for t in tasks],
+                                lower, upper, [t.drift for t in tasks])
         command = solution.qdd.copy()  # the method's array may be its own
         clipped_command, qdd = _hardware(robot, q, qdot, command, hw_lower, hw_upper, torque_box)
         for key, value in (("direction", e), ("ee", x), ("ee_velocity", v), ("elbow", at.position(q, "elbow")),
