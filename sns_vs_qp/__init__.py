@@ -2,7 +2,8 @@
 
 from .bounds import JointLimits, shape_bounds
 from .errors import MethodError, ProblemError
-from .methods import Solver, method_info, method_names, register, solve, warm_up
+from .methods import method_info, method_names, register, solve, warm_up
+from .methods.solver import Solver
 from .problem import Problem, Task, load_problem, save_problem
 from .solution import Solution
 

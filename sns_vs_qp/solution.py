@@ -9,6 +9,8 @@ import numpy as np
 
 from .errors import MethodError
 
+_FLOAT = np.dtype(np.float64)
+
 
 class Status(enum.StrEnum):
     """The statuses a :class:`Solution` may carry; each equals its value as a string.
@@ -68,8 +70,10 @@ class Solution:
             except ValueError:
                 raise MethodError(f"Solution.status: {self.status!r} is not one of "
                                   f"{', '.join(Status)}") from None
-        self.qdd = np.asarray(self.qdd, dtype=float)
-        self.scales = np.asarray(self.scales, dtype=float)
+        if type(self.qdd) is not np.ndarray or self.qdd.dtype is not _FLOAT:
+            self.qdd = np.asarray(self.qdd, dtype=float)
+        if type(self.scales) is not np.ndarray or self.scales.dtype is not _FLOAT:
+            self.scales = np.asarray(self.scales, dtype=float)
 
     @property
     def has_command(self) -> bool:

@@ -28,7 +28,8 @@ import pinocchio as pin
 
 from ..benchmark.environment import time_pinv
 from ..errors import MethodError, ProblemError
-from ..methods import Solver, method_names
+from ..methods import method_names
+from ..methods.solver import Solver
 from ..metrics import angle
 from ..problem import Task
 from ..robots import ELBOW_Y, LWR4, POSITION, damping_task, frame_task, state_box

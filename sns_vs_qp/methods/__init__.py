@@ -5,6 +5,5 @@ from .registry import method_info, method_names, method_options, register, solve
 from .sns import reference, fast, optimal  # noqa: F401  (registration)
 from . import baselines  # noqa: F401
 from .qp import cascade, lexls, daqp_hier, weighted  # noqa: F401
-from .solver import Solver
 
-__all__ = ["method_info", "method_names", "method_options", "register", "solve", "Solver", "warm_up"]
+__all__ = ["method_info", "method_names", "method_options", "register", "solve", "warm_up"]

@@ -63,8 +63,8 @@ class MethodInfo:
         answers of a method the run has (``pink-weighted``), which ``run --methods`` still runs.
     loop : ``loop(n, sizes, flags, **options)``, the state a :class:`~sns_vs_qp.methods.solver.Solver`
         keeps for the method from sample to sample (``sns-fast``'s work space), called as
-        ``state(lower, upper, levels, where)`` (:class:`~sns_vs_qp.methods.solver.Solver`); None
-        for a method whose Solver builds a Problem each sample.
+        ``state(lower, upper, levels, where)``, ``where(levels, lower, upper)`` raising the error that
+        names a refused value; None for a method whose Solver builds a Problem each sample.
     """
 
     name: str

@@ -120,7 +120,7 @@ class Solver:
         if type(upper) is not np.ndarray or upper.dtype is not _FLOAT or upper.shape != box:
             upper = _array(upper, box, "upper")
         if self._loop is not None and G is None and h is None and inner_lower is None and inner_upper is None:
-            solution = self._loop(lower, upper, levels, lambda: self._where(levels, lower, upper))
+            solution = self._loop(lower, upper, levels, self._where)  # keeps its own state
         else:
             try:
                 problem = Problem(tuple(Task(*level) for level in levels), lower, upper, G=G, h=h,
@@ -129,8 +129,8 @@ class Solver:
                 self._where(levels, lower, upper)  # the argument, rather than the task, named
                 raise
             solution = self._solve_problem(problem)
-        if solution.has_command:
-            self._last = solution
+            if solution.has_command:
+                self._last = solution
         if out is not None:
             if type(out) is not np.ndarray or out.dtype is not _FLOAT or out.shape != (self.n,):
                 raise ProblemError(f"out: expected a float64 array of shape ({self.n},), got {describe(out)}")

@@ -87,10 +87,10 @@ class FastLoop:
             if flag:
                 J[...] = np.eye(n)
 
-    def __call__(self, lower: np.ndarray, upper: np.ndarray, levels: list, where: Callable[[], None]) -> Solution:
+    def __call__(self, lower: np.ndarray, upper: np.ndarray, levels: list, where: Callable[..., None]) -> Solution:
         """The answer to the box ``[lower, upper]`` and the ``levels`` ``(J_k, xdd_k, drift_k)``
-        (shapes checked by the caller); ``where()`` raises the ProblemError that names a value
-        the kernel refuses (not finite, over VALUE_LIMIT, ``lower > upper``)."""
+        (shapes checked by the caller); ``where(levels, lower, upper)`` raises the ProblemError
+        that names a value the kernel refuses (not finite, over VALUE_LIMIT, ``lower > upper``)."""
         start = time.perf_counter_ns()
         space = self.space
         space.lower[...] = lower
@@ -101,7 +101,7 @@ class FastLoop:
         for (_, xdd, drift), (_, level_xdd, level_drift) in zip(views, levels):
             xdd[...] = level_xdd
             drift[...] = level_drift
-        return _run(space, self.optimal, start, where)
+        return _run(space, self.optimal, start, lambda: where(levels, lower, upper))
 
 
 def _run(space, optimal: bool, start: int, where: Callable[[], None] | None = None) -> Solution:
