@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numbers
 import operator
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -21,7 +21,7 @@ from ..errors import ProblemError
 from ..problem import Problem, Task
 from ..solution import Solution
 from ..values import check_values, describe, float_array
-from .registry import check_options, method_info, prepare_once, run_method
+from .registry import MethodInfo, check_options, method_info, prepare_once, run_method
 
 _FLOAT = np.dtype(np.float64)
 _SEQUENCES = (list, tuple)
@@ -58,23 +58,35 @@ class Solver:
     **options : the method's keyword options (:func:`~sns_vs_qp.methods.registry.method_options`).
     """
 
+    info: MethodInfo
+    n: int
+    sizes: tuple[int, ...]
+    flags: tuple[bool, ...]
+    options: dict[str, Any]
+    _identity: np.ndarray
+    _zeros: list[np.ndarray]
+    _shapes: list[tuple[tuple[int, int], tuple[int], bool]]
+    _loop: Callable[..., Solution] | None
+    _warm: bool
+    _last: Solution | None
+
     def __init__(self, method: str, n: int, sizes: Sequence[int], *, configuration_space: Sequence[int] = (),
                  **options) -> None:
         self.info = method_info(method)
         check_options(self.info, options)
         if not isinstance(n, numbers.Integral) or isinstance(n, bool) or n < 1:
             raise ProblemError(f"Solver: n must be a positive integer, got {describe(n)}")
-        self.n = n = int(n)
+        n = self.n = int(n)
         try:
-            self.sizes = tuple(sizes)
+            given = tuple(sizes)
         except TypeError:
             raise ProblemError(f"Solver: sizes must be a sequence of level sizes, got {describe(sizes)}") from None
-        if not self.sizes:
+        if not given:
             raise ProblemError("Solver: sizes: the stack is empty")
-        for k, m in enumerate(self.sizes):
+        for k, m in enumerate(given):
             if not isinstance(m, numbers.Integral) or isinstance(m, bool) or not 1 <= m <= n:
                 raise ProblemError(f"Solver: sizes[{k}] = {m!r}: a level has 1 to n = {n} rows")
-        self.sizes = tuple(map(int, self.sizes))
+        self.sizes = tuple(map(int, given))
         flags = [False] * len(self.sizes)
         for k in configuration_space:
             if not isinstance(k, numbers.Integral) or not 0 <= k < len(flags) or self.sizes[k] != n:
@@ -90,7 +102,7 @@ class Solver:
         prepare_once(self.info)
         self._loop = None if self.info.loop is None else self.info.loop(n, self.sizes, self.flags, **options)
         self._warm = "warm_start" in self.info.options and "warm_start" not in options
-        self._last: Solution | None = None
+        self._last = None
 
     def solve(self, J: Sequence[Any], xdd: Sequence[Any], lower: Any, upper: Any, drift: Sequence[Any] | None = None,
               *, G: Any = None, h: Any = None, inner_lower: Any = None, inner_upper: Any = None,
@@ -158,11 +170,13 @@ class Solver:
         float64 arrays of the right shapes)."""
         count = len(self.sizes)
         for name, value in (("J", J), ("xdd", xdd), ("drift", drift)):
-            if type(value) not in _SEQUENCES or len(value) != count:
-                if value is None and name == "drift":
+            if value is None:
+                if name == "drift":
                     continue
-                raise ProblemError(f"{name}: expected a list or tuple of {count} entries, one per level, "
-                                   f"got {describe(value)}")
+            elif type(value) in _SEQUENCES and len(value) == count:
+                continue
+            raise ProblemError(f"{name}: expected a list or tuple of {count} entries, one per level, "
+                               f"got {describe(value)}")
         levels = []
         for k, (J_shape, m_shape, flag) in enumerate(self._shapes):
             J_k, xdd_k = J[k], xdd[k]
