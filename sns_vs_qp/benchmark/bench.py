@@ -7,6 +7,7 @@ clock, load) as evenly as one process allows; speed is measured, never asserted 
 - :func:`call_ratios`: whole calls on LWR [3, 1] problems (``time.perf_counter_ns`` around
   each) as ratios to numpy's ``pinv`` of the first task's Jacobian timed alongside, a
   yardstick that holds from one machine to another, with the targets of :data:`CALL_TARGETS`;
+  :func:`warm_table`: Solvers warm-started against cold ones along a closed-loop run;
 - :func:`speed_table`: each method's own ``solve_time`` (conversion and matrix building
   excluded, see ``extras["build_time"]``), medians, p99, ratios to ``sns-fast``;
 - :func:`loop_table`: ``sns-fast`` against ``daqp-hier`` in the calls' orders of
@@ -17,11 +18,14 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
 
-from ..methods import method_names, solve
+from ..closed_loop.scenarios import SETTINGS
+from ..closed_loop.simulation import run_scenario, sample_problems
+from ..methods import Solver, method_names, solve
 from ..methods.qp.backends import installed_backends
 from ..problem import Problem, Task
 from ..problem_sets import ProblemSet, make_set
@@ -37,10 +41,11 @@ BENCH_SETS = {"lwr [3, 1]": ("lwr", {"share_damping": 0.0}), "random": ("random"
 
 #: The largest median of each whole call of :func:`call_ratios`, as a multiple of the
 #: ``pinv`` yardstick's median: building the Problem, sns-fast, daqp-hier, qp-cascade on
-#: quadprog (docs/speed.md).
+#: quadprog, and the call of a :class:`~sns_vs_qp.methods.solver.Solver` of sns-fast (docs/speed.md).
 CALL_TARGETS = {
     "Problem(...)": 0.5,
     "solve sns-fast": 0.5,
+    "Solver sns-fast": 0.4,
     "solve daqp-hier": 2.0,
     "solve qp-cascade[quadprog]": 4.0,
 }
@@ -50,36 +55,54 @@ YARDSTICK = "np.linalg.pinv(J_1)"
 
 
 def _arrays(problem: Problem) -> tuple:
-    """The problem as the arrays a controller has each sample (fresh copies)."""
-    return ([(t.J.copy(), t.xdd.copy(), t.drift.copy()) for t in problem.tasks], problem.lower.copy(),
-            problem.upper.copy())
+    """The problem as the arrays a controller has each sample (fresh copies), in the order of
+    :meth:`Solver.solve <sns_vs_qp.methods.solver.Solver.solve>`: ``J``, ``xdd`` (lists), ``lower``,
+    ``upper``, ``drift`` (a list)."""
+    tasks = problem.tasks
+    return ([t.J.copy() for t in tasks], [t.xdd.copy() for t in tasks], problem.lower.copy(), problem.upper.copy(),
+            [t.drift.copy() for t in tasks])
 
 
 def _build(arrays: tuple) -> Problem:
-    tasks, lower, upper = arrays
-    return Problem(tasks=tuple(Task(J=J, xdd=xdd, drift=drift) for J, xdd, drift in tasks), lower=lower, upper=upper)
+    J, xdd, lower, upper, drift = arrays
+    return Problem(tasks=tuple(map(Task, J, xdd, drift)), lower=lower, upper=upper)
+
+
+def problem_solver(problem: Problem, method: str, **options) -> Solver:
+    """A :class:`~sns_vs_qp.methods.solver.Solver` of ``method`` for the shape of ``problem``."""
+    configuration_space = [k for k, task in enumerate(problem.tasks) if task.is_configuration_space]
+    return Solver(method, problem.n, problem.sizes, configuration_space=configuration_space, **options)
+
+
+def _solver_call(solver: Solver) -> Callable[[Problem, tuple], object]:
+    return lambda problem, arrays: solver.solve(*arrays)
 
 
 #: The calls of :func:`call_ratios`: ``f(problem, arrays)``, the yardstick first.
 CALLS: dict[str, Callable[[Problem, tuple], object]] = {
-    YARDSTICK: lambda problem, arrays: np.linalg.pinv(arrays[0][0][0]),
+    YARDSTICK: lambda problem, arrays: np.linalg.pinv(arrays[0][0]),
     "Problem(...)": lambda problem, arrays: _build(arrays),
     "solve sns-fast": lambda problem, arrays: solve(problem, "sns-fast"),
     "solve daqp-hier": lambda problem, arrays: solve(problem, "daqp-hier"),
     "solve qp-cascade[quadprog]": lambda problem, arrays: solve(problem, "qp-cascade", backend="quadprog"),
 }
+#: The Solver calls of :func:`call_times`, ``solver.solve(J, xdd, lower, upper, drift)``, by label:
+#: ``(method, options)``, the Solver made once for the problems' shape.
+SOLVER_CALLS = {"Solver sns-fast": ("sns-fast", {})}
 
 
 def call_times(problems: ProblemSet, rounds: int) -> dict[str, list[float]]:
-    """Wall times [s] of each call of :data:`CALLS`, interleaved on each problem (the
-    Problem of the solves built beforehand)."""
+    """Wall times [s] of each call of :data:`CALLS` and :data:`SOLVER_CALLS`, interleaved on
+    each problem (the Problem of the solves and the Solvers made beforehand)."""
     items = [(problem, _arrays(problem)) for problem in problems]
-    for call in CALLS.values():  # warm up (imports, sns-fast's compiled code) outside the timing
+    calls = CALLS | {label: _solver_call(problem_solver(problems[0], method, **options))
+                     for label, (method, options) in SOLVER_CALLS.items()}
+    for call in calls.values():  # warm up (imports, sns-fast's compiled code) outside the timing
         call(*items[0])
-    times: dict[str, list[float]] = {label: [] for label in CALLS}
+    times: dict[str, list[float]] = {label: [] for label in calls}
     for problem, arrays in items:
         for _ in range(rounds):
-            for label, call in CALLS.items():
+            for label, call in calls.items():
                 start = time.perf_counter_ns()
                 call(problem, arrays)
                 times[label].append((time.perf_counter_ns() - start) * 1e-9)
@@ -98,6 +121,79 @@ def call_ratios(count: int = 200, rounds: int = 3, seed: int = 0) -> pd.DataFram
         target = CALL_TARGETS.get(label, np.nan)
         rows.append({"call": label, "median_us": float(np.median(t)) * 1e6, "ratio": ratio, "target": target,
                      "met": "-" if label == YARDSTICK else ("yes" if ratio <= target else "no")})
+    return pd.DataFrame(rows)
+
+
+#: The methods of :func:`warm_table`, by label: ``(method, options)``.
+WARM_METHODS = {"daqp-hier": ("daqp-hier", {}), "qp-cascade[proxqp]": ("qp-cascade", {"backend": "proxqp"})}
+#: The closed-loop run whose samples :func:`warm_table` solves: ``(scenario, controller)``.
+WARM_RUN = ("S4", "sns-fast")
+
+
+def run_problems(count: int) -> list[Problem]:
+    """The problems of the first ``count`` samples of :data:`WARM_RUN`, consecutive states of
+    one trajectory (:func:`~sns_vs_qp.closed_loop.simulation.sample_problems`)."""
+    name, method = WARM_RUN
+    return sample_problems(run_scenario(name, method, settings=replace(SETTINGS, max_time=count * SETTINGS.T)))
+
+
+def warm_times(problems: Sequence[Problem], rounds: int) -> dict[str, dict[str, list]]:
+    """Whole-call wall times and own solve times [s] of :data:`WARM_METHODS` through Solvers,
+    one warm-started (``<label> warm``) and one with ``warm_start=None`` (``<label> cold``).
+
+    One method after the other, ``rounds`` passes over the problems in order (new Solvers each
+    pass, after one untimed call of each); on each problem its two Solvers in turn, the first
+    of them warm on even problems and cold on odd ones (neither always after the other). Also
+    whether a warm call was made again cold (``extras["cold_retry"]``).
+
+    Returns
+    -------
+    dict
+        ``{"call": ..., "own": ..., "retry": ...}``, each a list per Solver label.
+    """
+    items = [_arrays(problem) for problem in problems]
+    times: dict[str, dict[str, list]] = {"call": {}, "own": {}, "retry": {}}
+    for label, (method, options) in WARM_METHODS.items():
+        if not _runs(method, options):
+            continue
+        starts = {f"{label} warm": options, f"{label} cold": {**options, "warm_start": None}}
+        for start in starts.values():  # warm up (imports, first calls) outside the timing
+            problem_solver(problems[0], method, **start).solve(*items[0])
+        for key in times:
+            times[key].update({name: [] for name in starts})
+        for _ in range(rounds):
+            solvers = [(name, problem_solver(problems[0], method, **start)) for name, start in starts.items()]
+            for i, arrays in enumerate(items):
+                for name, solver in solvers[:: 1 if i % 2 == 0 else -1]:
+                    begin = time.perf_counter_ns()
+                    solution = solver.solve(*arrays)
+                    times["call"][name].append((time.perf_counter_ns() - begin) * 1e-9)
+                    times["own"][name].append(solution.solve_time)
+                    times["retry"][name].append(bool(solution.extras.get("cold_retry", False)))
+    return times
+
+
+def _runs(method: str, options: dict) -> bool:
+    """Whether ``method`` is registered and its ``backend`` option, if any, installed."""
+    return method in method_names() and ("backend" not in options or options["backend"] in installed_backends())
+
+
+def warm_table(count: int = 200, rounds: int = 3) -> pd.DataFrame:
+    """Median whole call and own solve time [us] of each method of :data:`WARM_METHODS`, warm
+    and cold (:func:`warm_times`) on the problems of :func:`run_problems`, the ratios warm / cold,
+    the warm calls made again cold, and whether the warm whole call is below the cold one."""
+    times = warm_times(run_problems(count), rounds)
+    rows = []
+    for label in WARM_METHODS:
+        warm, cold = f"{label} warm", f"{label} cold"
+        if warm not in times["call"]:
+            continue
+        row: dict = {"method": label}
+        for key, name in (("call", "call"), ("own", "solve_time")):
+            row[f"cold {name}"], row[f"warm {name}"] = (float(np.median(times[key][s])) * 1e6 for s in (cold, warm))
+            row[f"warm / cold {name}"] = row[f"warm {name}"] / row[f"cold {name}"]
+        rows.append({**row, "cold retries": sum(times["retry"][warm]),
+                     "met": "yes" if row["warm call"] < row["cold call"] else "no"})
     return pd.DataFrame(rows)
 
 
@@ -239,11 +335,13 @@ def loop_table(count: int = 200, rounds: int = 3, seed: int = 0) -> pd.DataFrame
 
 def run_bench(count: int = 200, rounds: int = 3, seed: int = 0) -> dict[str, pd.DataFrame]:
     """The whole-call ratios (:func:`call_ratios`), the speed table of each set of
-    :data:`BENCH_SETS`, then :func:`loop_table`, by title."""
+    :data:`BENCH_SETS`, :func:`loop_table`, then :func:`warm_table`, by title."""
     tables = {f"whole calls, lwr [3, 1], as multiples of {YARDSTICK}": call_ratios(count, rounds, seed)}
     specs = bench_specs()
     for label, (name, params) in BENCH_SETS.items():
         problems = make_set(name, count, seed, **params)
         tables[f"own solve times, {label}"] = speed_table(interleaved_times(problems, specs, rounds))
     tables["own solve times [us] in a loop, sns-fast against daqp-hier"] = loop_table(count, rounds, seed)
+    tables[f"warm against cold starts through a Solver [us], the first samples of {' under '.join(WARM_RUN)}"] = (
+        warm_table(count, rounds))
     return tables

@@ -30,7 +30,7 @@ from ..benchmark.environment import time_pinv
 from ..errors import MethodError, ProblemError
 from ..methods import Solver, method_names
 from ..metrics import angle
-from ..problem import Task
+from ..problem import Problem, Task
 from ..robots import ELBOW_Y, LWR4, POSITION, damping_task, frame_task, state_box
 from ..robots.lwr4 import Q0
 from ..robots.robot import stronger_robot
@@ -319,10 +319,7 @@ def _closed_loop(spec: Scenario, method: str, options: dict, settings: Settings,
         if finished:
             break
         v = at.velocity("ee")
-        V_h = settings.V if constant_speed else settings.k_P * d - settings.k_D * _norm(v)  # eq. (15)
-        xdd1 = (V_h * e / d - v) / T  # eq. (16)
-        tasks = (frame_task(at, q, qdot, "ee", POSITION, xdd1, "ee"),
-                 *_secondary_tasks(spec.secondary, at, q, qdot, settings))
+        tasks, V_h = _sample_tasks(spec, at, q, qdot, e, d, settings, constant_speed)
         hw_lower, hw_upper = state_box(at, q, qdot, "kinematic", T)  # the robot's limits, eq. (7)
         lower, upper = _method_box(spec, at, q, qdot, torque_box, T, hw_lower, hw_upper)
         if solver is None:
@@ -344,6 +341,48 @@ def _closed_loop(spec: Scenario, method: str, options: dict, settings: Settings,
     else:
         h = steps
     return log, stopped, h, finished, time.perf_counter() - start
+
+
+def _sample_tasks(spec: Scenario, at: RobotAtSample, q, qdot, e: np.ndarray, d: float, settings: Settings,
+                  constant_speed: bool) -> tuple[tuple[Task, ...], float]:
+    """The stack of a sample (module docstring, step 3) and the desired speed ``V_h``: the end
+    effector towards ``e = x_r - f_1(q)``, ``d = |e|``, at ``V`` (``constant_speed``) or at
+    ``V_h`` of eq. (15), ``xdd_1`` of eq. (16), then the scenario's secondary tasks."""
+    v = at.velocity("ee")
+    V_h = settings.V if constant_speed else settings.k_P * d - settings.k_D * _norm(v)  # eq. (15)
+    xdd1 = (V_h * e / d - v) / settings.T  # eq. (16)
+    return (frame_task(at, q, qdot, "ee", POSITION, xdd1, "ee"),
+            *_secondary_tasks(spec.secondary, at, q, qdot, settings)), V_h
+
+
+def sample_problems(result: SimulationResult, *, torque_box: str | None = None,
+                    robot: LWR4 | None = None) -> list[Problem]:
+    """The problems the controller of ``result`` was given at its samples, in order (consecutive
+    states of one trajectory), rebuilt from the trajectory's ``q``, ``qdot`` and ``target``.
+
+    Parameters
+    ----------
+    result : a run of :func:`run_scenario`.
+    torque_box, robot : those of the run (:func:`run_scenario`).
+
+    Returns
+    -------
+    list of Problem
+        One per sample: the tasks and the box the method solved there (the same numbers).
+    """
+    spec, settings = result.scenario, result.settings
+    at = RobotAtSample(stronger_robot(robot or LWR4(), settings.a_max_factor))
+    trajectory, n, T = result.trajectory, at.robot.n, settings.T
+    states = (trajectory[[f"{label}{i + 1}" for i in range(n)]].to_numpy() for label in ("q", "qdot"))
+    problems = []
+    for q, qdot, r in zip(*states, trajectory["target"]):
+        q, qdot = np.array(q), np.array(qdot)
+        at.update(q, qdot)
+        e = result.targets[r] - at.position(q, "ee")
+        tasks, _ = _sample_tasks(spec, at, q, qdot, e, _norm(e), settings, spec.path != "hexagon")
+        box = _method_box(spec, at, q, qdot, torque_box, T, *state_box(at, q, qdot, "kinematic", T))
+        problems.append(Problem(tasks, *box))
+    return problems
 
 
 def _next_target(points: list, r: int, x: np.ndarray, epsilon: float) -> tuple[int, np.ndarray, float, bool]:

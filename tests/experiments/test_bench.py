@@ -7,17 +7,24 @@ import numpy as np
 import pytest
 
 from sns_vs_qp.benchmark.bench import (
+    CALL_TARGETS,
+    CALLS,
     LOOP_N,
     LOOP_ORDERS,
     LOOP_SPECS,
     LOOP_TARGETS,
+    SOLVER_CALLS,
+    WARM_METHODS,
     back_to_back_order,
+    call_ratios,
     interleaved_order,
     interleaved_times,
     loop_sets,
     loop_table,
     memory_pass,
+    run_problems,
     solve_times,
+    warm_table,
 )
 from sns_vs_qp.benchmark.specs import MethodSpec
 from sns_vs_qp.cli import main
@@ -57,6 +64,32 @@ def test_the_loop_sets_are_the_lwr_problems_and_the_sweeps_stacks():
     assert sets["n = 14"][1].name == make_set("sweep", 2, 0, n=14)[1].name
 
 
+def test_the_whole_call_table_has_the_solvers_row_and_met_says_ratio_within_target():
+    calls = call_ratios(count=2, rounds=1)
+    assert list(calls["call"]) == [*CALLS, *SOLVER_CALLS] and CALL_TARGETS["Solver sns-fast"] == 0.4
+    targeted = calls[calls["call"].isin(list(CALL_TARGETS))]
+    np.testing.assert_array_equal(targeted["target"], [CALL_TARGETS[c] for c in targeted["call"]])
+    assert np.all(np.isfinite(calls["ratio"])) and np.all(calls["ratio"] > 0) and calls["ratio"].iloc[0] == 1.0
+    assert list(targeted["met"]) == ["yes" if r <= t else "no" for r, t in zip(targeted["ratio"], targeted["target"])]
+
+
+def test_the_run_problems_are_the_first_samples_of_the_warm_run():
+    problems = run_problems(3)
+    assert len(problems) == 3 and [p.sizes for p in problems] == [(3, 1)] * 3
+    assert not np.array_equal(problems[0].tasks[0].J, problems[2].tasks[0].J)
+
+
+def test_the_warm_table_compares_warm_and_cold_solvers():
+    warm = warm_table(count=3, rounds=1)
+    assert list(warm["method"]) == list(WARM_METHODS)
+    for name in ("call", "solve_time"):
+        ratio = warm[f"warm / cold {name}"]
+        assert np.all(np.isfinite(ratio)) and np.all(ratio > 0)
+        np.testing.assert_allclose(ratio, warm[f"warm {name}"] / warm[f"cold {name}"])
+    assert list(warm["met"]) == ["yes" if w < c else "no" for w, c in zip(warm["warm call"], warm["cold call"])]
+    assert np.all((warm["cold retries"] >= 0) & (warm["cold retries"] <= 3))
+
+
 @pytest.fixture(scope="module")
 def table():
     return loop_table(count=2, rounds=1)
@@ -90,3 +123,4 @@ def test_cli_bench_prints_its_tables(capsys):
     assert "whole calls, lwr [3, 1], as multiples of np.linalg.pinv(J_1): 2 problems x 1 rounds" in out
     assert "own solve times [us] in a loop, sns-fast against daqp-hier: 2 problems x 1 rounds" in out
     assert out.count("interleaved, 4 MB between") == 1 + len(LOOP_N)
+    assert "Solver sns-fast" in out and "warm against cold starts through a Solver [us]" in out

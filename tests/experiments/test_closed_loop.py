@@ -26,10 +26,11 @@ from sns_vs_qp.closed_loop.simulation import (
     limit_violation,
     path_direction_error,
     run_scenario,
+    sample_problems,
     stronger_robot,
 )
 from sns_vs_qp.closed_loop.table_one import QP_CONTROLLER, TABLE_I_SCENARIOS
-from sns_vs_qp.methods import method_names
+from sns_vs_qp.methods import method_names, solve
 from sns_vs_qp.robots import LWR4
 from sns_vs_qp.tolerances import (
     ELBOW_PLANE_TOL,
@@ -150,6 +151,17 @@ def test_a_run_integrates_the_command_held_for_T_and_records_every_sample():
                 "solve_time_median_us", "solve_time_p99_us", "real_time_factor"):
         assert key in result.summary
     assert {"e_d", "scale_1", "scale_2", "ee_x", "elbow_y", "elbow_speed", "status", "violation"} <= set(tr.columns)
+
+
+@pytest.mark.parametrize("name", ["S4", "E1"])
+def test_sample_problems_are_the_problems_the_loop_solved(name):
+    result = run_scenario(name, "sns-fast", settings=replace(SETTINGS, max_time=5e-3))
+    problems = sample_problems(result)
+    trajectory = result.trajectory
+    assert len(problems) == len(trajectory) == 5 and not trajectory["clipped"].any()
+    np.testing.assert_array_equal([solve(p, "sns-fast").qdd for p in problems],
+                                  trajectory[[f"qdd{i + 1}" for i in range(7)]].to_numpy())
+    assert [p.sizes for p in problems] == [(3, 1) if name == "S4" else (3, 7)] * 5
 
 
 @pytest.mark.slow
