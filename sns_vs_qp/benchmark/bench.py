@@ -25,8 +25,9 @@ import pandas as pd
 
 from ..closed_loop.scenarios import SETTINGS
 from ..closed_loop.simulation import run_scenario, sample_problems
-from ..methods import Solver, method_names, solve
+from ..methods import method_names, solve
 from ..methods.qp.backends import installed_backends
+from ..methods.solver import Solver
 from ..problem import Problem, Task
 from ..problem_sets import ProblemSet, make_set
 from .specs import MethodSpec
