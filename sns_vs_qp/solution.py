@@ -31,6 +31,8 @@ class Status(enum.StrEnum):
     TIMEOUT = "timeout"
 
 
+_OPTIMAL, _SCALED, _INFEASIBLE = Status.OPTIMAL, Status.SCALED, Status.INFEASIBLE  # an enum's attribute costs a look-up
+
 #: The statuses of an answer without a command (:attr:`Solution.has_command` false), for a
 #: status column of a frame (``frame["status"].isin(NO_COMMAND)``) or a level's status.
 NO_COMMAND = (Status.FAILED, Status.TIMEOUT)
@@ -85,9 +87,11 @@ def status_from_scales(scales) -> Status:
     """The status of the scales ``(s_1, ..., s_l)``: ``optimal`` when every scale is 1,
     ``infeasible`` when none is positive, else ``scaled`` (NaN is neither 1 nor positive).
     Compared as Python floats: solve sns-fast 0.64 -> 0.45 of bench's pinv yardstick."""
-    values = np.asarray(scales, dtype=float).tolist()
+    if type(scales) is not np.ndarray or scales.dtype is not _FLOAT:
+        scales = np.asarray(scales, dtype=float)
+    values = scales.tolist()
     if values.count(1.0) == len(values):
-        return Status.OPTIMAL
+        return _OPTIMAL
     if not any(map((0.0).__lt__, values)):
-        return Status.INFEASIBLE
-    return Status.SCALED
+        return _INFEASIBLE
+    return _SCALED

@@ -116,16 +116,11 @@ def _run(space, optimal: bool, start: int, where: Callable[[], None] | None = No
         if where is not None:
             where()
         raise MethodError("sns-fast: the kernel refused numbers that the checks of Problem accept")
-    return Solution(
-        qdd=level_qdd[-1],
-        scales=scales,
-        status=status_from_scales(scales),
-        method="sns-fast",
-        solve_time=(end - kernel_start) * 1e-9,
-        iterations=iterations,
-        level_qdd=level_qdd,
-        extras={"build_time": (kernel_start - start) * 1e-9, **({"releases": space.releases} if optimal else {})},
-    )
+    extras = {"build_time": (kernel_start - start) * 1e-9}
+    if optimal:
+        extras["releases"] = space.releases
+    return Solution(level_qdd[-1], scales, status_from_scales(scales), "sns-fast", (end - kernel_start) * 1e-9,
+                    iterations, level_qdd, extras)
 
 
 @register("sns-fast", aim="direction", keeps_box=True, accuracy=SNS_ACCURACY, prepare=load_kernel,
