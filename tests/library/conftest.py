@@ -4,6 +4,7 @@ import warnings
 
 import pytest
 
+from sns_vs_qp import solve
 from sns_vs_qp.methods.qp.cascade import reference_solution
 from sns_vs_qp.problem_sets import make_set
 from sns_vs_qp.problem_sets.paper_4r import paper_4r_set
@@ -38,6 +39,16 @@ def exact_references(random_1000):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         return [reference_solution(p) for p in random_1000]
+
+
+@pytest.fixture(scope="session")
+def sns_answers(random_1000):
+    """``sns``'s answer to each of ``random_1000``, solved with warnings as errors (as the QP
+    tests run): tests/library/test_qp_cascade.py holds them under the exact reference,
+    tests/library/test_sns_optimal.py holds sns-optimal above them."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        return [solve(p, "sns") for p in random_1000]
 
 
 @pytest.fixture(scope="session")

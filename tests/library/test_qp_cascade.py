@@ -1,8 +1,9 @@
 """qp-cascade: the paper's example on every backend, agreement of every backend
 with the exact reference on 1,000 seeded random problems, and SNS never above it.
 
-The problems and their references are the fixtures ``random_1000`` and ``exact_references``
-(tests/library/conftest.py), which tests/library/test_sns_optimal.py shares."""
+The problems, their references and sns's answers are the fixtures ``random_1000``,
+``exact_references`` and ``sns_answers`` (tests/library/conftest.py), which
+tests/library/test_sns_optimal.py shares."""
 
 import numpy as np
 import pytest
@@ -69,11 +70,10 @@ def test_every_backend_agrees_with_the_exact_reference(random_1000, exact_refere
 
 
 @pytest.mark.slow
-def test_sns_is_never_lexicographically_better_than_the_reference(random_1000, exact_references):
+def test_sns_is_never_lexicographically_better_than_the_reference(random_1000, exact_references, sns_answers):
     above = []
-    for p, ref in zip(random_1000, exact_references):
+    for p, ref, sol in zip(random_1000, exact_references, sns_answers, strict=True):
         k = comparable_levels(p, ref)
-        sol = solve(p, "sns")
         gap, level = lexicographic_gap(sol.scales[:k], ref.scales[:k])
         if gap > 0.0:
             above.append((p.name, level, gap, sol.scales, ref.scales))

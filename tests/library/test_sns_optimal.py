@@ -6,8 +6,9 @@ with ``exact=True``: per level the largest certified scale, the levels above fro
 :func:`~sns_vs_qp.methods.qp.cascade.comparable_levels` (up to the first configuration-space
 level under a task level, where Algorithm 4 executes the projection of ``xdd_CS``, not
 eq. (1) with ``J = I``, and up to the reference's first level not executed: below it the
-largest scales depend on the value that level keeps). The 1,000 problems and their references
-are the fixtures ``random_1000`` and ``exact_references`` (tests/library/conftest.py).
+largest scales depend on the value that level keeps). The 1,000 problems, their references
+and sns's answers are the fixtures ``random_1000``, ``exact_references`` and ``sns_answers``
+(tests/library/conftest.py).
 """
 
 import numpy as np
@@ -41,8 +42,8 @@ def _reaches(scales: np.ndarray, reference: np.ndarray) -> bool:
 
 
 @pytest.fixture(scope="module")
-def solved(random_1000):
-    return [(p, solve(p, "sns-optimal"), solve(p, "sns")) for p in random_1000]
+def solved(random_1000, sns_answers):
+    return [(p, solve(p, "sns-optimal"), ref) for p, ref in zip(random_1000, sns_answers, strict=True)]
 
 
 @pytest.mark.slow
