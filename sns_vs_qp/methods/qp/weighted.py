@@ -69,9 +69,10 @@ def level_weights(levels: int, ratio: float, weights: Sequence[float] | None) ->
         if not ratio >= 1.0:
             raise MethodError(f"ratio: must be >= 1 (level 1 heaviest), got {ratio}")
         return ratio ** -np.arange(levels, dtype=float)
-    if isinstance(weights, str) or not isinstance(weights, Sequence | np.ndarray) or np.ndim(weights) != 1:
+    if isinstance(weights, str) or not isinstance(weights, Sequence | np.ndarray) or (
+            isinstance(weights, np.ndarray) and weights.ndim != 1):
         raise MethodError(f"weights: expected one number per level, got {type(weights).__name__}")
-    values = list(weights)
+    values = list(weights)  # the numbers themselves are checked below (a nested list fails there)
     if len(values) != levels:
         raise MethodError(f"weights: expected {levels} (one per level), got {len(values)}")
     if not all(isinstance(w, int | float) and not isinstance(w, bool) and math.isfinite(w) and w > 0.0
