@@ -108,10 +108,10 @@ def _run(space, optimal: bool, start: int, where: Callable[[], None] | None = No
     """The kernel on the numbers loaded into ``space`` since ``start`` (``perf_counter_ns``);
     ``where()`` raises when the kernel refuses the numbers (a Problem's never are)."""
     run_kernel = _KERNEL or load_kernel()
-    level_qdd, scales = np.empty(space.answer_shape), np.empty(space.levels)
     kernel_start = time.perf_counter_ns()
-    iterations = run_kernel(space.real, space.J, space.index, space.mats, level_qdd, scales)
+    iterations = run_kernel(space.real, space.index, space.mats)
     end = time.perf_counter_ns()
+    level_qdd, scales = space.level_qdd.copy(), space.scales.copy()
     if iterations < 0:  # never for a Problem's numbers (the same checks)
         if where is not None:
             where()

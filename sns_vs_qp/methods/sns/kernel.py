@@ -45,16 +45,18 @@ _JIT: dict[str, Any] = {"cache": True, "error_model": "numpy", "fastmath": {"rea
 _REAL_SNS_RANK_RTOL, _REAL_SCALE_ATOL, _REAL_BOX_ATOL, _REAL_BOX_RTOL = range(4)
 _REAL_DIRECTION_RTOL, _REAL_PRIORITY_RTOL, _REAL_RANK_RTOL, _REAL_MULTIPLIER_RTOL = range(4, 8)
 _REAL_VALUE_LIMIT = 8
-_REAL_BOX = 9  # ... then lower and upper (n each), the levels' xdd, their drift (sum m_k each)
+_REAL_BOX = 9  # ... then lower and upper (n each), the levels' xdd, their drift (sum m_k each), the scales (l)
 # The slots of ``index``: the sizes, the options (:meth:`Workspace.set_options`) and the releases ...
 _INDEX_N, _INDEX_LEVELS, _INDEX_OPTIMAL, _INDEX_MAX_PASSES, _INDEX_RELEASES = range(5)
 _INDEX_ROWS = 5  # ... then the levels' first rows in J (l + 1), their flags (l), the saturated joints (n)
 # The work space of one call (:class:`Workspace`), addressed by name, never by views
-# (each view costs a reference count in and out): the planes of ``mats`` (n x n used) ...
-_JP_PREV, _JP_BAR, _Q, _R, _R_INV, _C = range(6)  # J_k P_{k-1}; J_k P_bar_k = (Q R)^T; R^{-1}; SVD: ^# = Q C
-_Q_S, _R_S, _R_S_INV, _C_S, _S_ROWS = range(6, 11)  # S^T = Q_S R_S; S^# = Q_S C_S and the rows of S (SVD)
-_X, _G, _P, _P_NEXT = range(11, 15)  # Jacobi rows and rotations (and a QR update's); P_{k-1}, P_k
+# (each view costs a reference count in and out): the planes of ``mats`` (n x n used), numpy
+# integers and not literals, so that a step compiled on its own is compiled once for every plane ...
+_JP_PREV, _JP_BAR, _Q, _R, _R_INV, _C = np.arange(6)  # J_k P_{k-1}; J_k P_bar_k = (Q R)^T; R^{-1}; SVD: ^# = Q C
+_Q_S, _R_S, _R_S_INV, _C_S, _S_ROWS = np.arange(6, 11)  # S^T = Q_S R_S; S^# = Q_S C_S and the rows of S (SVD)
+_X, _G, _P, _P_NEXT = np.arange(11, 15)  # Jacobi rows and rotations (and a QR update's); P_{k-1}, P_k
 _MATS = 15
+_JACOBIANS, _LEVEL_QDD = _MATS + 1, _MATS + 2  # after the vectors: J (sum m_k rows), the command after each level
 # ... and the rows of ``vecs = mats[_MATS]`` (n used).
 _QDD_N, _QDD_N_BAR, _QDD_TILDE, _QDD_BAR, _A, _B, _BEST_A, _BEST_B = range(8)  # best pass: b + s_k^* a
 _Z_S, _V, _XDD, _X_TASK, _SCRATCH, _QDD, _QDD_K, _SIGMA = range(8, 16)  # R_S^{-T} qdd_N; Gram-Schmidt; ...
@@ -81,6 +83,12 @@ def _level_rows(index, k):
 def _is_configuration_space(index, k):
     """Level k is a configuration-space task (Algorithm 4)."""
     return index[_INDEX_ROWS + index[_INDEX_LEVELS] + 1 + k] != 0
+
+
+@njit(inline="always", **_JIT)
+def _scales_slot(index):
+    """The slot of ``real`` from which the scales of the levels are written."""
+    return _REAL_BOX + 2 * index[_INDEX_N] + 2 * index[_INDEX_ROWS + index[_INDEX_LEVELS]]
 
 
 @njit(inline="always", **_JIT)
@@ -209,7 +217,7 @@ def _inverse_and_bounds(mats, m, R, R_inv, vecs):
     return 1.0 / np.sqrt(inv_fro2), r_min
 
 
-@njit(inline="always", **_JIT)
+@njit(**_JIT)
 def _qr_rows(mats, A, m, n, Q, R, R_inv, vecs, v):
     """``A[:m]^T = Q^T R`` (Q by rows), so that ``A^# = Q^T R^{-T}`` when A has full row rank
     (:func:`_apply_qr_pinv`). Returns ``(sigma_low, r_min)`` of :func:`_inverse_and_bounds` (0, 0 when a row
@@ -412,6 +420,13 @@ def _apply_pinv(mats, Q, C, rank, m, n, vecs, x, out, x2=-1, out2=-1):
             vecs[out, t] += acc * mats[Q, c, t]
             if pair:
                 vecs[out2, t] += acc2 * mats[Q, c, t]
+
+
+@njit(**_JIT)
+def _apply_svd_pinv(mats, rank, m, n, vecs):
+    """:func:`_projection_pass`'s ``(J_k P_bar_k)^#`` from the SVD of rank ``rank`` (:func:`_apply_pinv`),
+    compiled on its own: the pass inlines only the QR's."""
+    _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B, _XDD, _A)
 
 
 @njit(inline="always", **_JIT)
@@ -778,7 +793,7 @@ def _projection_pass(real, J, first, m, n, mats, vecs, drift, qr, rank, held, sc
     if qr:  # (J_k P_bar_k)^# = Q^T R^{-T}
         _apply_qr_pinv(mats, m, n, vecs, _X_TASK, _B, _XDD, _A)
     else:
-        _apply_pinv(mats, _Q, _C, rank, m, n, vecs, _X_TASK, _B, _XDD, _A)
+        _apply_svd_pinv(mats, rank, m, n, vecs)
     for t in range(n):  # (without branches, as Algorithm 2's loops)
         kept = held & (vecs[_ENABLED, t] == 0.0)
         vecs[_B, t] = (vecs[_QDD, t] + vecs[_QDD_N, t]) if kept else (vecs[_B, t] + vecs[_QDD_TILDE, t])
@@ -833,7 +848,7 @@ def _saturate_joint(vecs, index, sat, r, j):
     return r + 1
 
 
-@njit(inline="always", **_JIT)
+@njit(**_JIT)
 def _release(J, first, m, n, mats, vecs, index, sat, i, r, rank_rtol, r_jj, projected):
     """The vertex step's release of the saturated joint i (:func:`_wrong_sign_joint`), one of the r
     of ``index[sat : sat + r]``: enabled again and counted in ``index[_INDEX_RELEASES]``; S, eqs.
@@ -863,6 +878,30 @@ def _release(J, first, m, n, mats, vecs, index, sat, i, r, rank_rtol, r_jj, proj
         for t in range(n):
             mats[_JP_BAR, s, t] = mats[_JP_PREV, s, t]
     return r, r_jj, inv_fro2_S, True, True, r, 0
+
+
+@njit(**_JIT)
+def _refactor_qr(J, first, m, n, mats, vecs, projected, r, remark_2):
+    """The QR of ``J_k P_bar_k`` computed anew (:func:`_qr_rows`), with ``remark_2`` the rows
+    ``Q_S[projected:r]`` taken out of it first (:func:`_project_out_rows`). Returns ``(sigma_low,
+    r_min, projected)``."""
+    if remark_2:
+        projected = _project_out_rows(J, first, m, n, mats, projected, r)
+    sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, vecs, _V)
+    return sigma_low, r_min, projected
+
+
+@njit(**_JIT)
+def _rank_by_svd(J, first, m, n, mats, tol, rank_rtol, projected, r, remark_2):
+    """The rank of ``J_k P_bar_k`` by the SVD (:func:`_svd_pinv`, its pseudoinverse in the planes
+    ``_Q``, ``_C``) where the bounds of the QR do not decide, for the cut-off ``tol`` (computed when
+    negative, ``SNS_RANK_RTOL max(1, |J_k|)``). Returns ``(rank, tol, projected)``."""
+    if tol < 0.0:
+        tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
+    if remark_2:
+        projected = _project_out_rows(J, first, m, n, mats, projected, r)
+    rank, _ = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
+    return rank, tol, projected
 
 
 @njit(**_JIT)
@@ -932,7 +971,7 @@ def _task_level(real, J, index, mats, vecs, k, project):
             rank_S = _saturation_by_svd(J, first, m, n, r, rank_rtol, mats, vecs, index, sat)
             held = rank_S == r
             qr = False  # J_k P_bar_k is recomputed from J_k P_{k-1}: factor it again
-        # the rank test stays written here: inlined steps that call compiled ones count references (docs/speed.md)
+        # the rank test stays written here, its rare steps compiled on their own (docs/speed.md)
         while True:  # the rank test; where it fails at a vertex after a best pass, the vertex step
             lost = False  # rank(J_k P_bar_k) < rank(J_k P_{k-1}) ends the level
             by_svd = True
@@ -940,9 +979,7 @@ def _task_level(real, J, index, mats, vecs, k, project):
                 if qr:  # J_k P_bar_k lost the rank one (J_k q) q^T of the new row q of Q_S
                     sigma_low, r_min = _qr_remove_direction(mats, m, n, vecs, r - 1, j, r_jj, sigma_low, tol_high)
                 else:
-                    if remark_2:
-                        projected = _project_out_rows(J, first, m, n, mats, projected, r)
-                    sigma_low, r_min = _qr_rows(mats, _JP_BAR, m, n, _Q, _R, _R_INV, vecs, _V)
+                    sigma_low, r_min, projected = _refactor_qr(J, first, m, n, mats, vecs, projected, r, remark_2)
                 qr = True
                 if sigma_low > tol_high:
                     rank = m
@@ -951,11 +988,7 @@ def _task_level(real, J, index, mats, vecs, k, project):
                     lost = True
                     by_svd = False
             if by_svd or (lost and optimal):  # (the vertex step reads the pseudoinverse of the rank rule)
-                if tol < 0.0:
-                    tol = rank_rtol * max(1.0, _spectral_norm(J, first, m, n, mats))
-                if remark_2:
-                    projected = _project_out_rows(J, first, m, n, mats, projected, r)
-                rank, _ = _svd_pinv(mats, _JP_BAR, m, n, tol, _Q, _C)
+                rank, tol, projected = _rank_by_svd(J, first, m, n, mats, tol, rank_rtol, projected, r, remark_2)
                 qr = False
                 lost = rank < rank0
             if not (lost and optimal and 0.0 < scale and scale >= s_star - scale_atol):
@@ -1062,14 +1095,14 @@ def _configuration_space_level(real, index, mats, vecs, k, project, free):
 
 
 @njit(**_JIT)
-def _values_ok(real, J, n):
+def _values_ok(real, J, index):
     """Whether the problem's numbers in ``real`` and ``J`` are finite and at most
     VALUE_LIMIT in size, and ``lower <= upper`` (the checks of :class:`~sns_vs_qp.problem.Problem`)."""
-    limit = real[_REAL_VALUE_LIMIT]
-    for i in range(_REAL_BOX, real.shape[0]):
+    n, limit = index[_INDEX_N], real[_REAL_VALUE_LIMIT]
+    for i in range(_REAL_BOX, _scales_slot(index)):
         if not abs(real[i]) <= limit:
             return False
-    for s in range(J.shape[0]):
+    for s in range(index[_INDEX_ROWS + index[_INDEX_LEVELS]]):
         for t in range(n):
             if not abs(J[s, t]) <= limit:
                 return False
@@ -1080,17 +1113,17 @@ def _values_ok(real, J, n):
 
 
 @njit(**_JIT)
-def _sns_kernel(real, J, index, mats, level_qdd, scales):
+def _sns_kernel(real, index, mats):
     """Algorithm 3 over the whole stack, as :func:`~sns_vs_qp.methods.sns.reference.sns_solve`,
-    on the arrays of a :class:`Workspace`. Writes the command after each level to
-    ``level_qdd`` (l, n), the last one ``qdd_SNS``, and the scales to ``scales`` (l,);
+    on the arrays of a :class:`Workspace`. Writes the command after each level to the plane
+    ``_LEVEL_QDD`` of ``mats`` (l rows), the last one ``qdd_SNS``, and the scales to ``real``;
     returns the iterations, and leaves the joints the vertex step enabled again in
     ``index[_INDEX_RELEASES]``; returns -1, and solves nothing, when the numbers fail
     :func:`_values_ok`."""
     n, levels = index[_INDEX_N], index[_INDEX_LEVELS]
-    if not _values_ok(real, J, n):
+    J, vecs, level_qdd, scales = mats[_JACOBIANS], mats[_MATS], mats[_LEVEL_QDD], real[_scales_slot(index) :]
+    if not _values_ok(real, J, index):
         return -1
-    vecs = mats[_MATS]
     box_atol, box_rtol = real[_REAL_BOX_ATOL], real[_REAL_BOX_RTOL]
     index[_INDEX_RELEASES] = 0
     for i in range(n):  # the box, and box_slack of sns_vs_qp.tolerances
@@ -1138,15 +1171,17 @@ class Workspace:
     ``flags`` the configuration-space ones (``is_configuration_space`` of :class:`~sns_vs_qp.problem.Task`).
 
     ``real`` holds the tolerances (slots ``_REAL_*``), then from ``_REAL_BOX`` lower, upper,
-    ``xdd_1, ..., xdd_l``, ``drift_1, ..., drift_l``; ``J`` the task Jacobians stacked, ``(sum
-    m_k, n)``; ``index`` holds ``n``, ``l``, the options (:meth:`set_options`) and the count of
+    ``xdd_1, ..., xdd_l``, ``drift_1, ..., drift_l`` and the scales the kernel writes
+    (``scales``); ``index`` holds ``n``, ``l``, the options (:meth:`set_options`) and the count of
     joints the vertex step enabled again, which the kernel writes (slots ``_INDEX_*``), then
     from ``_INDEX_ROWS`` the row offsets of the levels in J (l + 1), the configuration-space
     flags (l) and n integers of work space (the saturated joints); ``mats`` the work matrices,
-    and in its last plane the work vectors. :meth:`load` copies a problem's numbers in; the
-    kernel overwrites every work entry before it reads it, so that one work space serves every
-    problem of its shape. Entry points (the compiled ones included) are called with these
-    arrays, whose types (float64 and int64, C-contiguous) fix the kernel's one signature.
+    the work vectors, the task Jacobians stacked (``J``, ``(sum m_k, n)``) and the command after
+    each level that the kernel writes (``level_qdd``). :meth:`load` copies a problem's numbers
+    in; the kernel overwrites every work entry before it reads it, so that one work space serves
+    every problem of its shape. Entry points (the compiled ones included) are called with
+    ``real``, ``index`` and ``mats``, whose types (float64 and int64, C-contiguous) fix the
+    kernel's one signature.
     """
 
     def __init__(self, n: int, sizes: tuple[int, ...], flags: tuple[bool, ...]) -> None:
@@ -1157,25 +1192,25 @@ class Workspace:
         self.index[_INDEX_N], self.index[_INDEX_LEVELS] = n, levels
         self.index[_INDEX_ROWS : _INDEX_ROWS + levels + 1] = offsets
         self.index[_INDEX_ROWS + levels + 1 : _INDEX_ROWS + 2 * levels + 1] = flags
-        self.real = np.zeros(_REAL_BOX + 2 * n + 2 * rows)
+        self.real = np.zeros(_REAL_BOX + 2 * n + 2 * rows + levels)
         self.real[_REAL_SNS_RANK_RTOL], self.real[_REAL_SCALE_ATOL] = SNS_RANK_RTOL, SCALE_ATOL
         self.real[_REAL_BOX_ATOL], self.real[_REAL_BOX_RTOL] = BOX_ATOL, BOX_RTOL
         self.real[_REAL_DIRECTION_RTOL], self.real[_REAL_PRIORITY_RTOL] = DIRECTION_RTOL, PRIORITY_RTOL
         self.real[_REAL_RANK_RTOL], self.real[_REAL_MULTIPLIER_RTOL] = RANK_RTOL, MULTIPLIER_RTOL
         self.real[_REAL_VALUE_LIMIT] = VALUE_LIMIT
         self.set_options(False, default_max_passes(n, False))
-        self.J = np.zeros((rows, n))
-        self.mats = np.zeros((_MATS + 1, max(n, _VECS), n))
-        xdd, drift = _REAL_BOX + 2 * n, _REAL_BOX + 2 * n + rows
+        self.mats = np.zeros((_LEVEL_QDD + 1, max(n, _VECS, rows, levels), n))
+        self.J = self.mats[_JACOBIANS, :rows]
+        xdd, drift, scales = _REAL_BOX + 2 * n, _REAL_BOX + 2 * n + rows, _REAL_BOX + 2 * n + 2 * rows
+        #: The kernel's answers: the command after each level and the scales (copied by the caller).
+        self.level_qdd, self.scales = self.mats[_LEVEL_QDD, :levels], self.real[scales:]
         self.lower, self.upper = self.real[_REAL_BOX : _REAL_BOX + n], self.real[_REAL_BOX + n : _REAL_BOX + 2 * n]
         #: The problem's numbers in ``real``: the box, the levels' xdd and drift.
-        self.numbers = self.real[_REAL_BOX:]
+        self.numbers = self.real[_REAL_BOX:scales]
         self.views = [
             (self.J[a:b], self.real[xdd + a : xdd + b], self.real[drift + a : drift + b])
             for a, b in zip(offsets[:-1].tolist(), offsets[1:].tolist())
         ]
-        #: The shape of the kernel's ``level_qdd``.
-        self.answer_shape = (levels, n)
 
     def load(self, problem) -> None:
         """Copy the numbers of ``problem`` (of this work space's shape) in."""
@@ -1196,21 +1231,21 @@ class Workspace:
         """The joints the vertex step enabled again in the last solve."""
         return int(self.index[_INDEX_RELEASES])
 
-    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``(real, J, index, mats)``, the kernel's first four arguments."""
-        return self.real, self.J, self.index, self.mats
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(real, index, mats)``, the kernel's arguments."""
+        return self.real, self.index, self.mats
 
 
 def entry_point():
     """Compile the kernel, or load it from numba's cache, and return the compiled entry point
-    of its one signature (float64 and int64 C-contiguous arrays), which unboxes the six
+    of its one signature (float64 and int64 C-contiguous arrays), which unboxes the three
     arrays and runs the kernel without the dispatcher's per-call work (a type code per
     argument, a look-up of the signature). Under ``NUMBA_DISABLE_JIT=1`` the kernel is plain
     Python and is returned as it is."""
     small = Workspace(2, (1,), (False,))
     small.lower[...], small.upper[...] = -1.0, 1.0
     small.J[0] = 1.0
-    _sns_kernel(*small.arrays(), np.empty(small.answer_shape), np.empty(small.levels))
+    _sns_kernel(*small.arrays())
     overloads = getattr(_sns_kernel, "overloads", None)
     if overloads is None:  # NUMBA_DISABLE_JIT=1
         return _sns_kernel
