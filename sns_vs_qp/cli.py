@@ -204,7 +204,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    """``bench``: the methods timed interleaved in one process (``benchmark.bench.run_bench``)."""
+    """``bench``: the methods timed in one process, its tables (``benchmark.bench.run_bench``)."""
     from .benchmark.bench import run_bench
 
     with Stopwatch() as sw:
@@ -432,7 +432,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="the sweep: every method over n, levels, task sizes and box widths (docs/sweep.md)")
     p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("bench", parents=[debug],
-                       help="speed: methods timed interleaved in one process, ratios to sns-fast")
+                       help="speed: methods timed in one process, ratios to the pinv yardstick and to sns-fast")
     p.add_argument("--count", type=_count, default=200, help="problems per set (default 200)")
     p.add_argument("--rounds", type=_count, default=3, help="rounds per problem and order of the calls (default 3)")
     p.add_argument("--seed", type=_natural, default=0, help="seed of the sets (default 0)")

@@ -178,7 +178,7 @@ def loop_speed(ctx: Context, max_time: float) -> str:
     runs = [("S4", method, options) for method, options in LOOP_METHODS]
     rows = []
     for s, (method, options) in zip(summaries(runs, replace(PRESETS["paper"], max_time=max_time)), LOOP_METHODS):
-        per_sample = s["wall_time_s"] / s["samples"] * 1e6
+        per_sample = s["wall_time_s"] / max(s["samples"], 1) * 1e6
         rows.append([_label(method, options), us(s["solve_time_median_us"]), us(s["solve_time_p99_us"]),
                      us(per_sample), us(per_sample - s["solve_time_median_us"]), f"{s['real_time_factor']:.2g}"])
     return "\n".join([
@@ -210,7 +210,7 @@ def sample_parts(ctx: Context, max_time: float) -> str:
     return "\n".join([
         "## Where a sample's time goes outside the method\n",
         f"`sns-fast` on S2 at `paper-calibrated` ({s['steps']:,} samples, own median {us(s['solve_time_median_us'])} "
-        f"us): the whole sample costs {us(s['wall_time_s'] / s['samples'] * 1e6)} us of wall time. The "
+        f"us): the whole sample costs {us(s['wall_time_s'] / max(s['samples'], 1) * 1e6)} us of wall time. The "
         f"parts of a sample in isolation (`timeit`, the best of 5 x {number:,} calls, at the LWR's start "
         "configuration):\n",
         table(["call", "per call [us]"], rows),

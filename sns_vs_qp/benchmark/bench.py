@@ -143,7 +143,7 @@ def warm_times(problems: Sequence[Problem], rounds: int) -> dict[str, dict[str, 
     one warm-started (``<label> warm``) and one with ``warm_start=None`` (``<label> cold``).
 
     One method after the other, ``rounds`` passes over the problems in order (new Solvers each
-    pass, after one untimed call of each); on each problem its two Solvers in turn, the first
+    pass, each called once untimed on the first problem); on each problem its two Solvers in turn, the first
     of them warm on even problems and cold on odd ones (neither always after the other). Also
     whether a warm call was made again cold (``extras["cold_retry"]``).
 
@@ -158,12 +158,12 @@ def warm_times(problems: Sequence[Problem], rounds: int) -> dict[str, dict[str, 
         if not _runs(method, options):
             continue
         starts = {f"{label} warm": options, f"{label} cold": {**options, "warm_start": None}}
-        for start in starts.values():  # warm up (imports, first calls) outside the timing
-            problem_solver(problems[0], method, **start).solve(*items[0])
         for key in times:
             times[key].update({name: [] for name in starts})
         for _ in range(rounds):
             solvers = [(name, problem_solver(problems[0], method, **start)) for name, start in starts.items()]
+            for _, solver in solvers:  # its first call (imports, the first answer to start from), untimed
+                solver.solve(*items[0])
             for i, arrays in enumerate(items):
                 for name, solver in solvers[:: 1 if i % 2 == 0 else -1]:
                     begin = time.perf_counter_ns()

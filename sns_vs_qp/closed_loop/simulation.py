@@ -253,7 +253,8 @@ def run_scenario(
     robot : the LWR IV model (a new one when None); its acceleration limits are multiplied
         by ``settings.a_max_factor`` for the run.
     **options : passed to the method (e.g. ``backend="daqp"``). A method that takes
-        ``warm_start`` gets the previous sample's solution unless given one.
+        ``warm_start`` is warm-started by its Solver from the last answer with a command, unless
+        given one (a warm call without a command is made again cold).
 
     Returns
     -------
@@ -275,7 +276,7 @@ def run_scenario(
     log, stopped, k, finished, wall = _closed_loop(spec, method, options, settings, torque_box, robot, targets)
     yardstick = time_pinv()  # the host's speed right after the loop
     trajectory = _trajectory(log, stopped, k, 1 + len(spec.secondary), robot.limits, settings.T)
-    options = {key: value for key, value in options.items() if key != "warm_start"}
+    options = {key: value for key, value in options.items() if key != "warm_start" or value is None}
     summary = summarise(trajectory, spec, method, finished, settings.T, wall, yardstick)
     return SimulationResult(spec, method, options, settings, targets, trajectory, summary)
 

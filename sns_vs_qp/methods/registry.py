@@ -291,8 +291,7 @@ def run_method(info: MethodInfo, problem: Problem, options: dict) -> Solution:
     if not takes_problem and problem.inner_lower is None:
         raise MethodError(f"method {info.name!r} takes only a box: problem {problem.name!r} has rows G qdd <= h "
                           "and no inner box (inner_lower, inner_upper) for it")
-    if info.name not in _PREPARED:
-        prepare_once(info)
+    prepare_once(info)
     if takes_problem:
         return info.func(problem, **options)
     solution = info.func(problem.inner_problem(), **options)
@@ -309,6 +308,8 @@ def prepare_once(info: MethodInfo) -> None:
     info : MethodInfo
         The method (:func:`~sns_vs_qp.methods.registry.method_info`).
     """
+    if info.name in _PREPARED:
+        return
     if info.prepare is not None:
         info.prepare()
     _PREPARED.add(info.name)
@@ -323,7 +324,6 @@ def warm_up(method: str, problem: Problem | None = None, **options) -> None:
     more.
     """
     info = method_info(method)
-    if method not in _PREPARED:
-        prepare_once(info)
+    prepare_once(info)
     if problem is not None:
         solve(problem, method, **options)

@@ -10,6 +10,7 @@ keep what it can: ``sns-fast`` its work space (``MethodInfo.loop``), a method wi
 
 from __future__ import annotations
 
+import dataclasses
 import numbers
 import operator
 from collections.abc import Callable, Sequence
@@ -42,7 +43,9 @@ class Solver:
     """One method for the samples of a loop whose shapes never change.
 
     ``Solver(method, n, sizes, **options)`` checks the method, its options and the shapes once;
-    each :meth:`solve` then costs the method's work and a copy of the arrays. The answers are
+    each :meth:`solve` then checks the arrays and, for ``sns-fast``, copies them into its own work
+    space (the method's work and a copy); any other method gets a Problem of them each sample.
+    One Solver serves one thread. The answers are
     those of :func:`~sns_vs_qp.methods.registry.solve` on a Problem of the same arrays
     (``sns-fast``'s bit for bit); a method with a ``warm_start`` option is started from the
     last answer with a command, unless ``warm_start`` is among the options; a warm-started call without a command
@@ -88,10 +91,16 @@ class Solver:
                 raise ProblemError(f"Solver: sizes[{k}] = {m!r}: a level has 1 to n = {n} rows")
         self.sizes = tuple(map(int, given))
         flags = [False] * len(self.sizes)
-        for k in configuration_space:
-            if not isinstance(k, numbers.Integral) or not 0 <= k < len(flags) or self.sizes[k] != n:
-                raise ProblemError(f"Solver: configuration_space: {k!r} is not a level of n = {n} rows "
-                                   f"(sizes {list(self.sizes)})")
+        try:
+            named = list(configuration_space)
+        except TypeError:
+            raise ProblemError(f"Solver: configuration_space must be a sequence of level indices, got "
+                               f"{describe(configuration_space)}") from None
+        for k in named:
+            if (not isinstance(k, numbers.Integral) or isinstance(k, bool | np.bool_) or not 0 <= k < len(flags)
+                    or self.sizes[k] != n or flags[k]):
+                raise ProblemError(f"Solver: configuration_space: {k!r} is not a level of n = {n} rows named "
+                                   f"once (sizes {list(self.sizes)})")
             flags[int(k)] = True
         self.flags = tuple(flags)
         self.options = dict(options)
@@ -125,6 +134,8 @@ class Solver:
             The answer; ProblemError naming the argument when a shape or a value is wrong (the
             solver is unchanged by a bad call).
         """
+        if out is not None and (type(out) is not np.ndarray or out.dtype is not _FLOAT or out.shape != (self.n,)):
+            raise ProblemError(f"out: expected a float64 array of shape ({self.n},), got {describe(out)}")
         levels = self._levels(J, xdd, drift)
         box = (self.n,)
         if type(lower) is not np.ndarray or lower.dtype is not _FLOAT or lower.shape != box:
@@ -143,11 +154,9 @@ class Solver:
             solution = self._solve_problem(problem)
             if solution.has_command:
                 self._last = solution
-        if out is not None:
-            if type(out) is not np.ndarray or out.dtype is not _FLOAT or out.shape != (self.n,):
-                raise ProblemError(f"out: expected a float64 array of shape ({self.n},), got {describe(out)}")
+        if out is not None:  # the answer kept for the next warm start keeps its own command
             out[...] = solution.qdd
-            solution.qdd = out
+            solution = dataclasses.replace(solution, qdd=out)
         return solution
 
     def _solve_problem(self, problem: Problem) -> Solution:

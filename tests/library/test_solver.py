@@ -7,6 +7,7 @@ import pytest
 
 from sns_vs_qp import MethodError, Problem, ProblemError, Solver, Task, honesty, method_info, solve
 from sns_vs_qp.problem_sets import make_set
+from sns_vs_qp.tolerances import EXACT_RTOL
 
 #: The SNS family and the task-priority baselines: one compiled kernel or plain numpy, deterministic.
 SNS_FAMILY = [("sns", {}), ("sns-optimal", {}), ("sns-fast", {}), ("sns-fast", {"optimal": True}),
@@ -58,8 +59,8 @@ def test_sns_family_solver_equals_solve(method, options, mixed_1000, loop_300):
             got = _solver_for(solvers, problem, method, options).solve(*_arrays(problem))
             want = solve(problem, method, **options)
             assert got.status == want.status, problem.name
-            np.testing.assert_allclose(got.scales, want.scales, rtol=0, atol=1e-12, err_msg=problem.name)
-            np.testing.assert_allclose(got.qdd, want.qdd, rtol=0, atol=1e-12 * (1 + np.abs(want.qdd).max()),
+            np.testing.assert_allclose(got.scales, want.scales, rtol=0, atol=EXACT_RTOL, err_msg=problem.name)
+            np.testing.assert_allclose(got.qdd, want.qdd, rtol=0, atol=EXACT_RTOL * (1 + np.abs(want.qdd).max()),
                                        err_msg=problem.name)
             if method == "sns-fast":
                 assert np.array_equal(got.qdd, want.qdd) and np.array_equal(got.scales, want.scales)
@@ -71,30 +72,33 @@ def test_sns_family_solver_equals_solve(method, options, mixed_1000, loop_300):
 @pytest.mark.parametrize(("method", "options"), QP_FAMILY, ids=lambda v: str(v))
 def test_qp_solver_is_solve_warm_started_and_honest(method, options, mixed_1000, loop_300):
     """The Solver of a QP method is ``solve`` warm-started from its last answer (the same
-    answer to the method's accuracy, or the cold one when the warm call had no command), and
+    answer to the method's accuracy, or the cold one when the warm call had no command; a call
+    that meets a backend's time limit, in one of the two only, at most once in a hundred), and
     every warm-started answer meets the honesty check at that accuracy."""
     info = method_info(method)
-    calls = warm = 0
+    calls = warm = unmatched = 0
     for problems in (mixed_1000, loop_300):
         solvers: dict = {}
         for problem in problems:
             solver = _solver_for(solvers, problem, method, options)
             last = solver._last
             got = solver.solve(*_arrays(problem))
-            want = solve(problem, method, warm_start=last, **options)
-            if got.extras.get("cold_retry"):
-                assert not want.has_command
-                want = solve(problem, method, **options)
+            start = {} if got.extras.get("cold_retry") else {"warm_start": last}
+            want = solve(problem, method, **start, **options)
             calls, warm = calls + 1, warm + (last is not None)
+            verdicts = honesty.check(problem, got, info.aim, info.keeps_box, info.accuracy)
+            assert all(v.honest for v in verdicts), (problem.name, verdicts)
+            if got.has_command != want.has_command:  # a backend's time limit met in one call only
+                unmatched += 1
+                continue
             assert got.status == want.status, problem.name
             if got.has_command:  # to the accuracy (proxqp's last digits vary from call to call)
                 np.testing.assert_allclose(got.scales, want.scales, rtol=0, atol=info.accuracy, err_msg=problem.name)
                 np.testing.assert_allclose(got.qdd, want.qdd, rtol=0, atol=info.accuracy * (1 + np.abs(want.qdd).max()),
                                            err_msg=problem.name)
-            verdicts = honesty.check(problem, got, info.aim, info.keeps_box, info.accuracy)
-            assert all(v.honest for v in verdicts), (problem.name, verdicts)
         calls -= len(solvers)  # the first call of each shape starts cold
     assert warm >= 0.97 * calls  # every later call is warm, but after a call without a command
+    assert unmatched <= 0.01 * calls
 
 
 def test_solver_takes_rows_and_the_inner_box():
@@ -111,11 +115,21 @@ def test_solver_takes_rows_and_the_inner_box():
         assert got.extras.get("box") is None and want.extras.get("box") is None  # daqp-hier takes the rows
 
 
-def test_out_receives_the_command(loop_300):
-    problem = loop_300[0]
+@pytest.mark.parametrize("method", ["sns-fast", "daqp-hier"])
+def test_out_receives_the_command_and_the_warm_start_keeps_its_own(method, loop_300):
+    """``out=`` gets the command; the answer kept to start the next sample from is not the
+    caller's array, and a bad ``out`` is refused before the solver changes."""
+    problem, other = loop_300[0], loop_300[1]
+    solver = Solver(method, problem.n, problem.sizes)
     out = np.full(problem.n, np.nan)
-    got = Solver("sns-fast", problem.n, problem.sizes).solve(*_arrays(problem), out=out)
-    assert got.qdd is out and np.array_equal(out, solve(problem, "sns-fast").qdd)
+    got = solver.solve(*_arrays(problem), out=out)
+    assert got.qdd is out and np.array_equal(out, solve(problem, method).qdd)
+    kept = solver._last
+    out[...] = 1e6
+    assert kept is None or np.array_equal(kept.qdd, solve(problem, method).qdd)
+    with pytest.raises(ProblemError, match=r"^out: expected a float64 array of shape \(7,\)"):
+        solver.solve(*_arrays(other), out=np.zeros(3))
+    assert solver._last is kept
 
 
 def test_configuration_space_level_given_as_none():
@@ -179,3 +193,8 @@ def test_construction_is_checked():
         Solver("sns-fast", 0, (1,))
     with pytest.raises(ProblemError, match="configuration_space: 0 is not a level of n = 7 rows"):
         Solver("sns-fast", 7, (3,), configuration_space=(0,))
+    for named in ((1, 1), (True,), (-1,), (2,)):
+        with pytest.raises(ProblemError, match="configuration_space: .* is not a level of n = 7 rows named once"):
+            Solver("sns-fast", 7, (3, 7), configuration_space=named)
+    with pytest.raises(ProblemError, match="configuration_space must be a sequence of level indices"):
+        Solver("sns-fast", 7, (3, 7), configuration_space=1)

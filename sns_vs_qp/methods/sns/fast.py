@@ -71,42 +71,28 @@ _CONFIGURATION_SPACE = operator.attrgetter("is_configuration_space")
 class FastLoop:
     """``sns-fast`` as a :class:`~sns_vs_qp.methods.solver.Solver` keeps it: a work space of its
     own for one shape of problem (``n`` joints, levels of ``sizes`` rows, ``flags`` the
-    configuration-space ones, whose rows of ``J`` hold ``I`` once for all) and the options of
-    :func:`solve_sns_fast`, fixed."""
+    configuration-space ones) and the options of :func:`solve_sns_fast`, fixed."""
 
     def __init__(self, n: int, sizes: tuple[int, ...], flags: tuple[bool, ...], optimal: bool = False,
                  max_passes: int | None = None) -> None:
         from .kernel import Workspace
 
-        load_kernel()
         self.space = Workspace(n, sizes, flags)
         self.space.set_options(optimal, default_max_passes(n, optimal) if max_passes is None else max_passes)
         self.optimal = optimal
-        self.free = [k for k, flag in enumerate(flags) if not flag]
-        for (J, _, _), flag in zip(self.space.views, flags):
-            if flag:
-                J[...] = np.eye(n)
 
     def __call__(self, lower: np.ndarray, upper: np.ndarray, levels: list, where: Callable[..., None]) -> Solution:
         """The answer to the box ``[lower, upper]`` and the ``levels`` ``(J_k, xdd_k, drift_k)``
         (shapes checked by the caller); ``where(levels, lower, upper)`` raises the ProblemError
         that names a value the kernel refuses (not finite, over VALUE_LIMIT, ``lower > upper``)."""
         start = time.perf_counter_ns()
-        space = self.space
-        space.lower[...] = lower
-        space.upper[...] = upper
-        views = space.views
-        for k in self.free:
-            views[k][0][...] = levels[k][0]
-        for (_, xdd, drift), (_, level_xdd, level_drift) in zip(views, levels):
-            xdd[...] = level_xdd
-            drift[...] = level_drift
-        return _run(space, self.optimal, start, lambda: where(levels, lower, upper))
+        self.space.load_arrays(lower, upper, levels)
+        return _run(self.space, self.optimal, start, where, (levels, lower, upper))
 
 
-def _run(space, optimal: bool, start: int, where: Callable[[], None] | None = None) -> Solution:
+def _run(space, optimal: bool, start: int, where: Callable[..., None] | None = None, arguments: tuple = ()) -> Solution:
     """The kernel on the numbers loaded into ``space`` since ``start`` (``perf_counter_ns``);
-    ``where()`` raises when the kernel refuses the numbers (a Problem's never are)."""
+    ``where(*arguments)`` raises when the kernel refuses the numbers (a Problem's never are)."""
     run_kernel = _KERNEL or load_kernel()
     kernel_start = time.perf_counter_ns()
     iterations = run_kernel(space.real, space.index, space.mats)
@@ -114,7 +100,7 @@ def _run(space, optimal: bool, start: int, where: Callable[[], None] | None = No
     level_qdd, scales = space.level_qdd.copy(), space.scales.copy()
     if iterations < 0:  # never for a Problem's numbers (the same checks)
         if where is not None:
-            where()
+            where(*arguments)
         raise MethodError("sns-fast: the kernel refused numbers that the checks of Problem accept")
     extras = {"build_time": (kernel_start - start) * 1e-9}
     if optimal:
