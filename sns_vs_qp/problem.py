@@ -60,6 +60,17 @@ def _owned(value: Any, ndim: int, field: str, task: str | None = None) -> np.nda
     return float_array(value, ndim, _where(field, task))
 
 
+def check_box_order(lower: np.ndarray, upper: np.ndarray, lower_values: list[float] | None = None,
+                    upper_values: list[float] | None = None) -> None:
+    """ProblemError naming the first joint of the box with ``lower > upper`` (eq. 7); the
+    entries as Python floats when the caller has them (compared as floats, not with numpy)."""
+    lower_values = lower.tolist() if lower_values is None else lower_values
+    upper_values = upper.tolist() if upper_values is None else upper_values
+    if any(map(operator.gt, lower_values, upper_values)):
+        i = int(np.flatnonzero(lower > upper)[0])
+        raise ProblemError(f"lower[{i}] = {lower[i]} > upper[{i}] = {upper[i]}")
+
+
 def _name(name: Any, where: str) -> None:
     if type(name) is not str:
         raise ProblemError(f"{where}: expected a string, got {describe(name)}")
@@ -189,9 +200,7 @@ class Problem:
         lower_values, upper_values = lower.tolist(), upper.tolist()
         if not math.hypot(*lower_values, *upper_values) <= FAST_NORM:
             check_values({"lower": lower, "upper": upper})
-        if any(map(operator.gt, lower_values, upper_values)):  # Python floats: Problem(...) 0.51 -> 0.39 of pinv
-            i = int(np.flatnonzero(lower > upper)[0])
-            raise ProblemError(f"lower[{i}] = {lower[i]} > upper[{i}] = {upper[i]}")
+        check_box_order(lower, upper, lower_values, upper_values)
         lower.setflags(write=False)
         upper.setflags(write=False)
         sizes = []

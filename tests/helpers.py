@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from sns_vs_qp import Problem, Task
+from sns_vs_qp.benchmark.executors import sequential
 from sns_vs_qp.linalg import null_space_update, pinv_rank
 from sns_vs_qp.tolerances import SNS_ACCURACY
 
@@ -125,3 +126,16 @@ def compare_family(problems, solve_ref, solve_fast) -> tuple[list[str], list[str
             ties.append(f"{p.name}: {why}")
         releases += ref.extras.get("releases", 0)
     return differences, ties, releases
+
+
+def interrupted_after(chunks_kept: int):
+    """An executor that runs chunks in this process (executors.sequential) and raises
+    KeyboardInterrupt after ``chunks_kept`` of them, as Ctrl-C would."""
+
+    def interrupted(chunks, job):
+        for number, rows in enumerate(sequential(chunks, job)):
+            if number == chunks_kept:
+                raise KeyboardInterrupt
+            yield rows
+
+    return interrupted

@@ -69,12 +69,6 @@ def _build(arrays: tuple) -> Problem:
     return Problem(tasks=tuple(map(Task, J, xdd, drift)), lower=lower, upper=upper)
 
 
-def problem_solver(problem: Problem, method: str, **options) -> Solver:
-    """A :class:`~sns_vs_qp.methods.solver.Solver` of ``method`` for the shape of ``problem``."""
-    configuration_space = [k for k, task in enumerate(problem.tasks) if task.is_configuration_space]
-    return Solver(method, problem.n, problem.sizes, configuration_space=configuration_space, **options)
-
-
 def _solver_call(solver: Solver) -> Callable[[Problem, tuple], object]:
     return lambda problem, arrays: solver.solve(*arrays)
 
@@ -96,7 +90,7 @@ def call_times(problems: ProblemSet, rounds: int) -> dict[str, list[float]]:
     """Wall times [s] of each call of :data:`CALLS` and :data:`SOLVER_CALLS`, interleaved on
     each problem (the Problem of the solves and the Solvers made beforehand)."""
     items = [(problem, _arrays(problem)) for problem in problems]
-    calls = CALLS | {label: _solver_call(problem_solver(problems[0], method, **options))
+    calls = CALLS | {label: _solver_call(Solver.for_stack(method, problems[0].tasks, **options))
                      for label, (method, options) in SOLVER_CALLS.items()}
     for call in calls.values():  # warm up (imports, sns-fast's compiled code) outside the timing
         call(*items[0])
@@ -161,7 +155,7 @@ def warm_times(problems: Sequence[Problem], rounds: int) -> dict[str, dict[str, 
         for key in times:
             times[key].update({name: [] for name in starts})
         for _ in range(rounds):
-            solvers = [(name, problem_solver(problems[0], method, **start)) for name, start in starts.items()]
+            solvers = [(name, Solver.for_stack(method, problems[0].tasks, **start)) for name, start in starts.items()]
             for _, solver in solvers:  # its first call (imports, the first answer to start from), untimed
                 solver.solve(*items[0])
             for i, arrays in enumerate(items):

@@ -325,8 +325,7 @@ def _closed_loop(spec: Scenario, method: str, options: dict, settings: Settings,
         hw_lower, hw_upper = state_box(at, q, qdot, "kinematic", T)  # the robot's limits, eq. (7)
         lower, upper = _method_box(spec, at, q, qdot, torque_box, T, hw_lower, hw_upper)
         if solver is None:
-            solver = Solver(method, robot.n, tuple(t.m for t in tasks),
-                            configuration_space=[k for k, t in enumerate(tasks) if t.is_configuration_space], **options)
+            solver = Solver.for_stack(method, tasks, **options)
         solution = solver.solve([None if t.is_configuration_space else t.J for t in tasks], [t.xdd for t in tasks],
                                 lower, upper, [t.drift for t in tasks])
         command = solution.qdd.copy()  # the method's array may be its own

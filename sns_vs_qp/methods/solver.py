@@ -12,14 +12,13 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
-import operator
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
 from ..errors import ProblemError
-from ..problem import Problem, Task
+from ..problem import Problem, Task, check_box_order
 from ..solution import Solution
 from ..values import check_values, describe, float_array
 from .registry import MethodInfo, check_options, method_info, prepare_once, run_method
@@ -112,6 +111,14 @@ class Solver:
         self._loop = None if self.info.loop is None else self.info.loop(n, self.sizes, self.flags, **options)
         self._warm = "warm_start" in self.info.options and "warm_start" not in options
         self._last = None
+
+    @classmethod
+    def for_stack(cls, method: str, tasks: Sequence[Task], **options) -> Solver:
+        """A Solver of ``method`` for the shape of the stack ``tasks`` (a Problem's ``tasks``):
+        its joints, its level sizes and its configuration-space levels."""
+        configuration_space = [k for k, task in enumerate(tasks) if task.is_configuration_space]
+        return cls(method, tasks[0].J.shape[1], tuple(task.m for task in tasks),
+                   configuration_space=configuration_space, **options)
 
     def solve(self, J: Sequence[Any], xdd: Sequence[Any], lower: Any, upper: Any, drift: Sequence[Any] | None = None,
               *, G: Any = None, h: Any = None, inner_lower: Any = None, inner_upper: Any = None,
@@ -215,6 +222,4 @@ class Solver:
         check_values({"lower": lower, "upper": upper})
         for k, (J_k, xdd_k, drift_k) in enumerate(levels):
             check_values({f"J[{k}]": J_k, f"xdd[{k}]": xdd_k, f"drift[{k}]": drift_k})
-        if any(map(operator.gt, lower.tolist(), upper.tolist())):
-            i = int(np.flatnonzero(lower > upper)[0])
-            raise ProblemError(f"lower[{i}] = {lower[i]} > upper[{i}] = {upper[i]}")
+        check_box_order(lower, upper)

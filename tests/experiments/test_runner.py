@@ -8,9 +8,10 @@ import dataclasses
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import interrupted_after
 
 from sns_vs_qp.benchmark import runner as benchmark
-from sns_vs_qp.benchmark.executors import sequential, with_dask, with_joblib
+from sns_vs_qp.benchmark.executors import with_dask, with_joblib
 from sns_vs_qp.benchmark.isolation import WorkerLost
 from sns_vs_qp.benchmark.runner import COLUMNS, run_benchmark
 from sns_vs_qp.benchmark.specs import REFERENCE, MethodSpec
@@ -67,14 +68,8 @@ def test_results_file_is_parquet_with_the_columns(sets, tmp_path):
 
 
 def test_interrupt_keeps_finished_chunks_and_resume_completes(sets, baseline, tmp_path):
-    def interrupted(chunks, job):
-        for number, rows in enumerate(sequential(chunks, job)):
-            if number == 2:
-                raise KeyboardInterrupt
-            yield rows
-
     with pytest.raises(KeyboardInterrupt):
-        run_benchmark(sets, SPECS, tmp_path, repeats=2, chunk_size=4, executor=interrupted, progress=False)
+        run_benchmark(sets, SPECS, tmp_path, repeats=2, chunk_size=4, executor=interrupted_after(2), progress=False)
     kept = pd.read_parquet(tmp_path / "results.parquet")
     assert kept[["set", "problem_id"]].drop_duplicates().shape[0] == 5  # paper-4r, then a chunk of 4
     resumed = run_benchmark(sets, SPECS, tmp_path, repeats=2, chunk_size=4, resume=True, progress=False)

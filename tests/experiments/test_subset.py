@@ -7,8 +7,8 @@ import re
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import interrupted_after
 
-from sns_vs_qp.benchmark.executors import sequential
 from sns_vs_qp.benchmark.main_job import settings_text
 from sns_vs_qp.benchmark.runner import run_benchmark
 from sns_vs_qp.benchmark.specs import MethodSpec
@@ -52,14 +52,8 @@ def test_the_subset_label_solves_the_first_problems_of_each_set_the_others_every
 
 
 def test_a_resume_goes_on_with_the_subset_and_refuses_another(sets, whole, tmp_path):
-    def interrupted(chunks, job):
-        for number, rows in enumerate(sequential(chunks, job)):
-            if number == 3:
-                raise KeyboardInterrupt
-            yield rows
-
     with pytest.raises(KeyboardInterrupt):
-        run_benchmark(sets, SPECS, tmp_path, repeats=1, chunk_size=4, executor=interrupted, progress=False,
+        run_benchmark(sets, SPECS, tmp_path, repeats=1, chunk_size=4, executor=interrupted_after(3), progress=False,
                       isolated=False, subset=SUBSET)
     kept = pd.read_parquet(tmp_path / "results.parquet")
     assert kept[["set", "problem_id"]].drop_duplicates().shape[0] == 1 + 2 * 4  # paper-4r, two chunks of 4

@@ -17,10 +17,6 @@ QP_FAMILY = [("qp-cascade", {"backend": "quadprog"}), ("qp-cascade", {"backend":
              ("qp-lexls", {"backend": "daqp"}), ("qp-weighted", {"backend": "quadprog"})]
 
 
-def _shape(problem: Problem) -> tuple:
-    return problem.n, problem.sizes, tuple(k for k, t in enumerate(problem.tasks) if t.is_configuration_space)
-
-
 def _arrays(problem: Problem) -> tuple:
     """The problem as a loop hands it over: fresh arrays, None for J = I."""
     return ([None if t.is_configuration_space else t.J.copy() for t in problem.tasks],
@@ -29,10 +25,10 @@ def _arrays(problem: Problem) -> tuple:
 
 
 def _solver_for(solvers: dict, problem: Problem, method: str, options: dict) -> Solver:
-    shape = _shape(problem)
+    """The Solver of ``problem``'s shape in ``solvers``, made on first use."""
+    shape = (problem.n, problem.sizes, tuple(t.is_configuration_space for t in problem.tasks))
     if shape not in solvers:
-        n, sizes, flags = shape
-        solvers[shape] = Solver(method, n, sizes, configuration_space=flags, **options)
+        solvers[shape] = Solver.for_stack(method, problem.tasks, **options)
     return solvers[shape]
 
 
@@ -108,8 +104,7 @@ def test_solver_takes_rows_and_the_inner_box():
         rows = {"G": problem.G, "h": problem.h, "inner_lower": problem.inner_lower,
                 "inner_upper": problem.inner_upper}
         for method in ("sns-fast", "daqp-hier"):
-            n, sizes, flags = _shape(problem)
-            got = Solver(method, n, sizes, configuration_space=flags).solve(J, xdd, lower, upper, drift, **rows)
+            got = Solver.for_stack(method, problem.tasks).solve(J, xdd, lower, upper, drift, **rows)
             want = solve(problem, method)
             assert np.array_equal(got.qdd, want.qdd) and got.extras.get("box") == want.extras.get("box")
         assert got.extras.get("box") is None and want.extras.get("box") is None  # daqp-hier takes the rows

@@ -1205,8 +1205,6 @@ class Workspace:
         #: The kernel's answers: the command after each level and the scales (copied by the caller).
         self.level_qdd, self.scales = self.mats[_LEVEL_QDD, :levels], self.real[scales:]
         self.lower, self.upper = self.real[_REAL_BOX : _REAL_BOX + n], self.real[_REAL_BOX + n : _REAL_BOX + 2 * n]
-        #: The problem's numbers in ``real``: the box, the levels' xdd and drift.
-        self.numbers = self.real[_REAL_BOX:scales]
         self.views = [
             (self.J[a:b], self.real[xdd + a : xdd + b], self.real[drift + a : drift + b])
             for a, b in zip(offsets[:-1].tolist(), offsets[1:].tolist())
