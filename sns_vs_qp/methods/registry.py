@@ -62,9 +62,11 @@ class MethodInfo:
     in_default_run : the main job runs it by default; False for a cross-check that gives the
         answers of a method the run has (``pink-weighted``), which ``run --methods`` still runs.
     loop : ``loop(n, sizes, flags, **options)``, the state a :class:`~sns_vs_qp.methods.solver.Solver`
-        keeps for the method from sample to sample (``sns-fast``'s work space), called as
-        ``state(lower, upper, levels, where)``, ``where(levels, lower, upper)`` raising the error that
-        names a refused value; None for a method whose Solver builds a Problem each sample.
+        keeps for the method from sample to sample (``sns-fast``'s work space): the Solver copies
+        each sample's arrays into its ``lower``, ``upper`` and ``levels`` (``(J_k, xdd_k, drift_k)``
+        per level, ``J_k`` None for a configuration-space level) and calls ``state(start, where)``,
+        ``where()`` raising the error that names a refused value; None for a method whose Solver
+        builds a Problem each sample.
     """
 
     name: str

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -67,7 +68,7 @@ class Solver:
     options: dict[str, Any]
     _identity: np.ndarray
     _zeros: list[np.ndarray]
-    _shapes: list[tuple[tuple[int, int], tuple[int], bool]]
+    _shapes: list[tuple[tuple[int, int], tuple[int], bool, bool]]
     _loop: Callable[..., Solution] | None
     _warm: bool
     _last: Solution | None
@@ -106,7 +107,7 @@ class Solver:
         self._identity = np.eye(n)
         self._identity.setflags(write=False)
         self._zeros = [np.zeros(m) for m in self.sizes]
-        self._shapes = [((m, n), (m,), flag) for m, flag in zip(self.sizes, self.flags)]
+        self._shapes = [((m, n), (m,), flag, not flag and m == n) for m, flag in zip(self.sizes, self.flags)]
         prepare_once(self.info)
         self._loop = None if self.info.loop is None else self.info.loop(n, self.sizes, self.flags, **options)
         self._warm = "warm_start" in self.info.options and "warm_start" not in options
@@ -143,14 +144,19 @@ class Solver:
         """
         if out is not None and (type(out) is not np.ndarray or out.dtype is not _FLOAT or out.shape != (self.n,)):
             raise ProblemError(f"out: expected a float64 array of shape ({self.n},), got {describe(out)}")
-        levels = self._levels(J, xdd, drift)
+        loop = self._loop
+        fast = loop is not None and G is None and h is None and inner_lower is None and inner_upper is None
+        start = time.perf_counter_ns()
+        levels = self._levels(J, xdd, drift, loop.levels if fast else None)
         box = (self.n,)
         if type(lower) is not np.ndarray or lower.dtype is not _FLOAT or lower.shape != box:
             lower = _array(lower, box, "lower")
         if type(upper) is not np.ndarray or upper.dtype is not _FLOAT or upper.shape != box:
             upper = _array(upper, box, "upper")
-        if self._loop is not None and G is None and h is None and inner_lower is None and inner_upper is None:
-            solution = self._loop(lower, upper, levels, self._where)  # keeps its own state
+        if fast:  # the numbers copied into the loop's own state, which it solves
+            loop.lower[...] = lower
+            loop.upper[...] = upper
+            solution = loop(start, self._refused)
         else:
             try:
                 problem = Problem(tuple(Task(*level) for level in levels), lower, upper, G=G, h=h,
@@ -181,20 +187,18 @@ class Solver:
         retry.extras["cold_retry"] = True
         return retry
 
-    def _levels(self, J: Sequence[Any], xdd: Sequence[Any], drift: Sequence[Any] | None) -> list:
+    def _levels(self, J: Sequence[Any], xdd: Sequence[Any], drift: Sequence[Any] | None,
+                into: list | None = None) -> list:
         """``(J_k, xdd_k, drift_k)`` per level, shapes checked (the caller's arrays when they are
-        float64 arrays of the right shapes)."""
+        float64 arrays of the right shapes); copied into ``into`` (a loop's ``levels``) when it is
+        given, and the list returned empty."""
         count = len(self.sizes)
         for name, value in (("J", J), ("xdd", xdd), ("drift", drift)):
-            if value is None:
-                if name == "drift":
-                    continue
-            elif type(value) in _SEQUENCES and len(value) == count:
-                continue
-            raise ProblemError(f"{name}: expected a list or tuple of {count} entries, one per level, "
-                               f"got {describe(value)}")
+            if not (type(value) in _SEQUENCES and len(value) == count or value is None and name == "drift"):
+                raise ProblemError(f"{name}: expected a list or tuple of {count} entries, one per level, "
+                                   f"got {describe(value)}")
         levels = []
-        for k, (J_shape, m_shape, flag) in enumerate(self._shapes):
+        for k, (J_shape, m_shape, flag, square) in enumerate(self._shapes):
             J_k, xdd_k = J[k], xdd[k]
             drift_k = None if drift is None else drift[k]
             if flag:
@@ -204,7 +208,7 @@ class Solver:
                 J_k = self._identity
             elif type(J_k) is not np.ndarray or J_k.dtype is not _FLOAT or J_k.shape != J_shape:
                 J_k = _array(J_k, J_shape, f"J[{k}]")
-            if not flag and J_shape[0] == self.n and np.array_equal(J_k, self._identity):
+            if square and np.array_equal(J_k, self._identity):
                 raise ProblemError(f"J[{k}] is the identity, a configuration-space task (eq. 11): "
                                    f"name level {k} in configuration_space")
             if type(xdd_k) is not np.ndarray or xdd_k.dtype is not _FLOAT or xdd_k.shape != m_shape:
@@ -213,13 +217,27 @@ class Solver:
                 drift_k = self._zeros[k]
             elif type(drift_k) is not np.ndarray or drift_k.dtype is not _FLOAT or drift_k.shape != m_shape:
                 drift_k = _array(drift_k, m_shape, f"drift[{k}]")
-            levels.append((J_k, xdd_k, drift_k))
+            if into is None:
+                levels.append((J_k, xdd_k, drift_k))
+            else:
+                J_into, xdd_into, drift_into = into[k]
+                if J_into is not None:
+                    J_into[...] = J_k
+                xdd_into[...] = xdd_k
+                drift_into[...] = drift_k
         return levels
+
+    def _refused(self) -> None:
+        """The ProblemError that names the value the loop's state refused (:meth:`_where` on
+        the numbers copied into it)."""
+        assert self._loop is not None  # called by the loop only
+        self._where(self._loop.levels, self._loop.lower, self._loop.upper)
 
     def _where(self, levels: list, lower: np.ndarray, upper: np.ndarray) -> None:
         """The ProblemError that names the first value out of range, or a box with ``lower > upper``;
-        nothing when there is neither."""
+        nothing when there is neither (a configuration-space level's ``J`` may be None)."""
         check_values({"lower": lower, "upper": upper})
         for k, (J_k, xdd_k, drift_k) in enumerate(levels):
-            check_values({f"J[{k}]": J_k, f"xdd[{k}]": xdd_k, f"drift[{k}]": drift_k})
+            check_values({f"J[{k}]": J_k, f"xdd[{k}]": xdd_k, f"drift[{k}]": drift_k} if J_k is not None
+                         else {f"xdd[{k}]": xdd_k, f"drift[{k}]": drift_k})
         check_box_order(lower, upper)

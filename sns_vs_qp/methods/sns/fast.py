@@ -21,8 +21,6 @@ import threading
 import time
 from collections.abc import Callable
 
-import numpy as np
-
 from ...errors import MethodError
 from ...problem import Problem
 from ...solution import Solution, status_from_scales
@@ -71,7 +69,9 @@ _CONFIGURATION_SPACE = operator.attrgetter("is_configuration_space")
 class FastLoop:
     """``sns-fast`` as a :class:`~sns_vs_qp.methods.solver.Solver` keeps it: a work space of its
     own for one shape of problem (``n`` joints, levels of ``sizes`` rows, ``flags`` the
-    configuration-space ones) and the options of :func:`solve_sns_fast`, fixed."""
+    configuration-space ones) and the options of :func:`solve_sns_fast`, fixed. The caller
+    copies a sample's numbers into ``lower``, ``upper`` and ``levels`` (views of the work space;
+    a configuration-space level's ``J`` is None: it holds I), then calls the loop."""
 
     def __init__(self, n: int, sizes: tuple[int, ...], flags: tuple[bool, ...], optimal: bool = False,
                  max_passes: int | None = None) -> None:
@@ -80,28 +80,28 @@ class FastLoop:
         self.space = Workspace(n, sizes, flags)
         self.space.set_options(optimal, default_max_passes(n, optimal) if max_passes is None else max_passes)
         self.optimal = optimal
+        self.lower, self.upper = self.space.lower, self.space.upper
+        self.levels = [(None if flag else J, xdd, drift) for (J, xdd, drift), flag in zip(self.space.views, flags)]
 
-    def __call__(self, lower: np.ndarray, upper: np.ndarray, levels: list, where: Callable[..., None]) -> Solution:
-        """The answer to the box ``[lower, upper]`` and the ``levels`` ``(J_k, xdd_k, drift_k)``
-        (shapes checked by the caller); ``where(levels, lower, upper)`` raises the ProblemError
-        that names a value the kernel refuses (not finite, over VALUE_LIMIT, ``lower > upper``)."""
-        start = time.perf_counter_ns()
-        self.space.load_arrays(lower, upper, levels)
-        return _run(self.space, self.optimal, start, where, (levels, lower, upper))
+    def __call__(self, start: int, where: Callable[[], None]) -> Solution:
+        """The answer to the numbers copied in since ``start`` (``perf_counter_ns``); ``where()``
+        raises the ProblemError that names a value the kernel refuses (not finite, over
+        VALUE_LIMIT, ``lower > upper``)."""
+        return _run(self.space, self.optimal, start, where)
 
 
-def _run(space, optimal: bool, start: int, where: Callable[..., None] | None = None, arguments: tuple = ()) -> Solution:
+def _run(space, optimal: bool, start: int, where: Callable[[], None] | None = None) -> Solution:
     """The kernel on the numbers loaded into ``space`` since ``start`` (``perf_counter_ns``);
-    ``where(*arguments)`` raises when the kernel refuses the numbers (a Problem's never are)."""
+    ``where()`` raises when the kernel refuses the numbers (a Problem's never are)."""
     run_kernel = _KERNEL or load_kernel()
     kernel_start = time.perf_counter_ns()
     iterations = run_kernel(space.real, space.index, space.mats)
     end = time.perf_counter_ns()
-    level_qdd, scales = space.level_qdd.copy(), space.scales.copy()
     if iterations < 0:  # never for a Problem's numbers (the same checks)
         if where is not None:
-            where(*arguments)
+            where()
         raise MethodError("sns-fast: the kernel refused numbers that the checks of Problem accept")
+    level_qdd, scales = space.level_qdd.copy(), space.scales.copy()
     extras = {"build_time": (kernel_start - start) * 1e-9}
     if optimal:
         extras["releases"] = space.releases
