@@ -14,7 +14,7 @@ import dataclasses
 import numbers
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -37,6 +37,17 @@ def _array(value: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
     if value.shape != shape:
         raise ProblemError(f"{where}: shape {value.shape}, expected {shape}")
     return value
+
+
+class LoopState(Protocol):
+    """What a method keeps from sample to sample (``MethodInfo.loop``): arrays the Solver copies
+    a sample's numbers into, and the call that solves them."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    levels: list
+
+    def __call__(self, start: int, where: Callable[[], None]) -> Solution: ...
 
 
 class Solver:
@@ -69,7 +80,7 @@ class Solver:
     _identity: np.ndarray
     _zeros: list[np.ndarray]
     _shapes: list[tuple[tuple[int, int], tuple[int], bool, bool]]
-    _loop: Callable[..., Solution] | None
+    _loop: LoopState | None
     _warm: bool
     _last: Solution | None
 
@@ -144,16 +155,15 @@ class Solver:
         """
         if out is not None and (type(out) is not np.ndarray or out.dtype is not _FLOAT or out.shape != (self.n,)):
             raise ProblemError(f"out: expected a float64 array of shape ({self.n},), got {describe(out)}")
-        loop = self._loop
-        fast = loop is not None and G is None and h is None and inner_lower is None and inner_upper is None
+        loop = self._loop if G is None and h is None and inner_lower is None and inner_upper is None else None
         start = time.perf_counter_ns()
-        levels = self._levels(J, xdd, drift, loop.levels if fast else None)
+        levels = self._levels(J, xdd, drift, None if loop is None else loop.levels)
         box = (self.n,)
         if type(lower) is not np.ndarray or lower.dtype is not _FLOAT or lower.shape != box:
             lower = _array(lower, box, "lower")
         if type(upper) is not np.ndarray or upper.dtype is not _FLOAT or upper.shape != box:
             upper = _array(upper, box, "upper")
-        if fast:  # the numbers copied into the loop's own state, which it solves
+        if loop is not None:  # the numbers copied into the loop's own state, which it solves
             loop.lower[...] = lower
             loop.upper[...] = upper
             solution = loop(start, self._refused)
@@ -194,9 +204,10 @@ class Solver:
         given, and the list returned empty."""
         count = len(self.sizes)
         for name, value in (("J", J), ("xdd", xdd), ("drift", drift)):
-            if not (type(value) in _SEQUENCES and len(value) == count or value is None and name == "drift"):
-                raise ProblemError(f"{name}: expected a list or tuple of {count} entries, one per level, "
-                                   f"got {describe(value)}")
+            if value is None and name == "drift" or isinstance(value, _SEQUENCES) and len(value) == count:
+                continue
+            raise ProblemError(f"{name}: expected a list or tuple of {count} entries, one per level, "
+                               f"got {describe(value)}")
         levels = []
         for k, (J_shape, m_shape, flag, square) in enumerate(self._shapes):
             J_k, xdd_k = J[k], xdd[k]
