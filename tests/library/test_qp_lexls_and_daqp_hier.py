@@ -1,11 +1,14 @@
 """qp-lexls and daqp-hier: the same hierarchical least squares, by a QP backend
 level by level and by DAQP's own hierarchy in one call."""
 
+import pickle
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from helpers import make_problem
 
-from sns_vs_qp import Problem, Task, solve
+from sns_vs_qp import Problem, Task, honesty, method_info, solve
 from sns_vs_qp.methods.qp.daqp_hier import equal_row_norms
 from sns_vs_qp.metrics import bound_violation, task_errors
 from sns_vs_qp.problem_sets.random import random_set
@@ -106,3 +109,55 @@ def test_a_warm_start_gives_the_same_answer_and_the_method_names_its_backend(pap
     warm = solve(p, "daqp-hier", warm_start=cold)
     assert warm.extras["warm_start"] and np.allclose(warm.qdd, cold.qdd, atol=1e-7)
     assert cold.method == "daqp-hier" and solve(p, "qp-lexls", backend="piqp").method == "qp-lexls[piqp]"
+
+
+def _turning_loop(problem: Problem, count: int = 300) -> list[Problem]:
+    """``count`` samples of a loop around ``problem``: its task accelerations grow, shrink and
+    turn a little from sample to sample (one period over the loop), the box and the Jacobians kept."""
+    samples = []
+    for k in range(count):
+        a = 2.0 * np.pi * k / count
+        tasks = tuple(Task(t.J, t.xdd * (1.0 + 0.5 * np.sin(a)) + 0.3 * np.abs(t.xdd).max() * np.cos(a), t.drift)
+                      for t in problem.tasks)
+        samples.append(Problem(tasks, problem.lower, problem.upper))
+    return samples
+
+
+def _iterations(solution) -> int:
+    """DAQP's iterations, from the level's raw status ``exitflag e, N iterations``."""
+    return int(solution.extras["levels"][0]["raw_status"].split(", ")[1].split()[0])
+
+
+def test_a_warm_start_hands_daqps_workspace_on_and_answers_as_from_the_command(lwr_one_shape):
+    """On loops of 300 samples around six LWR problems, each call warm-started from the last
+    answer takes over the DAQP workspace that answer kept (its working set) and answers as
+    DAQP started from the last command's bounds (``primal_start``, a new workspace) does, to
+    the method's accuracy, honestly; on the loop where the box binds, in fewer than half the
+    iterations of a cold start. A second call from the same answer finds the workspace gone
+    and starts from the command; a pickled answer keeps an empty workspace."""
+    info = method_info("daqp-hier")
+    iterations = {"warm": 0, "cold": 0}
+    for problem in lwr_one_shape[:6]:
+        samples = _turning_loop(problem)
+        last = solve(samples[0], "daqp-hier", warm_start=solve(samples[0], "daqp-hier"))
+        for sample in samples[1:]:
+            kept = last.extras["workspace"]
+            from_command = solve(sample, "daqp-hier", warm_start=replace(
+                last, extras={key: value for key, value in last.extras.items() if key != "workspace"}))
+            got = solve(sample, "daqp-hier", warm_start=last)
+            assert "workspace" not in last.extras and got.extras["workspace"] is kept
+            assert got.status == from_command.status
+            np.testing.assert_allclose(got.scales, from_command.scales, rtol=0, atol=info.accuracy)
+            np.testing.assert_allclose(got.qdd, from_command.qdd, rtol=0,
+                                       atol=info.accuracy * (1 + np.abs(from_command.qdd).max()))
+            assert all(v.honest for v in honesty.check(sample, got, info.aim, info.keeps_box, info.accuracy))
+            if problem is lwr_one_shape[2]:
+                iterations["warm"] += _iterations(got)
+                iterations["cold"] += _iterations(solve(sample, "daqp-hier"))
+            used, last = last, got
+        assert np.array_equal(solve(samples[-1], "daqp-hier", warm_start=used).qdd, from_command.qdd)
+    assert iterations["warm"] < 0.5 * iterations["cold"]
+    restored = pickle.loads(pickle.dumps(last))
+    assert restored.extras["workspace"].layout is None
+    np.testing.assert_allclose(solve(samples[-1], "daqp-hier", warm_start=restored).qdd, last.qdd, rtol=0,
+                               atol=info.accuracy * (1 + np.abs(last.qdd).max()))

@@ -23,7 +23,7 @@ from ...solution import Solution
 from ...tolerances import DAQP_SOFT_WEIGHT, QP_ACCURACY, QP_TIME_LIMIT
 from ..registry import register
 from .answer import least_squares_answer
-from .backends import DAQP_INF, check_backend, check_time_limit, daqp_call, installed_backends
+from .backends import DAQP_INF, DaqpWorkspace, check_backend, check_time_limit, daqp_call, installed_backends
 from .level_loop import identity, previous_solution
 from .presolve import independent_rows
 from .unit_size import UnitProblem, nearest_to_zero
@@ -84,7 +84,11 @@ def solve_daqp_hier(
     time_limit : seconds for the one DAQP call, DAQP's own ``time_limit``; over it, the
         status is ``timeout``.
     warm_start : a previous :class:`~sns_vs_qp.solution.Solution` of a problem of the same
-        shape; its command is DAQP's ``primal_start``.
+        shape. DAQP starts from the working set of its solve when it kept DAQP's workspace
+        (``extras["workspace"]``, a :class:`~sns_vs_qp.methods.qp.backends.daqp.DaqpWorkspace`,
+        which the answer of a warm-started call keeps and hands on to the call warm-started
+        from it) for the same rows; otherwise from the bounds its command holds (its command
+        is DAQP's ``primal_start``), in a new workspace.
 
     Notes
     -----
@@ -126,7 +130,8 @@ def solve_daqp_hier(
     ``Solution.scales`` are the executed scales (answer.fitted_scale), the status is
     ``optimal`` only when every task is met to ``QP_ACCURACY``
     (answer.least_squares_answer); ``solve_time`` is the wall time of the ``daqp.solve``
-    call, ``extras["build_time"]`` the time to stack the rows.
+    call (of the workspace's setup or update and solve, from a warm start),
+    ``extras["build_time"]`` the time to stack the rows.
     """
     daqp = check_backend("daqp")
     check_time_limit(time_limit)
@@ -156,12 +161,24 @@ def solve_daqp_hier(
             breaks.append(breaks[-1] + len(J))
     A = np.concatenate(rows) if rows else np.zeros((0, n))
     bupper, blower = np.concatenate(rhs), np.concatenate(lhs)
-    break_points = np.array(breaks, dtype=np.intc)
-    sense = np.zeros(len(bupper), dtype=np.intc)
-    build_time = time.perf_counter() - start
-    result = daqp_call(daqp, identity(n).copy(), np.zeros(n), A, bupper, blower, sense, time_limit,
-                       None if previous is None else unit.unit(previous.qdd), break_points=break_points,
-                       rho_soft=DAQP_SOFT_WEIGHT)
+    layout = (n, *breaks)
+    # the answer warm-started from hands its workspace on (one answer holds it at a time)
+    workspace = None if previous is None else previous.extras.pop("workspace", None)
+    if workspace is not None and workspace.layout == layout:
+        build_time = time.perf_counter() - start
+        result = workspace.solve(A, bupper, blower, time_limit)
+    else:
+        arguments = (identity(n).copy(), np.zeros(n), A, bupper, blower, np.zeros(len(bupper), dtype=np.intc))
+        break_points = np.array(breaks, dtype=np.intc)
+        primal_start = None if previous is None else unit.unit(previous.qdd)
+        build_time = time.perf_counter() - start
+        if previous is not None and n and len(A) and DaqpWorkspace.available():  # a Model needs a joint and a row
+            workspace, result = DaqpWorkspace.setup(daqp, layout, *arguments, break_points, time_limit, primal_start,
+                                                    rho_soft=DAQP_SOFT_WEIGHT)
+        else:
+            workspace = None
+            result = daqp_call(daqp, *arguments, time_limit, primal_start, break_points=break_points,
+                               rho_soft=DAQP_SOFT_WEIGHT)
     if result.status == "infeasible":  # every level is soft over a box that is not empty: DAQP failed
         result.status = "failed"
     solved = result.status == "optimal"
@@ -174,13 +191,10 @@ def solve_daqp_hier(
     scales, status = least_squares_answer(problem, qdd, [solved] * problem.levels, [result.status])
     level = {"status": result.status, "backend": "daqp", "raw_status": result.raw_status,
              "solve_time": result.solve_time}
-    return Solution(
-        qdd=qdd,
-        scales=scales,
-        status=status,
-        method="daqp-hier",
-        solve_time=result.solve_time,
-        extras={"build_time": build_time, "levels": [dict(level) for _ in problem.tasks],
-                "warm_start": previous is not None, "projection": unit.B * projection,
-                "fixed_joints": unit.fixed_joints},
-    )
+    extras = {"build_time": build_time, "levels": [dict(level) for _ in problem.tasks],
+              "warm_start": previous is not None, "projection": unit.B * projection,
+              "fixed_joints": unit.fixed_joints}
+    if solved and workspace is not None:
+        extras["workspace"] = workspace
+    return Solution(qdd=qdd, scales=scales, status=status, method="daqp-hier", solve_time=result.solve_time,
+                    extras=extras)

@@ -18,6 +18,7 @@ from .daqp import DAQP_INF as DAQP_INF
 from .daqp import DAQP_INFEASIBLE as DAQP_INFEASIBLE
 from .daqp import DAQP_SOLVED as DAQP_SOLVED
 from .daqp import DAQP_TIME_LIMIT as DAQP_TIME_LIMIT
+from .daqp import DaqpWorkspace as DaqpWorkspace
 from .daqp import daqp_call as daqp_call
 from .quadprog import QUADPROG_INFEASIBLE as QUADPROG_INFEASIBLE
 from .table import BACKENDS as BACKENDS

@@ -1,12 +1,13 @@
-"""DAQP (an exact active set) called through ``daqp.solve``.
+"""DAQP (an exact active set) called through ``daqp.solve``, or its kept ``daqp.Model``.
 
 Not through qpsolvers, which keeps none of DAQP's exit flag (an infeasible QP would read as
 a failure) and ignores a warm start. ``daqp-hier`` calls it with break points
-(:func:`daqp_call`).
+(:func:`daqp_call`), and from a warm start through a :class:`DaqpWorkspace`.
 """
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -42,14 +43,96 @@ def daqp_call(backend: Backend, H, f, A, bupper, blower, sense, time_limit: floa
                                           time_limit=time_limit, **backend.accuracy, **backend.fixed,
                                           **options)
     except Exception as exc:  # a backend that raises is a failed solve, with its message
-        return BackendResult(status="failed", raw_status=f"{type(exc).__name__}: {exc}",
-                             solve_time=time.perf_counter() - start)
-    solve_time = time.perf_counter() - start
+        return _raised(exc, start)
+    return _daqp_result(x, exitflag, info, time.perf_counter() - start)
+
+
+def _daqp_result(x: np.ndarray, exitflag: int, info: dict, solve_time: float) -> BackendResult:
+    """The result of one DAQP solve: its exit flag mapped to a status (:func:`daqp_call`)."""
     solved = exitflag in DAQP_SOLVED and all_finite(x)
     status = "optimal" if solved else {DAQP_INFEASIBLE: "infeasible", DAQP_TIME_LIMIT: "timeout"}.get(
         exitflag, "failed")
     return BackendResult(status=status, x=np.asarray(x) if solved else None, y=info["lam"] if solved else None,
                          solve_time=solve_time, raw_status=f"exitflag {exitflag}, {info['iterations']} iterations")
+
+
+def _raised(exc: Exception, start: float) -> BackendResult:
+    """A DAQP call that raised: a failed solve, with its message."""
+    return BackendResult(status="failed", raw_status=f"{type(exc).__name__}: {exc}",
+                         solve_time=time.perf_counter() - start)
+
+
+class DaqpWorkspace:
+    """A ``daqp.Model`` kept from one solve to the next of the same ``layout``: DAQP's
+    workspace for a loop (its docs, *Using a Workspace*), which keeps its memory, its
+    factorisation of ``H``, its settings and the working set its last solve ended with.
+
+    :meth:`setup` makes one on a first problem; :meth:`solve` hands a new problem's ``A``,
+    ``bupper`` and ``blower`` to ``Model.update`` and solves it from that working set:
+    ``update`` forms DAQP's problem anew and starts from the constraints still marked active
+    (the bounds active at the last solution; DAQP marks every row with ``blower = bupper``
+    active itself). It pickles empty (a ``daqp.Model`` does not pickle), its layout None.
+
+    Parameters
+    ----------
+    layout : what the problems it solves share: the shapes of ``A`` and the break points.
+    model : the ``daqp.Model``, set up.
+    time_limit : its ``time_limit`` setting [s].
+    """
+
+    def __init__(self, layout: tuple | None = None, model=None, time_limit: float = 0.0) -> None:
+        self.layout = layout
+        self.model = model
+        self.time_limit = time_limit
+
+    def __reduce__(self):
+        return DaqpWorkspace, ()
+
+    @staticmethod
+    @functools.cache
+    def available() -> bool:
+        """Whether the installed DAQP has ``daqp.Model``."""
+        import daqp
+
+        return hasattr(daqp, "Model")
+
+    @classmethod
+    def setup(cls, backend: Backend, layout: tuple, H, f, A, bupper, blower, sense, break_points, time_limit: float,
+              primal_start, **options) -> tuple[DaqpWorkspace | None, BackendResult]:
+        """A workspace set up on a problem, and the problem's result: the arguments and the
+        result of :func:`daqp_call`; no workspace when the result is not optimal."""
+        import daqp
+
+        start = time.perf_counter()
+        try:
+            model = daqp.Model()
+            model.settings = {**backend.accuracy, **backend.fixed, **options, "time_limit": time_limit}
+            exitflag, _ = model.setup(H, f, A, bupper, blower, sense, break_points, primal_start=primal_start)
+            x, _, exitflag, info = model.solve() if exitflag >= 0 else _unsolved(exitflag)
+        except Exception as exc:  # a backend that raises is a failed solve, with its message
+            return None, _raised(exc, start)
+        result = _daqp_result(x, exitflag, info, time.perf_counter() - start)
+        return (cls(layout, model, time_limit) if result.status == "optimal" else None), result
+
+    def solve(self, A, bupper, blower, time_limit: float) -> BackendResult:
+        """The result of a problem of the workspace's layout (its rows ``A`` and their sides
+        ``bupper``, ``blower``; ``H``, ``f``, the break points those of the setup), solved
+        from the working set of the last solve."""
+        start = time.perf_counter()
+        try:
+            if time_limit != self.time_limit:
+                self.model.settings = {"time_limit": time_limit}
+                self.time_limit = time_limit
+            exitflag = self.model.update(A=A, bupper=bupper, blower=blower)
+            x, _, exitflag, info = self.model.solve() if exitflag >= 0 else _unsolved(exitflag)
+        except Exception as exc:  # a backend that raises is a failed solve, with its message
+            return _raised(exc, start)
+        return _daqp_result(x, exitflag, info, time.perf_counter() - start)
+
+
+def _unsolved(exitflag: int) -> tuple:
+    """What ``Model.solve`` returns, for a setup or an update that failed with ``exitflag``."""
+    return np.zeros(0), 0.0, exitflag, {"iterations": 0}
 
 
 def solve_daqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.ndarray | None) -> BackendResult:
