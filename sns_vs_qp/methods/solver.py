@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import ProblemError
 from ..problem import Problem, Task, check_box_order
-from ..solution import Solution
+from ..solution import NO_COMMAND, Solution
 from ..values import check_values, describe, float_array
 from .registry import MethodInfo, check_options, method_info, prepare_once, run_method
 
@@ -38,6 +38,15 @@ def _array(value: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
     return value
 
 
+def _warm_failure(solution: Solution) -> bool:
+    """Whether an answer without a command may owe it to its warm start: a level without an
+    answer (``extras["levels"][k]["status"]`` failed or timeout) was warm-started
+    (``["warm_start"]``, True where a method does not say), or no level says which failed."""
+    levels = solution.extras.get("levels")
+    unanswered = [level for level in levels if level.get("status") in NO_COMMAND] if isinstance(levels, list) else []
+    return not unanswered or any(level.get("warm_start", True) for level in unanswered)
+
+
 class Solver:
     """One method for the samples of a loop whose shapes never change.
 
@@ -48,7 +57,7 @@ class Solver:
     those of :func:`~sns_vs_qp.methods.registry.solve` on a Problem of the same arrays
     (``sns-fast``'s bit for bit); a method with a ``warm_start`` option is started from the
     last answer with a command, unless ``warm_start`` is among the options; a warm-started call without a command
-    is made again cold (``extras["cold_retry"]``).
+    is made again cold (``extras["cold_retry"]``) unless its levels without an answer were started cold.
 
     Parameters
     ----------
@@ -170,11 +179,12 @@ class Solver:
         """The method on ``problem``, warm-started from the last answer when it can be; a
         warm-started call without a command is made again cold (a start far from the answer
         can make an iterative backend fail where a cold start does not), its time added and
-        ``extras["cold_retry"]`` True."""
+        ``extras["cold_retry"]`` True, unless each level without an answer was started cold
+        already (:func:`_warm_failure`)."""
         if not self._warm or self._last is None:
             return run_method(self.info, problem, self.options)
         solution = run_method(self.info, problem, {**self.options, "warm_start": self._last})
-        if solution.has_command:
+        if solution.has_command or not _warm_failure(solution):
             return solution
         retry = run_method(self.info, problem, self.options)
         retry.solve_time += solution.solve_time

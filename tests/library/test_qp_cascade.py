@@ -121,3 +121,22 @@ def test_a_warm_start_gives_the_same_answer(paper_4r):
     with pytest.raises(MethodError, match="warm_start"):
         solve(paper_4r, "qp-cascade", warm_start=other)
 
+
+def test_a_warm_start_starts_the_levels_its_answer_solved(lwr_one_shape):
+    """On the 30 LWR problems, a level the warm start's answer found infeasible starts cold
+    (proxqp's own start), every other level from the answer's command, and the answer is the
+    cold one; from an answer without level records (sns's) every level starts warm."""
+    infeasible = 0
+    for p in lwr_one_shape:
+        cold = solve(p, "qp-cascade", backend="proxqp")
+        warm = solve(p, "qp-cascade", backend="proxqp", warm_start=cold)
+        statuses = [level["status"] for level in cold.extras["levels"]]
+        assert [level["warm_start"] for level in warm.extras["levels"]] == [s == "optimal" for s in statuses]
+        assert warm.extras["warm_start"] and warm.status == cold.status
+        np.testing.assert_allclose(warm.scales, cold.scales, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(warm.qdd, cold.qdd, rtol=0, atol=1e-6 * (1 + np.abs(cold.qdd).max()))
+        infeasible += "infeasible" in statuses
+    assert infeasible == 16
+    from_sns = solve(lwr_one_shape[0], "qp-cascade", backend="proxqp", warm_start=solve(lwr_one_shape[0], "sns"))
+    assert [level["warm_start"] for level in from_sns.extras["levels"]] == [True, True]
+

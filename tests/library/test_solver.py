@@ -5,7 +5,7 @@ import re
 import numpy as np
 import pytest
 
-from sns_vs_qp import MethodError, Problem, ProblemError, Solver, Task, honesty, method_info, solve
+from sns_vs_qp import MethodError, Problem, ProblemError, Solution, Solver, Task, honesty, method_info, solve
 from sns_vs_qp.problem_sets import make_set
 from sns_vs_qp.tolerances import EXACT_RTOL
 
@@ -95,6 +95,36 @@ def test_qp_solver_is_solve_warm_started_and_honest(method, options, mixed_1000,
         calls -= len(solvers)  # the first call of each shape starts cold
     assert warm >= 0.97 * calls  # every later call is warm, but after a call without a command
     assert unmatched <= 0.01 * calls
+
+
+def test_a_warm_call_without_a_command_is_made_again_cold_where_a_level_was_warm_started(monkeypatch, loop_300):
+    """A warm call without a command is made again cold when a level that gave none was
+    warm-started or does not say, not when each of them was started cold already (a cold
+    call would solve the same level from the same start)."""
+    problem = loop_300[0]
+    calls = []
+
+    def answer(levels):
+        def run(info, problem, options):
+            calls.append(options.get("warm_start") is not None)
+            if options.get("warm_start") is None:
+                return solve(problem, "qp-cascade", backend="proxqp")
+            return Solution(qdd=np.zeros(problem.n), scales=np.zeros(problem.levels), status="failed",
+                            method="qp-cascade[proxqp]", solve_time=1.0, extras={"levels": levels})
+        return run
+
+    cases = [([{"status": "optimal", "warm_start": True}, {"status": "failed", "warm_start": False}], False),
+             ([{"status": "optimal", "warm_start": False}, {"status": "failed", "warm_start": True}], True),
+             ([{"status": "optimal"}, {"status": "timeout"}], True), (None, True)]
+    for levels, again in cases:
+        solver = Solver.for_stack("qp-cascade", problem.tasks, backend="proxqp")
+        solver.solve(*_arrays(problem))
+        monkeypatch.setattr("sns_vs_qp.methods.solver.run_method", answer(levels))
+        calls.clear()
+        got = solver.solve(*_arrays(problem))
+        monkeypatch.undo()
+        assert calls == ([True, False] if again else [True])
+        assert got.has_command == again and bool(got.extras.get("cold_retry")) == again
 
 
 def test_solver_takes_rows_and_the_inner_box():

@@ -139,6 +139,18 @@ def previous_solution(problem: Problem, warm_start: Solution | None) -> Solution
     return warm_start
 
 
+def solved_before(previous: Solution | None, k: int) -> bool:
+    """Whether the answer ``previous`` solved level ``k`` (its ``extras["levels"][k]`` is
+    ``optimal``, or it has no such record: another method's answer), so that its command
+    starts the level. A level it found infeasible or could not solve gave no solution to
+    start from: the backend starts cold, and proxqp detects an infeasible level from its own
+    start in fewer iterations than from the command (docs/qp.md, *Warm starts*)."""
+    levels = None if previous is None else previous.extras.get("levels")
+    if not isinstance(levels, list) or k >= len(levels) or not isinstance(levels[k], dict):
+        return previous is not None
+    return levels[k].get("status") == "optimal"
+
+
 def level_info(result: BackendResult, backend: str) -> dict:
     """The per-level extras of one backend solve."""
     return {"backend": backend, "raw_status": result.raw_status, "solve_time": result.solve_time,

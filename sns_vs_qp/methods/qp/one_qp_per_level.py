@@ -18,7 +18,7 @@ from ...solution import NO_COMMAND, Solution
 from .backends import check_backend, check_time_limit, solve_level_qp
 from .certificates import proved_infeasible
 from .frozen import Frozen, pinned_joints
-from .level_loop import LevelOutcome, level_info, previous_solution, solve_hierarchy, warm_guess
+from .level_loop import LevelOutcome, level_info, previous_solution, solve_hierarchy, solved_before, warm_guess
 from .level_qp import level_qp
 from .unit_size import Level, UnitProblem
 
@@ -45,7 +45,9 @@ def solve_one_qp_per_level(
     method: str,
     least_squares: bool = False,
 ) -> Solution:
-    """The hierarchy where each level is one QP of ``form``, solved by ``backend``."""
+    """The hierarchy where each level is one QP of ``form``, solved by ``backend``, a level
+    warm-started from ``warm_start`` where that answer solved it (level_loop.solved_before;
+    ``extras["levels"][k]["warm_start"]``)."""
     spec = check_backend(backend)
     check_time_limit(time_limit)
     previous = previous_solution(problem, warm_start)
@@ -56,7 +58,7 @@ def solve_one_qp_per_level(
         start = time.perf_counter()
         qp = level_qp(level, frozen, *form.build(level))
         guess = None
-        if x_previous is not None:
+        if x_previous is not None and solved_before(previous, k):
             assert previous is not None  # x_previous is its command
             guess = warm_guess(frozen, x_previous, form.guess(level, x_previous, previous.scales[k]))
         built = time.perf_counter() - start
@@ -64,7 +66,7 @@ def solve_one_qp_per_level(
         if result.status in NO_COMMAND and proved_infeasible(qp, result):
             result.status = "infeasible"
         outcome = LevelOutcome(result.status, solve_time=result.solve_time, build_time=built + result.build_time,
-                               info=level_info(result, backend))
+                               info={**level_info(result, backend), "warm_start": guess is not None})
         if result.status == "optimal":
             assert result.x is not None  # an optimal result has its x (BackendResult)
             outcome.x = frozen.to_x(result.x[: frozen.dimension])
