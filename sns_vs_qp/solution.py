@@ -89,7 +89,11 @@ def status_from_scales(scales) -> Status:
     Compared as Python floats: solve sns-fast 0.64 -> 0.45 of bench's pinv yardstick."""
     if type(scales) is not np.ndarray or scales.dtype is not _FLOAT:
         scales = np.asarray(scales, dtype=float)
-    values = scales.tolist()
+    return status_from_floats(scales.tolist())
+
+
+def status_from_floats(values: list[float]) -> Status:
+    """:func:`status_from_scales` of the scales as a list of Python floats."""
     if values.count(1.0) == len(values):
         return _OPTIMAL
     if not any(map((0.0).__lt__, values)):

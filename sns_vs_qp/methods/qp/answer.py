@@ -8,7 +8,7 @@ import operator
 import numpy as np
 
 from ...problem import Problem, Task
-from ...solution import Status, status_from_scales
+from ...solution import Status, status_from_floats
 from ...tolerances import AGREE_TOL, QP_ACCURACY
 
 
@@ -17,7 +17,7 @@ def fitted_scale(task: Task, qdd: np.ndarray, achieved: np.ndarray | None = None
     [0, 1], the component of the achieved task acceleration along the desired one (eq. 1);
     1 when ``xdd = 0``. Exact for the cascade, whose command keeps the direction.
     ``achieved``, ``J qdd + drift``, is computed when not given."""
-    achieved = task.J @ qdd + task.drift if achieved is None else achieved
+    achieved = task.J.dot(qdd) + task.drift if achieved is None else achieved
     return _fitted(achieved.tolist(), task.xdd.tolist())
 
 
@@ -52,7 +52,7 @@ def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
     fitted, met = [], True
     # Python floats: daqp-hier's whole call 2.32 vs 2.66 pinv with numpy, qp-cascade[quadprog]'s 5.07 vs 5.29 (bench)
     for task, ok in zip(problem.tasks, solved):
-        achieved, xdd = (task.J @ qdd + task.drift).tolist(), task.xdd.tolist()
+        achieved, xdd = (task.J.dot(qdd) + task.drift).tolist(), task.xdd.tolist()
         fitted.append(_fitted(achieved, xdd) if ok else 0.0)
         if met:
             met = math.dist(achieved, xdd) <= QP_ACCURACY * (1.0 + math.hypot(*xdd))
@@ -64,11 +64,11 @@ def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
     return scales, Status.INFEASIBLE if not any(map((0.0).__lt__, fitted)) else Status.SCALED
 
 
-def snapped_status(scales: np.ndarray, level_statuses: list[str]) -> Status:
-    """``timeout`` or ``failed`` when a level was, else the status of the scales, a scale
-    within ``AGREE_TOL`` of 1 counting as 1 (a QP answers to its accuracy; the scales
-    themselves are reported as solved)."""
+def snapped_status(scales: list[float], level_statuses: list[str]) -> Status:
+    """``timeout`` or ``failed`` when a level was, else the status of the scales (Python
+    floats), a scale within ``AGREE_TOL`` of 1 counting as 1 (a QP answers to its accuracy;
+    the scales themselves are reported as solved)."""
     if (unanswered := _unanswered(level_statuses)) is not None:
         return unanswered
-    return status_from_scales([1.0 if s >= 1.0 - AGREE_TOL else s for s in np.asarray(scales).tolist()])
+    return status_from_floats([1.0 if s >= 1.0 - AGREE_TOL else s for s in scales])
 

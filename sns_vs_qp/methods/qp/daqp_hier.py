@@ -13,6 +13,7 @@ the whole hierarchy. What makes the comparison with ``qp-lexls`` fair:
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 
@@ -38,16 +39,17 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> t
     i is done; ``m - 1`` rotations suffice. The angles come from the Gram matrix ``J J^T``
     (in Python floats, only the entries of the rows not yet done are kept up to date); the
     rotations are gathered in ``Q^T`` and applied to ``J`` and ``b`` once. One row is
-    returned as it is. ``gram``, ``J J^T`` as nested lists, is computed when not given.
+    returned as it is. ``gram``, ``J J^T`` as nested lists, is computed when not given; a
+    given one is updated in place (the caller's is not used again).
     """
     m = len(J)
     if m == 1:
         return J, b
     # Python floats: daqp-hier's whole call 2.32 vs 3.36 pinv with numpy arrays and scalars (bench)
-    gram = np.dot(J, J.T).tolist() if gram is None else [list(row) for row in gram]
+    gram = np.dot(J, J.T).tolist() if gram is None else gram
     norms = [gram[k][k] for k in range(m)]
     target = sum(norms) / m
-    rotation = [[float(i == j) for j in range(m)] for i in range(m)]  # Q^T, row by row, from I
+    rotation = list(_unit_rows(m))  # Q^T, row by row, from I (each row replaced, never written)
     todo = list(range(m))
     for _ in range(m - 1):
         i, j = max(todo, key=norms.__getitem__), min(todo, key=norms.__getitem__)
@@ -67,7 +69,13 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> t
         rotation[i] = [cs * x + sn * y for x, y in zip(rot_i, rot_j)]
         rotation[j] = [cs * y - sn * x for x, y in zip(rot_i, rot_j)]
     Q_T = np.array(rotation)
-    return Q_T @ J, Q_T @ b
+    return Q_T.dot(J), Q_T.dot(b)  # contiguous operands: the numbers of ``@``, one call less
+
+
+@functools.lru_cache(maxsize=32)
+def _unit_rows(m: int) -> tuple[tuple[float, ...], ...]:
+    """The rows of ``I_m`` as tuples of floats (cached per size, read only)."""
+    return tuple(tuple(float(i == j) for j in range(m)) for i in range(m))
 
 
 @register("daqp-hier", aim="least-squares", keeps_box=True, accuracy=QP_ACCURACY, prepare=installed_backends,

@@ -51,7 +51,7 @@ class Frozen:
         JZ = J if self.Z is None else J @ self.Z
         if JZ.size == 0:
             return
-        if len(JZ) < JZ.shape[1] and proved_independent(JZ @ JZ.T):  # full row rank, the usual case
+        if len(JZ) < JZ.shape[1] and proved_independent(JZ.dot(JZ.T)):  # full row rank, the usual case
             null = orthogonal_complement(JZ)
         else:
             _, sigma, Vt = svd(JZ)

@@ -86,7 +86,7 @@ def solve_hierarchy(
         outcome = solve_level(k, level, frozen)
         executed = outcome.status == "optimal"
         if executed and not least_squares:  # the scale in unit size: every row of the level divided alike
-            executed = _fitted((level.J @ outcome.x - level.g).tolist(), level.xdd.tolist()) > QP_ACCURACY
+            executed = _fitted((level.J.dot(outcome.x) - level.g).tolist(), level.xdd.tolist()) > QP_ACCURACY
         solved.append(executed)
         start = time.perf_counter()
         if executed:
@@ -97,7 +97,7 @@ def solve_hierarchy(
             if executed and outcome.pinned is not None and any(outcome.pinned.tolist()):
                 rows = np.concatenate((rows, identity(unit.size)[outcome.pinned]))
             frozen.freeze(rows)
-        level_qdd[k] = unit.command(frozen.x)
+        unit.command(frozen.x, out=level_qdd[k])
         solve_time += outcome.solve_time
         build_time += outcome.build_time + time.perf_counter() - start
         levels.append({"status": outcome.status, **outcome.info})
@@ -106,8 +106,8 @@ def solve_hierarchy(
     if least_squares:
         scales, status = least_squares_answer(problem, qdd, solved, statuses)
     else:
-        scales = np.array([fitted_scale(task, qdd) if ok else 0.0 for task, ok in zip(problem.tasks, solved)])
-        status = snapped_status(scales, statuses)
+        fitted = [fitted_scale(task, qdd) if ok else 0.0 for task, ok in zip(problem.tasks, solved)]
+        scales, status = np.array(fitted), snapped_status(fitted, statuses)
     return Solution(
         qdd=qdd,
         scales=scales,

@@ -46,7 +46,7 @@ def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np
     unit, Z, d, nv = frozen.unit, frozen.Z, frozen.dimension, len(q_v)
     P = _hessian(d, weight, nv, P_v.tobytes()).copy()
     x = frozen.x
-    b = rhs - level.J @ x
+    b = rhs - level.J.dot(x)
     C = c_lower = c_upper = None
     if Z is None:
         q = np.concatenate((weight * x, q_v))
@@ -66,7 +66,7 @@ def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np
             x_moves = x[moves]
             c_lower = unit.lower[moves] - x_moves - QP_BOX_MARGIN
             c_upper = unit.upper[moves] - x_moves + QP_BOX_MARGIN
-        reach = unit.width @ np.abs(Z)
+        reach = (unit.upper - unit.lower).dot(np.abs(Z))
         lb = np.concatenate((-reach, v_lower))
         ub = np.concatenate((reach, v_upper))
     G = h = None

@@ -25,14 +25,14 @@ def proved_independent(gram: np.ndarray | list) -> bool:
         return True
     # Python floats: daqp-hier's call 2.32 vs 2.71 pinv with np.linalg.det, qp-cascade[quadprog]'s 5.07 vs 5.46 (bench)
     gram = gram.tolist() if isinstance(gram, np.ndarray) else gram
-    trace = sum(gram[i][i] for i in range(m))
     if m == 1:
-        det = trace
+        trace = det = gram[0][0]
     elif m == 2:
-        det = gram[0][0] * gram[1][1] - gram[0][1] * gram[1][0]
+        (a, b), (c, d) = gram
+        trace, det = a + d, a * d - b * c
     else:
         (a, b, c), (d, e, f), (g, h, i) = gram
-        det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+        trace, det = a + e + i, a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
     return det > FULL_RANK_MARGIN * max(1.0, trace) * (trace if m == 2 else trace * trace if m == 3 else 1.0)
 
 
@@ -73,7 +73,7 @@ def independent_rows(A: np.ndarray, b: np.ndarray, gram=None) -> tuple[np.ndarra
     if A.shape[1] == 0:  # no variable: no row is reached
         return A[:0], b[:0], b
     # more rows than variables are dependent: no determinant to compute
-    if len(A) <= A.shape[1] and proved_independent(A @ A.T if gram is None else gram):
+    if len(A) <= A.shape[1] and proved_independent(np.dot(A, A.T) if gram is None else gram):
         return None
     U, sigma, Vt = svd(A)
     rank = int(np.count_nonzero(sigma > QP_RANK_RTOL * max(1.0, sigma[0] if len(sigma) else 0.0)))

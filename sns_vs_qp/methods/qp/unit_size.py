@@ -33,7 +33,6 @@ class UnitProblem:
     lower, upper : the free joints' box in units of ``B``, within ``[-1, 1]``.
     qdd_fixed : (n,) the fixed joints' command (the middle of their box), 0 elsewhere; None
         when every joint is free.
-    width : (n_free,) ``upper - lower``.
     G, h : the rows ``G x <= h`` in unit size (:meth:`rows`); None without rows.
     inner : ``(inner_lower, inner_upper)``, the inner box in unit size; None without one.
     """
@@ -59,7 +58,6 @@ class UnitProblem:
             lower, upper = lower[self.free], upper[self.free]
             self.B = float(np.maximum(-lower, upper).max()) if len(lower) else 1.0
         self.lower, self.upper = lower / self.B, upper / self.B
-        self.width = self.upper - self.lower
         self.G = self.h = self.inner = None
         if problem.G is not None:
             self.G, self.h = self.rows(problem)
@@ -96,19 +94,19 @@ class UnitProblem:
         ``c = max(|xdd|, |g|)`` for the least squares, whose slack is the task error, and by
         ``c = max(kappa |xdd|, |g|)`` for the cascade, whose scale is measured in units of
         ``kappa`` (:class:`Level`)."""
-        if self.all_free:
-            J, g = task.J, -task.drift
+        if self.all_free:  # g = -drift, divided by c as drift / -c below (the same numbers)
+            J, g = task.J, task.drift
         else:
             J, g = task.J[:, self.free], -task.drift - task.J @ self.qdd_fixed
         size = max(map(abs, task.xdd.tolist()), default=0.0)
-        rest = max(map(abs, g.tolist()), default=0.0)
+        rest = max(map(abs, g.tolist()), default=0.0)  # |g|
         kappa = 1.0
         if not least_squares and size > rest:
             reach = self.B * _largest_row_sum(J)
             kappa = 1.0 if reach + rest >= size else max((reach + rest) / size, QP_ACCURACY)
         c = max(kappa * size, rest)
         c = c if c > 0.0 else 1.0
-        return Level(J=J * (self.B / c), xdd=task.xdd / c, g=g / c, kappa=kappa)
+        return Level(J=J * (self.B / c), xdd=task.xdd / c, g=g / -c if self.all_free else g / c, kappa=kappa)
 
     def least_squares_rows(self, task: Task) -> tuple[np.ndarray, np.ndarray]:
         """``(J, b)``: the rows ``J x = b`` of ``task`` in unit size, those of
@@ -126,11 +124,13 @@ class UnitProblem:
         inside = np.minimum(np.maximum(x, self.lower), self.upper)
         return inside, max(map(abs, (x - inside).tolist()), default=0.0)
 
-    def command(self, x: np.ndarray) -> np.ndarray:
-        """``qdd`` (n,) of a unit-size command of the free joints."""
+    def command(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``qdd`` (n,) of a unit-size command of the free joints, written into ``out`` when given."""
         if self.qdd_fixed is None:  # all_free
-            return self.B * x
-        qdd = self.qdd_fixed.copy()
+            return np.multiply(x, self.B, out=out)
+        qdd = self.qdd_fixed.copy() if out is None else out
+        if out is not None:
+            qdd[:] = self.qdd_fixed
         qdd[self.free] = self.B * x
         return qdd
 

@@ -35,43 +35,39 @@ def solve_quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: n
     import quadprog
 
     start = time.perf_counter()
-    n, meq, m, mg = len(qp.q), qp.equalities, qp.rows, qp.one_sided_rows
+    A, C, G = qp.A, qp.C, qp.G
+    n, meq, m, mg = len(qp.q), 0 if A is None else len(A), 0 if C is None else len(C), 0 if G is None else len(G)
     # Python sums, cached [I; -I]: qp-cascade[quadprog]'s whole call 5.05 vs 5.57 pinv with numpy's masks (bench)
     bounded = math.isfinite(sum(qp.ub.tolist()) - sum(qp.lb.tolist()))
     if bounded:
-        n_low = n_up = n
+        n_low = n
     else:
         low, up = np.isfinite(qp.lb), np.isfinite(qp.ub)
-        n_low, n_up = int(np.count_nonzero(low)), int(np.count_nonzero(up))
+        n_low = int(np.count_nonzero(low))
     at = meq + 2 * m + mg
-    rows = np.empty((at + n_low + n_up, n))  # R, row by row
-    c = np.empty(len(rows))
-    if meq:
-        assert qp.A is not None and qp.b is not None  # meq = len(A)
-        np.negative(qp.A, out=rows[:meq])
-        np.negative(qp.b, out=c[:meq])
-    if m:  # -G x >= -h with G = [C; -C], h = [c_upper; -c_lower] (LevelQP.one_sided)
-        assert qp.C is not None and qp.c_lower is not None and qp.c_upper is not None  # m = len(C)
-        np.negative(qp.C, out=rows[meq : meq + m])
-        rows[meq + m : meq + 2 * m] = qp.C
-        np.negative(qp.c_upper, out=c[meq : meq + m])
-        c[meq + m : meq + 2 * m] = qp.c_lower
-    if mg:  # -G x >= -h
-        assert qp.G is not None and qp.h is not None  # mg = len(G)
-        np.negative(qp.G, out=rows[meq + 2 * m : at])
-        np.negative(qp.h, out=c[meq + 2 * m : at])
+    rows, sides = [], []  # R and r, block by block, joined once
+    if A is not None:
+        assert qp.b is not None  # given with A
+        rows.append(-A)
+        sides.append(-qp.b)
+    if C is not None:  # -G x >= -h with G = [C; -C], h = [c_upper; -c_lower] (LevelQP.one_sided)
+        assert qp.c_lower is not None and qp.c_upper is not None  # given with C
+        rows += (-C, C)
+        sides += (-qp.c_upper, qp.c_lower)
+    if G is not None:  # -G x >= -h
+        assert qp.h is not None  # given with G
+        rows.append(-G)
+        sides.append(-qp.h)
     if bounded:
-        rows[at:] = _box_rows(n)
-        c[at : at + n] = qp.lb
-        np.negative(qp.ub, out=c[at + n :])
+        rows.append(_box_rows(n))
+        sides += (qp.lb, -qp.ub)
     else:
-        rows[at : at + n_low] = np.eye(n)[low]
-        c[at : at + n_low] = qp.lb[low]
-        rows[at + n_low :] = -np.eye(n)[up]
-        c[at + n_low :] = -qp.ub[up]
+        rows += (np.eye(n)[low], -np.eye(n)[up])
+        sides += (qp.lb[low], -qp.ub[up])
+    R, c = np.concatenate(rows), np.concatenate(sides)
     solve_start = time.perf_counter()
     try:
-        x, _, _, _, multipliers, _ = quadprog.solve_qp(qp.P, -qp.q, rows.T, c, meq)
+        x, _, _, _, multipliers, _ = quadprog.solve_qp(qp.P, -qp.q, R.T, c, meq)
     except ValueError as exc:
         end, raw = time.perf_counter(), str(exc)
         status = "infeasible" if raw in backend.infeasible else "failed"
@@ -85,7 +81,8 @@ def solve_quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: n
         z_box = np.zeros(n)
         z_box[low] -= multipliers[at : at + n_low]
         z_box[up] += multipliers[at + n_low :]
+    rest = multipliers[meq:at] if at > meq else None  # those of G' (LevelQP.one_sided)
     return BackendResult(status="optimal" if found else "failed", x=x if found else None, y=multipliers[:meq],
-                         z=qp.split_rows(multipliers[meq:]), z_g=qp.one_sided_multipliers(multipliers[meq:]),
+                         z=qp.split_rows(rest), z_g=qp.one_sided_multipliers(rest),
                          z_box=z_box, solve_time=end - solve_start,
                          build_time=solve_start - start, raw_status="found" if found else "found, not finite")
