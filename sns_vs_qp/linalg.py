@@ -95,9 +95,9 @@ def orthogonal_complement(A: np.ndarray) -> np.ndarray:
     lapack = load_lapack()
     m, n = A.shape
     qr, tau, _, info = lapack.dgeqrf(A.T)
-    square = np.zeros((n, n))
+    square = np.zeros((n, n), order="F")  # LAPACK's order: orgqr works in it, no copy
     square[:, :m] = qr
-    Q, _, info_q = lapack.dorgqr(square, tau)
+    Q, _, info_q = lapack.dorgqr(square, tau, overwrite_a=1)
     if info != 0 or info_q != 0:
         raise np.linalg.LinAlgError(f"QR failed (geqrf info {info}, orgqr info {info_q})")
     return Q[:, m:]

@@ -23,12 +23,15 @@ class Frozen:
     orthonormal basis of the null space of their Jacobians (None while it is the identity),
     and ``moves``, the free joints that null space moves (``|Z_i| > RANK_RTOL``; None when
     it moves every one). Rows proved independent (:func:`~sns_vs_qp.methods.qp.presolve.proved_independent`) leave the
-    null space of the QR factorisation, the others that of the SVD at QP_RANK_RTOL."""
+    null space of the QR factorisation, the others that of the SVD at QP_RANK_RTOL.
+    ``contiguous``: ``Z`` is C or F contiguous (not the SVD's rows of ``V^T``), so that its
+    products go through ``ndarray.dot``, BLAS as ``@`` is (the same numbers), at less overhead."""
 
     def __init__(self, unit: UnitProblem) -> None:
         self.unit = unit
         self.x = nearest_to_zero(unit)
         self.Z: np.ndarray | None = None
+        self.contiguous = True
         self.moves: np.ndarray | None = None  # None while every free joint moves
         self.projection = 0.0
 
@@ -59,6 +62,7 @@ class Frozen:
             rank = int(np.count_nonzero(sigma > cut))
             null = Vt[rank:].T
         self.Z = null if self.Z is None else self.Z @ null
+        self.contiguous = bool(self.Z.flags.forc)
         moves = np.einsum("ij,ij->i", self.Z, self.Z) > RANK_RTOL**2
         self.moves = None if all(moves.tolist()) else moves
 
@@ -68,7 +72,10 @@ class Frozen:
         return step if self.Z is None else self.Z.T @ step
 
     def to_x(self, u: np.ndarray) -> np.ndarray:
-        return self.x + (u if self.Z is None else self.Z @ u)
+        """The command ``x_{k-1} + Z u`` (``u`` contiguous)."""
+        if self.Z is None:
+            return self.x + u
+        return self.x + (self.Z.dot(u) if self.contiguous else self.Z @ u)
 
 
 

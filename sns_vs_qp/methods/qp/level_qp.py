@@ -54,8 +54,9 @@ def level_qp(level: Level, frozen: Frozen, rhs: np.ndarray, weight: float, E: np
         lb = np.concatenate((unit.lower - x, v_lower))
         ub = np.concatenate((unit.upper - x, v_upper))
     else:
-        q = np.concatenate((weight * (Z.T @ x), q_v))
-        A = np.concatenate((level.J @ Z, E), axis=1)
+        JZ, ZT_x = (level.J.dot(Z), Z.T.dot(x)) if frozen.contiguous else (level.J @ Z, Z.T @ x)
+        q = np.concatenate((weight * ZT_x, q_v))
+        A = np.concatenate((JZ, E), axis=1)
         moves = frozen.moves
         if moves is None:  # every joint moves, the usual case
             C = np.concatenate((Z, np.zeros((len(Z), nv))), axis=1)

@@ -10,6 +10,9 @@ from ...tolerances import CERTIFIED_FEASIBILITY, FULL_RANK_MARGIN, QP_EPS_ABS, Q
 from .backends import LevelQP
 from .certificates import farkas_margin
 
+#: The smallest positive normal float.
+_TINY = float(np.finfo(float).tiny)
+
 
 def proved_independent(gram: np.ndarray | list) -> bool:
     """FULL_RANK_MARGIN's determinant test on the Gram matrix ``A A^T`` of the rows of
@@ -20,7 +23,7 @@ def proved_independent(gram: np.ndarray | list) -> bool:
         gram = np.asarray(gram)
         trace = float(gram.trace())
         scaled = float(np.linalg.det(gram / trace)) if trace > 0.0 else 0.0
-        return scaled > FULL_RANK_MARGIN * max(1.0, trace) / max(trace, np.finfo(float).tiny)
+        return scaled > FULL_RANK_MARGIN * max(1.0, trace) / max(trace, _TINY)
     if m == 0:
         return True
     # Python floats: daqp-hier's call 2.32 vs 2.71 pinv with np.linalg.det, qp-cascade[quadprog]'s 5.07 vs 5.46 (bench)

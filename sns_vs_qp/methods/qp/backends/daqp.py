@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from .types import Backend, BackendResult, LevelQP, all_finite
+from .types import Backend, BackendResult, LevelQP, all_finite, load
 
 #: DAQP's exit flags (https://darnstrom.github.io/daqp/parameters, ``DAQP_EXIT_*``): 1
 #: optimal, 2 soft optimal (a hierarchy's usual answer), -1 infeasible, -7 time limit;
@@ -34,8 +34,7 @@ def daqp_call(backend: Backend, H, f, A, bupper, blower, sense, time_limit: floa
     to a status (:data:`DAQP_SOLVED`, :data:`DAQP_INFEASIBLE`, :data:`DAQP_TIME_LIMIT`, else
     failed); never raises. ``y`` holds all of DAQP's multipliers (simple bounds first) when
     solved: on other exits DAQP leaves them unset."""
-    import daqp
-
+    daqp = load("daqp")
     start = time.perf_counter()
     try:
         x, _, exitflag, info = daqp.solve(H, f, A, bupper, blower, sense, primal_start=primal_start,

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from .types import Backend, BackendResult, LevelQP, all_finite
+from .types import Backend, BackendResult, LevelQP, all_finite, load
 
 #: The message with which quadprog refuses a QP whose constraints it finds inconsistent.
 QUADPROG_INFEASIBLE = "constraints are inconsistent, no solution"
@@ -32,8 +32,7 @@ def solve_quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: n
     (``G``, ``h`` of :meth:`~.types.LevelQP.one_sided`) as qpsolvers builds them, the infinite
     bounds left out, and its multipliers split back into ``y`` and ``z``. quadprog says
     "infeasible" (and "not positive definite") only by raising a ValueError."""
-    import quadprog
-
+    quadprog = load("quadprog")
     start = time.perf_counter()
     A, C, G = qp.A, qp.C, qp.G
     n, meq, m, mg = len(qp.q), 0 if A is None else len(A), 0 if C is None else len(C), 0 if G is None else len(G)

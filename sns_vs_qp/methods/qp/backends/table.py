@@ -19,7 +19,7 @@ from .osqp import solve_osqp
 from .proxqp import solve_proxqp
 from .qpsolvers import info_status, solve_through_qpsolvers
 from .quadprog import QUADPROG_INFEASIBLE, solve_quadprog
-from .types import Backend, BackendResult, LevelQP
+from .types import Backend, BackendResult, LevelQP, load
 
 #: proxqp and piqp name their residual, duality-gap and infeasibility tolerances alike.
 _RESIDUALS_AND_GAP = {"eps_abs": QP_EPS_ABS, "eps_rel": 0.0, "check_duality_gap": True,
@@ -88,10 +88,8 @@ def installed_backends() -> list[str]:
 
 def check_backend(name: str) -> Backend:
     """The table row of backend ``name``; MethodError if it is unknown or not installed."""
-    import qpsolvers
-
     backend = BACKENDS.get(name) if isinstance(name, str) else None
-    if backend is not None and name in qpsolvers.available_solvers:
+    if backend is not None and name in load("qpsolvers").available_solvers:
         return backend
     installed = ", ".join(installed_backends()) or "none"
     if backend is None:

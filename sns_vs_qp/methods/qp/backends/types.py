@@ -8,7 +8,10 @@ A level QP (:class:`LevelQP`) is ::
 
 from __future__ import annotations
 
+import functools
+import importlib
 import math
+import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -187,6 +190,13 @@ class BackendResult:
     build_time: float = 0.0
     raw_status: str = ""
     polished: bool = False
+
+
+@functools.cache
+def load(module: str) -> types.ModuleType:
+    """The module ``module`` (qpsolvers or a backend), imported at its first use, not with
+    ``sns_vs_qp``, and kept: the calls of a solve look it up without an import statement."""
+    return importlib.import_module(module)
 
 
 def all_finite(x: np.ndarray) -> bool:
