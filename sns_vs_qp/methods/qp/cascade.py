@@ -46,20 +46,9 @@ REFERENCE_BACKEND = "clarabel"
 #: not certified.
 CERTIFYING_BACKENDS = ("clarabel", "piqp", "proxqp", "daqp", "quadprog", "osqp")
 
-def _scale_bounds(level: Level, low: float | None = None, high: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def _scale_bounds(level: Level, low: float = 0.0, high: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The bounds of ``sigma = s / kappa``: ``[low, high]``, by default ``[0, 1 / kappa]``."""
-    if low is None and high is None:
-        return _default_bounds(level.kappa)
-    return np.array([0.0 if low is None else low]), np.array([1.0 / level.kappa if high is None else high])
-
-
-@functools.lru_cache(maxsize=64)
-def _default_bounds(kappa: float) -> tuple[np.ndarray, np.ndarray]:
-    """``[0]`` and ``[1 / kappa]`` as arrays, read only (cached: ``kappa = 1`` at most levels)."""
-    bounds = np.array([0.0]), np.array([1.0 / kappa])
-    for bound in bounds:
-        bound.flags.writeable = False
-    return bounds
+    return np.array([low]), np.array([1.0 / level.kappa if high is None else high])
 
 
 def _sigma_guess(level: Level, x: np.ndarray, scale: float) -> np.ndarray:

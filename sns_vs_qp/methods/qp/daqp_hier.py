@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -47,9 +48,9 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> t
         return J, b
     # Python floats: daqp-hier's whole call 2.32 vs 3.36 pinv with numpy arrays and scalars (bench)
     gram = np.dot(J, J.T).tolist() if gram is None else gram
-    norms = [gram[k][k] for k in range(m)]
+    norms = [row[k] for k, row in enumerate(gram)]
     target = sum(norms) / m
-    rotation = list(_unit_rows(m))  # Q^T, row by row, from I (each row replaced, never written)
+    rotation: list[Sequence[float]] = list(_unit_rows(m))  # Q^T, row by row, from I (rows replaced, never written)
     todo = list(range(m))
     for _ in range(m - 1):
         i, j = max(todo, key=norms.__getitem__), min(todo, key=norms.__getitem__)
@@ -61,15 +62,15 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> t
         theta = math.atan2(g, half) + math.acos(min(max((target - (a + c) / 2.0) / math.hypot(half, g), -1.0), 1.0))
         cs, sn = math.cos(theta / 2.0), math.sin(theta / 2.0)
         todo.remove(i)
+        gram_i, gram_j = gram[i], gram[j]
         for k in todo:  # row j of the Gram matrix, among the rows not done
-            gram[j][k] = gram[k][j] = cs * gram[j][k] - sn * gram[i][k]
-        norms[j] = a + c - target
-        gram[j][j] = norms[j]
+            gram_j[k] = gram[k][j] = cs * gram_j[k] - sn * gram_i[k]
+        norms[j] = gram_j[j] = a + c - target
         rot_i, rot_j = rotation[i], rotation[j]
         rotation[i] = [cs * x + sn * y for x, y in zip(rot_i, rot_j)]
         rotation[j] = [cs * y - sn * x for x, y in zip(rot_i, rot_j)]
     Q_T = np.array(rotation)
-    return Q_T.dot(J), Q_T.dot(b)  # contiguous operands: the numbers of ``@``, one call less
+    return Q_T.dot(J), Q_T.dot(b)  # contiguous operands: the numbers of ``@`` (docs/speed.md)
 
 
 @functools.lru_cache(maxsize=32)
@@ -151,7 +152,7 @@ def solve_daqp_hier(
         breaks[0] += len(unit.G)
     for task in problem.tasks:
         J, b = unit.least_squares_rows(task)
-        gram = np.dot(J, J.T).tolist()
+        gram = J.dot(J.T).tolist()
         reduced = independent_rows(J, b, gram)
         if reduced is not None:  # the rows no command moves are dropped (Notes)
             J, b, _ = reduced

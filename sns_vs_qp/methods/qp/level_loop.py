@@ -86,6 +86,7 @@ def solve_hierarchy(
         outcome = solve_level(k, level, frozen)
         executed = outcome.status == "optimal"
         if executed and not least_squares:  # the scale in unit size: every row of the level divided alike
+            assert outcome.x is not None  # an optimal level has its command (LevelOutcome)
             executed = _fitted((level.J.dot(outcome.x) - level.g).tolist(), level.xdd.tolist()) > QP_ACCURACY
         solved.append(executed)
         start = time.perf_counter()

@@ -128,11 +128,12 @@ class UnitProblem:
         """``qdd`` (n,) of a unit-size command of the free joints, written into ``out`` when given."""
         if self.qdd_fixed is None:  # all_free
             return np.multiply(x, self.B, out=out)
-        qdd = self.qdd_fixed.copy() if out is None else out
-        if out is not None:
-            qdd[:] = self.qdd_fixed
-        qdd[self.free] = self.B * x
-        return qdd
+        if out is None:
+            out = self.qdd_fixed.copy()
+        else:
+            out[:] = self.qdd_fixed
+        out[self.free] = self.B * x
+        return out
 
     def unit(self, qdd: np.ndarray) -> np.ndarray:
         """The unit-size command of the free joints of ``qdd`` (n,)."""
