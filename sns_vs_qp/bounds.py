@@ -34,12 +34,25 @@ def _vector(value, where: str, n: int | None = None) -> np.ndarray:
 def _floats(value, where: str, n: int) -> list[float]:
     """The entries of ``value``, checked as :func:`_vector` checks them (its errors), as a
     list of floats; for a float (n,) array, the closed loop's case, one ``hypot`` against
-    FAST_NORM, and the full check only when that fails (shape_bounds 0.71 -> 0.39 of pinv)."""
+    FAST_NORM, and the full check only when that fails."""
     if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,):
         values = value.tolist()
         if math.hypot(*values) <= FAST_NORM:
             return values
     return _vector(value, where, n).tolist()
+
+
+def _state_floats(q, qdot, n: int) -> tuple[list[float], list[float]]:
+    """The entries of ``q`` and of ``qdot`` as :func:`_floats` gives them (its checks and its
+    errors, ``q``'s first); for two float (n,) arrays, the closed loop's case, one ``hypot`` of
+    both against FAST_NORM (each one's is at most that of both), and :func:`_floats` of each
+    only when that fails."""
+    if (type(q) is np.ndarray and type(qdot) is np.ndarray and q.dtype == np.float64 and qdot.dtype == np.float64
+            and q.shape == qdot.shape == (n,)):
+        q_values, qdot_values = q.tolist(), qdot.tolist()
+        if math.hypot(*q_values, *qdot_values) <= FAST_NORM:
+            return q_values, qdot_values
+    return _floats(q, "q", n), _floats(qdot, "qdot", n)
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,6 +96,11 @@ class JointLimits:
     def n(self) -> int:
         """Number of joints."""
         return len(self.q_min)
+
+    @cached_property
+    def _accelerations(self) -> tuple[list[float], list[float]]:
+        """``a_min`` and ``a_max`` as lists of floats (:func:`shape_bounds`'s default acceleration limits)."""
+        return self.a_min.tolist(), self.a_max.tolist()
 
     @cached_property
     def _steps(self) -> dict[float, list[tuple[float, ...]]]:
@@ -214,22 +232,21 @@ def shape_bounds(
     if not isinstance(limits, JointLimits):
         raise ProblemError(f"limits: expected a JointLimits, got {describe(limits)}")
     n = limits.n
-    q_values = _floats(q, "q", n)
-    qdot_values = _floats(qdot, "qdot", n)
+    q_values, qdot_values = _state_floats(q, qdot, n)
     if not (type(T) is float and SMALLEST <= T <= VALUE_LIMIT):  # NaN fails
         T = bounded(T, "T")
         if not SMALLEST <= T <= VALUE_LIMIT:
             raise ProblemError(f"T: sampling time must be positive, in [{SMALLEST:g}, {LIMIT_TEXT}] s, got {T!r}")
     if type(apply_empty_rule) is not bool:
         raise ProblemError(f"apply_empty_rule: expected True or False, got {describe(apply_empty_rule)}")
-    acc_lo = limits.a_min.tolist() if a_min is None else _floats(a_min, "a_min", n)
-    acc_hi = limits.a_max.tolist() if a_max is None else _floats(a_max, "a_max", n)
+    acc_lo = limits._accelerations[0] if a_min is None else _floats(a_min, "a_min", n)
+    acc_hi = limits._accelerations[1] if a_max is None else _floats(a_max, "a_max", n)
     if a_min is not None or a_max is not None:
         for i, (lo, hi) in enumerate(zip(acc_lo, acc_hi)):
             if lo > hi:
                 raise ProblemError(f"a_min[{i}] = {lo} > a_max[{i}] = {hi}")
 
-    # Joint by joint in floats (shape_bounds 2.56 -> 0.39 of a 3x7 pinv for the numpy formulas):
+    # Joint by joint in floats, cheaper than numpy's calls on (n,) arrays:
     # each bound the formula above, its operations in the order written there, and each
     # min / max as numpy's (``np.minimum(a, b)`` is ``a if a < b else b``: on a tie, the
     # second, so that even the sign of a zero bound is numpy's).
@@ -243,7 +260,7 @@ def shape_bounds(
         # Velocity limit that still allows the joint to stop inside its range (discrete time).
         half = 0.5 * vi * T
         room = q_hi - qi - half
-        if far_up <= room < math.inf:  # v_max without the braking velocity: shape_bounds 0.52 -> 0.39 of pinv
+        if far_up <= room < math.inf:  # beyond _far_room: v_max, the braking velocity not computed
             v_up = v_max
         else:
             v_up = _braking_velocity(room, A_up, T, ATT_up)

@@ -32,9 +32,10 @@ from ..methods import method_names
 from ..methods.solver import Solver
 from ..metrics import angle
 from ..problem import Problem, Task
-from ..robots import ELBOW_Y, LWR4, POSITION, damping_task, frame_task, state_box
+from ..robots import ELBOW_Y, LWR4, POSITION, damping_task, state_box
 from ..robots.lwr4 import Q0
 from ..robots.robot import stronger_robot
+from ..robots.state import row_index
 from ..solution import NO_COMMAND
 from ..tolerances import JOINT_RANGE_ATOL, box_slack
 from .scenarios import SETTINGS, Scenario, Settings, scenario, waypoints
@@ -45,14 +46,29 @@ FRAMES = ("ee", "elbow")
 TORQUE_BOXES = ("torque-paper", "torque-guaranteed")
 
 
+class FrameAtSample:
+    """One frame of :class:`RobotAtSample` at its current state: ``position`` of its origin
+    (3,) [m], Jacobian ``J`` (6, n) of eq. (1) (``LOCAL_WORLD_ALIGNED``), linear ``velocity``
+    ``J[:3] qdot`` (3,) [m/s] and ``drift`` ``Jdot qdot`` (6,), its classical acceleration at
+    ``qdd = 0``; ``id`` is the frame's index in the model."""
+
+    __slots__ = ("id", "position", "J", "velocity", "drift")
+
+    def __init__(self, frame_id: int) -> None:
+        self.id = frame_id
+        self.position = self.J = self.velocity = self.drift = None
+
+
 class RobotAtSample:
     """The robot at the current sample: the end effector's and the elbow's position,
-    Jacobian (eq. 1, ``LOCAL_WORLD_ALIGNED``) and drift ``Jdot qdot`` from one Pinocchio
-    pass, behind the robot interface of :func:`~sns_vs_qp.robots.frame_task` and
+    Jacobian (eq. 1, ``LOCAL_WORLD_ALIGNED``), velocity and drift ``Jdot qdot`` from one
+    Pinocchio pass, behind the robot interface of :func:`~sns_vs_qp.robots.frame_task` and
     :func:`~sns_vs_qp.robots.robot_problem`.
 
-    :meth:`update` evaluates the model at ``(q, qdot)``; the other methods answer for that
-    very state only (the same array objects), and raise otherwise.
+    :meth:`update` evaluates the model at ``(q, qdot)`` into ``frames`` (a
+    :class:`FrameAtSample` per name of :data:`FRAMES`, the same objects from sample to
+    sample); the other methods answer for that very state only (the same array objects), and
+    raise otherwise.
     """
 
     def __init__(self, robot) -> None:
@@ -61,63 +77,55 @@ class RobotAtSample:
         self.torque_limits = robot.torque_limits
         self._model = robot.model
         self._data = robot.model.createData()
-        self._ids = {frame: robot.model.getFrameId(frame) for frame in FRAMES}
+        self.frames = {frame: FrameAtSample(robot.model.getFrameId(frame)) for frame in FRAMES}
+        self._each = tuple(self.frames.values())
         self._zero = np.zeros(robot.n)
         self.q = self.qdot = None
-        self._position: dict[str, np.ndarray] = {}
-        self._J: dict[str, np.ndarray] = {}
-        self._drift: dict[str, np.ndarray] = {}
-        self._velocity: dict[str, np.ndarray] = {}
 
     def update(self, q: np.ndarray, qdot: np.ndarray) -> None:
         """Evaluate the kinematics of :data:`FRAMES` at ``(q, qdot)`` (zero acceleration):
         one ``forwardKinematics`` (placements, velocities, accelerations) and one
         ``computeJointJacobians`` for the whole robot, then per frame its placement, its
-        Jacobian and its linear velocity ``J[:3] qdot``; a frame's classical acceleration
-        (:meth:`drift`) is read from the same pass when first asked for (the scenarios
-        without the elbow task never ask for the elbow's)."""
+        Jacobian, its linear velocity ``J[:3] qdot`` and its classical acceleration (the drift)."""
         model, data, world = self._model, self._data, pin.LOCAL_WORLD_ALIGNED
         pin.forwardKinematics(model, data, q, qdot, self._zero)
         pin.computeJointJacobians(model, data)
         self.q, self.qdot = q, qdot
-        position, jacobian, drift, velocity = self._position, self._J, self._drift, self._velocity
-        for frame, fid in self._ids.items():
-            position[frame] = pin.updateFramePlacement(model, data, fid).translation.copy()
-            J = jacobian[frame] = pin.getFrameJacobian(model, data, fid, world)
-            velocity[frame] = J[:3].dot(qdot)
-        drift.clear()
+        for frame in self._each:
+            fid = frame.id
+            frame.position = pin.updateFramePlacement(model, data, fid).translation.copy()
+            J = frame.J = pin.getFrameJacobian(model, data, fid, world)
+            frame.velocity = J[:3].dot(qdot)
+            frame.drift = pin.getFrameClassicalAcceleration(model, data, fid, world).vector
 
-    def _check(self, q, frame: str) -> None:
+    def _frame(self, q, frame: str) -> FrameAtSample:
+        """The frame ``frame`` at the state ``q`` (ProblemError at another state or frame)."""
         if q is not self.q:
             raise ProblemError("RobotAtSample: asked at another state than the one of update()")
-        if frame not in self._ids:
+        at = self.frames.get(frame)
+        if at is None:
             raise ProblemError(f"frame: {frame!r} is not evaluated per sample; one of {', '.join(FRAMES)}")
+        return at
 
     def position(self, q, frame: str = "ee") -> np.ndarray:
         """Position of ``frame``'s origin, (3,) [m]."""
-        self._check(q, frame)
-        return self._position[frame]
+        return self._frame(q, frame).position
 
     def jacobian(self, q, frame: str = "ee") -> np.ndarray:
         """Jacobian of ``frame``, (6, n), as :meth:`Robot.jacobian <sns_vs_qp.robots.robot.Robot.jacobian>`."""
-        self._check(q, frame)
-        return self._J[frame]
+        return self._frame(q, frame).J
 
     def drift(self, q, qdot, frame: str = "ee") -> np.ndarray:
         """``Jdot qdot`` of ``frame``, (6,), as :meth:`Robot.drift <sns_vs_qp.robots.robot.Robot.drift>`."""
-        self._check(q, frame)
+        at = self._frame(q, frame)
         if qdot is not self.qdot:
             raise ProblemError("RobotAtSample: asked at another velocity than the one of update()")
-        drift = self._drift.get(frame)
-        if drift is None:
-            drift = self._drift[frame] = pin.getFrameClassicalAcceleration(
-                self._model, self._data, self._ids[frame], pin.LOCAL_WORLD_ALIGNED).vector
-        return drift
+        return at.drift
 
     def velocity(self, frame: str) -> np.ndarray:
         """Linear velocity ``J qdot`` of ``frame``'s origin at the current state, (3,) [m/s]
         (computed by :meth:`update`)."""
-        return self._velocity[frame]
+        return self._frame(self.q, frame).velocity
 
     def mass_matrix(self, q) -> np.ndarray:
         """``M(q)`` of the robot (for the torque boxes)."""
@@ -129,8 +137,8 @@ class RobotAtSample:
 
 
 def _norm(x: np.ndarray) -> float:
-    """``np.linalg.norm(x)`` of a 1-d float array, the same number (``sqrt(x . x)``)."""
-    # math.sqrt: S4 with sns-fast 2.98 vs 3.32 pinv (3x7) a sample with numpy (run_scenario)
+    """``np.linalg.norm(x)`` of a 1-d float array, the same number (``sqrt(x . x)``), with
+    one numpy call."""
     return math.sqrt(x.dot(x))
 
 
@@ -140,10 +148,16 @@ def gradient_task(q, qdot, q_preferred, alpha_beta: float, alpha_plus_beta: floa
 
     With ``grad H = -(q - q0)`` and ``hess H = -I``, eq. (13),
     ``qdd_CS = alpha hess H qdot + beta (alpha grad H - qdot)``, is
-    ``qdd_CS = -(alpha + beta) qdot - alpha beta (q - q0)``.
+    ``qdd_CS = -(alpha + beta) qdot - alpha beta (q - q0)`` (:func:`gradient_acceleration`).
     """
-    xdd = -alpha_plus_beta * qdot - alpha_beta * (q - q_preferred)
-    return Task(J=np.eye(len(q)), xdd=xdd, name="gradient")
+    return Task(J=np.eye(len(q)), xdd=gradient_acceleration(q, qdot, q_preferred, alpha_beta, alpha_plus_beta),
+                name="gradient")
+
+
+def gradient_acceleration(q, qdot, q_preferred, alpha_beta: float, alpha_plus_beta: float) -> np.ndarray:
+    """``qdd_CS = -(alpha + beta) qdot - alpha beta (q - q0)``, eq. (13) for Sect. VIII's
+    ``H(q)`` (:func:`gradient_task`), (n,)."""
+    return -alpha_plus_beta * qdot - alpha_beta * (q - q_preferred)
 
 
 def path_direction_error(direction: np.ndarray, velocity: np.ndarray) -> np.ndarray:
@@ -202,30 +216,36 @@ class SimulationResult:
     summary: dict
 
 
-def _stack(rows: list, width: int) -> np.ndarray:
-    """The logged rows of one quantity as a (k, width) array."""
+def _stack(rows, width: int) -> np.ndarray:
+    """The logged rows of one quantity (a sequence of them) as a (k, width) array."""
     return np.array(rows, dtype=float).reshape(len(rows), width)
 
 
-def _secondary_tasks(kinds, robot: RobotAtSample, q, qdot, settings: Settings) -> list[Task]:
-    tasks = []
+def _secondary_levels(kinds, at: RobotAtSample, q, qdot, settings: Settings, q_preferred: np.ndarray) -> list:
+    """The levels of the secondary tasks ``kinds`` as :func:`_sample_levels` gives them: the elbow
+    y (eqs. 18-19, row ``ELBOW_Y`` of the elbow), the self-motion damping (eq. 14) or the
+    projected gradient towards ``q_preferred`` (eq. 13), the last two configuration-space tasks."""
+    levels = []
     for kind in kinds:
         if kind == "elbow-y":
-            x2 = robot.position(q, "elbow")[1]
-            xdot2 = -settings.k_e * x2  # eq. (18)
-            xdd2 = (xdot2 - robot.velocity("elbow")[1]) / settings.T  # eq. (19)
-            tasks.append(frame_task(robot, q, qdot, "elbow", ELBOW_Y, np.array([xdd2]), "elbow-y"))
+            elbow = at.frames["elbow"]
+            xdot2 = -settings.k_e * elbow.position.item(1)  # eq. (18)
+            xdd2 = (xdot2 - elbow.velocity.item(1)) / settings.T  # eq. (19)
+            levels.append((elbow.J[_ELBOW_Y], np.array([xdd2]), elbow.drift[_ELBOW_Y]))
         elif kind == "damping":
-            tasks.append(damping_task(qdot, settings.k_d))  # eq. (14)
+            levels.append((None, damping_task(qdot, settings.k_d).xdd, None))  # eq. (14)
         elif kind == "gradient":
-            tasks.append(gradient_task(q, qdot, np.asarray(settings.q_preferred), settings.alpha_beta,
-                                       settings.alpha_plus_beta))  # eq. (13)
+            levels.append((None, gradient_acceleration(q, qdot, q_preferred, settings.alpha_beta,
+                                                       settings.alpha_plus_beta), None))  # eq. (13)
         else:
             raise ProblemError(f"secondary task: unknown kind {kind!r}; one of elbow-y, damping, gradient")
-    return tasks
+    return levels
 
 
-#: The quantities a run logs, one entry per sample each (arrays or floats, stacked after the loop).
+#: The rows of the end effector's task (its position) and of the elbow's (its y), as indices.
+_POSITION, _ELBOW_Y = row_index(POSITION), row_index(ELBOW_Y)
+
+#: The quantities a run logs, in the order of a sample's entries in the log (stacked after the loop).
 LOGGED = ("direction", "ee", "ee_velocity", "elbow", "elbow_velocity", "q", "qdot", "command", "clipped_command",
           "qdd", "V_h", "solve_time", "target", "status", "scales")
 
@@ -294,18 +314,21 @@ def _checked(name: str, method: str | None, torque_box: str | None) -> tuple[Sce
 
 
 def _closed_loop(spec: Scenario, method: str, options: dict, settings: Settings, torque_box: str | None,
-                 robot: LWR4, targets: np.ndarray) -> tuple[dict, np.ndarray, int, bool, float]:
+                 robot: LWR4, targets: np.ndarray) -> tuple[list, np.ndarray, int, bool, float]:
     """The samples of one run (module docstring): ``(log, stopped, k, finished, wall)``, the
-    lists of :data:`LOGGED`, which samples a joint stopped at its range limit, the number of
-    samples ``k``, whether the last point was reached, and the wall time of the samples after
-    the first [s]. The method is a :class:`~sns_vs_qp.methods.solver.Solver` made at the first
-    sample (the stack's shape never changes), warm-started from the last sample's answer."""
+    :data:`LOGGED` quantities of each sample in turn, in one list (its entries are arrays and
+    numbers, which the garbage collector does not track), which samples a joint stopped at its
+    range limit, the number of samples ``k``, whether the last point was reached, and the wall
+    time of the samples after the first [s]. The method is a
+    :class:`~sns_vs_qp.methods.solver.Solver` made at the first sample (the stack's shape never
+    changes), warm-started from the last sample's answer."""
     at = RobotAtSample(robot)
+    ee, elbow = at.frames["ee"], at.frames["elbow"]
     limits, T = robot.limits, settings.T
     points = list(targets)  # the rows, as arrays
     constant_speed = spec.path != "hexagon"
     steps = int(round(settings.max_time / T))
-    log: dict[str, list] = {key: [] for key in LOGGED}
+    log: list = []
     stopped = np.zeros(steps, dtype=bool)
     q = (np.asarray(settings.q_preferred, dtype=float) if constant_speed else Q0).copy()
     qdot = np.zeros(robot.n)
@@ -313,29 +336,25 @@ def _closed_loop(spec: Scenario, method: str, options: dict, settings: Settings,
     solver = None
     # Per-run constants of the loop (the same numbers the formulas would give each sample).
     q_high, q_low = (limits.q_max + JOINT_RANGE_ATOL).tolist(), (limits.q_min - JOINT_RANGE_ATOL).tolist()
+    q_preferred = np.asarray(settings.q_preferred)
     start = time.perf_counter()
     for h in range(steps):
         at.update(q, qdot)
-        x = at.position(q, "ee")
+        x = ee.position
         r, e, d, finished = _next_target(points, r, x, settings.epsilon)
         if finished:
             break
-        v = at.velocity("ee")
-        tasks, V_h = _sample_tasks(spec, at, q, qdot, e, d, settings, constant_speed)
+        J, xdd, drift, V_h = _sample_levels(spec, at, q, qdot, e, d, settings, constant_speed, q_preferred)
         hw_lower, hw_upper = state_box(at, q, qdot, "kinematic", T)  # the robot's limits, eq. (7)
         lower, upper = _method_box(spec, at, q, qdot, torque_box, T, hw_lower, hw_upper)
         if solver is None:
-            solver = Solver.for_stack(method, tasks, **options)
-        solution = solver.solve([None if t.is_configuration_space else t.J for t in tasks], [t.xdd for t in tasks],
-                                lower, upper, [t.drift for t in tasks])
+            solver = Solver(method, robot.n, [len(level) for level in xdd],
+                            configuration_space=[k for k, J_k in enumerate(J) if J_k is None], **options)
+        solution = solver.solve(J, xdd, lower, upper, drift)
         command = solution.qdd.copy()  # the method's array may be its own
         clipped_command, qdd = _hardware(robot, q, qdot, command, hw_lower, hw_upper, torque_box)
-        for key, value in (("direction", e), ("ee", x), ("ee_velocity", v), ("elbow", at.position(q, "elbow")),
-                           ("elbow_velocity", at.velocity("elbow")), ("q", q), ("qdot", qdot), ("command", command),
-                           ("clipped_command", clipped_command), ("qdd", qdd), ("V_h", V_h),
-                           ("solve_time", solution.solve_time), ("target", r), ("status", solution.status),
-                           ("scales", solution.scales.tolist())):
-            log[key].append(value)
+        log.extend((e, x, ee.velocity, elbow.position, elbow.velocity, q, qdot, command, clipped_command, qdd, V_h,
+                    solution.solve_time, r, solution.status, solution.scales.copy()))
         q, qdot, stopped[h] = _held(q, qdot, qdd, T, q_high, q_low, limits)
         if h == 0:  # the first sample, where a method may compile or start a worker, is not timed
             start = time.perf_counter()
@@ -344,16 +363,25 @@ def _closed_loop(spec: Scenario, method: str, options: dict, settings: Settings,
     return log, stopped, h, finished, time.perf_counter() - start
 
 
-def _sample_tasks(spec: Scenario, at: RobotAtSample, q, qdot, e: np.ndarray, d: float, settings: Settings,
-                  constant_speed: bool) -> tuple[tuple[Task, ...], float]:
-    """The stack of a sample (module docstring, step 3) and the desired speed ``V_h``: the end
-    effector towards ``e = x_r - f_1(q)``, ``d = |e|``, at ``V`` (``constant_speed``) or at
-    ``V_h`` of eq. (15), ``xdd_1`` of eq. (16), then the scenario's secondary tasks."""
-    v = at.velocity("ee")
+def _sample_levels(spec: Scenario, at: RobotAtSample, q, qdot, e: np.ndarray, d: float, settings: Settings,
+                   constant_speed: bool, q_preferred: np.ndarray) -> tuple[list, list, list, float]:
+    """The stack of a sample (module docstring, step 3) as :meth:`Solver.solve
+    <sns_vs_qp.methods.solver.Solver.solve>` takes it, ``(J, xdd, drift, V_h)``: per level its
+    ``J`` (None for a configuration-space task), ``xdd`` and ``drift`` (None: zero), and the
+    desired speed ``V_h``. The end effector goes towards ``e = x_r - f_1(q)``, ``d = |e|``, at
+    ``V`` (``constant_speed``) or at ``V_h`` of eq. (15), ``xdd_1`` of eq. (16); then the
+    scenario's secondary tasks (:func:`_secondary_levels`)."""
+    ee = at.frames["ee"]
+    v = ee.velocity
     V_h = settings.V if constant_speed else settings.k_P * d - settings.k_D * _norm(v)  # eq. (15)
-    xdd1 = (V_h * e / d - v) / settings.T  # eq. (16)
-    return (frame_task(at, q, qdot, "ee", POSITION, xdd1, "ee"),
-            *_secondary_tasks(spec.secondary, at, q, qdot, settings)), V_h
+    T = settings.T
+    xdd1 = np.array([(V_h * e_i / d - v_i) / T for e_i, v_i in zip(e.tolist(), v.tolist())])  # eq. (16), per row
+    J, xdd, drift = [ee.J[_POSITION]], [xdd1], [ee.drift[_POSITION]]
+    for J_k, xdd_k, drift_k in _secondary_levels(spec.secondary, at, q, qdot, settings, q_preferred):
+        J.append(J_k)
+        xdd.append(xdd_k)
+        drift.append(drift_k)
+    return J, xdd, drift, V_h
 
 
 def sample_problems(result: SimulationResult, *, torque_box: str | None = None,
@@ -375,12 +403,16 @@ def sample_problems(result: SimulationResult, *, torque_box: str | None = None,
     at = RobotAtSample(stronger_robot(robot or LWR4(), settings.a_max_factor))
     trajectory, n, T = result.trajectory, at.robot.n, settings.T
     states = (trajectory[[f"{label}{i + 1}" for i in range(n)]].to_numpy() for label in ("q", "qdot"))
+    names, q_preferred = ("ee", *spec.secondary), np.asarray(settings.q_preferred)
     problems = []
     for q, qdot, r in zip(*states, trajectory["target"]):
         q, qdot = np.array(q), np.array(qdot)
         at.update(q, qdot)
         e = result.targets[r] - at.position(q, "ee")
-        tasks, _ = _sample_tasks(spec, at, q, qdot, e, _norm(e), settings, spec.path != "hexagon")
+        J, xdd, drift, _ = _sample_levels(spec, at, q, qdot, e, _norm(e), settings, spec.path != "hexagon",
+                                          q_preferred)
+        tasks = tuple(Task(np.eye(n) if J_k is None else J_k, xdd_k, drift_k, name)
+                      for J_k, xdd_k, drift_k, name in zip(J, xdd, drift, names))
         box = _method_box(spec, at, q, qdot, torque_box, T, *state_box(at, q, qdot, "kinematic", T))
         problems.append(Problem(tasks, *box))
     return problems
@@ -417,7 +449,7 @@ def _hardware(robot: LWR4, q, qdot, command: np.ndarray, hw_lower: np.ndarray, h
     """What the hardware applies: ``(clipped_command, qdd)``, the command clipped to the
     robot's box (eq. 7) and, with ``torque_box``, the acceleration of the torque
     ``M qdd + n`` saturated at ``T_max``."""
-    # np.clip as numpy computes it (max, then min): S4 with sns-fast 2.98 vs 3.32 pinv (3x7) a sample with numpy
+    # np.clip as numpy computes it (max, then min), in two calls
     qdd = clipped_command = np.minimum(np.maximum(command, hw_lower), hw_upper)
     if torque_box is not None:
         M, nle = robot.mass_matrix(q), robot.nonlinear_effects(q, qdot)
@@ -433,7 +465,7 @@ def _held(q: np.ndarray, qdot: np.ndarray, qdd: np.ndarray, T: float, q_high: li
     joint ran past ``q_high`` or ``q_low`` and was stopped at its range limit (position
     clamped, velocity zeroed): ``q + qdot T + 0.5 qdd T^2`` and ``qdot + qdd T``, joint by joint.
     """
-    # Python floats: S4 with sns-fast 2.98 vs 3.32 pinv (3x7) a sample with numpy (run_scenario)
+    # in Python floats, joint by joint: the operations of numpy's arrays, in their order
     T2 = T**2
     velocities, accelerations = qdot.tolist(), qdd.tolist()
     q_next = [qi + vi * T + 0.5 * ai * T2 for qi, vi, ai in zip(q.tolist(), velocities, accelerations)]
@@ -445,9 +477,11 @@ def _held(q: np.ndarray, qdot: np.ndarray, qdd: np.ndarray, T: float, q_high: li
     return np.clip(q, limits.q_min, limits.q_max), np.where(beyond, 0.0, qdot), True
 
 
-def _trajectory(log: dict, stopped: np.ndarray, k: int, levels: int, limits, T: float) -> pd.DataFrame:
-    """The trajectory of :class:`SimulationResult` from the ``log`` of its ``k`` samples."""
+def _trajectory(entries: list, stopped: np.ndarray, k: int, levels: int, limits, T: float) -> pd.DataFrame:
+    """The trajectory of :class:`SimulationResult` from the log ``entries`` of its ``k`` samples
+    (:func:`_closed_loop`)."""
     n = len(limits.a_max)
+    log = {key: entries[i::len(LOGGED)] for i, key in enumerate(LOGGED)}
     rows = {key: _stack(log[key], 3) for key in ("direction", "ee", "ee_velocity", "elbow", "elbow_velocity")}
     rows.update({key: _stack(log[key], n) for key in ("q", "qdot", "command", "clipped_command", "qdd")})
     command, box = rows["command"], rows["clipped_command"]

@@ -38,6 +38,11 @@ def _array(value: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
     return value
 
 
+def _not_per_level(name: str, value: Any, count: int) -> None:
+    """The ProblemError of an argument ``name`` that is not a list or tuple of ``count`` entries."""
+    raise ProblemError(f"{name}: expected a list or tuple of {count} entries, one per level, got {describe(value)}")
+
+
 class Solver:
     """One method for the samples of a loop whose shapes never change.
 
@@ -66,8 +71,9 @@ class Solver:
     flags: tuple[bool, ...]
     options: dict[str, Any]
     _identity: np.ndarray
-    _zeros: list[np.ndarray]
-    _shapes: list[tuple[tuple[int, int], tuple[int], bool]]
+    _box: tuple[int]
+    _no_drift: tuple[None, ...]
+    _shapes: list[tuple[int, tuple[int, int], tuple[int], bool, bool, np.ndarray]]
     _loop: Callable[..., Solution] | None
     _warm: bool
     _last: Solution | None
@@ -105,8 +111,11 @@ class Solver:
         self.options = dict(options)
         self._identity = np.eye(n)
         self._identity.setflags(write=False)
-        self._zeros = [np.zeros(m) for m in self.sizes]
-        self._shapes = [((m, n), (m,), flag) for m, flag in zip(self.sizes, self.flags)]
+        self._box, self._no_drift = (n,), (None,) * len(self.sizes)
+        # per level: its index, the shapes of J and xdd, whether it is a configuration-space task,
+        # whether its J, if not, could be the identity (m = n), and its zero drift
+        self._shapes = [(k, (m, n), (m,), flag, not flag and m == n, np.zeros(m))
+                        for k, (m, flag) in enumerate(zip(self.sizes, self.flags))]
         prepare_once(self.info)
         self._loop = None if self.info.loop is None else self.info.loop(n, self.sizes, self.flags, **options)
         self._warm = "warm_start" in self.info.options and "warm_start" not in options
@@ -144,7 +153,7 @@ class Solver:
         if out is not None and (type(out) is not np.ndarray or out.dtype is not _FLOAT or out.shape != (self.n,)):
             raise ProblemError(f"out: expected a float64 array of shape ({self.n},), got {describe(out)}")
         levels = self._levels(J, xdd, drift)
-        box = (self.n,)
+        box = self._box
         if type(lower) is not np.ndarray or lower.dtype is not _FLOAT or lower.shape != box:
             lower = _array(lower, box, "lower")
         if type(upper) is not np.ndarray or upper.dtype is not _FLOAT or upper.shape != box:
@@ -184,19 +193,17 @@ class Solver:
     def _levels(self, J: Sequence[Any], xdd: Sequence[Any], drift: Sequence[Any] | None) -> list:
         """``(J_k, xdd_k, drift_k)`` per level, shapes checked (the caller's arrays when they are
         float64 arrays of the right shapes)."""
-        count = len(self.sizes)
-        for name, value in (("J", J), ("xdd", xdd), ("drift", drift)):
-            if value is None:
-                if name == "drift":
-                    continue
-            elif type(value) in _SEQUENCES and len(value) == count:
-                continue
-            raise ProblemError(f"{name}: expected a list or tuple of {count} entries, one per level, "
-                               f"got {describe(value)}")
+        count = len(self._shapes)
+        if type(J) not in _SEQUENCES or len(J) != count:
+            _not_per_level("J", J, count)
+        if type(xdd) not in _SEQUENCES or len(xdd) != count:
+            _not_per_level("xdd", xdd, count)
+        if drift is None:
+            drift = self._no_drift
+        elif type(drift) not in _SEQUENCES or len(drift) != count:
+            _not_per_level("drift", drift, count)
         levels = []
-        for k, (J_shape, m_shape, flag) in enumerate(self._shapes):
-            J_k, xdd_k = J[k], xdd[k]
-            drift_k = None if drift is None else drift[k]
+        for J_k, xdd_k, drift_k, (k, J_shape, m_shape, flag, square, zeros) in zip(J, xdd, drift, self._shapes):
             if flag:
                 if J_k is not None and not np.array_equal(_array(J_k, J_shape, f"J[{k}]"), self._identity):
                     raise ProblemError(f"J[{k}]: level {k} is a configuration-space task (configuration_space): "
@@ -204,13 +211,13 @@ class Solver:
                 J_k = self._identity
             elif type(J_k) is not np.ndarray or J_k.dtype is not _FLOAT or J_k.shape != J_shape:
                 J_k = _array(J_k, J_shape, f"J[{k}]")
-            if not flag and J_shape[0] == self.n and np.array_equal(J_k, self._identity):
+            if square and np.array_equal(J_k, self._identity):
                 raise ProblemError(f"J[{k}] is the identity, a configuration-space task (eq. 11): "
                                    f"name level {k} in configuration_space")
             if type(xdd_k) is not np.ndarray or xdd_k.dtype is not _FLOAT or xdd_k.shape != m_shape:
                 xdd_k = _array(xdd_k, m_shape, f"xdd[{k}]")
             if drift_k is None:
-                drift_k = self._zeros[k]
+                drift_k = zeros
             elif type(drift_k) is not np.ndarray or drift_k.dtype is not _FLOAT or drift_k.shape != m_shape:
                 drift_k = _array(drift_k, m_shape, f"drift[{k}]")
             levels.append((J_k, xdd_k, drift_k))
