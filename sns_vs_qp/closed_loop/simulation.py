@@ -27,6 +27,7 @@ import pandas as pd
 import pinocchio as pin
 
 from ..benchmark.environment import time_pinv
+from ..bounds import shape_bounds
 from ..errors import MethodError, ProblemError
 from ..methods import method_names
 from ..methods.solver import Solver
@@ -221,25 +222,29 @@ def _stack(rows, width: int) -> np.ndarray:
     return np.array(rows, dtype=float).reshape(len(rows), width)
 
 
-def _secondary_levels(kinds, at: RobotAtSample, q, qdot, settings: Settings, q_preferred: np.ndarray) -> list:
-    """The levels of the secondary tasks ``kinds`` as :func:`_sample_levels` gives them: the elbow
-    y (eqs. 18-19, row ``ELBOW_Y`` of the elbow), the self-motion damping (eq. 14) or the
-    projected gradient towards ``q_preferred`` (eq. 13), the last two configuration-space tasks."""
-    levels = []
+def _add_secondary_levels(kinds, at: RobotAtSample, q, qdot, settings: Settings, q_preferred: np.ndarray,
+                          J: list, xdd: list, drift: list) -> None:
+    """Append the levels of the secondary tasks ``kinds`` to ``J``, ``xdd`` and ``drift`` as
+    :func:`_sample_levels` gives them: the elbow y (eqs. 18-19, row ``ELBOW_Y`` of the elbow),
+    the self-motion damping (eq. 14) or the projected gradient towards ``q_preferred`` (eq. 13),
+    the last two configuration-space tasks."""
     for kind in kinds:
         if kind == "elbow-y":
             elbow = at.frames["elbow"]
             xdot2 = -settings.k_e * elbow.position.item(1)  # eq. (18)
-            xdd2 = (xdot2 - elbow.velocity.item(1)) / settings.T  # eq. (19)
-            levels.append((elbow.J[_ELBOW_Y], np.array([xdd2]), elbow.drift[_ELBOW_Y]))
-        elif kind == "damping":
-            levels.append((None, damping_task(qdot, settings.k_d).xdd, None))  # eq. (14)
+            J.append(elbow.J[_ELBOW_Y])
+            xdd.append(np.array([(xdot2 - elbow.velocity.item(1)) / settings.T]))  # eq. (19)
+            drift.append(elbow.drift[_ELBOW_Y])
+            continue
+        if kind == "damping":
+            xdd.append(damping_task(qdot, settings.k_d).xdd)  # eq. (14)
         elif kind == "gradient":
-            levels.append((None, gradient_acceleration(q, qdot, q_preferred, settings.alpha_beta,
-                                                       settings.alpha_plus_beta), None))  # eq. (13)
+            xdd.append(gradient_acceleration(q, qdot, q_preferred, settings.alpha_beta,
+                                             settings.alpha_plus_beta))  # eq. (13)
         else:
             raise ProblemError(f"secondary task: unknown kind {kind!r}; one of elbow-y, damping, gradient")
-    return levels
+        J.append(None)
+        drift.append(None)
 
 
 #: The rows of the end effector's task (its position) and of the elbow's (its y), as indices.
@@ -345,7 +350,7 @@ def _closed_loop(spec: Scenario, method: str, options: dict, settings: Settings,
         if finished:
             break
         J, xdd, drift, V_h = _sample_levels(spec, at, q, qdot, e, d, settings, constant_speed, q_preferred)
-        hw_lower, hw_upper = state_box(at, q, qdot, "kinematic", T)  # the robot's limits, eq. (7)
+        hw_lower, hw_upper = shape_bounds(q, qdot, limits, T)  # the robot's limits, eq. (7)
         lower, upper = _method_box(spec, at, q, qdot, torque_box, T, hw_lower, hw_upper)
         if solver is None:
             solver = Solver(method, robot.n, [len(level) for level in xdd],
@@ -370,17 +375,14 @@ def _sample_levels(spec: Scenario, at: RobotAtSample, q, qdot, e: np.ndarray, d:
     ``J`` (None for a configuration-space task), ``xdd`` and ``drift`` (None: zero), and the
     desired speed ``V_h``. The end effector goes towards ``e = x_r - f_1(q)``, ``d = |e|``, at
     ``V`` (``constant_speed``) or at ``V_h`` of eq. (15), ``xdd_1`` of eq. (16); then the
-    scenario's secondary tasks (:func:`_secondary_levels`)."""
+    scenario's secondary tasks (:func:`_add_secondary_levels`)."""
     ee = at.frames["ee"]
     v = ee.velocity
     V_h = settings.V if constant_speed else settings.k_P * d - settings.k_D * _norm(v)  # eq. (15)
     T = settings.T
     xdd1 = np.array([(V_h * e_i / d - v_i) / T for e_i, v_i in zip(e.tolist(), v.tolist())])  # eq. (16), per row
     J, xdd, drift = [ee.J[_POSITION]], [xdd1], [ee.drift[_POSITION]]
-    for J_k, xdd_k, drift_k in _secondary_levels(spec.secondary, at, q, qdot, settings, q_preferred):
-        J.append(J_k)
-        xdd.append(xdd_k)
-        drift.append(drift_k)
+    _add_secondary_levels(spec.secondary, at, q, qdot, settings, q_preferred, J, xdd, drift)
     return J, xdd, drift, V_h
 
 
@@ -413,7 +415,7 @@ def sample_problems(result: SimulationResult, *, torque_box: str | None = None,
                                           q_preferred)
         tasks = tuple(Task(np.eye(n) if J_k is None else J_k, xdd_k, drift_k, name)
                       for J_k, xdd_k, drift_k, name in zip(J, xdd, drift, names))
-        box = _method_box(spec, at, q, qdot, torque_box, T, *state_box(at, q, qdot, "kinematic", T))
+        box = _method_box(spec, at, q, qdot, torque_box, T, *shape_bounds(q, qdot, at.limits, T))
         problems.append(Problem(tasks, *box))
     return problems
 
