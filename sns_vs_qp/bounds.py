@@ -250,7 +250,8 @@ def shape_bounds(
     # each bound the formula above, its operations in the order written there, and each
     # min / max as numpy's (``np.minimum(a, b)`` is ``a if a < b else b``: on a tie, the
     # second, so that even the sign of a zero bound is numpy's).
-    T2 = T**2
+    # ``q_max - q`` and ``qdot T``, each used twice, are computed once.
+    T2, inf = T**2, math.inf
     lower_values: list[float] = []
     upper_values: list[float] = []
     empty = False
@@ -258,23 +259,23 @@ def shape_bounds(
         q_values, qdot_values, acc_lo, acc_hi, limits._joint_constants(T)
     ):
         # Velocity limit that still allows the joint to stop inside its range (discrete time).
-        half = 0.5 * vi * T
-        room = q_hi - qi - half
-        if far_up <= room < math.inf:  # beyond _far_room: v_max, the braking velocity not computed
+        half, step, gap = 0.5 * vi * T, vi * T, q_hi - qi
+        room = gap - half
+        if far_up <= room < inf:  # beyond _far_room: v_max, the braking velocity not computed
             v_up = v_max
         else:
             v_up = _braking_velocity(room, A_up, T, ATT_up)
             v_up = v_max if v_max < v_up else v_up
         room = qi - q_lo + half
-        if far_down <= room < math.inf:
+        if far_down <= room < inf:
             v_down = v_max
         else:
             v_down = _braking_velocity(room, A_down, T, ATT_down)
             v_down = v_max if v_max < v_down else v_down
-        bound, velocity, reach = hi_i, (v_up - vi) / T, 2.0 * (q_hi - qi - vi * T) / T2
+        bound, velocity, reach = hi_i, (v_up - vi) / T, 2.0 * (gap - step) / T2
         bound = bound if bound < velocity else velocity
         up_i = bound if bound < reach else reach
-        bound, velocity, reach = lo_i, (-v_down - vi) / T, 2.0 * (q_lo - qi - vi * T) / T2
+        bound, velocity, reach = lo_i, (-v_down - vi) / T, 2.0 * (q_lo - qi - step) / T2
         bound = bound if bound > velocity else velocity
         lo_i = bound if bound > reach else reach
         upper_values.append(up_i)

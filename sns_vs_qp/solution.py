@@ -86,12 +86,13 @@ class Solution:
 def status_from_scales(scales) -> Status:
     """The status of the scales ``(s_1, ..., s_l)``: ``optimal`` when every scale is 1,
     ``infeasible`` when none is positive, else ``scaled`` (NaN is neither 1 nor positive).
-    Compared as Python floats: solve sns-fast 0.64 -> 0.45 of bench's pinv yardstick."""
+    Compared as Python floats, the first positive scale ending the search."""
     if type(scales) is not np.ndarray or scales.dtype is not _FLOAT:
         scales = np.asarray(scales, dtype=float)
     values = scales.tolist()
     if values.count(1.0) == len(values):
         return _OPTIMAL
-    if not any(map((0.0).__lt__, values)):
-        return _INFEASIBLE
-    return _SCALED
+    for value in values:
+        if value > 0.0:
+            return _SCALED
+    return _INFEASIBLE

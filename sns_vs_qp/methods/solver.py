@@ -24,6 +24,7 @@ from ..values import check_values, describe, float_array
 from .registry import MethodInfo, check_options, method_info, prepare_once, run_method
 
 _FLOAT = np.dtype(np.float64)
+_NDARRAY = np.ndarray
 _SEQUENCES = (list, tuple)
 
 
@@ -73,7 +74,7 @@ class Solver:
     _identity: np.ndarray
     _box: tuple[int]
     _no_drift: tuple[None, ...]
-    _shapes: list[tuple[int, tuple[int, int], tuple[int], bool, bool, np.ndarray]]
+    _shapes: list[tuple[int, int, int, bool, bool, np.ndarray]]
     _loop: Callable[..., Solution] | None
     _warm: bool
     _last: Solution | None
@@ -112,9 +113,9 @@ class Solver:
         self._identity = np.eye(n)
         self._identity.setflags(write=False)
         self._box, self._no_drift = (n,), (None,) * len(self.sizes)
-        # per level: its index, the shapes of J and xdd, whether it is a configuration-space task,
-        # whether its J, if not, could be the identity (m = n), and its zero drift
-        self._shapes = [(k, (m, n), (m,), flag, not flag and m == n, np.zeros(m))
+        # per level: its index, its rows m and J's entries m n, whether it is a configuration-space
+        # task, whether its J, if not, could be the identity (m = n), and its zero drift
+        self._shapes = [(k, m, m * n, flag, not flag and m == n, np.zeros(m))
                         for k, (m, flag) in enumerate(zip(self.sizes, self.flags))]
         prepare_once(self.info)
         self._loop = None if self.info.loop is None else self.info.loop(n, self.sizes, self.flags, **options)
@@ -153,11 +154,12 @@ class Solver:
         if out is not None and (type(out) is not np.ndarray or out.dtype is not _FLOAT or out.shape != (self.n,)):
             raise ProblemError(f"out: expected a float64 array of shape ({self.n},), got {describe(out)}")
         levels = self._levels(J, xdd, drift)
-        box = self._box
-        if type(lower) is not np.ndarray or lower.dtype is not _FLOAT or lower.shape != box:
-            lower = _array(lower, box, "lower")
-        if type(upper) is not np.ndarray or upper.dtype is not _FLOAT or upper.shape != box:
-            upper = _array(upper, box, "upper")
+        n = self.n
+        # the shape (n,) checked as ndim 1 and length n (no shape tuple is made)
+        if type(lower) is not _NDARRAY or lower.dtype is not _FLOAT or lower.ndim != 1 or len(lower) != n:
+            lower = _array(lower, self._box, "lower")
+        if type(upper) is not _NDARRAY or upper.dtype is not _FLOAT or upper.ndim != 1 or len(upper) != n:
+            upper = _array(upper, self._box, "upper")
         if self._loop is not None and G is None and h is None and inner_lower is None and inner_upper is None:
             solution = self._loop(lower, upper, levels, self._where)  # keeps its own state
         else:
@@ -192,7 +194,8 @@ class Solver:
 
     def _levels(self, J: Sequence[Any], xdd: Sequence[Any], drift: Sequence[Any] | None) -> list:
         """``(J_k, xdd_k, drift_k)`` per level, shapes checked (the caller's arrays when they are
-        float64 arrays of the right shapes)."""
+        float64 arrays of the right shapes: ``(m_k, n)`` as ndim 2, length ``m_k`` and ``m_k n``
+        entries, ``(m_k,)`` as ndim 1 and length ``m_k``)."""
         count = len(self._shapes)
         if type(J) not in _SEQUENCES or len(J) != count:
             _not_per_level("J", J, count)
@@ -203,23 +206,24 @@ class Solver:
         elif type(drift) not in _SEQUENCES or len(drift) != count:
             _not_per_level("drift", drift, count)
         levels = []
-        for J_k, xdd_k, drift_k, (k, J_shape, m_shape, flag, square, zeros) in zip(J, xdd, drift, self._shapes):
+        for J_k, xdd_k, drift_k, (k, m, size, flag, square, zeros) in zip(J, xdd, drift, self._shapes):
             if flag:
-                if J_k is not None and not np.array_equal(_array(J_k, J_shape, f"J[{k}]"), self._identity):
+                if J_k is not None and not np.array_equal(_array(J_k, (m, self.n), f"J[{k}]"), self._identity):
                     raise ProblemError(f"J[{k}]: level {k} is a configuration-space task (configuration_space): "
                                        "give None or the identity")
                 J_k = self._identity
-            elif type(J_k) is not np.ndarray or J_k.dtype is not _FLOAT or J_k.shape != J_shape:
-                J_k = _array(J_k, J_shape, f"J[{k}]")
+            elif (type(J_k) is not _NDARRAY or J_k.dtype is not _FLOAT or J_k.ndim != 2 or len(J_k) != m
+                  or J_k.size != size):
+                J_k = _array(J_k, (m, self.n), f"J[{k}]")
             if square and np.array_equal(J_k, self._identity):
                 raise ProblemError(f"J[{k}] is the identity, a configuration-space task (eq. 11): "
                                    f"name level {k} in configuration_space")
-            if type(xdd_k) is not np.ndarray or xdd_k.dtype is not _FLOAT or xdd_k.shape != m_shape:
-                xdd_k = _array(xdd_k, m_shape, f"xdd[{k}]")
+            if type(xdd_k) is not _NDARRAY or xdd_k.dtype is not _FLOAT or xdd_k.ndim != 1 or len(xdd_k) != m:
+                xdd_k = _array(xdd_k, (m,), f"xdd[{k}]")
             if drift_k is None:
                 drift_k = zeros
-            elif type(drift_k) is not np.ndarray or drift_k.dtype is not _FLOAT or drift_k.shape != m_shape:
-                drift_k = _array(drift_k, m_shape, f"drift[{k}]")
+            elif type(drift_k) is not _NDARRAY or drift_k.dtype is not _FLOAT or drift_k.ndim != 1 or len(drift_k) != m:
+                drift_k = _array(drift_k, (m,), f"drift[{k}]")
             levels.append((J_k, xdd_k, drift_k))
         return levels
 
