@@ -231,7 +231,7 @@ def shape_bounds(
     """
     if not isinstance(limits, JointLimits):
         raise ProblemError(f"limits: expected a JointLimits, got {describe(limits)}")
-    n = limits.n
+    n = len(limits.q_min)
     q_values, qdot_values = _state_floats(q, qdot, n)
     if not (type(T) is float and SMALLEST <= T <= VALUE_LIMIT):  # NaN fails
         T = bounded(T, "T")
