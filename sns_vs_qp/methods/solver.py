@@ -207,7 +207,7 @@ class Solver:
         warm-started call without a command is made again cold (a start far from the answer
         can make an iterative backend fail where a cold start does not), its time added and
         ``extras["cold_retry"]`` True, unless each level without an answer was started cold
-        already (:func:`_warm_failure`)."""
+        already (``_warm_failure``)."""
         if not self._warm or self._last is None:
             return run_method(self.info, problem, self.options)
         solution = run_method(self.info, problem, {**self.options, "warm_start": self._last})
@@ -263,7 +263,7 @@ class Solver:
         return levels
 
     def _refused(self) -> None:
-        """The ProblemError that names the value the loop's state refused (:meth:`_where` on
+        """The ProblemError that names the value the loop's state refused (``_where`` on
         the numbers copied into it)."""
         assert self._loop is not None  # called by the loop only
         self._where(self._loop.levels, self._loop.lower, self._loop.upper)
