@@ -77,7 +77,7 @@ def load_lapack():
 def svd(A: np.ndarray, full_matrices: bool = True, compute_uv: bool = True) -> tuple[np.ndarray, ...]:
     """``U, sigma, Vt`` with ``A = U diag(sigma) Vt``: LAPACK's ``gesdd`` called through
     ``scipy.linalg.lapack``, which numpy's ``svd`` also calls, without numpy's wrapper (the
-    same numbers; solve sns 18.4 -> 10.7, tp-scaled 5.7 -> 3.4 of bench's pinv yardstick).
+    same numbers, without the wrapper's cost on small matrices).
     ``U`` and ``Vt`` are empty without ``compute_uv``. Raises ``np.linalg.LinAlgError`` when it
     does not converge, as numpy's does."""
     U, sigma, Vt, info = load_lapack().dgesdd(A, compute_uv=int(compute_uv), full_matrices=int(full_matrices))
@@ -89,8 +89,8 @@ def svd(A: np.ndarray, full_matrices: bool = True, compute_uv: bool = True) -> t
 def orthogonal_complement(A: np.ndarray) -> np.ndarray:
     """An orthonormal basis (n, n - m) of the null space of ``A`` (m, n), ``m < n``, whose
     rows are independent: the last ``n - m`` columns of the full ``Q`` of the QR
-    factorisation ``A^T = Q R`` (LAPACK's ``geqrf`` and ``orgqr``; numpy's ``qr`` makes the
-    quadprog cascade's whole call 7 % longer in bench). The caller has proved the rows
+    factorisation ``A^T = Q R`` (LAPACK's ``geqrf`` and ``orgqr``, without numpy's
+    ``qr`` wrapper). The caller has proved the rows
     independent; the null space is then the one the SVD would give, in another basis."""
     lapack = load_lapack()
     m, n = A.shape

@@ -129,7 +129,7 @@ class Task:
         m, n = J.shape
         drift = np.zeros(m) if drift is None else _owned(drift, 1, "drift", name)
         J_values = J.ravel().tolist()
-        # Python floats: Problem(...) 0.97 -> 0.39 of bench's pinv yardstick with the box's
+        # one hypot of Python floats bounds every number (FAST_NORM); the scan that names one only when it fails
         if not math.hypot(*J_values, *xdd.tolist(), *drift.tolist()) <= FAST_NORM:
             check_values({_where(f, name): a for f, a in (("J", J), ("xdd", xdd), ("drift", drift))})
         if m == 0 or n == 0:
@@ -141,8 +141,8 @@ class Task:
         J.setflags(write=False)
         xdd.setflags(write=False)
         drift.setflags(write=False)
-        configuration_space = m == n and J_values == _identity(n)  # Python floats: damping_task 0.39 -> 0.32 of pinv
-        # frozen, one update of the instance dict: Problem(...) 0.44 -> 0.40 of pinv with the Problem's
+        configuration_space = m == n and J_values == _identity(n)  # compared as Python floats
+        # frozen: the fields set with one update of the instance dict
         vars(self).update(J=J, xdd=xdd, drift=drift, name=name, is_configuration_space=configuration_space)
 
     @property

@@ -23,7 +23,7 @@ def fitted_scale(task: Task, qdd: np.ndarray, achieved: np.ndarray | None = None
 
 def _fitted(achieved: list, xdd: list) -> float:
     """:func:`fitted_scale` of Python floats."""
-    # Python floats: daqp-hier's whole call 2.32 vs 2.66 pinv with numpy, qp-cascade[quadprog]'s 5.07 vs 5.29 (bench)
+    # Python floats: fewer numpy calls on these small arrays (docs/speed.md, *The QP methods' whole call*)
     norm2 = sum(map(operator.mul, xdd, xdd))
     if norm2 == 0.0:
         return 1.0
@@ -50,7 +50,7 @@ def least_squares_answer(problem: Problem, qdd: np.ndarray, solved: list[bool],
     every task error is within ``QP_ACCURACY (1 + |xdd_k|)`` (every task met, to the
     methods' accuracy); else ``infeasible`` when no scale is positive, ``scaled`` otherwise."""
     fitted, met = [], True
-    # Python floats: daqp-hier's whole call 2.32 vs 2.66 pinv with numpy, qp-cascade[quadprog]'s 5.07 vs 5.29 (bench)
+    # Python floats: fewer numpy calls on these small arrays (docs/speed.md, *The QP methods' whole call*)
     for task, ok in zip(problem.tasks, solved):
         achieved, xdd = (task.J.dot(qdd) + task.drift).tolist(), task.xdd.tolist()
         fitted.append(_fitted(achieved, xdd) if ok else 0.0)

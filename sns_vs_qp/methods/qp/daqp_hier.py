@@ -46,7 +46,7 @@ def equal_row_norms(J: np.ndarray, b: np.ndarray, gram: list | None = None) -> t
     m = len(J)
     if m == 1:
         return J, b
-    # Python floats: daqp-hier's whole call 2.32 vs 3.36 pinv with numpy arrays and scalars (bench)
+    # Python floats: fewer numpy calls on these small arrays (docs/speed.md, *The QP methods' whole call*)
     gram = np.dot(J, J.T).tolist() if gram is None else gram
     norms = [row[k] for k, row in enumerate(gram)]
     target = sum(norms) / m

@@ -28,7 +28,7 @@ from .frozen import Frozen
 from .unit_size import Level, UnitProblem
 
 
-# cached: qp-cascade[quadprog]'s whole call 5.05 vs 5.22 pinv with np.eye at each use (bench)
+# made once per size, not at each use
 @functools.lru_cache(maxsize=32)
 def identity(n: int) -> np.ndarray:
     """``I_n``, read only (cached per size: rows and copies are taken from it, it is never written)."""

@@ -28,7 +28,7 @@ from .presolve import independent_equalities
 from .unit_size import Level
 
 
-@functools.lru_cache(maxsize=64)  # qp-cascade[quadprog]'s whole call 5.39 vs 5.66 pinv built each time (bench)
+@functools.lru_cache(maxsize=64)  # made once per size and weight, not at each level
 def _hessian(d: int, weight: float, nv: int, P_v: bytes) -> np.ndarray:
     """``diag(weight I_d, P_v)``, the Hessian of :func:`level_qp`, ``P_v`` (nv, nv) as its
     bytes (a template, copied at each use)."""

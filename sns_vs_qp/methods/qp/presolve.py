@@ -26,7 +26,7 @@ def proved_independent(gram: np.ndarray | list) -> bool:
         return scaled > FULL_RANK_MARGIN * max(1.0, trace) / max(trace, _TINY)
     if m == 0:
         return True
-    # Python floats: daqp-hier's call 2.32 vs 2.71 pinv with np.linalg.det, qp-cascade[quadprog]'s 5.07 vs 5.46 (bench)
+    # Python floats rather than np.linalg.det (docs/speed.md, *The QP methods' whole call*)
     gram = gram.tolist() if isinstance(gram, np.ndarray) else gram
     if m == 1:
         trace = det = gram[0][0]

@@ -39,7 +39,7 @@ class UnitProblem:
 
     def __init__(self, problem: Problem) -> None:
         lower, upper = problem.lower, problem.upper
-        # Python floats: daqp-hier's whole call 2.32 vs 2.60 pinv with numpy, qp-cascade[quadprog] 5.07 vs 5.33 (bench)
+        # Python floats: fewer numpy calls on these small arrays (docs/speed.md, *The QP methods' whole call*)
         lows, ups = lower.tolist(), upper.tolist()
         largest = max(-min(lows), max(ups))  # max |bound|, as lower <= upper
         cut = QP_FIXED_WIDTH * largest

@@ -36,7 +36,7 @@ def solve_quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: n
     start = time.perf_counter()
     A, C, G = qp.A, qp.C, qp.G
     n, meq, m, mg = len(qp.q), 0 if A is None else len(A), 0 if C is None else len(C), 0 if G is None else len(G)
-    # Python sums, cached [I; -I]: qp-cascade[quadprog]'s whole call 5.05 vs 5.57 pinv with numpy's masks (bench)
+    # Python sums and a cached [I; -I] rather than numpy's masks (docs/speed.md, *The QP methods' whole call*)
     bounded = math.isfinite(sum(qp.ub.tolist()) - sum(qp.lb.tolist()))
     if bounded:
         n_low = n
