@@ -4,6 +4,7 @@ a velocity bound that keeps every state the box leads to viable in discrete time
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -31,28 +32,20 @@ def _vector(value, where: str, n: int | None = None) -> np.ndarray:
     return arr
 
 
-def _floats(value, where: str, n: int) -> list[float]:
-    """The entries of ``value``, checked as :func:`_vector` checks them (its errors), as a
-    list of floats; for a float (n,) array, the closed loop's case, one ``hypot`` against
-    FAST_NORM, and the full check only when that fails."""
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,):
-        values = value.tolist()
-        if math.hypot(*values) <= FAST_NORM:
-            return values
-    return _vector(value, where, n).tolist()
-
-
-def _state_floats(q, qdot, n: int) -> tuple[list[float], list[float]]:
-    """The entries of ``q`` and of ``qdot`` as :func:`_floats` gives them (its checks and its
-    errors, ``q``'s first); for two float (n,) arrays, the closed loop's case, one ``hypot`` of
-    both against FAST_NORM (each one's is at most that of both), and :func:`_floats` of each
-    only when that fails."""
-    if (type(q) is np.ndarray and type(qdot) is np.ndarray and q.dtype == np.float64 and qdot.dtype == np.float64
-            and q.shape == qdot.shape == (n,)):
-        q_values, qdot_values = q.tolist(), qdot.tolist()
-        if math.hypot(*q_values, *qdot_values) <= FAST_NORM:
-            return q_values, qdot_values
-    return _floats(q, "q", n), _floats(qdot, "qdot", n)
+def _floats(n: int, *named) -> list[list[float]]:
+    """The entries of each ``(value, where)`` of ``named``, checked as :func:`_vector` checks
+    them (its errors, in order), as lists of floats; when all are float (n,) arrays, the closed
+    loop's case, one ``hypot`` of all of them against FAST_NORM (each one's is at most that of
+    all), and the full checks only when that fails."""
+    entries = []
+    for value, _ in named:
+        if type(value) is not np.ndarray or value.dtype != np.float64 or value.ndim != 1 or len(value) != n:
+            break
+        entries.append(value.tolist())
+    else:
+        if math.hypot(*itertools.chain.from_iterable(entries)) <= FAST_NORM:
+            return entries
+    return [_vector(value, where, n).tolist() for value, where in named]
 
 
 @dataclass(frozen=True, eq=False)
@@ -232,15 +225,15 @@ def shape_bounds(
     if not isinstance(limits, JointLimits):
         raise ProblemError(f"limits: expected a JointLimits, got {describe(limits)}")
     n = len(limits.q_min)
-    q_values, qdot_values = _state_floats(q, qdot, n)
+    q_values, qdot_values = _floats(n, (q, "q"), (qdot, "qdot"))
     if not (type(T) is float and SMALLEST <= T <= VALUE_LIMIT):  # NaN fails
         T = bounded(T, "T")
         if not SMALLEST <= T <= VALUE_LIMIT:
             raise ProblemError(f"T: sampling time must be positive, in [{SMALLEST:g}, {LIMIT_TEXT}] s, got {T!r}")
     if type(apply_empty_rule) is not bool:
         raise ProblemError(f"apply_empty_rule: expected True or False, got {describe(apply_empty_rule)}")
-    acc_lo = limits._accelerations[0] if a_min is None else _floats(a_min, "a_min", n)
-    acc_hi = limits._accelerations[1] if a_max is None else _floats(a_max, "a_max", n)
+    acc_lo = limits._accelerations[0] if a_min is None else _floats(n, (a_min, "a_min"))[0]
+    acc_hi = limits._accelerations[1] if a_max is None else _floats(n, (a_max, "a_max"))[0]
     if a_min is not None or a_max is not None:
         for i, (lo, hi) in enumerate(zip(acc_lo, acc_hi)):
             if lo > hi:

@@ -15,6 +15,7 @@ from hexagon_capability import hexagon_numbers
 from table_one import HEADER, markdown_row, summaries
 from table_one_study import candidates
 
+from sns_vs_qp import Solver, shape_bounds
 from sns_vs_qp.closed_loop.reach import RANGE_MARGIN, first_unreachable_vertex
 from sns_vs_qp.closed_loop.scenarios import CALIBRATED, DEG, PRESETS, SCENARIOS, SETTINGS
 from sns_vs_qp.closed_loop.simulation import RobotAtSample, run_scenario
@@ -26,9 +27,9 @@ from sns_vs_qp.closed_loop.table_one import (
     table_one_plan,
     write_table_one,
 )
-from sns_vs_qp.problem import Problem
-from sns_vs_qp.robots import LWR4, POSITION, frame_task, state_box
+from sns_vs_qp.robots import LWR4, POSITION
 from sns_vs_qp.robots.lwr4 import Q0
+from sns_vs_qp.robots.state import frame_rows
 
 from .common import ROOT, Context, table, us
 
@@ -178,14 +179,14 @@ def loop_speed(ctx: Context, max_time: float) -> str:
     runs = [("S4", method, options) for method, options in LOOP_METHODS]
     rows = []
     for s, (method, options) in zip(summaries(runs, replace(PRESETS["paper"], max_time=max_time)), LOOP_METHODS):
-        per_sample = s["wall_time_s"] / max(s["samples"], 1) * 1e6
+        per_sample = s["wall_time_s"] / s["samples"] * 1e6
         rows.append([_label(method, options), us(s["solve_time_median_us"]), us(s["solve_time_p99_us"]),
                      us(per_sample), us(per_sample - s["solve_time_median_us"]), f"{s['real_time_factor']:.2g}"])
     return "\n".join([
         f"## Speed of the loop: S4 for {max_time:g} s\n",
         f"`python -m sns_vs_qp simulate S4 --method M --max-time {max_time:g}` per method, one after the other in "
         "one process; `solve` is the method's own time per sample; the real-time factor is simulated time over the "
-        "wall time of the whole loop (model, box, problem, solve, record), the first sample excluded; the last but "
+        "wall time of the whole loop (model, box, levels, solve, record), the first sample excluded; the last but "
         "one column is the loop per sample less the method's median own time.\n",
         table(["method", "solve median [us]", "solve p99 [us]", "loop per sample [us]", "less own solve [us]",
                "real-time factor"], rows),
@@ -198,19 +199,21 @@ def sample_parts(ctx: Context, max_time: float) -> str:
     at = RobotAtSample(robot)
     q, qdot = Q0.copy(), np.full(robot.n, 0.1)
     at.update(q, qdot)
-    task = frame_task(at, q, qdot, "ee", POSITION, np.ones(3), "ee")
-    lower, upper = state_box(at, q, qdot, "kinematic", SETTINGS.T)
+    J, drift = frame_rows(at, q, qdot, "ee", POSITION)
+    lower, upper = shape_bounds(q, qdot, robot.limits, SETTINGS.T)
+    solver = Solver("sns-fast", robot.n, (3,))
     calls = {"`RobotAtSample.update`": lambda: at.update(q, qdot),
-             "`state_box` (eq. 7, `shape_bounds`)": lambda: state_box(at, q, qdot, "kinematic", SETTINGS.T),
-             "`frame_task` (one `Task`)": lambda: frame_task(at, q, qdot, "ee", POSITION, np.ones(3), "ee"),
-             "`Problem(...)`": lambda: Problem((task,), lower, upper, "S2")}
+             "`shape_bounds` (eq. 7)": lambda: shape_bounds(q, qdot, robot.limits, SETTINGS.T),
+             "`frame_rows` (the end effector's J and drift)": lambda: frame_rows(at, q, qdot, "ee", POSITION),
+             "`Solver.solve` of `sns-fast` (checks, copy and the method)":
+                 lambda: solver.solve([J], [np.ones(3)], lower, upper, [drift])}
     number = ctx.count(2000, 200)
     rows = [[words, us(min(timeit.repeat(call, number=number, repeat=5)) / number * 1e6)]
             for words, call in calls.items()]
     return "\n".join([
-        "## Where a sample's time goes outside the method\n",
+        "## Where a sample's time goes\n",
         f"`sns-fast` on S2 at `paper-calibrated` ({s['steps']:,} samples, own median {us(s['solve_time_median_us'])} "
-        f"us): the whole sample costs {us(s['wall_time_s'] / max(s['samples'], 1) * 1e6)} us of wall time. The "
+        f"us): the whole sample costs {us(s['wall_time_s'] / s['samples'] * 1e6)} us of wall time. The "
         f"parts of a sample in isolation (`timeit`, the best of 5 x {number:,} calls, at the LWR's start "
         "configuration):\n",
         table(["call", "per call [us]"], rows),

@@ -105,8 +105,8 @@ def call_times(problems: ProblemSet, rounds: int) -> dict[str, list[float]]:
 
 
 def call_ratios(count: int = 200, rounds: int = 3, seed: int = 0) -> pd.DataFrame:
-    """Median wall time [us] of each call of :data:`CALLS` on ``count`` LWR [3, 1]
-    problems, its ratio to the yardstick's, the target and whether it is met."""
+    """Median wall time [us] of each call of :data:`CALLS` and :data:`SOLVER_CALLS` on
+    ``count`` LWR [3, 1] problems, its ratio to the yardstick's, the target and whether it is met."""
     name, params = BENCH_SETS["lwr [3, 1]"]
     times = call_times(make_set(name, count, seed, **params), rounds)
     base = float(np.median(times[YARDSTICK]))
@@ -119,8 +119,9 @@ def call_ratios(count: int = 200, rounds: int = 3, seed: int = 0) -> pd.DataFram
     return pd.DataFrame(rows)
 
 
-#: The methods of :func:`warm_table`, by label: ``(method, options)``.
-WARM_METHODS = {"daqp-hier": ("daqp-hier", {}), "qp-cascade[proxqp]": ("qp-cascade", {"backend": "proxqp"})}
+#: The methods of :func:`warm_table`.
+WARM_SPECS = (MethodSpec("daqp-hier", "daqp-hier"),
+              MethodSpec("qp-cascade[proxqp]", "qp-cascade", {"backend": "proxqp"}))
 #: The closed-loop run whose samples :func:`warm_table` solves: ``(scenario, controller)``.
 WARM_RUN = ("S4", "sns-fast")
 
@@ -133,7 +134,7 @@ def run_problems(count: int) -> list[Problem]:
 
 
 def warm_times(problems: Sequence[Problem], rounds: int) -> dict[str, dict[str, list]]:
-    """Whole-call wall times and own solve times [s] of :data:`WARM_METHODS` through Solvers,
+    """Whole-call wall times and own solve times [s] of :data:`WARM_SPECS` through Solvers,
     one warm-started (``<label> warm``) and one with ``warm_start=None`` (``<label> cold``).
 
     One method after the other, ``rounds`` passes over the problems in order (new Solvers each
@@ -148,7 +149,8 @@ def warm_times(problems: Sequence[Problem], rounds: int) -> dict[str, dict[str, 
     """
     items = [_arrays(problem) for problem in problems]
     times: dict[str, dict[str, list]] = {"call": {}, "own": {}, "retry": {}}
-    for label, (method, options) in WARM_METHODS.items():
+    for spec in WARM_SPECS:
+        label, method, options = spec.label, spec.method, spec.options
         if not _runs(method, options):
             continue
         starts = {f"{label} warm": options, f"{label} cold": {**options, "warm_start": None}}
@@ -174,12 +176,12 @@ def _runs(method: str, options: dict) -> bool:
 
 
 def warm_table(count: int = 200, rounds: int = 3) -> pd.DataFrame:
-    """Median whole call and own solve time [us] of each method of :data:`WARM_METHODS`, warm
+    """Median whole call and own solve time [us] of each method of :data:`WARM_SPECS`, warm
     and cold (:func:`warm_times`) on the problems of :func:`run_problems`, the ratios warm / cold,
     the warm calls made again cold, and whether the warm whole call is below the cold one."""
     times = warm_times(run_problems(count), rounds)
     rows = []
-    for label in WARM_METHODS:
+    for label in (spec.label for spec in WARM_SPECS):
         warm, cold = f"{label} warm", f"{label} cold"
         if warm not in times["call"]:
             continue

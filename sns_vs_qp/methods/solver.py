@@ -69,8 +69,8 @@ class Solver:
     """One method for the samples of a loop whose shapes never change.
 
     ``Solver(method, n, sizes, **options)`` checks the method, its options and the shapes once;
-    each :meth:`solve` then checks the arrays and, for ``sns-fast``, copies them into its own work
-    space (the method's work and a copy); any other method gets a Problem of them each sample.
+    each :meth:`solve` then checks the arrays and, for ``sns-fast`` without rows or an inner box,
+    copies them into its own work space; otherwise the method gets a Problem of them each sample.
     One Solver serves one thread. The answers are
     those of :func:`~sns_vs_qp.methods.registry.solve` on a Problem of the same arrays
     (``sns-fast``'s bit for bit); a method with a ``warm_start`` option is started from the

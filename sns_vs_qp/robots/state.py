@@ -38,16 +38,11 @@ _ROW_SLICES = {POSITION: slice(0, 3), ORIENTATION: slice(3, 6), POSE: slice(0, 6
 BOXES = ("kinematic", "torque-paper", "torque-guaranteed", "torque-exact")
 
 
-def row_index(rows) -> slice | list[int]:
-    """``rows`` (indices into a frame's 6 rows, linear 0-2, angular 3-5) as an index of a
-    frame's Jacobian or drift: a slice for the row sets above, a list otherwise."""
-    index: slice | list[int] | None = _ROW_SLICES.get(rows) if type(rows) is tuple else None
-    return list(rows) if index is None else index
-
-
 def frame_rows(robot, q, qdot, frame: str, rows) -> tuple[np.ndarray, np.ndarray]:
     """``(J, Jdot qdot)`` of eq. (1) on the given ``rows`` (linear 0-2, angular 3-5) of ``frame``'s motion."""
-    index = row_index(rows)
+    index: slice | list[int] | None = _ROW_SLICES.get(rows) if type(rows) is tuple else None
+    if index is None:
+        index = list(rows)
     return robot.jacobian(q, frame)[index], robot.drift(q, qdot, frame)[index]
 
 
@@ -72,10 +67,15 @@ def damping_task(qdot, k_d: float, name: str = "damping") -> Task:
 
     ``J = I`` and no drift; ``k_d > 0`` may be large: the scaling takes care of it (Sect. VI).
     """
+    xdd = damping_acceleration(qdot, k_d)
+    return Task(J=np.eye(len(xdd)), xdd=xdd, name=name)
+
+
+def damping_acceleration(qdot, k_d: float) -> np.ndarray:
+    """``qdd_CS = -k_d qdot`` of eq. (14), (n,) (:func:`damping_task`'s ``xdd``)."""
     if not (np.isfinite(k_d) and k_d > 0):
         raise ProblemError(f"k_d: the damping gain of eq. (14) must be positive, got {k_d}")
-    qdot = np.asarray(qdot, dtype=float)
-    return Task(J=np.eye(len(qdot)), xdd=-k_d * qdot, name=name)
+    return -k_d * np.asarray(qdot, dtype=float)
 
 
 def state_box(robot, q, qdot, box: str = "kinematic", T: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:

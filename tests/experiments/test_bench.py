@@ -14,7 +14,7 @@ from sns_vs_qp.benchmark.bench import (
     LOOP_SPECS,
     LOOP_TARGETS,
     SOLVER_CALLS,
-    WARM_METHODS,
+    WARM_SPECS,
     back_to_back_order,
     call_ratios,
     interleaved_order,
@@ -81,7 +81,7 @@ def test_the_run_problems_are_the_first_samples_of_the_warm_run():
 
 def test_the_warm_table_compares_warm_and_cold_solvers():
     warm = warm_table(count=3, rounds=1)
-    assert list(warm["method"]) == list(WARM_METHODS)
+    assert list(warm["method"]) == [spec.label for spec in WARM_SPECS]
     for name in ("call", "solve_time"):
         ratio = warm[f"warm / cold {name}"]
         assert np.all(np.isfinite(ratio)) and np.all(ratio > 0)

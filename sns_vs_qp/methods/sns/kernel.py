@@ -1212,24 +1212,17 @@ class Workspace:
         for (J, _, _), flag in zip(self.views, flags):
             if flag:  # J = I of a configuration-space level (eq. 11), once for all
                 J[...] = np.eye(n)
-        #: The levels whose J :meth:`load_arrays` copies (the others hold I).
-        self.free = [k for k, flag in enumerate(flags) if not flag]
 
     def load(self, problem) -> None:
-        """Copy the numbers of ``problem`` (of this work space's shape) in."""
-        self.load_arrays(problem.lower, problem.upper, [(t.J, t.xdd, t.drift) for t in problem.tasks])
-
-    def load_arrays(self, lower, upper, levels) -> None:
-        """Copy the box and the ``levels`` ``(J_k, xdd_k, drift_k)`` (of this work space's shape)
-        in; the J of a configuration-space level is not read."""
-        self.lower[...] = lower
-        self.upper[...] = upper
-        views = self.views
-        for k in self.free:
-            views[k][0][...] = levels[k][0]
-        for (_, xdd, drift), (_, level_xdd, level_drift) in zip(views, levels):
-            xdd[...] = level_xdd
-            drift[...] = level_drift
+        """Copy the numbers of ``problem`` (of this work space's shape) in; the J of a
+        configuration-space level is not copied (it holds I)."""
+        self.lower[...] = problem.lower
+        self.upper[...] = problem.upper
+        for (J, xdd, drift), task in zip(self.views, problem.tasks):
+            if not task.is_configuration_space:
+                J[...] = task.J
+            xdd[...] = task.xdd
+            drift[...] = task.drift
 
     def set_options(self, optimal: bool, max_passes: int) -> None:
         """The vertex step of ``sns-optimal`` on or off, and the cap on the passes of a task level."""
