@@ -12,6 +12,13 @@ from .errors import MethodError
 _FLOAT = np.dtype(np.float64)
 
 
+def _floats(values) -> np.ndarray:
+    """``values`` as an array of float64: itself when it is one already."""
+    if type(values) is not np.ndarray or values.dtype is not _FLOAT:
+        return np.asarray(values, dtype=float)
+    return values
+
+
 class Status(enum.StrEnum):
     """The statuses a :class:`Solution` may carry; each equals its value as a string.
 
@@ -72,10 +79,8 @@ class Solution:
             except ValueError:
                 raise MethodError(f"Solution.status: {self.status!r} is not one of "
                                   f"{', '.join(Status)}") from None
-        if type(self.qdd) is not np.ndarray or self.qdd.dtype is not _FLOAT:
-            self.qdd = np.asarray(self.qdd, dtype=float)
-        if type(self.scales) is not np.ndarray or self.scales.dtype is not _FLOAT:
-            self.scales = np.asarray(self.scales, dtype=float)
+        self.qdd = _floats(self.qdd)
+        self.scales = _floats(self.scales)
 
     @property
     def has_command(self) -> bool:
@@ -87,9 +92,7 @@ def status_from_scales(scales) -> Status:
     """The status of the scales ``(s_1, ..., s_l)``: ``optimal`` when every scale is 1,
     ``infeasible`` when none is positive, else ``scaled`` (NaN is neither 1 nor positive).
     Compared as Python floats, the first positive scale ending the search."""
-    if type(scales) is not np.ndarray or scales.dtype is not _FLOAT:
-        scales = np.asarray(scales, dtype=float)
-    return status_from_floats(scales.tolist())
+    return status_from_floats(_floats(scales).tolist())
 
 
 def status_from_floats(values: list[float]) -> Status:

@@ -97,7 +97,8 @@ def solve_daqp_hier(
         (``extras["workspace"]``, a :class:`~sns_vs_qp.methods.qp.backends.daqp.DaqpWorkspace`,
         which the answer of a warm-started call keeps and hands on to the call warm-started
         from it) for the same rows; otherwise from the bounds its command holds (its command
-        is DAQP's ``primal_start``), in a new workspace.
+        is DAQP's ``primal_start``), in a new workspace, or in a plain ``daqp.solve`` (no
+        workspace) when DAQP has no ``daqp.Model``, no joint is free or there is no row.
 
     Notes
     -----

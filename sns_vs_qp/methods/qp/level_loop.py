@@ -85,14 +85,15 @@ def solve_hierarchy(
         build_time += time.perf_counter() - start
         outcome = solve_level(k, level, frozen)
         executed = outcome.status == "optimal"
-        if executed and not least_squares:  # the scale in unit size: every row of the level divided alike
+        if executed:
             assert outcome.x is not None  # an optimal level has its command (LevelOutcome)
-            executed = _fitted((level.J.dot(outcome.x) - level.g).tolist(), level.xdd.tolist()) > QP_ACCURACY
+            x = outcome.x
+            if not least_squares:  # the scale in unit size: every row of the level divided alike
+                executed = _fitted((level.J.dot(x) - level.g).tolist(), level.xdd.tolist()) > QP_ACCURACY
         solved.append(executed)
         start = time.perf_counter()
         if executed:
-            assert outcome.x is not None  # an optimal level has its command (LevelOutcome)
-            frozen.move(outcome.x)
+            frozen.move(x)
         if k + 1 < problem.levels:
             rows = level.J
             if executed and outcome.pinned is not None and any(outcome.pinned.tolist()):
@@ -144,8 +145,7 @@ def solved_before(previous: Solution | None, k: int) -> bool:
     """Whether the answer ``previous`` solved level ``k`` (its ``extras["levels"][k]`` is
     ``optimal``, or it has no such record: another method's answer), so that its command
     starts the level. A level it found infeasible or could not solve gave no solution to
-    start from: the backend starts cold, and proxqp detects an infeasible level from its own
-    start in fewer iterations than from the command (docs/qp.md, *Warm starts*)."""
+    start from: the backend starts cold."""
     levels = None if previous is None else previous.extras.get("levels")
     if not isinstance(levels, list) or k >= len(levels) or not isinstance(levels[k], dict):
         return previous is not None

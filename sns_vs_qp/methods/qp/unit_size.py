@@ -94,8 +94,8 @@ class UnitProblem:
         ``c = max(|xdd|, |g|)`` for the least squares, whose slack is the task error, and by
         ``c = max(kappa |xdd|, |g|)`` for the cascade, whose scale is measured in units of
         ``kappa`` (:class:`Level`)."""
-        if self.all_free:  # g = -drift, divided by c as drift / -c below (the same numbers)
-            J, g = task.J, task.drift
+        if self.all_free:
+            J, g = task.J, -task.drift
         else:
             J, g = task.J[:, self.free], -task.drift - task.J @ self.qdd_fixed
         size = max(map(abs, task.xdd.tolist()), default=0.0)
@@ -106,7 +106,7 @@ class UnitProblem:
             kappa = 1.0 if reach + rest >= size else max((reach + rest) / size, QP_ACCURACY)
         c = max(kappa * size, rest)
         c = c if c > 0.0 else 1.0
-        return Level(J=J * (self.B / c), xdd=task.xdd / c, g=g / -c if self.all_free else g / c, kappa=kappa)
+        return Level(J=J * (self.B / c), xdd=task.xdd / c, g=g / c, kappa=kappa)
 
     def least_squares_rows(self, task: Task) -> tuple[np.ndarray, np.ndarray]:
         """``(J, b)``: the rows ``J x = b`` of ``task`` in unit size, those of

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import functools
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -91,42 +93,45 @@ class DaqpWorkspace:
     @functools.cache
     def available() -> bool:
         """Whether the installed DAQP has ``daqp.Model``."""
-        import daqp
-
-        return hasattr(daqp, "Model")
+        return hasattr(load("daqp"), "Model")
 
     @classmethod
     def setup(cls, backend: Backend, layout: tuple, H, f, A, bupper, blower, sense, break_points, time_limit: float,
               primal_start, **options) -> tuple[DaqpWorkspace | None, BackendResult]:
         """A workspace set up on a problem, and the problem's result: the arguments and the
         result of :func:`daqp_call`; no workspace when the result is not optimal."""
-        import daqp
+        daqp = load("daqp")
 
-        start = time.perf_counter()
-        try:
+        def set_up() -> tuple:
             model = daqp.Model()
             model.settings = {**backend.accuracy, **backend.fixed, **options, "time_limit": time_limit}
-            exitflag, _ = model.setup(H, f, A, bupper, blower, sense, break_points, primal_start=primal_start)
-            x, _, exitflag, info = model.solve() if exitflag >= 0 else _unsolved(exitflag)
-        except Exception as exc:  # a backend that raises is a failed solve, with its message
-            return None, _raised(exc, start)
-        result = _daqp_result(x, exitflag, info, time.perf_counter() - start)
+            return model, model.setup(H, f, A, bupper, blower, sense, break_points, primal_start=primal_start)[0]
+
+        model, result = _model_solve(set_up, time.perf_counter())
         return (cls(layout, model, time_limit) if result.status == "optimal" else None), result
 
     def solve(self, A, bupper, blower, time_limit: float) -> BackendResult:
         """The result of a problem of the workspace's layout (its rows ``A`` and their sides
         ``bupper``, ``blower``; ``H``, ``f``, the break points those of the setup), solved
         from the working set of the last solve."""
+        if time_limit != self.time_limit:
+            self.model.settings = {"time_limit": time_limit}
+            self.time_limit = time_limit
+        model = self.model
         start = time.perf_counter()
-        try:
-            if time_limit != self.time_limit:
-                self.model.settings = {"time_limit": time_limit}
-                self.time_limit = time_limit
-            exitflag = self.model.update(A=A, bupper=bupper, blower=blower)
-            x, _, exitflag, info = self.model.solve() if exitflag >= 0 else _unsolved(exitflag)
-        except Exception as exc:  # a backend that raises is a failed solve, with its message
-            return _raised(exc, start)
-        return _daqp_result(x, exitflag, info, time.perf_counter() - start)
+        return _model_solve(lambda: (model, model.update(A=A, bupper=bupper, blower=blower)), start)[1]
+
+
+def _model_solve(prepare: Callable[[], tuple[Any, int]], start: float) -> tuple[Any, BackendResult]:
+    """``prepare()``, which sets up or updates a ``daqp.Model`` and returns it with that
+    step's exit flag, then the model's solve when the step succeeded: the model (None when
+    a call raised) and the result (:func:`daqp_call`), timed from ``start``."""
+    try:
+        model, exitflag = prepare()
+        x, _, exitflag, info = model.solve() if exitflag >= 0 else _unsolved(exitflag)
+    except Exception as exc:  # a backend that raises is a failed solve, with its message
+        return None, _raised(exc, start)
+    return model, _daqp_result(x, exitflag, info, time.perf_counter() - start)
 
 
 def _unsolved(exitflag: int) -> tuple:

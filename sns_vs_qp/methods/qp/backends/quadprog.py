@@ -35,14 +35,9 @@ def solve_quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: n
     quadprog = load("quadprog")
     start = time.perf_counter()
     A, C, G = qp.A, qp.C, qp.G
-    n, meq, m, mg = len(qp.q), 0 if A is None else len(A), 0 if C is None else len(C), 0 if G is None else len(G)
+    n, meq, m, mg = len(qp.q), qp.equalities, qp.rows, qp.one_sided_rows
     # Python sums and a cached [I; -I] rather than numpy's masks (docs/speed.md, *The QP methods' whole call*)
     bounded = math.isfinite(sum(qp.ub.tolist()) - sum(qp.lb.tolist()))
-    if bounded:
-        n_low = n
-    else:
-        low, up = np.isfinite(qp.lb), np.isfinite(qp.ub)
-        n_low = int(np.count_nonzero(low))
     at = meq + 2 * m + mg
     rows, sides = [], []  # R and r, block by block, joined once
     if A is not None:
@@ -61,6 +56,7 @@ def solve_quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: n
         rows.append(_box_rows(n))
         sides += (qp.lb, -qp.ub)
     else:
+        low, up = np.isfinite(qp.lb), np.isfinite(qp.ub)
         rows += (np.eye(n)[low], -np.eye(n)[up])
         sides += (qp.lb[low], -qp.ub[up])
     R, c = np.concatenate(rows), np.concatenate(sides)
@@ -77,10 +73,11 @@ def solve_quadprog(backend: Backend, qp: LevelQP, time_limit: float, initvals: n
     if bounded:
         z_box = multipliers[at + n :] - multipliers[at : at + n]
     else:
+        n_low = int(np.count_nonzero(low))
         z_box = np.zeros(n)
         z_box[low] -= multipliers[at : at + n_low]
         z_box[up] += multipliers[at + n_low :]
-    rest = multipliers[meq:at] if at > meq else None  # those of G' (LevelQP.one_sided)
+    rest = multipliers[meq:at]  # those of G' (LevelQP.one_sided)
     return BackendResult(status="optimal" if found else "failed", x=x if found else None, y=multipliers[:meq],
                          z=qp.split_rows(rest), z_g=qp.one_sided_multipliers(rest),
                          z_box=z_box, solve_time=end - solve_start,
