@@ -36,7 +36,7 @@ from ..problem import Problem, Task
 from ..robots import ELBOW_Y, LWR4, POSITION, state_box
 from ..robots.lwr4 import Q0
 from ..robots.robot import stronger_robot
-from ..robots.state import damping_acceleration, frame_rows
+from ..robots.state import damping_acceleration, row_index
 from ..solution import NO_COMMAND
 from ..tolerances import JOINT_RANGE_ATOL, box_slack
 from .scenarios import SETTINGS, Scenario, Settings, scenario, waypoints
@@ -51,8 +51,7 @@ class FrameAtSample:
     """One frame of :class:`RobotAtSample` at its current state: ``position`` of its origin
     (3,) [m], Jacobian ``J`` (6, n) of eq. (1) (``LOCAL_WORLD_ALIGNED``), linear ``velocity``
     ``J[:3] qdot`` (3,) [m/s] and ``drift`` ``Jdot qdot`` (6,), its classical acceleration at
-    ``qdd = 0``, None until :meth:`RobotAtSample.drift` asks for it (the scenarios without the
-    elbow task never ask for the elbow's); ``id`` is the frame's index in the model."""
+    ``qdd = 0``; ``id`` is the frame's index in the model."""
 
     __slots__ = ("id", "position", "J", "velocity", "drift")
 
@@ -88,8 +87,7 @@ class RobotAtSample:
         """Evaluate the kinematics of :data:`FRAMES` at ``(q, qdot)`` (zero acceleration):
         one ``forwardKinematics`` (placements, velocities, accelerations) and one
         ``computeJointJacobians`` for the whole robot, then per frame its placement, its
-        Jacobian and its linear velocity ``J[:3] qdot``; a frame's classical acceleration
-        (:meth:`drift`) is read from the same pass when first asked for."""
+        Jacobian, its linear velocity ``J[:3] qdot`` and its classical acceleration (the drift)."""
         model, data, world = self._model, self._data, pin.LOCAL_WORLD_ALIGNED
         pin.forwardKinematics(model, data, q, qdot, self._zero)
         pin.computeJointJacobians(model, data)
@@ -99,7 +97,7 @@ class RobotAtSample:
             frame.position = pin.updateFramePlacement(model, data, fid).translation.copy()
             J = frame.J = pin.getFrameJacobian(model, data, fid, world)
             frame.velocity = J[:3].dot(qdot)
-            frame.drift = None
+            frame.drift = pin.getFrameClassicalAcceleration(model, data, fid, world).vector
 
     def _frame(self, q, frame: str) -> FrameAtSample:
         """The frame ``frame`` at the state ``q`` (ProblemError at another state or frame)."""
@@ -123,8 +121,6 @@ class RobotAtSample:
         at = self._frame(q, frame)
         if qdot is not self.qdot:
             raise ProblemError("RobotAtSample: asked at another velocity than the one of update()")
-        if at.drift is None:
-            at.drift = pin.getFrameClassicalAcceleration(self._model, self._data, at.id, pin.LOCAL_WORLD_ALIGNED).vector
         return at.drift
 
     def velocity(self, frame: str) -> np.ndarray:
@@ -236,10 +232,9 @@ def _add_secondary_levels(kinds, at: RobotAtSample, q, qdot, settings: Settings,
         if kind == "elbow-y":
             elbow = at.frames["elbow"]
             xdot2 = -settings.k_e * elbow.position.item(1)  # eq. (18)
-            J_2, drift_2 = frame_rows(at, q, qdot, "elbow", ELBOW_Y)
-            J.append(J_2)
+            J.append(elbow.J[_ELBOW_Y])
             xdd.append(np.array([(xdot2 - elbow.velocity.item(1)) / settings.T]))  # eq. (19)
-            drift.append(drift_2)
+            drift.append(elbow.drift[_ELBOW_Y])
             continue
         if kind == "damping":
             xdd.append(damping_acceleration(qdot, settings.k_d))  # eq. (14)
@@ -251,6 +246,11 @@ def _add_secondary_levels(kinds, at: RobotAtSample, q, qdot, settings: Settings,
         J.append(None)
         drift.append(None)
 
+
+#: The rows of the end effector's task (its position) and of the elbow's (its y), as indices:
+#: the loop reads them from the frames :meth:`RobotAtSample.update` evaluated (the views
+#: :func:`~sns_vs_qp.robots.state.frame_rows` gives, without its checks in each sample).
+_POSITION, _ELBOW_Y = row_index(POSITION), row_index(ELBOW_Y)
 
 #: The quantities a run logs, in the order of a sample's entries in the log (stacked after the loop).
 LOGGED = ("direction", "ee", "ee_velocity", "elbow", "elbow_velocity", "q", "qdot", "command", "clipped_command",
@@ -384,8 +384,7 @@ def _sample_levels(spec: Scenario, at: RobotAtSample, q, qdot, e: np.ndarray, d:
     V_h = settings.V if constant_speed else settings.k_P * d - settings.k_D * _norm(v)  # eq. (15)
     T = settings.T
     xdd1 = np.array([(V_h * e_i / d - v_i) / T for e_i, v_i in zip(e.tolist(), v.tolist())])  # eq. (16), per row
-    J_1, drift_1 = frame_rows(at, q, qdot, "ee", POSITION)
-    J, xdd, drift = [J_1], [xdd1], [drift_1]
+    J, xdd, drift = [ee.J[_POSITION]], [xdd1], [ee.drift[_POSITION]]
     _add_secondary_levels(spec.secondary, at, q, qdot, settings, q_preferred, J, xdd, drift)
     return J, xdd, drift, V_h
 

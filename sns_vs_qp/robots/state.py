@@ -38,11 +38,16 @@ _ROW_SLICES = {POSITION: slice(0, 3), ORIENTATION: slice(3, 6), POSE: slice(0, 6
 BOXES = ("kinematic", "torque-paper", "torque-guaranteed", "torque-exact")
 
 
+def row_index(rows) -> slice | list[int]:
+    """``rows`` (indices into a frame's 6 rows, linear 0-2, angular 3-5) as an index of a
+    frame's Jacobian or drift: a slice for the row sets above, a list otherwise."""
+    index: slice | list[int] | None = _ROW_SLICES.get(rows) if type(rows) is tuple else None
+    return list(rows) if index is None else index
+
+
 def frame_rows(robot, q, qdot, frame: str, rows) -> tuple[np.ndarray, np.ndarray]:
     """``(J, Jdot qdot)`` of eq. (1) on the given ``rows`` (linear 0-2, angular 3-5) of ``frame``'s motion."""
-    index: slice | list[int] | None = _ROW_SLICES.get(rows) if type(rows) is tuple else None
-    if index is None:
-        index = list(rows)
+    index = row_index(rows)
     return robot.jacobian(q, frame)[index], robot.drift(q, qdot, frame)[index]
 
 
