@@ -5,6 +5,7 @@ Warnings are errors here: a dense-to-sparse conversion, a deprecated option name
 status report that escapes the backend call fails the test.
 """
 
+import warnings
 from dataclasses import replace
 
 import clarabel
@@ -104,9 +105,9 @@ def test_the_accuracy_options_are_real_option_names():
 
 
 def test_matrices_go_in_the_format_each_backend_wants():
-    for backend in BACKENDS.values():
-        problem = _qp(1.0).to_qpsolvers(backend.sparse)
-        assert problem.has_sparse == backend.sparse, backend.name
+    through_qpsolvers = [backend for backend in BACKENDS.values() if backend.direct is None]
+    assert [backend.name for backend in through_qpsolvers] == ["piqp"]
+    assert not through_qpsolvers[0].sparse and not _qp(1.0).to_qpsolvers().has_sparse
 
 
 @pytest.mark.parametrize("method", QP_METHODS)
@@ -156,7 +157,7 @@ def test_quadprog_called_directly_gives_what_qpsolvers_gives(level_qps):
     compared = 0
     for qp in level_qps:
         mine = solve_level_qp(qp, "quadprog", QP_TIME_LIMIT)
-        theirs = qpsolvers.solve_problem(qp.to_qpsolvers(False), solver="quadprog")
+        theirs = qpsolvers.solve_problem(qp.to_qpsolvers(), solver="quadprog")
         assert (mine.status == "optimal") == theirs.found
         if theirs.found:
             exact = np.isfinite(qp.lb).all() and np.isfinite(qp.ub).all()
@@ -169,6 +170,25 @@ def test_quadprog_called_directly_gives_what_qpsolvers_gives(level_qps):
     assert compared > 100
 
 
+def test_clarabel_called_directly_gives_what_qpsolvers_gives(level_qps):
+    """The same matrices, cones and settings as qpsolvers' conversion of the dense QP (its
+    bounds as rows): the same status, command and multipliers, to the last bit, before
+    solve_level_qp's polish (polish.py)."""
+    backend, compared = BACKENDS["clarabel"], 0
+    for qp in level_qps:
+        mine = backend.direct(backend, qp, QP_TIME_LIMIT, None)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # qpsolvers' word that it converts the dense matrices
+            theirs = qpsolvers.solve_problem(qp.to_qpsolvers(), solver="clarabel", **backend.options(QP_TIME_LIMIT))
+        assert (mine.status == "optimal") == theirs.found
+        if theirs.found:
+            for mine_, theirs_ in ((mine.x, theirs.x), (mine.y, theirs.y), (mine.z, qp.split_rows(theirs.z)),
+                                   (mine.z_box, theirs.z_box)):
+                np.testing.assert_array_equal(mine_, theirs_)
+            compared += 1
+    assert compared > 300
+
+
 def test_proxqp_called_directly_gives_what_qpsolvers_gives(level_qps):
     """The same QP and settings as qpsolvers' ``dense.solve``: the same status and command
     (proxqp is not deterministic to the last bit from one call to the next), before
@@ -179,7 +199,7 @@ def test_proxqp_called_directly_gives_what_qpsolvers_gives(level_qps):
     compared = 0
     for qp in level_qps:
         mine = BACKENDS["proxqp"].direct(BACKENDS["proxqp"], qp, QP_TIME_LIMIT, None)  # before the polish
-        theirs = qpsolvers.solve_problem(qp.to_qpsolvers(False), solver="proxqp", **options)
+        theirs = qpsolvers.solve_problem(qp.to_qpsolvers(), solver="proxqp", **options)
         if theirs.found and mine.status == "optimal":
             np.testing.assert_allclose(mine.x, theirs.x, atol=1e-6)
             compared += 1

@@ -1,6 +1,6 @@
-"""The backends called through ``qpsolvers.solve_problem`` (clarabel, piqp).
+"""The backends called through ``qpsolvers.solve_problem`` (piqp).
 
-The rows go as ``G' = [C; -C; G]``, in the matrix format each backend takes
+The rows go as ``G' = [C; -C; G]``, dense, the format the backend takes
 (:meth:`~sns_vs_qp.methods.qp.backends.types.LevelQP.to_qpsolvers`), so that qpsolvers
 never converts and never warns.
 """
@@ -36,7 +36,7 @@ def solve_through_qpsolvers(backend: Backend, qp: LevelQP, time_limit: float,
     import qpsolvers
 
     start = time.perf_counter()
-    problem = qp.to_qpsolvers(backend.sparse)
+    problem = qp.to_qpsolvers()
     options = backend.options(time_limit)
     build_time = time.perf_counter() - start
     error: Exception | None = None
@@ -73,7 +73,7 @@ def solve_through_qpsolvers(backend: Backend, qp: LevelQP, time_limit: float,
         y=solution.y,
         z=qp.split_rows(solution.z),
         z_g=qp.one_sided_multipliers(solution.z),
-        z_box=qp.bound_multipliers(solution.z) if backend.sparse else solution.z_box,
+        z_box=solution.z_box,
         solve_time=solve_time,
         build_time=build_time,
         raw_status=raw,

@@ -14,6 +14,7 @@ import numpy as np
 
 from ....errors import MethodError
 from ....tolerances import PROXQP_MAX_ITER, PROXQP_MAX_ITER_IN, QP_EPS_ABS
+from .clarabel import solve_clarabel
 from .daqp import solve_daqp
 from .osqp import solve_osqp
 from .proxqp import solve_proxqp
@@ -53,9 +54,8 @@ BACKENDS: dict[str, Backend] = {
             "clarabel",
             accuracy={"tol_feas": QP_EPS_ABS, "tol_gap_abs": QP_EPS_ABS, "tol_gap_rel": 0.0,
                       "tol_infeas_abs": QP_EPS_ABS, "tol_infeas_rel": QP_EPS_ABS},
-            sparse=True, time_limit_option="time_limit", warm_start=False,
-            raw_status=lambda solution: str(solution.extras["status"]),
-            infeasible=frozenset({"PrimalInfeasible", "AlmostPrimalInfeasible"}),
+            sparse=True, time_limit_option="time_limit", warm_start=False, raw_status=None,
+            infeasible=frozenset({"PrimalInfeasible", "AlmostPrimalInfeasible"}), direct=solve_clarabel,
         ),
         Backend(
             "daqp",

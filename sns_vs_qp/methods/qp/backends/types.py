@@ -38,7 +38,7 @@ class Backend:
     infeasible : the raw statuses that mean "primal infeasible".
     fixed : other options passed on every call (not accuracy): iteration caps, errors.
     direct : ``direct(backend, qp, time_limit, initvals) -> BackendResult``, the backend's
-        own API called instead of qpsolvers (quadprog, proxqp, osqp, daqp), or None.
+        own API called instead of qpsolvers (all but piqp), or None.
     active_set : True for an exact active set (quadprog, DAQP), whose answer is the optimum
         on its active set already; the others' answers are polished (qp/polish.py).
     """
@@ -116,31 +116,14 @@ class LevelQP:
             return None, None
         return np.vstack([G for G, _ in parts]), np.concatenate([h for _, h in parts])
 
-    def to_qpsolvers(self, sparse: bool) -> qpsolvers.Problem:
-        """The qpsolvers problem, with CSC matrices when ``sparse``.
-
-        The sparse backends (OSQP, Clarabel) take no box: the finite bounds are stacked
-        under ``G`` here, densely, as the rows ``-x <= -lb``, ``x <= ub`` that qpsolvers would
-        add in sparse form at several times the cost; their ``z`` then ends with the
-        multipliers of those rows (:func:`split_rows` keeps C's).
-        """
-        import qpsolvers
-
+    def to_qpsolvers(self) -> qpsolvers.Problem:
+        """The qpsolvers problem, dense, the rows as :meth:`one_sided`'s ``G' x <= h'``."""
         G, h = self.one_sided()
-        if not sparse:
-            return qpsolvers.Problem(self.P, self.q, G, h, self.A, self.b, self.lb, self.ub)
-        import scipy.sparse as spa
-
-        eye = np.eye(self.q.size)
-        low, up = np.isfinite(self.lb), np.isfinite(self.ub)
-        G = np.vstack([M for M in (G, -eye[low], eye[up]) if M is not None])
-        h = np.concatenate([v for v in (h, -self.lb[low], self.ub[up]) if v is not None])
-        P, A = (None if M is None else spa.csc_matrix(M) for M in (self.P, self.A))
-        return qpsolvers.Problem(P, self.q, spa.csc_matrix(G), h, A, self.b)
+        return load("qpsolvers").Problem(self.P, self.q, G, h, self.A, self.b, self.lb, self.ub)
 
     def bound_multipliers(self, z: np.ndarray | None) -> np.ndarray | None:
-        """The multipliers of the bounds, from those of the sparse backends' ``G`` of
-        :meth:`to_qpsolvers` (the rows ``-x <= -lb`` and ``x <= ub`` after ``C``'s and ``G``'s)."""
+        """The multipliers of the bounds, from those of the rows ``-x <= -lb`` and ``x <= ub``
+        that follow :meth:`one_sided`'s ``G'`` (Clarabel's rows, backends/clarabel.py)."""
         if z is None:
             return None
         low, up = np.isfinite(self.lb), np.isfinite(self.ub)
