@@ -5,6 +5,7 @@ Warnings are errors here: a dense-to-sparse conversion, a deprecated option name
 status report that escapes the backend call fails the test.
 """
 
+import pickle
 import warnings
 from dataclasses import replace
 
@@ -21,6 +22,7 @@ from sns_vs_qp.methods.qp import one_qp_per_level
 from sns_vs_qp.methods.qp.backends import (
     BACKENDS,
     DAQP_INFEASIBLE,
+    Kept,
     LevelQP,
     check_backend,
     installed_backends,
@@ -131,9 +133,9 @@ def _level_qps(count: int) -> list[LevelQP]:
     """The level QPs of the cascade and the least squares on seeded random and LWR problems."""
     asked = []
 
-    def record(qp, backend, time_limit, initvals=None):
+    def record(qp, backend, time_limit, initvals=None, kept=None):
         asked.append(qp)
-        return solve_level_qp(qp, backend, time_limit, initvals)
+        return solve_level_qp(qp, backend, time_limit, initvals, kept)
 
     original, one_qp_per_level.solve_level_qp = one_qp_per_level.solve_level_qp, record
     try:
@@ -187,6 +189,32 @@ def test_clarabel_called_directly_gives_what_qpsolvers_gives(level_qps):
                 np.testing.assert_array_equal(mine_, theirs_)
             compared += 1
     assert compared > 300
+
+
+def test_osqp_kept_is_updated_where_the_sparsity_stays_and_answers_as_a_new_one(level_qps):
+    """A Kept OSQP object: filled by a first solve, updated (the same object) by a QP of the
+    same sizes and sparsity, whose optimal cost is a new object's to OSQP's accuracy (a level
+    QP's optimum need not be one point), built anew for another sparsity; it pickles empty."""
+    shape = lambda qp: (len(qp.q), qp.rows, qp.equalities, qp.one_sided_rows)  # noqa: E731
+    by_shape: dict = {}
+    for qp in level_qps:
+        by_shape.setdefault(shape(qp), []).append(qp)
+    updated = rebuilt = 0
+    for qps in by_shape.values():
+        kept = Kept()
+        for qp in qps:
+            before = kept.solver
+            mine = solve_level_qp(qp, "osqp", QP_TIME_LIMIT, None, kept)
+            fresh = solve_level_qp(qp, "osqp", QP_TIME_LIMIT)
+            assert kept.solver is not None and mine.status == fresh.status
+            if mine.status == "optimal":
+                cost = [0.5 * x.dot(qp.P).dot(x) + qp.q.dot(x) for x in (mine.x, fresh.x)]
+                assert abs(cost[0] - cost[1]) <= 1e-6 * (1 + abs(cost[1]))
+            updated += kept.solver is before
+            rebuilt += before is not None and kept.solver is not before
+    assert updated > 200 and rebuilt > 0  # 265 and 5 on these QPs
+    empty = pickle.loads(pickle.dumps(kept))
+    assert empty.shape is None and empty.solver is None
 
 
 def test_proxqp_called_directly_gives_what_qpsolvers_gives(level_qps):

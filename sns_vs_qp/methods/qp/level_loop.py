@@ -23,7 +23,7 @@ from ...problem import Problem
 from ...solution import Solution
 from ...tolerances import QP_ACCURACY
 from .answer import _fitted, fitted_scale, least_squares_answer, snapped_status
-from .backends import BackendResult
+from .backends import BackendResult, Kept
 from .frozen import Frozen
 from .unit_size import Level, UnitProblem
 
@@ -150,6 +150,19 @@ def solved_before(previous: Solution | None, k: int) -> bool:
     if not isinstance(levels, list) or k >= len(levels) or not isinstance(levels[k], dict):
         return previous is not None
     return levels[k].get("status") == "optimal"
+
+
+def kept_object(previous: Solution | None, k: int) -> Kept | None:
+    """For a warm-started call (``previous`` given), the backend object the answer
+    ``previous`` kept for level ``k`` (its ``extras["levels"][k]["kept"]``, taken from it: one
+    answer holds it at a time), or a new empty :class:`~sns_vs_qp.methods.qp.backends.types.Kept`
+    for the backend to fill; None for a cold call, whose backend builds its object and keeps none."""
+    if previous is None:
+        return None
+    levels = previous.extras.get("levels")
+    record = levels[k] if isinstance(levels, list) and k < len(levels) else None
+    kept = record.pop("kept", None) if isinstance(record, dict) else None
+    return kept if isinstance(kept, Kept) else Kept()
 
 
 def level_info(result: BackendResult, backend: str) -> dict:

@@ -18,7 +18,15 @@ from ...solution import NO_COMMAND, Solution
 from .backends import check_backend, check_time_limit, solve_level_qp
 from .certificates import proved_infeasible
 from .frozen import Frozen, pinned_joints
-from .level_loop import LevelOutcome, level_info, previous_solution, solve_hierarchy, solved_before, warm_guess
+from .level_loop import (
+    LevelOutcome,
+    kept_object,
+    level_info,
+    previous_solution,
+    solve_hierarchy,
+    solved_before,
+    warm_guess,
+)
 from .level_qp import level_qp
 from .unit_size import Level, UnitProblem
 
@@ -47,7 +55,9 @@ def solve_one_qp_per_level(
 ) -> Solution:
     """The hierarchy where each level is one QP of ``form``, solved by ``backend``, a level
     warm-started from ``warm_start`` where that answer solved it (level_loop.solved_before;
-    ``extras["levels"][k]["warm_start"]``)."""
+    ``extras["levels"][k]["warm_start"]``); a warm-started level of a backend that keeps its
+    object solves in the one ``warm_start`` kept for it (level_loop.kept_object;
+    ``extras["levels"][k]["kept"]``)."""
     spec = check_backend(backend)
     check_time_limit(time_limit)
     previous = previous_solution(problem, warm_start)
@@ -61,12 +71,16 @@ def solve_one_qp_per_level(
         if x_previous is not None and solved_before(previous, k):
             assert previous is not None  # x_previous is its command
             guess = warm_guess(frozen, x_previous, form.guess(level, x_previous, previous.scales[k]))
+        kept = kept_object(previous, k) if spec.keeps else None
         built = time.perf_counter() - start
-        result = solve_level_qp(qp, backend, time_limit, guess)
+        result = solve_level_qp(qp, backend, time_limit, guess, kept)
         if result.status in NO_COMMAND and proved_infeasible(qp, result):
             result.status = "infeasible"
+        info = {**level_info(result, backend), "warm_start": guess is not None}
+        if kept is not None:
+            info["kept"] = kept
         outcome = LevelOutcome(result.status, solve_time=result.solve_time, build_time=built + result.build_time,
-                               info={**level_info(result, backend), "warm_start": guess is not None})
+                               info=info)
         if result.status == "optimal":
             assert result.x is not None  # an optimal result has its x (BackendResult)
             outcome.x = frozen.to_x(result.x[: frozen.dimension])

@@ -2,8 +2,8 @@
 
 Every level of a QP hierarchy is one QP (types.py), solved by one backend in the caller's
 process; this package is the only place that knows the backends: their table (table.py)
-and a module per backend. Four are called through their own API (quadprog.py, proxqp.py,
-osqp.py, daqp.py), the others through qpsolvers (qpsolvers.py). ``solve_level_qp`` turns any
+and a module per backend. Five are called through their own API (quadprog.py, proxqp.py,
+osqp.py, clarabel.py, daqp.py), piqp through qpsolvers (qpsolvers.py). ``solve_level_qp`` turns any
 outcome into a result with a status, ``optimal``, ``infeasible``, ``failed`` or
 ``timeout``: a backend that raises, returns NaN or stops early never raises here.
 
@@ -28,5 +28,6 @@ from .table import installed_backends as installed_backends
 from .table import solve_level_qp as solve_level_qp
 from .types import Backend as Backend
 from .types import BackendResult as BackendResult
+from .types import Kept as Kept
 from .types import LevelQP as LevelQP
 from .types import all_finite as all_finite

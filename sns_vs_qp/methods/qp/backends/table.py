@@ -20,7 +20,7 @@ from .osqp import solve_osqp
 from .proxqp import solve_proxqp
 from .qpsolvers import info_status, solve_through_qpsolvers
 from .quadprog import QUADPROG_INFEASIBLE, solve_quadprog
-from .types import Backend, BackendResult, LevelQP, load
+from .types import Backend, BackendResult, Kept, LevelQP, load
 
 #: proxqp and piqp name their residual, duality-gap and infeasibility tolerances alike.
 _RESIDUALS_AND_GAP = {"eps_abs": QP_EPS_ABS, "eps_rel": 0.0, "check_duality_gap": True,
@@ -48,7 +48,7 @@ BACKENDS: dict[str, Backend] = {
                       "polishing": True},
             sparse=True, time_limit_option="time_limit", warm_start=True, raw_status=None,
             infeasible=frozenset({"primal infeasible", "primal infeasible inaccurate"}),
-            fixed={"max_iter": 100_000}, direct=solve_osqp,
+            fixed={"max_iter": 100_000}, direct=solve_osqp, keeps=True,
         ),
         Backend(
             "clarabel",
@@ -103,14 +103,20 @@ def check_time_limit(time_limit: float) -> None:
         raise MethodError(f"time_limit: must be > 0 seconds, got {time_limit}")
 
 
-def solve_level_qp(qp: LevelQP, backend: str, time_limit: float, initvals: np.ndarray | None = None) -> BackendResult:
+def solve_level_qp(qp: LevelQP, backend: str, time_limit: float, initvals: np.ndarray | None = None,
+                   kept: Kept | None = None) -> BackendResult:
     """Solve one level QP with ``backend`` (checked with :func:`check_backend` by the
     caller) within its own ``time_limit`` [s] where it has one; a warm start ``initvals``
-    goes to the backends that take one."""
+    goes to the backends that take one, ``kept`` (the object kept from the last sample) to
+    those that keep theirs (``Backend.keeps``), the others build theirs anew."""
     if qp.infeasible:
         return BackendResult(status="infeasible", raw_status="presolve: inconsistent equality rows")
     spec = BACKENDS[backend]
-    result = (spec.direct or solve_through_qpsolvers)(spec, qp, time_limit, initvals)
+    if spec.keeps and kept is not None:
+        assert spec.direct is not None  # a backend that keeps its object is called directly
+        result = spec.direct(spec, qp, time_limit, initvals, kept)
+    else:
+        result = (spec.direct or solve_through_qpsolvers)(spec, qp, time_limit, initvals)
     if result.status == "optimal" and not spec.active_set:
         from ..polish import polish  # polish.py builds on the backends' types
 

@@ -14,7 +14,7 @@ import math
 import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -38,7 +38,9 @@ class Backend:
     infeasible : the raw statuses that mean "primal infeasible".
     fixed : other options passed on every call (not accuracy): iteration caps, errors.
     direct : ``direct(backend, qp, time_limit, initvals) -> BackendResult``, the backend's
-        own API called instead of qpsolvers (all but piqp), or None.
+        own API called instead of qpsolvers (all but piqp), or None; a backend that keeps
+        its object between samples also takes ``kept`` (:class:`Kept`).
+    keeps : True when ``direct`` takes ``kept`` (osqp).
     active_set : True for an exact active set (quadprog, DAQP), whose answer is the optimum
         on its active set already; the others' answers are polished (qp/polish.py).
     """
@@ -53,6 +55,7 @@ class Backend:
     fixed: dict = field(default_factory=dict)
     direct: Callable[..., BackendResult] | None = None
     active_set: bool = False
+    keeps: bool = False
 
     def options(self, time_limit: float) -> dict:
         """The options of one call in the backend's own names: ``fixed``, ``accuracy`` and
@@ -147,6 +150,22 @@ class LevelQP:
             return None
         at = 2 * self.rows
         return np.array(z[at : at + len(self.G)])  # a copy: polish.py writes it
+
+
+class Kept:
+    """A backend's own solver object, kept from a level's solve to the same level's solve
+    at the next sample (docs/qp.md, *Warm starts*). A backend that keeps one
+    (``Backend.keeps``) and is handed a ``Kept`` updates ``solver`` when the new QP has the
+    ``shape`` it was set up for (what the backend needs unchanged to update rather than
+    build anew), else builds one and keeps it here. It pickles empty (the backends' objects
+    do not pickle), its shape None."""
+
+    def __init__(self, shape: tuple | None = None, solver: Any = None) -> None:
+        self.shape = shape
+        self.solver = solver
+
+    def __reduce__(self):
+        return Kept, ()
 
 
 @dataclass
