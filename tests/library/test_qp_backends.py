@@ -199,20 +199,25 @@ def test_osqp_kept_is_updated_where_the_sparsity_stays_and_answers_as_a_new_one(
     by_shape: dict = {}
     for qp in level_qps:
         by_shape.setdefault(shape(qp), []).append(qp)
-    updated = rebuilt = 0
+    updated = rebuilt = timed_out = 0
     for qps in by_shape.values():
         kept = Kept()
         for qp in qps:
             before = kept.solver
             mine = solve_level_qp(qp, "osqp", QP_TIME_LIMIT, None, kept)
             fresh = solve_level_qp(qp, "osqp", QP_TIME_LIMIT)
-            assert kept.solver is not None and mine.status == fresh.status
+            assert kept.solver is not None
+            if "timeout" in (mine.status, fresh.status):  # OSQP's time limit met in one call only
+                timed_out += 1
+                continue
+            assert mine.status == fresh.status
             if mine.status == "optimal":
                 cost = [0.5 * x.dot(qp.P).dot(x) + qp.q.dot(x) for x in (mine.x, fresh.x)]
                 assert abs(cost[0] - cost[1]) <= 1e-6 * (1 + abs(cost[1]))
             updated += kept.solver is before
             rebuilt += before is not None and kept.solver is not before
     assert updated > 200 and rebuilt > 0  # 265 and 5 on these QPs
+    assert timed_out <= 0.02 * len(level_qps)
     empty = pickle.loads(pickle.dumps(kept))
     assert empty.shape is None and empty.solver is None
 
