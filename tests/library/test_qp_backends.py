@@ -5,6 +5,8 @@ Warnings are errors here: a dense-to-sparse conversion, a deprecated option name
 status report that escapes the backend call fails the test.
 """
 
+import pickle
+import warnings
 from dataclasses import replace
 
 import clarabel
@@ -20,6 +22,7 @@ from sns_vs_qp.methods.qp import one_qp_per_level
 from sns_vs_qp.methods.qp.backends import (
     BACKENDS,
     DAQP_INFEASIBLE,
+    Kept,
     LevelQP,
     check_backend,
     installed_backends,
@@ -104,9 +107,9 @@ def test_the_accuracy_options_are_real_option_names():
 
 
 def test_matrices_go_in_the_format_each_backend_wants():
-    for backend in BACKENDS.values():
-        problem = _qp(1.0).to_qpsolvers(backend.sparse)
-        assert problem.has_sparse == backend.sparse, backend.name
+    through_qpsolvers = [backend for backend in BACKENDS.values() if backend.direct is None]
+    assert [backend.name for backend in through_qpsolvers] == ["piqp"]
+    assert not through_qpsolvers[0].sparse and not _qp(1.0).to_qpsolvers().has_sparse
 
 
 @pytest.mark.parametrize("method", QP_METHODS)
@@ -130,9 +133,9 @@ def _level_qps(count: int) -> list[LevelQP]:
     """The level QPs of the cascade and the least squares on seeded random and LWR problems."""
     asked = []
 
-    def record(qp, backend, time_limit, initvals=None):
+    def record(qp, backend, time_limit, initvals=None, kept=None):
         asked.append(qp)
-        return solve_level_qp(qp, backend, time_limit, initvals)
+        return solve_level_qp(qp, backend, time_limit, initvals, kept)
 
     original, one_qp_per_level.solve_level_qp = one_qp_per_level.solve_level_qp, record
     try:
@@ -156,7 +159,7 @@ def test_quadprog_called_directly_gives_what_qpsolvers_gives(level_qps):
     compared = 0
     for qp in level_qps:
         mine = solve_level_qp(qp, "quadprog", QP_TIME_LIMIT)
-        theirs = qpsolvers.solve_problem(qp.to_qpsolvers(False), solver="quadprog")
+        theirs = qpsolvers.solve_problem(qp.to_qpsolvers(), solver="quadprog")
         assert (mine.status == "optimal") == theirs.found
         if theirs.found:
             exact = np.isfinite(qp.lb).all() and np.isfinite(qp.ub).all()
@@ -169,6 +172,56 @@ def test_quadprog_called_directly_gives_what_qpsolvers_gives(level_qps):
     assert compared > 100
 
 
+def test_clarabel_called_directly_gives_what_qpsolvers_gives(level_qps):
+    """The same matrices, cones and settings as qpsolvers' conversion of the dense QP (its
+    bounds as rows): the same status, command and multipliers, to the last bit, before
+    solve_level_qp's polish (polish.py)."""
+    backend, compared = BACKENDS["clarabel"], 0
+    for qp in level_qps:
+        mine = backend.direct(backend, qp, QP_TIME_LIMIT, None)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # qpsolvers' word that it converts the dense matrices
+            theirs = qpsolvers.solve_problem(qp.to_qpsolvers(), solver="clarabel", **backend.options(QP_TIME_LIMIT))
+        assert (mine.status == "optimal") == theirs.found
+        if theirs.found:
+            for mine_, theirs_ in ((mine.x, theirs.x), (mine.y, theirs.y), (mine.z, qp.split_rows(theirs.z)),
+                                   (mine.z_box, theirs.z_box)):
+                np.testing.assert_array_equal(mine_, theirs_)
+            compared += 1
+    assert compared > 300
+
+
+def test_osqp_kept_is_updated_where_the_sparsity_stays_and_answers_as_a_new_one(level_qps):
+    """A Kept OSQP object: filled by a first solve, updated (the same object) by a QP of the
+    same sizes and sparsity, whose optimal cost is a new object's to OSQP's accuracy (a level
+    QP's optimum need not be one point), built anew for another sparsity; it pickles empty."""
+    shape = lambda qp: (len(qp.q), qp.rows, qp.equalities, qp.one_sided_rows)  # noqa: E731
+    by_shape: dict = {}
+    for qp in level_qps:
+        by_shape.setdefault(shape(qp), []).append(qp)
+    updated = rebuilt = timed_out = 0
+    for qps in by_shape.values():
+        kept = Kept()
+        for qp in qps:
+            before = kept.solver
+            mine = solve_level_qp(qp, "osqp", QP_TIME_LIMIT, None, kept)
+            fresh = solve_level_qp(qp, "osqp", QP_TIME_LIMIT)
+            assert kept.solver is not None
+            if "timeout" in (mine.status, fresh.status):  # OSQP's time limit met in one call only
+                timed_out += 1
+                continue
+            assert mine.status == fresh.status
+            if mine.status == "optimal":
+                cost = [0.5 * x.dot(qp.P).dot(x) + qp.q.dot(x) for x in (mine.x, fresh.x)]
+                assert abs(cost[0] - cost[1]) <= 1e-6 * (1 + abs(cost[1]))
+            updated += kept.solver is before
+            rebuilt += before is not None and kept.solver is not before
+    assert updated > 200 and rebuilt > 0  # 265 and 5 on these QPs
+    assert timed_out <= 0.02 * len(level_qps)
+    empty = pickle.loads(pickle.dumps(kept))
+    assert empty.shape is None and empty.solver is None
+
+
 def test_proxqp_called_directly_gives_what_qpsolvers_gives(level_qps):
     """The same QP and settings as qpsolvers' ``dense.solve``: the same status and command
     (proxqp is not deterministic to the last bit from one call to the next), before
@@ -179,7 +232,7 @@ def test_proxqp_called_directly_gives_what_qpsolvers_gives(level_qps):
     compared = 0
     for qp in level_qps:
         mine = BACKENDS["proxqp"].direct(BACKENDS["proxqp"], qp, QP_TIME_LIMIT, None)  # before the polish
-        theirs = qpsolvers.solve_problem(qp.to_qpsolvers(False), solver="proxqp", **options)
+        theirs = qpsolvers.solve_problem(qp.to_qpsolvers(), solver="proxqp", **options)
         if theirs.found and mine.status == "optimal":
             np.testing.assert_allclose(mine.x, theirs.x, atol=1e-6)
             compared += 1

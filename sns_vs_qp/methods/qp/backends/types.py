@@ -14,7 +14,7 @@ import math
 import types
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -38,7 +38,9 @@ class Backend:
     infeasible : the raw statuses that mean "primal infeasible".
     fixed : other options passed on every call (not accuracy): iteration caps, errors.
     direct : ``direct(backend, qp, time_limit, initvals) -> BackendResult``, the backend's
-        own API called instead of qpsolvers (quadprog, proxqp, osqp, daqp), or None.
+        own API called instead of qpsolvers (all but piqp), or None; a backend that keeps
+        its object between samples also takes ``kept`` (:class:`Kept`).
+    keeps : True when ``direct`` takes ``kept`` (osqp).
     active_set : True for an exact active set (quadprog, DAQP), whose answer is the optimum
         on its active set already; the others' answers are polished (qp/polish.py).
     """
@@ -53,6 +55,7 @@ class Backend:
     fixed: dict = field(default_factory=dict)
     direct: Callable[..., BackendResult] | None = None
     active_set: bool = False
+    keeps: bool = False
 
     def options(self, time_limit: float) -> dict:
         """The options of one call in the backend's own names: ``fixed``, ``accuracy`` and
@@ -116,31 +119,14 @@ class LevelQP:
             return None, None
         return np.vstack([G for G, _ in parts]), np.concatenate([h for _, h in parts])
 
-    def to_qpsolvers(self, sparse: bool) -> qpsolvers.Problem:
-        """The qpsolvers problem, with CSC matrices when ``sparse``.
-
-        The sparse backends (OSQP, Clarabel) take no box: the finite bounds are stacked
-        under ``G`` here, densely, as the rows ``-x <= -lb``, ``x <= ub`` that qpsolvers would
-        add in sparse form at several times the cost; their ``z`` then ends with the
-        multipliers of those rows (:func:`split_rows` keeps C's).
-        """
-        import qpsolvers
-
+    def to_qpsolvers(self) -> qpsolvers.Problem:
+        """The qpsolvers problem, dense, the rows as :meth:`one_sided`'s ``G' x <= h'``."""
         G, h = self.one_sided()
-        if not sparse:
-            return qpsolvers.Problem(self.P, self.q, G, h, self.A, self.b, self.lb, self.ub)
-        import scipy.sparse as spa
-
-        eye = np.eye(self.q.size)
-        low, up = np.isfinite(self.lb), np.isfinite(self.ub)
-        G = np.vstack([M for M in (G, -eye[low], eye[up]) if M is not None])
-        h = np.concatenate([v for v in (h, -self.lb[low], self.ub[up]) if v is not None])
-        P, A = (None if M is None else spa.csc_matrix(M) for M in (self.P, self.A))
-        return qpsolvers.Problem(P, self.q, spa.csc_matrix(G), h, A, self.b)
+        return load("qpsolvers").Problem(self.P, self.q, G, h, self.A, self.b, self.lb, self.ub)
 
     def bound_multipliers(self, z: np.ndarray | None) -> np.ndarray | None:
-        """The multipliers of the bounds, from those of the sparse backends' ``G`` of
-        :meth:`to_qpsolvers` (the rows ``-x <= -lb`` and ``x <= ub`` after ``C``'s and ``G``'s)."""
+        """The multipliers of the bounds, from those of the rows ``-x <= -lb`` and ``x <= ub``
+        that follow :meth:`one_sided`'s ``G'`` (Clarabel's rows, backends/clarabel.py)."""
         if z is None:
             return None
         low, up = np.isfinite(self.lb), np.isfinite(self.ub)
@@ -164,6 +150,22 @@ class LevelQP:
             return None
         at = 2 * self.rows
         return np.array(z[at : at + len(self.G)])  # a copy: polish.py writes it
+
+
+class Kept:
+    """A backend's own solver object, kept from a level's solve to the same level's solve
+    at the next sample (docs/qp.md, *Warm starts*). A backend that keeps one
+    (``Backend.keeps``) and is handed a ``Kept`` updates ``solver`` when the new QP has the
+    ``shape`` it was set up for (what the backend needs unchanged to update rather than
+    build anew), else builds one and keeps it here. It pickles empty (the backends' objects
+    do not pickle), its shape None."""
+
+    def __init__(self, shape: tuple | None = None, solver: Any = None) -> None:
+        self.shape = shape
+        self.solver = solver
+
+    def __reduce__(self):
+        return Kept, ()
 
 
 @dataclass
