@@ -161,6 +161,13 @@ REPEAT_BUDGET = 0.002
 #: QP_EPS_ABS in the unit size, could not place the joint inside a box this narrow anyway.
 QP_FIXED_WIDTH = QP_EPS_ABS
 
+#: A level's rows are divided by at least QP_ROW_FLOOR times its reach, the largest row sum
+#: of ``|J_k|`` over the box (methods/qp/unit_size.py, UnitProblem.level): a task asked and
+#: drifting less than that (an elbow held in its plane: 1e-18) would otherwise get rows of
+#: norm up to 1e17, on which proxqp stops at its caps or calls a feasible level infeasible.
+#: The backends' QP_EPS_ABS in unit size is then at most 1e-12 of the reach in the task's units.
+QP_ROW_FLOOR = 1e-3
+
 #: The box rows of the level QPs below the first are widened by QP_BOX_MARGIN on each side
 #: (unit size, methods/qp/level_qp.py): the command after a level limited by the box lies
 #: on some bounds, and rows through the starting point with no slack at all make an exact

@@ -5,16 +5,21 @@ The problems, their references and sns's answers are the fixtures ``random_1000`
 ``exact_references`` and ``sns_answers`` (tests/library/conftest.py), which
 tests/library/test_sns_optimal.py shares."""
 
+from collections import Counter
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from helpers import make_problem
 
 from sns_vs_qp import MethodError, solve
+from sns_vs_qp.closed_loop.simulation import SETTINGS, run_scenario, sample_problems
 from sns_vs_qp.methods.qp.backends import BACKENDS
 from sns_vs_qp.methods.qp.cascade import comparable_levels
+from sns_vs_qp.methods.qp.unit_size import UnitProblem
 from sns_vs_qp.metrics import bound_violation, lexicographic_gap, task_errors
 from sns_vs_qp.problem import Problem
-from sns_vs_qp.tolerances import AGREE_TOL, CERTIFIED_FEASIBILITY, CERTIFIED_SCALE_GAP
+from sns_vs_qp.tolerances import AGREE_TOL, CERTIFIED_FEASIBILITY, CERTIFIED_SCALE_GAP, QP_ROW_FLOOR
 
 pytestmark = pytest.mark.filterwarnings("error")
 
@@ -140,3 +145,17 @@ def test_a_warm_start_starts_the_levels_its_answer_solved(lwr_one_shape):
     from_sns = solve(lwr_one_shape[0], "qp-cascade", backend="proxqp", warm_start=solve(lwr_one_shape[0], "sns"))
     assert [level["warm_start"] for level in from_sns.extras["levels"]] == [True, True]
 
+
+
+def test_a_level_asked_almost_nothing_has_rows_of_bounded_size_and_is_solved():
+    """S4's second level holds the elbow in its plane and asks 1e-18 to 1e-14: its unit-size
+    rows are divided by at least QP_ROW_FLOOR times its reach, so that no row sum of ``|J|``
+    exceeds 1 / QP_ROW_FLOOR, and proxqp solves every level of S4's first 200 samples (it
+    failed some 70 of them with the rows divided by the level's size alone, norms up to 1e17)."""
+    problems = sample_problems(run_scenario("S4", "sns-fast", settings=replace(SETTINGS, max_time=200 * SETTINGS.T)))
+    assert len(problems) == 200 and min(np.abs(p.tasks[1].xdd).max() for p in problems) < 1e-14
+    for problem in problems:
+        level = UnitProblem(problem).level(problem.tasks[1], least_squares=False)
+        assert np.abs(level.J).sum(axis=1).max() <= (1 + 1e-12) / QP_ROW_FLOOR
+    statuses = Counter(solve(problem, "qp-cascade", backend="proxqp").status for problem in problems)
+    assert statuses == {"scaled": 200}

@@ -6,7 +6,8 @@ same whatever the units of the problem: a joint whose box is narrower than
 the QP; the other joints are scaled, ``x = qdd / B`` with ``B`` their largest ``|bound|``,
 so that their box lies in ``[-1, 1]``; and the rows of each level are divided by their size
 (largest entries of ``xdd_k`` and of ``g_k = -drift_k - J_k qdd_fixed``, the part of the task
-the free joints must make; :class:`Level` for a task asked more than the box can give).
+the free joints must make; :class:`Level` for a task asked more than the box can give), at
+least ``QP_ROW_FLOOR`` times the level's reach.
 A problem's rows ``G qdd <= h`` become ``G[:, free] B x <= h - G qdd_fixed``, each row
 divided by its size (:meth:`UnitProblem.rows`).
 """
@@ -19,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ...problem import Problem, Task
-from ...tolerances import QP_ACCURACY, QP_FIXED_WIDTH
+from ...tolerances import QP_ACCURACY, QP_FIXED_WIDTH, QP_ROW_FLOOR
 
 
 class UnitProblem:
@@ -91,33 +92,36 @@ class UnitProblem:
 
     def level(self, task: Task, least_squares: bool) -> Level:
         """Task ``task`` in unit size (module docstring), its rows divided by
-        ``c = max(|xdd|, |g|)`` for the least squares, whose slack is the task error, and by
-        ``c = max(kappa |xdd|, |g|)`` for the cascade, whose scale is measured in units of
-        ``kappa`` (:class:`Level`)."""
+        ``c = max(|xdd|, |g|, QP_ROW_FLOOR reach)`` for the least squares, whose slack is the
+        task error, and by ``c = max(kappa |xdd|, |g|, QP_ROW_FLOOR reach)`` for the cascade,
+        whose scale is measured in units of ``kappa`` (:class:`Level`)."""
         if self.all_free:
             J, g = task.J, -task.drift
         else:
             J, g = task.J[:, self.free], -task.drift - task.J @ self.qdd_fixed
         size = max(map(abs, task.xdd.tolist()), default=0.0)
         rest = max(map(abs, g.tolist()), default=0.0)  # |g|
+        reach = self.B * _largest_row_sum(J)
         kappa = 1.0
         if not least_squares and size > rest:
-            reach = self.B * _largest_row_sum(J)
             kappa = 1.0 if reach + rest >= size else max((reach + rest) / size, QP_ACCURACY)
-        c = max(kappa * size, rest)
+        c = max(kappa * size, rest, QP_ROW_FLOOR * reach)
         c = c if c > 0.0 else 1.0
         return Level(J=J * (self.B / c), xdd=task.xdd / c, g=g / c, kappa=kappa)
 
     def least_squares_rows(self, task: Task) -> tuple[np.ndarray, np.ndarray]:
-        """``(J, b)``: the rows ``J x = b`` of ``task`` in unit size, those of
-        :meth:`level` for the least squares (``b = xdd + g``), in fewer steps when every
-        joint is free."""
-        if not self.all_free:
-            level = self.level(task, least_squares=True)
-            return level.J, level.xdd + level.g
-        c = max(max(map(abs, task.xdd.tolist())), max(map(abs, task.drift.tolist())))
+        """``(J, b)``: the rows ``J x = b`` of ``task`` in unit size for one least-squares
+        term (``daqp-hier``, ``qp-weighted``), divided by ``c = max(|xdd|, |g|)`` without the
+        floor of :meth:`level`: a weighted term's row scale is its weight, and DAQP
+        normalises its rows itself."""
+        if self.all_free:
+            c = max(max(map(abs, task.xdd.tolist())), max(map(abs, task.drift.tolist())))
+            c = c if c > 0.0 else 1.0
+            return task.J * (self.B / c), (task.xdd - task.drift) / c
+        J, g = task.J[:, self.free], -task.drift - task.J @ self.qdd_fixed
+        c = max(max(map(abs, task.xdd.tolist())), max(map(abs, g.tolist())))
         c = c if c > 0.0 else 1.0
-        return task.J * (self.B / c), (task.xdd - task.drift) / c
+        return J * (self.B / c), task.xdd / c + g / c
 
     def into_box(self, x: np.ndarray) -> tuple[np.ndarray, float]:
         """``x`` projected into the box, and the size of the move (largest entry)."""
