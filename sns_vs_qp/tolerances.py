@@ -165,7 +165,7 @@ QP_FIXED_WIDTH = QP_EPS_ABS
 #: of ``|J_k|`` over the box (methods/qp/unit_size.py, UnitProblem.level): a task asked and
 #: drifting less than that (an elbow held in its plane: 1e-18) would otherwise get rows of
 #: norm up to 1e17, on which proxqp stops at its caps or calls a feasible level infeasible.
-#: The backends' QP_EPS_ABS in unit size is then at most 1e-12 of the reach in the task's units.
+#: What the floor costs: QP_EPS_ABS in unit size is then 1e-12 of the reach in the task's units.
 QP_ROW_FLOOR = 1e-3
 
 #: The box rows of the level QPs below the first are widened by QP_BOX_MARGIN on each side

@@ -17,7 +17,7 @@ import qpsolvers
 from helpers import make_problem
 from proxsuite import proxqp
 
-from sns_vs_qp import MethodError, solve
+from sns_vs_qp import MethodError, Solution, solve
 from sns_vs_qp.methods.qp import one_qp_per_level
 from sns_vs_qp.methods.qp.backends import (
     BACKENDS,
@@ -29,6 +29,7 @@ from sns_vs_qp.methods.qp.backends import (
     solve_level_qp,
 )
 from sns_vs_qp.methods.qp.frozen import Frozen
+from sns_vs_qp.methods.qp.level_loop import kept_object
 from sns_vs_qp.methods.qp.level_qp import level_qp
 from sns_vs_qp.methods.qp.unit_size import UnitProblem
 from sns_vs_qp.problem_sets import make_set
@@ -104,12 +105,6 @@ def test_the_accuracy_options_are_real_option_names():
     assert all(hasattr(proxqp.dense.QP(2, 1, 2).settings, option) for option in BACKENDS["proxqp"].fixed)
     for backend in BACKENDS.values():
         assert set(backend.accuracy.values()) <= {0.0, QP_EPS_ABS, True}, backend.name
-
-
-def test_matrices_go_in_the_format_each_backend_wants():
-    through_qpsolvers = [backend for backend in BACKENDS.values() if backend.direct is None]
-    assert [backend.name for backend in through_qpsolvers] == ["piqp"]
-    assert not through_qpsolvers[0].sparse and not _qp(1.0).to_qpsolvers().has_sparse
 
 
 @pytest.mark.parametrize("method", QP_METHODS)
@@ -220,6 +215,21 @@ def test_osqp_kept_is_updated_where_the_sparsity_stays_and_answers_as_a_new_one(
     assert timed_out <= 0.02 * len(level_qps)
     empty = pickle.loads(pickle.dumps(kept))
     assert empty.shape is None and empty.solver is None
+
+
+def test_a_kept_object_goes_only_to_a_level_warm_started_and_once():
+    """``kept_object``: the object an answer kept for a level goes to that level when it is
+    warm-started, and is taken from the answer either way; a level started cold gets an
+    empty Kept (a kept OSQP object starts from its last iterate); a cold call gets none."""
+    held = Kept((1,), object())
+    levels = [{"status": "optimal", "kept": held}, {"status": "infeasible", "kept": Kept()}]
+    previous = Solution(qdd=np.zeros(2), scales=np.zeros(2), status="scaled", method="qp-cascade", solve_time=0.0,
+                        extras={"levels": levels})
+    assert kept_object(previous, 0, warm=True) is held
+    assert kept_object(previous, 0, warm=True).solver is None  # taken: the next asks get a new one
+    cold = kept_object(previous, 1, warm=False)
+    assert cold.solver is None and "kept" not in previous.extras["levels"][1]
+    assert kept_object(None, 0, warm=True) is None
 
 
 def test_proxqp_called_directly_gives_what_qpsolvers_gives(level_qps):

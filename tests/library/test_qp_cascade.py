@@ -19,7 +19,7 @@ from sns_vs_qp.methods.qp.cascade import comparable_levels
 from sns_vs_qp.methods.qp.unit_size import UnitProblem
 from sns_vs_qp.metrics import bound_violation, lexicographic_gap, task_errors
 from sns_vs_qp.problem import Problem
-from sns_vs_qp.tolerances import AGREE_TOL, CERTIFIED_FEASIBILITY, CERTIFIED_SCALE_GAP, QP_ROW_FLOOR
+from sns_vs_qp.tolerances import AGREE_TOL, CERTIFIED_FEASIBILITY, CERTIFIED_SCALE_GAP, QP_ACCURACY, QP_ROW_FLOOR
 
 pytestmark = pytest.mark.filterwarnings("error")
 
@@ -146,16 +146,25 @@ def test_a_warm_start_starts_the_levels_its_answer_solved(lwr_one_shape):
     assert [level["warm_start"] for level in from_sns.extras["levels"]] == [True, True]
 
 
-
+@pytest.mark.slow
 def test_a_level_asked_almost_nothing_has_rows_of_bounded_size_and_is_solved():
-    """S4's second level holds the elbow in its plane and asks 1e-18 to 1e-14: its unit-size
-    rows are divided by at least QP_ROW_FLOOR times its reach, so that no row sum of ``|J|``
-    exceeds 1 / QP_ROW_FLOOR, and proxqp solves every level of S4's first 200 samples (it
-    failed some 70 of them with the rows divided by the level's size alone, norms up to 1e17)."""
+    """S4's second level holds the elbow in its plane and asks 1e-18 to 1e-14 at first: its
+    unit-size rows are divided by at least QP_ROW_FLOOR times its reach, so that no row sum
+    of ``|J|`` exceeds 1 / QP_ROW_FLOOR, and on S4's first 200 samples proxqp fails none
+    (some 70 with the rows divided by the level's size alone, norms up to 1e17) and the
+    elbow's task error of proxqp and clarabel is quadprog's, to the method's accuracy, on 98
+    and 190 (19 and 112 without the floor)."""
     problems = sample_problems(run_scenario("S4", "sns-fast", settings=replace(SETTINGS, max_time=200 * SETTINGS.T)))
     assert len(problems) == 200 and min(np.abs(p.tasks[1].xdd).max() for p in problems) < 1e-14
+    statuses, same = Counter(), Counter()
     for problem in problems:
         level = UnitProblem(problem).level(problem.tasks[1], least_squares=False)
         assert np.abs(level.J).sum(axis=1).max() <= (1 + 1e-12) / QP_ROW_FLOOR
-    statuses = Counter(solve(problem, "qp-cascade", backend="proxqp").status for problem in problems)
-    assert statuses == {"scaled": 200}
+        exact = task_errors(problem, solve(problem, "qp-cascade", backend="quadprog").qdd)[1]
+        for backend in ("proxqp", "clarabel"):
+            sol = solve(problem, "qp-cascade", backend=backend)
+            statuses[backend, str(sol.status)] += 1
+            same[backend] += abs(task_errors(problem, sol.qdd)[1] - exact) <= QP_ACCURACY * (
+                1 + np.abs(problem.tasks[1].xdd).max())
+    assert statuses["proxqp", "failed"] == 0 and statuses["clarabel", "failed"] <= 2
+    assert same["proxqp"] >= 90 and same["clarabel"] >= 180

@@ -64,6 +64,25 @@ def test_sns_family_solver_equals_solve(method, options, mixed_1000, loop_300):
             assert len(solvers) == 1
 
 
+def _is_warm_solve(problem: Problem, got: Solution, last: Solution | None, method: str, options: dict) -> bool:
+    """Assert that the Solver's answer ``got`` is honest at the method's accuracy and is ``solve``'s
+    warm-started from ``last`` (cold when ``got`` was made again cold), to that accuracy
+    (proxqp's last digits vary from call to call); False, with nothing compared, when a
+    backend's time limit was met in one of the two calls only (one has a command, one not)."""
+    info = method_info(method)
+    want = solve(problem, method, **({} if got.extras.get("cold_retry") else {"warm_start": last}), **options)
+    verdicts = honesty.check(problem, got, info.aim, info.keeps_box, info.accuracy)
+    assert all(v.honest for v in verdicts), (problem.name, verdicts)
+    if got.has_command != want.has_command:
+        return False
+    assert got.status == want.status, problem.name
+    if got.has_command:
+        np.testing.assert_allclose(got.scales, want.scales, rtol=0, atol=info.accuracy, err_msg=problem.name)
+        np.testing.assert_allclose(got.qdd, want.qdd, rtol=0, atol=info.accuracy * (1 + np.abs(want.qdd).max()),
+                                   err_msg=problem.name)
+    return True
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(("method", "options"), QP_FAMILY, ids=lambda v: str(v))
 def test_qp_solver_is_solve_warm_started_and_honest(method, options, mixed_1000, loop_300):
@@ -71,7 +90,6 @@ def test_qp_solver_is_solve_warm_started_and_honest(method, options, mixed_1000,
     answer to the method's accuracy, or the cold one when the warm call had no command; a call
     that meets a backend's time limit, in one of the two only, at most once in a hundred), and
     every warm-started answer meets the honesty check at that accuracy."""
-    info = method_info(method)
     calls = warm = unmatched = 0
     for problems in (mixed_1000, loop_300):
         solvers: dict = {}
@@ -79,19 +97,8 @@ def test_qp_solver_is_solve_warm_started_and_honest(method, options, mixed_1000,
             solver = _solver_for(solvers, problem, method, options)
             last = solver._last
             got = solver.solve(*_arrays(problem))
-            start = {} if got.extras.get("cold_retry") else {"warm_start": last}
-            want = solve(problem, method, **start, **options)
             calls, warm = calls + 1, warm + (last is not None)
-            verdicts = honesty.check(problem, got, info.aim, info.keeps_box, info.accuracy)
-            assert all(v.honest for v in verdicts), (problem.name, verdicts)
-            if got.has_command != want.has_command:  # a backend's time limit met in one call only
-                unmatched += 1
-                continue
-            assert got.status == want.status, problem.name
-            if got.has_command:  # to the accuracy (proxqp's last digits vary from call to call)
-                np.testing.assert_allclose(got.scales, want.scales, rtol=0, atol=info.accuracy, err_msg=problem.name)
-                np.testing.assert_allclose(got.qdd, want.qdd, rtol=0, atol=info.accuracy * (1 + np.abs(want.qdd).max()),
-                                           err_msg=problem.name)
+            unmatched += not _is_warm_solve(problem, got, last, method, options)
         calls -= len(solvers)  # the first call of each shape starts cold
     assert warm >= 0.97 * calls  # every later call is warm, but after a call without a command
     assert unmatched <= 0.01 * calls
@@ -99,31 +106,21 @@ def test_qp_solver_is_solve_warm_started_and_honest(method, options, mixed_1000,
 
 @pytest.mark.slow
 def test_an_osqp_cascade_keeps_its_osqp_objects_from_sample_to_sample(loop_300):
-    """Through a Solver, each level of the OSQP cascade solves in the ``OSQP`` object the last
-    answer kept for it (``extras["levels"][k]["kept"]``, updated where the sizes and the
-    sparsity stay); the answers are ``solve``'s warm-started from the last answer, to the
-    method's accuracy (a call that meets OSQP's time limit, in one of the two only, at most
-    once in a hundred), and honest."""
-    info = method_info("qp-cascade")
+    """Through a Solver, each warm-started level of the OSQP cascade solves in the ``OSQP``
+    object the last answer kept for it (``extras["levels"][k]["kept"]``, updated where the
+    sizes and the sparsity stay); the answers are those of
+    :func:`test_qp_solver_is_solve_warm_started_and_honest` (``_is_warm_solve``; the Solver
+    takes the kept objects from ``last`` before ``solve`` is called warm from it)."""
     solver = Solver.for_stack("qp-cascade", loop_300[0].tasks, backend="osqp")
     same_object = levels = unmatched = 0
     before: list = []
     for problem in loop_300:
         last = solver._last
         got = solver.solve(*_arrays(problem))
-        want = solve(problem, "qp-cascade", backend="osqp", warm_start=None if got.extras.get("cold_retry") else last)
         solvers = [level.get("kept") and level["kept"].solver for level in got.extras["levels"]]
         same_object += sum(a is not None and a is b for a, b in zip(solvers, before))
         levels, before = levels + len(solvers), solvers
-        assert all(v.honest for v in honesty.check(problem, got, info.aim, info.keeps_box, info.accuracy))
-        if got.has_command != want.has_command:  # OSQP's time limit met in one call only
-            unmatched += 1
-            continue
-        assert got.status == want.status, problem.name
-        if got.has_command:
-            np.testing.assert_allclose(got.scales, want.scales, rtol=0, atol=info.accuracy, err_msg=problem.name)
-            np.testing.assert_allclose(got.qdd, want.qdd, rtol=0, atol=info.accuracy * (1 + np.abs(want.qdd).max()),
-                                       err_msg=problem.name)
+        unmatched += not _is_warm_solve(problem, got, last, "qp-cascade", {"backend": "osqp"})
     # 2 levels x 300 samples, measured 368 of 600: these samples are independent states, and the
     # second level's QP changes size with the joints the first pins at 184 of them
     assert same_object >= 0.5 * levels and unmatched <= 0.01 * len(loop_300)

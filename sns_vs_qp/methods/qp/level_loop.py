@@ -152,17 +152,19 @@ def solved_before(previous: Solution | None, k: int) -> bool:
     return levels[k].get("status") == "optimal"
 
 
-def kept_object(previous: Solution | None, k: int) -> Kept | None:
-    """For a warm-started call (``previous`` given), the backend object the answer
-    ``previous`` kept for level ``k`` (its ``extras["levels"][k]["kept"]``, taken from it: one
-    answer holds it at a time), or a new empty :class:`~sns_vs_qp.methods.qp.backends.types.Kept`
-    for the backend to fill; None for a cold call, whose backend builds its object and keeps none."""
+def kept_object(previous: Solution | None, k: int, warm: bool) -> Kept | None:
+    """For a call warm-started from ``previous``: the backend object that answer kept for
+    level ``k`` (its ``extras["levels"][k]["kept"]``, taken from it: one answer holds it at a
+    time) when the level is ``warm``-started, else a new empty
+    :class:`~sns_vs_qp.methods.qp.backends.types.Kept` for the backend to fill (a kept object
+    starts from its last iterate, which a level started cold must not); None for a cold
+    call, whose backend keeps nothing."""
     if previous is None:
         return None
     levels = previous.extras.get("levels")
     record = levels[k] if isinstance(levels, list) and k < len(levels) else None
     kept = record.pop("kept", None) if isinstance(record, dict) else None
-    return kept if isinstance(kept, Kept) else Kept()
+    return kept if warm and isinstance(kept, Kept) else Kept()
 
 
 def level_info(result: BackendResult, backend: str) -> dict:

@@ -55,8 +55,8 @@ def solve_one_qp_per_level(
 ) -> Solution:
     """The hierarchy where each level is one QP of ``form``, solved by ``backend``, a level
     warm-started from ``warm_start`` where that answer solved it (level_loop.solved_before;
-    ``extras["levels"][k]["warm_start"]``); a warm-started level of a backend that keeps its
-    object solves in the one ``warm_start`` kept for it (level_loop.kept_object;
+    ``extras["levels"][k]["warm_start"]``); such a level, on a backend that keeps its
+    object, solves in the one ``warm_start`` kept for it (level_loop.kept_object;
     ``extras["levels"][k]["kept"]``)."""
     spec = check_backend(backend)
     check_time_limit(time_limit)
@@ -71,7 +71,7 @@ def solve_one_qp_per_level(
         if x_previous is not None and solved_before(previous, k):
             assert previous is not None  # x_previous is its command
             guess = warm_guess(frozen, x_previous, form.guess(level, x_previous, previous.scales[k]))
-        kept = kept_object(previous, k) if spec.keeps else None
+        kept = kept_object(previous, k, guess is not None) if spec.keeps else None
         built = time.perf_counter() - start
         result = solve_level_qp(qp, backend, time_limit, guess, kept)
         if result.status in NO_COMMAND and proved_infeasible(qp, result):

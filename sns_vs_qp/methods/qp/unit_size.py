@@ -95,10 +95,7 @@ class UnitProblem:
         ``c = max(|xdd|, |g|, QP_ROW_FLOOR reach)`` for the least squares, whose slack is the
         task error, and by ``c = max(kappa |xdd|, |g|, QP_ROW_FLOOR reach)`` for the cascade,
         whose scale is measured in units of ``kappa`` (:class:`Level`)."""
-        if self.all_free:
-            J, g = task.J, -task.drift
-        else:
-            J, g = task.J[:, self.free], -task.drift - task.J @ self.qdd_fixed
+        J, g = self._free_rows(task)
         size = max(map(abs, task.xdd.tolist()), default=0.0)
         rest = max(map(abs, g.tolist()), default=0.0)  # |g|
         reach = self.B * _largest_row_sum(J)
@@ -109,6 +106,12 @@ class UnitProblem:
         c = c if c > 0.0 else 1.0
         return Level(J=J * (self.B / c), xdd=task.xdd / c, g=g / c, kappa=kappa)
 
+    def _free_rows(self, task: Task) -> tuple[np.ndarray, np.ndarray]:
+        """``(J, g)``: ``J_k`` over the free joints and ``g = -drift_k - J_k qdd_fixed``."""
+        if self.all_free:
+            return task.J, -task.drift
+        return task.J[:, self.free], -task.drift - task.J @ self.qdd_fixed
+
     def least_squares_rows(self, task: Task) -> tuple[np.ndarray, np.ndarray]:
         """``(J, b)``: the rows ``J x = b`` of ``task`` in unit size for one least-squares
         term (``daqp-hier``, ``qp-weighted``), divided by ``c = max(|xdd|, |g|)`` without the
@@ -118,7 +121,7 @@ class UnitProblem:
             c = max(max(map(abs, task.xdd.tolist())), max(map(abs, task.drift.tolist())))
             c = c if c > 0.0 else 1.0
             return task.J * (self.B / c), (task.xdd - task.drift) / c
-        J, g = task.J[:, self.free], -task.drift - task.J @ self.qdd_fixed
+        J, g = self._free_rows(task)
         c = max(max(map(abs, task.xdd.tolist())), max(map(abs, g.tolist())))
         c = c if c > 0.0 else 1.0
         return J * (self.B / c), task.xdd / c + g / c
@@ -160,7 +163,7 @@ class Level(NamedTuple):
     entries), is the unit of the cascade's scale:
     a task asked far more than the box can give (``|xdd| = 1e6`` on a box of 1) is executed
     at scales of order ``kappa``, and its QP is posed in ``s / kappa`` so that every
-    variable and row has size 1."""
+    variable and row has size 1 (rows at most ``1 / QP_ROW_FLOOR`` where the floor holds)."""
 
     J: np.ndarray
     xdd: np.ndarray

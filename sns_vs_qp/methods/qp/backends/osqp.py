@@ -20,8 +20,9 @@ def solve_osqp(backend: Backend, qp: LevelQP, time_limit: float, initvals: np.nd
     its settings from the table, warm-started at ``initvals``; for an infeasible QP its
     certificate is returned as the multipliers. With ``kept``, the ``OSQP`` object of the
     last sample is updated (``update``: new values in the same sparsity, its factorisation
-    redone on them) when the sparsity of ``P`` and ``A'`` and the time limit are this QP's,
-    and the object solved is kept there."""
+    redone on them) when the sizes, the sparsity of ``P`` and ``A'`` and the time limit are
+    this QP's, and starts from its last duals and step size with ``initvals``; the object
+    solved is kept there."""
     import osqp
     import scipy.sparse as spa
 

@@ -20,7 +20,7 @@ if TYPE_CHECKING:
 
 
 def info_status(solution: qpsolvers.Solution) -> str:
-    """The status of osqp and piqp: ``extras["info"].status`` (an enum or a string)."""
+    """The status of piqp: ``extras["info"].status`` (an enum or a string)."""
     status = solution.extras["info"].status
     return getattr(status, "name", str(status))
 

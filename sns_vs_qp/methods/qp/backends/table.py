@@ -112,11 +112,8 @@ def solve_level_qp(qp: LevelQP, backend: str, time_limit: float, initvals: np.nd
     if qp.infeasible:
         return BackendResult(status="infeasible", raw_status="presolve: inconsistent equality rows")
     spec = BACKENDS[backend]
-    if spec.keeps and kept is not None:
-        assert spec.direct is not None  # a backend that keeps its object is called directly
-        result = spec.direct(spec, qp, time_limit, initvals, kept)
-    else:
-        result = (spec.direct or solve_through_qpsolvers)(spec, qp, time_limit, initvals)
+    keep = (kept,) if spec.keeps and kept is not None else ()
+    result = (spec.direct or solve_through_qpsolvers)(spec, qp, time_limit, initvals, *keep)
     if result.status == "optimal" and not spec.active_set:
         from ..polish import polish  # polish.py builds on the backends' types
 

@@ -30,7 +30,8 @@ class Backend:
     ----------
     name : the qpsolvers name.
     accuracy : the options that set its accuracy, in its own names.
-    sparse : True when it takes ``scipy.sparse`` CSC matrices, False for dense numpy.
+    sparse : True when it is given ``scipy.sparse`` CSC matrices, False for dense numpy (the
+        docs' backend table).
     time_limit_option : the name of its wall-clock limit [s], or None when it has none.
     warm_start : True when it is passed a primal initial guess.
     raw_status : reads the backend's own status from a ``qpsolvers.Solution``; None for a
@@ -124,9 +125,16 @@ class LevelQP:
         G, h = self.one_sided()
         return load("qpsolvers").Problem(self.P, self.q, G, h, self.A, self.b, self.lb, self.ub)
 
+    def bound_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """The finite bounds as rows ``-x <= -lb``, ``x <= ub`` (``(rows, sides)``), which
+        Clarabel takes after :meth:`one_sided`'s (backends/clarabel.py)."""
+        eye = np.eye(len(self.q))
+        low, up = np.isfinite(self.lb), np.isfinite(self.ub)
+        return np.vstack([-eye[low], eye[up]]), np.concatenate([-self.lb[low], self.ub[up]])
+
     def bound_multipliers(self, z: np.ndarray | None) -> np.ndarray | None:
-        """The multipliers of the bounds, from those of the rows ``-x <= -lb`` and ``x <= ub``
-        that follow :meth:`one_sided`'s ``G'`` (Clarabel's rows, backends/clarabel.py)."""
+        """The multipliers of the bounds, from those of all rows ending with
+        :meth:`bound_rows`' (after :meth:`one_sided`'s ``G'``)."""
         if z is None:
             return None
         low, up = np.isfinite(self.lb), np.isfinite(self.ub)
