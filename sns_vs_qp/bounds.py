@@ -224,7 +224,7 @@ def shape_bounds(
     """
     if not isinstance(limits, JointLimits):
         raise ProblemError(f"limits: expected a JointLimits, got {describe(limits)}")
-    n = len(limits.q_min)
+    n = limits.n
     q_values, qdot_values = _floats(n, (q, "q"), (qdot, "qdot"))
     if not (type(T) is float and SMALLEST <= T <= VALUE_LIMIT):  # NaN fails
         T = bounded(T, "T")

@@ -162,7 +162,7 @@ REPEAT_BUDGET = 0.002
 QP_FIXED_WIDTH = QP_EPS_ABS
 
 #: A level's rows are divided by at least QP_ROW_FLOOR times its reach, the largest row sum
-#: of ``|J_k|`` over the box (methods/qp/unit_size.py, UnitProblem.level): a task asked and
+#: of ``|J_k|`` in unit size (methods/qp/unit_size.py, UnitProblem.level): a task asked and
 #: drifting less than that (an elbow held in its plane: 1e-18) would otherwise get rows of
 #: norm up to 1e17, on which proxqp stops at its caps or calls a feasible level infeasible.
 #: What the floor costs: QP_EPS_ABS in unit size is then 1e-12 of the reach in the task's units.

@@ -204,8 +204,6 @@ def sample_parts(ctx: Context, max_time: float) -> str:
     solver = Solver("sns-fast", robot.n, (3,))
     calls = {"`RobotAtSample.update`": lambda: at.update(q, qdot),
              "`shape_bounds` (eq. 7)": lambda: shape_bounds(q, qdot, robot.limits, SETTINGS.T),
-             "`frame_rows` (the end effector's J and drift, views the loop reads directly)":
-                 lambda: frame_rows(at, q, qdot, "ee", POSITION),
              "`Solver.solve` of `sns-fast` (checks, copy and the method)":
                  lambda: solver.solve([J], [np.ones(3)], lower, upper, [drift])}
     number = ctx.count(2000, 200)

@@ -81,17 +81,17 @@ CALLS: dict[str, Callable[[Problem, tuple], object]] = {
     "solve daqp-hier": lambda problem, arrays: solve(problem, "daqp-hier"),
     "solve qp-cascade[quadprog]": lambda problem, arrays: solve(problem, "qp-cascade", backend="quadprog"),
 }
-#: The Solver calls of :func:`call_times`, ``solver.solve(J, xdd, lower, upper, drift)``, by label:
-#: ``(method, options)``, the Solver made once for the problems' shape.
-SOLVER_CALLS = {"Solver sns-fast": ("sns-fast", {})}
+#: The Solver calls of :func:`call_times`, ``solver.solve(J, xdd, lower, upper, drift)``, the
+#: Solver of each spec made once for the problems' shape.
+SOLVER_CALLS = (MethodSpec("Solver sns-fast", "sns-fast"),)
 
 
 def call_times(problems: ProblemSet, rounds: int) -> dict[str, list[float]]:
     """Wall times [s] of each call of :data:`CALLS` and :data:`SOLVER_CALLS`, interleaved on
     each problem (the Problem of the solves and the Solvers made beforehand)."""
     items = [(problem, _arrays(problem)) for problem in problems]
-    calls = CALLS | {label: _solver_call(Solver.for_stack(method, problems[0].tasks, **options))
-                     for label, (method, options) in SOLVER_CALLS.items()}
+    calls = CALLS | {spec.label: _solver_call(Solver.for_stack(spec.method, problems[0].tasks, **spec.options))
+                     for spec in SOLVER_CALLS}
     for call in calls.values():  # warm up (imports, sns-fast's compiled code) outside the timing
         call(*items[0])
     times: dict[str, list[float]] = {label: [] for label in calls}

@@ -123,11 +123,6 @@ class RobotAtSample:
             raise ProblemError("RobotAtSample: asked at another velocity than the one of update()")
         return at.drift
 
-    def velocity(self, frame: str) -> np.ndarray:
-        """Linear velocity ``J qdot`` of ``frame``'s origin at the current state, (3,) [m/s]
-        (computed by :meth:`update`)."""
-        return self._frame(self.q, frame).velocity
-
     def mass_matrix(self, q) -> np.ndarray:
         """``M(q)`` of the robot (for the torque boxes)."""
         return self.robot.mass_matrix(q)
@@ -143,21 +138,11 @@ def _norm(x: np.ndarray) -> float:
     return math.sqrt(x.dot(x))
 
 
-def gradient_task(q, qdot, q_preferred, alpha_beta: float, alpha_plus_beta: float) -> Task:
-    """The projected-gradient configuration-space task of eq. (13) for Sect. VIII's
-    ``H(q) = -(q - q0)^T (q - q0) / 2``.
-
-    With ``grad H = -(q - q0)`` and ``hess H = -I``, eq. (13),
-    ``qdd_CS = alpha hess H qdot + beta (alpha grad H - qdot)``, is
-    ``qdd_CS = -(alpha + beta) qdot - alpha beta (q - q0)`` (:func:`gradient_acceleration`).
-    """
-    return Task(J=np.eye(len(q)), xdd=gradient_acceleration(q, qdot, q_preferred, alpha_beta, alpha_plus_beta),
-                name="gradient")
-
-
 def gradient_acceleration(q, qdot, q_preferred, alpha_beta: float, alpha_plus_beta: float) -> np.ndarray:
-    """``qdd_CS = -(alpha + beta) qdot - alpha beta (q - q0)``, eq. (13) for Sect. VIII's
-    ``H(q)`` (:func:`gradient_task`), (n,)."""
+    """The projected-gradient configuration-space task of eq. (13) for Sect. VIII's
+    ``H(q) = -(q - q0)^T (q - q0) / 2``, (n,): with ``grad H = -(q - q0)`` and ``hess H = -I``,
+    ``qdd_CS = alpha hess H qdot + beta (alpha grad H - qdot)`` is
+    ``qdd_CS = -(alpha + beta) qdot - alpha beta (q - q0)``."""
     return -alpha_plus_beta * qdot - alpha_beta * (q - q_preferred)
 
 
@@ -323,8 +308,7 @@ def _checked(name: str, method: str | None, torque_box: str | None) -> tuple[Sce
 def _closed_loop(spec: Scenario, method: str, options: dict, settings: Settings, torque_box: str | None,
                  robot: LWR4, targets: np.ndarray) -> tuple[list, np.ndarray, int, bool, float]:
     """The samples of one run (module docstring): ``(log, stopped, k, finished, wall)``, the
-    :data:`LOGGED` quantities of each sample in turn, in one list (its entries are arrays and
-    numbers, which the garbage collector does not track), which samples a joint stopped at its
+    :data:`LOGGED` quantities of each sample in turn, in one list, which samples a joint stopped at its
     range limit, the number of samples ``k``, whether the last point was reached, and the wall
     time of the samples after the first [s]. The method is a
     :class:`~sns_vs_qp.methods.solver.Solver` made at the first sample (the stack's shape never

@@ -225,13 +225,13 @@ class Solver:
         entries, ``(m_k,)`` as ndim 1 and length ``m_k``); copied into ``into`` (a loop's
         ``levels``) when it is given, and the list returned empty."""
         count = len(self._shapes)
-        if type(J) not in _SEQUENCES or len(J) != count:
+        if not isinstance(J, _SEQUENCES) or len(J) != count:
             _not_per_level("J", J, count)
-        if type(xdd) not in _SEQUENCES or len(xdd) != count:
+        if not isinstance(xdd, _SEQUENCES) or len(xdd) != count:
             _not_per_level("xdd", xdd, count)
         if drift is None:
             drift = self._no_drift
-        elif type(drift) not in _SEQUENCES or len(drift) != count:
+        elif not isinstance(drift, _SEQUENCES) or len(drift) != count:
             _not_per_level("drift", drift, count)
         levels = []
         for J_k, xdd_k, drift_k, (k, m, size, flag, square, zeros) in zip(J, xdd, drift, self._shapes):

@@ -66,7 +66,8 @@ def test_the_loop_sets_are_the_lwr_problems_and_the_sweeps_stacks():
 
 def test_the_whole_call_table_has_the_solvers_row_and_met_says_ratio_within_target():
     calls = call_ratios(count=2, rounds=1)
-    assert list(calls["call"]) == [*CALLS, *SOLVER_CALLS] and CALL_TARGETS["Solver sns-fast"] == 0.4
+    assert list(calls["call"]) == [*CALLS, *(spec.label for spec in SOLVER_CALLS)]
+    assert CALL_TARGETS["Solver sns-fast"] == 0.4
     targeted = calls[calls["call"].isin(list(CALL_TARGETS))]
     np.testing.assert_array_equal(targeted["target"], [CALL_TARGETS[c] for c in targeted["call"]])
     assert np.all(np.isfinite(calls["ratio"])) and np.all(calls["ratio"] > 0) and calls["ratio"].iloc[0] == 1.0

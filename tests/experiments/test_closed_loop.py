@@ -22,7 +22,7 @@ from sns_vs_qp.closed_loop.scenarios import (
 )
 from sns_vs_qp.closed_loop.simulation import (
     RobotAtSample,
-    gradient_task,
+    gradient_acceleration,
     limit_violation,
     path_direction_error,
     run_scenario,
@@ -64,7 +64,7 @@ def test_robot_at_sample_is_the_robot_model_in_one_pass():
                                  (at.jacobian(q, frame), ROBOT.jacobian(q, frame)),
                                  (at.drift(q, qdot, frame), ROBOT.drift(q, qdot, frame))):
                 np.testing.assert_allclose(ours, theirs, rtol=0, atol=EXACT_RTOL * max(1.0, np.abs(theirs).max()))
-            assert np.array_equal(at.velocity(frame), at.jacobian(q, frame)[:3] @ qdot)
+            assert np.array_equal(at.frames[frame].velocity, at.jacobian(q, frame)[:3] @ qdot)
 
 
 def test_robot_at_sample_answers_only_for_its_own_state():
@@ -93,7 +93,7 @@ def test_hexagon_is_cycled_twice_from_the_top_vertex_clockwise():
         waypoints("square")
 
 
-def test_gradient_task_is_eq13_for_the_distance_to_q0():
+def test_gradient_acceleration_is_eq13_for_the_distance_to_q0():
     q, qdot = next(random_states(1))
     q0 = np.asarray(SETTINGS.q_preferred)
     alpha, beta = np.roots([1.0, -SETTINGS.alpha_plus_beta, SETTINGS.alpha_beta])  # alpha beta, alpha + beta
@@ -107,9 +107,8 @@ def test_gradient_task_is_eq13_for_the_distance_to_q0():
     hess = np.array([[(H(q + h * (a + b)) - H(q + h * (a - b)) - H(q - h * (a - b)) + H(q - h * (a + b))) / (4 * h * h)
                       for b in eye] for a in eye])
     expected = alpha * hess @ qdot + beta * (alpha * grad - qdot)
-    task = gradient_task(q, qdot, q0, SETTINGS.alpha_beta, SETTINGS.alpha_plus_beta)
-    assert task.is_configuration_space
-    np.testing.assert_allclose(task.xdd, expected, atol=FINITE_DIFFERENCE_ATOL)
+    got = gradient_acceleration(q, qdot, q0, SETTINGS.alpha_beta, SETTINGS.alpha_plus_beta)
+    np.testing.assert_allclose(got, expected, atol=FINITE_DIFFERENCE_ATOL)
 
 
 def test_path_direction_error_is_eq17():

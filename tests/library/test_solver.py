@@ -121,8 +121,8 @@ def test_an_osqp_cascade_keeps_its_osqp_objects_from_sample_to_sample(loop_300):
         same_object += sum(a is not None and a is b for a, b in zip(solvers, before))
         levels, before = levels + len(solvers), solvers
         unmatched += not _is_warm_solve(problem, got, last, "qp-cascade", {"backend": "osqp"})
-    # 2 levels x 300 samples, measured 368 of 600: these samples are independent states, and the
-    # second level's QP changes size with the joints the first pins at 184 of them
+    # 2 levels x 300 samples, measured 332 of 600: these samples are independent states, and the
+    # second level's QP changes size with the joints the first pins
     assert same_object >= 0.5 * levels and unmatched <= 0.01 * len(loop_300)
 
 
